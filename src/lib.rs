@@ -1,0 +1,13 @@
+//! wingbeat: power-optimal wing kinematics of a flapping bird (after Parslew 2015), and the
+//! sweep runner that solves whole families of flight conditions.
+//!
+//! Layers, each depending only on those above it in this list:
+//! - [`physics`]: the wingbeat model (pure, generic over `f64` and dual numbers);
+//! - `optimise` (feature `solver`): SLSQP from many starts, classification of optima;
+//! - `sweep` and `store` (feature `runner`): sweep files, jobs, SQLite;
+//! - the `wingbeat` binary: the command line and the figures.
+
+#![warn(missing_docs)]
+
+pub mod input;
+pub mod physics;

@@ -1,0 +1,15 @@
+//! The physics of one flapping wingbeat: pure functions, no I/O, no async, usable alone
+//! (`default-features = false`).
+
+pub mod bird;
+pub mod condition;
+pub mod induced;
+pub mod model;
+pub mod polar;
+pub mod scalar;
+
+pub use bird::{Bird, Planform};
+pub use condition::FlightCondition;
+pub use model::{Evaluation, InducedMode, Model, ModelSettings, PowerMode, TraceRow, Wingbeat};
+pub use polar::Polar;
+pub use scalar::{Gradient5, Real};

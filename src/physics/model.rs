@@ -1,0 +1,700 @@
+//! One wingbeat of the blade-element model (MODEL.md sections 2, 3, 5, 6, 7 and 9).
+//!
+//! The evaluation is the hot path of every optimisation, so it is organised for speed:
+//! - the phase `p_k = 2·pi·k/N` of every time step does not depend on the frequency, so its sine
+//!   and cosine are tabulated once per [`Model`];
+//! - everything is done in the wing's own (rotated) frame, where the strip axes are the unit
+//!   vectors: per time step the freestream is rotated into the wing frame once and the wing's
+//!   angular velocity is formed once; per strip only a cross product, one `sqrt`, one `atan2`
+//!   and a spline lookup remain; the strip forces are summed in the wing frame and rotated back
+//!   once per time step;
+//! - time derivatives are analytic, and nothing is allocated per evaluation.
+//!
+//! The code is generic over [`Real`], so the same pass gives exact gradients with dual numbers.
+
+use crate::physics::bird::Bird;
+use crate::physics::condition::FlightCondition;
+use crate::physics::induced::{disc_area_m2, induced_velocity};
+use crate::physics::polar::Polar;
+use crate::physics::scalar::Real;
+use std::f64::consts::PI;
+
+/// How the actuation power is formed from the forces (MODEL.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PowerMode {
+    /// The paper's: actuation force on the wing's point mass times its velocity.
+    Point,
+    /// Aerodynamic work at each strip's own velocity plus the point mass's inertial power.
+    Distributed,
+}
+
+/// Which force the actuator disc carries (MODEL.md section 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InducedMode {
+    /// The force the flight condition requires (one scalar solve; the default).
+    Required,
+    /// The wings' own mean force, by fixed-point iteration (the paper's procedure).
+    Iterated,
+}
+
+impl PowerMode {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Point => "point",
+            Self::Distributed => "distributed",
+        }
+    }
+}
+
+impl InducedMode {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Required => "required",
+            Self::Iterated => "iterated",
+        }
+    }
+}
+
+/// Numerical and modelling options of a [`Model`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSettings {
+    /// Time points per wingbeat `N` (default 400).
+    pub time_steps: usize,
+    /// Blade-element strips per wing `J` (default 32).
+    pub strips: usize,
+    /// How power is computed (default: the paper's point-mass power).
+    pub power: PowerMode,
+    /// How the induced velocity is found (default: from the required force).
+    pub induced: InducedMode,
+    /// Cost of negative work relative to positive, `k_neg` in [0, 1] (default 1: no storage).
+    pub negative_work_factor: f64,
+    /// Wing mass override, kg (`Some(0.0)` is the paper's massless case).
+    pub wing_mass_kg: Option<f64>,
+    /// Hand-wing circumduction at full flexion, `sigma_max`, radians (default 0).
+    pub sigma_max_rad: f64,
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        Self {
+            time_steps: 400,
+            strips: 32,
+            power: PowerMode::Point,
+            induced: InducedMode::Required,
+            negative_work_factor: 1.0,
+            wing_mass_kg: None,
+            sigma_max_rad: 0.0,
+        }
+    }
+}
+
+/// The five wingbeat variables (MODEL.md section 2), angles in radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wingbeat<T> {
+    /// Wingbeat frequency `f`, Hz.
+    pub frequency_hz: T,
+    /// Elevation amplitude `Phi`, radians.
+    pub elevation_amplitude: T,
+    /// Pronation amplitude `Theta`, radians.
+    pub pronation_amplitude: T,
+    /// Stroke-plane angle `gamma`, radians (0 vertical, -pi/2 horizontal).
+    pub stroke_plane: T,
+    /// Upstroke extension amplitude `E` (wing length at mid-upstroke over full length).
+    pub extension_amplitude: T,
+}
+
+impl Wingbeat<f64> {
+    /// A wingbeat from user units (Hz, degrees, fraction).
+    pub fn from_degrees(
+        frequency_hz: f64,
+        elevation_amplitude_deg: f64,
+        pronation_amplitude_deg: f64,
+        stroke_plane_deg: f64,
+        extension_amplitude: f64,
+    ) -> Self {
+        Self {
+            frequency_hz,
+            elevation_amplitude: elevation_amplitude_deg.to_radians(),
+            pronation_amplitude: pronation_amplitude_deg.to_radians(),
+            stroke_plane: stroke_plane_deg.to_radians(),
+            extension_amplitude,
+        }
+    }
+
+    /// The variables as an array in the paper's order `(f, Phi, Theta, gamma, E)`.
+    pub fn to_array(&self) -> [f64; 5] {
+        [
+            self.frequency_hz,
+            self.elevation_amplitude,
+            self.pronation_amplitude,
+            self.stroke_plane,
+            self.extension_amplitude,
+        ]
+    }
+
+    /// The inverse of [`Wingbeat::to_array`].
+    pub fn from_array(x: [f64; 5]) -> Self {
+        Self {
+            frequency_hz: x[0],
+            elevation_amplitude: x[1],
+            pronation_amplitude: x[2],
+            stroke_plane: x[3],
+            extension_amplitude: x[4],
+        }
+    }
+}
+
+/// The result of one wingbeat evaluation. Forces are both wings' means in wind axes `[x, z]`.
+#[derive(Debug, Clone, Copy)]
+pub struct Evaluation<T> {
+    /// The force the flight condition requires, N.
+    pub required_force_n: [f64; 2],
+    /// The wings' mean aerodynamic force, N.
+    pub mean_force_n: [T; 2],
+    /// The induced velocity, m/s.
+    pub induced_velocity_mps: [T; 2],
+    /// The actuator disc's area, m².
+    pub disc_area_m2: T,
+    /// Mean actuation power of both wings in the chosen power mode, W.
+    pub power_w: T,
+    /// The same power with the wing mass set to zero (same kinematics and induced velocity), W.
+    pub aerodynamic_power_w: T,
+    /// The smallest lateral coordinate `y` of any hand strip's leading or trailing edge over the
+    /// beat, m: negative where the wing crosses the body's mid-plane (MODEL.md section 8).
+    pub min_hand_clearance_m: T,
+    /// Fixed-point iterations of the iterated induced-velocity mode (0 in the required mode).
+    pub induced_iterations: usize,
+}
+
+impl<T: Real> Evaluation<T> {
+    /// Mean force minus required force, `[x, z]`, N.
+    pub fn residual_n(&self) -> [T; 2] {
+        [
+            self.mean_force_n[0] - self.required_force_n[0],
+            self.mean_force_n[1] - self.required_force_n[1],
+        ]
+    }
+
+    /// The power spent on wing inertia: total minus the aerodynamic part, W.
+    pub fn inertial_power_w(&self) -> T {
+        self.power_w - self.aerodynamic_power_w
+    }
+}
+
+/// One time step of a wingbeat, for plotting a single beat (`wingbeat eval --trace`).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct TraceRow {
+    /// Phase as a fraction of the beat, 0 at the start of the downstroke.
+    pub phase: f64,
+    /// Elevation angle `phi`, degrees.
+    pub elevation_deg: f64,
+    /// Pronation angle `theta`, degrees.
+    pub pronation_deg: f64,
+    /// Stroke-plane angle `gamma`, degrees.
+    pub stroke_plane_deg: f64,
+    /// Wing extension `e`.
+    pub extension: f64,
+    /// Hand circumduction `sigma`, degrees.
+    pub circumduction_deg: f64,
+    /// One wing's actuation power `P(t)` in the chosen mode, W.
+    pub power_w: f64,
+    /// One wing's aerodynamic force in wind axes, N.
+    pub force_n: [f64; 3],
+    /// Wing-tip position (extended tip, on the pitch axis) in wind axes, m.
+    pub tip_m: [f64; 3],
+    /// Angle of attack at the strip nearest 3/4 span, degrees.
+    pub alpha_three_quarter_span_deg: f64,
+}
+
+/// One blade-element strip, with everything that does not change between evaluations.
+#[derive(Debug, Clone, Copy)]
+struct Strip {
+    /// Chord `c_j`, m.
+    chord_m: f64,
+    /// Chordwise position of the control point on the 3/4-chord line, `-c_j/2`, m.
+    control_x_m: f64,
+    /// Span position when fully extended, `eta_j·R`, m.
+    span_m: f64,
+    /// Area when fully extended, `c_j·R/J`, m².
+    full_area_m2: f64,
+    /// `c_j / nu`, so that `Re = q·chord_per_viscosity`.
+    chord_per_viscosity: f64,
+}
+
+/// Per time step values that are the same for every strip of one wing segment.
+struct Segment<T> {
+    /// Rows of the rotation from wing to wind axes.
+    rotation: [[T; 3]; 3],
+    /// Freestream plus induced velocity in the wing frame (x and z; y is not needed).
+    air_x: T,
+    air_z: T,
+    /// The wing's angular velocity in the wing frame.
+    omega: [T; 3],
+}
+
+/// Everything the blade-element pass yields.
+struct Pass<T> {
+    mean_force: [T; 2],
+    power: T,
+    aerodynamic_power: T,
+    min_clearance: T,
+}
+
+/// The wing model of one bird with one polar and one set of settings. Build it once; evaluate
+/// it many times (it is `Sync`: share one model between threads).
+#[derive(Debug, Clone)]
+pub struct Model {
+    bird: Bird,
+    polar: Polar,
+    settings: ModelSettings,
+    /// `(cos p_k, sin p_k)` for `p_k = 2·pi·k/N`.
+    phase_table: Vec<(f64, f64)>,
+    strips: Vec<Strip>,
+    /// Index of the first hand strip (`eta_j > 1 - hand_wing_ratio`).
+    first_hand_strip: usize,
+    wing_mass_kg: f64,
+}
+
+impl Model {
+    /// Builds the model: strip geometry and phase tables are computed here, once.
+    pub fn new(bird: Bird, polar: Polar, settings: ModelSettings) -> Self {
+        assert!(settings.time_steps >= 4, "need at least 4 time steps");
+        assert!(settings.strips >= 1, "need at least one strip");
+        let n = settings.time_steps;
+        let phase_table = (0..n)
+            .map(|k| {
+                let p = 2.0 * PI * k as f64 / n as f64;
+                (p.cos(), p.sin())
+            })
+            .collect();
+        let j_count = settings.strips as f64;
+        let r = bird.wing_length_m;
+        let strips: Vec<Strip> = (0..settings.strips)
+            .map(|j| {
+                let eta = (j as f64 + 0.5) / j_count;
+                let chord = bird.planform.chord_at(eta);
+                Strip {
+                    chord_m: chord,
+                    control_x_m: -0.5 * chord,
+                    span_m: eta * r,
+                    full_area_m2: chord * r / j_count,
+                    chord_per_viscosity: chord / bird.kinematic_viscosity_m2ps,
+                }
+            })
+            .collect();
+        let first_hand_strip = (0..settings.strips)
+            .find(|&j| (j as f64 + 0.5) / j_count > 1.0 - bird.hand_wing_ratio)
+            .unwrap_or(settings.strips);
+        let wing_mass_kg = settings.wing_mass_kg.unwrap_or(bird.wing_mass_kg);
+        Self {
+            bird,
+            polar,
+            settings,
+            phase_table,
+            strips,
+            first_hand_strip,
+            wing_mass_kg,
+        }
+    }
+
+    /// The pigeon with the default polar and settings.
+    pub fn pigeon() -> Self {
+        Self::new(
+            Bird::pigeon(),
+            Polar::default_naca6409(),
+            ModelSettings::default(),
+        )
+    }
+
+    /// The bird.
+    pub fn bird(&self) -> &Bird {
+        &self.bird
+    }
+
+    /// The polar.
+    pub fn polar(&self) -> &Polar {
+        &self.polar
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ModelSettings {
+        &self.settings
+    }
+
+    /// The wing mass in use (after any override), kg.
+    pub fn wing_mass_kg(&self) -> f64 {
+        self.wing_mass_kg
+    }
+
+    /// Evaluates one wingbeat at one flight condition.
+    pub fn evaluate<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+    ) -> Evaluation<T> {
+        self.evaluate_with(condition, wingbeat, |_, _| {})
+    }
+
+    /// One row per time step of the wingbeat (for plots), with the evaluation.
+    pub fn trace(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<f64>,
+    ) -> (Evaluation<f64>, Vec<TraceRow>) {
+        let mut rows = vec![TraceRow::default(); self.settings.time_steps];
+        let evaluation = self.evaluate_with(condition, wingbeat, |k, row| rows[k] = row);
+        (evaluation, rows)
+    }
+
+    fn evaluate_with<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+        mut on_step: impl FnMut(usize, TraceRow),
+    ) -> Evaluation<T> {
+        let required = condition.required_force_n(&self.bird);
+        let area = disc_area_m2(wingbeat.elevation_amplitude, self.bird.wing_length_m);
+        let rho = self.bird.air_density_kgpm3;
+        let speed = condition.speed_mps;
+        let required_t = [T::constant(required[0]), T::constant(required[1])];
+        let mut induced = induced_velocity(required_t, area, speed, rho);
+        let mut iterations = 0;
+        if self.settings.induced == InducedMode::Iterated {
+            (induced, iterations) = self.iterate_induced(condition, wingbeat, induced, area);
+        }
+        let pass = self.blade_pass(condition, wingbeat, induced, &mut on_step);
+        Evaluation {
+            required_force_n: required,
+            mean_force_n: pass.mean_force,
+            induced_velocity_mps: induced,
+            disc_area_m2: area,
+            power_w: pass.power,
+            aerodynamic_power_w: pass.aerodynamic_power,
+            min_hand_clearance_m: pass.min_clearance,
+            induced_iterations: iterations,
+        }
+    }
+
+    /// The paper's procedure: the disc carries the wings' own mean force. Fixed-point iteration
+    /// from the required-force value, damped when a step does not shrink the change.
+    fn iterate_induced<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+        start: [T; 2],
+        area: T,
+    ) -> ([T; 2], usize) {
+        let rho = self.bird.air_density_kgpm3;
+        let mut induced = start;
+        let mut damping = 1.0;
+        let mut last_change = f64::INFINITY;
+        let mut converged_at = None;
+        for iteration in 1..=500 {
+            let pass = self.blade_pass(condition, wingbeat, induced, &mut |_, _| {});
+            let next = induced_velocity(pass.mean_force, area, condition.speed_mps, rho);
+            let step = [next[0] - induced[0], next[1] - induced[1]];
+            let change = step[0].re().hypot(step[1].re());
+            if change > last_change && damping > 1.0 / 64.0 {
+                damping *= 0.5;
+            }
+            last_change = change;
+            induced = [induced[0] + step[0] * damping, induced[1] + step[1] * damping];
+            if !change.is_finite() {
+                return (induced, iteration);
+            }
+            // Converged in value; a few more steps let the derivative parts settle too.
+            match converged_at {
+                None if change < 1e-13 => converged_at = Some(iteration),
+                Some(at) if iteration >= at + 3 => return (induced, iteration),
+                _ => {}
+            }
+        }
+        (induced, 500)
+    }
+
+    /// The blade-element pass over one beat for a given induced velocity.
+    fn blade_pass<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+        induced: [T; 2],
+        on_step: &mut impl FnMut(usize, TraceRow),
+    ) -> Pass<T> {
+        let bird = &self.bird;
+        let settings = &self.settings;
+        let half_rho = 0.5 * bird.air_density_kgpm3;
+        let omega_beat = wingbeat.frequency_hz * (2.0 * PI);
+        let omega_beat2 = omega_beat * omega_beat;
+        let big_phi = wingbeat.elevation_amplitude;
+        let big_theta = wingbeat.pronation_amplitude;
+        let half_sum_e = (wingbeat.extension_amplitude + 1.0) * 0.5;
+        let half_diff_e = (T::constant(1.0) - wingbeat.extension_amplitude) * 0.5;
+        let (sin_gamma, cos_gamma) = wingbeat.stroke_plane.sin_cos();
+        let air_wind_x = induced[0] - condition.speed_mps;
+        let air_wind_z = induced[1];
+        let wing_mass = self.wing_mass_kg;
+        let k_neg = settings.negative_work_factor;
+        let distributed = settings.power == PowerMode::Distributed;
+        let sigma_max = settings.sigma_max_rad;
+        let has_circumduction = sigma_max != 0.0;
+        let mass_span = bird.wing_mass_span_m;
+        let tracing = std::mem::size_of_val(on_step) > 0;
+        let cost = |p: T| if p.re() >= 0.0 { p } else { -p * k_neg };
+
+        let mut force_sum = [T::zero(), T::zero()];
+        let mut power_sum = T::zero();
+        let mut aero_power_sum = T::zero();
+        let mut min_clearance = T::constant(f64::INFINITY);
+
+        for (k, &(cos_p, sin_p)) in self.phase_table.iter().enumerate() {
+            // Kinematics (MODEL.md section 2) and their analytic time derivatives.
+            let phi = big_phi * cos_p;
+            let phi_dot = -(big_phi * omega_beat * sin_p);
+            let phi_ddot = -(big_phi * omega_beat2 * cos_p);
+            let theta = big_theta * sin_p;
+            let theta_dot = big_theta * omega_beat * cos_p;
+            let e = half_sum_e + half_diff_e * sin_p;
+            let e_dot = half_diff_e * omega_beat * cos_p;
+            let e_ddot = -(half_diff_e * omega_beat2 * sin_p);
+            let (sin_phi, cos_phi) = phi.sin_cos();
+
+            let arm = self.segment(
+                sin_gamma, cos_gamma, sin_phi, cos_phi, theta, phi_dot, theta_dot, air_wind_x,
+                air_wind_z,
+            );
+            let (hand, sigma) = if has_circumduction {
+                // sigma = sigma_max·(1 - e): the hand supinates as the wing flexes.
+                let sigma = (T::constant(1.0) - e) * sigma_max;
+                let sigma_dot = -(e_dot * sigma_max);
+                let hand = self.segment(
+                    sin_gamma,
+                    cos_gamma,
+                    sin_phi,
+                    cos_phi,
+                    theta - sigma,
+                    phi_dot,
+                    theta_dot - sigma_dot,
+                    air_wind_x,
+                    air_wind_z,
+                );
+                (Some(hand), sigma)
+            } else {
+                (None, T::zero())
+            };
+
+            // Strip forces (MODEL.md section 4), summed per segment in the wing frame.
+            let mut arm_force = [T::zero(), T::zero()];
+            let mut hand_force = [T::zero(), T::zero()];
+            let mut strip_work = T::zero();
+            let mut alpha_probe = 0.0;
+            let probe_strip = (3 * self.strips.len()) / 4;
+            for (j, strip) in self.strips.iter().enumerate() {
+                let segment = match &hand {
+                    Some(h) if j >= self.first_hand_strip => h,
+                    _ => &arm,
+                };
+                let span = e * strip.span_m;
+                let [wx, wy, wz] = segment.omega;
+                // u = air velocity relative to the control point q = (x_c, e·eta·R, 0):
+                // u = air - (omega × q + dq/dt); dq/dt is spanwise and drops out.
+                let u_x = segment.air_x + wz * span;
+                let u_z = segment.air_z - wx * span + wy * strip.control_x_m;
+                let q2 = u_x * u_x + u_z * u_z;
+                let q = q2.sqrt();
+                let alpha = u_z.atan2(-u_x);
+                let (cl, cd) = self.polar.coefficients(alpha, q * strip.chord_per_viscosity);
+                // F = ½·rho·q²·s·(cl·l̂ + cd·d̂), with d̂ = u/q and l̂ = ŷ × d̂ = (d_z, 0, -d_x).
+                let k_force = q * e * (half_rho * strip.full_area_m2);
+                let f_x = k_force * (cl * u_z + cd * u_x);
+                let f_z = k_force * (cd * u_z - cl * u_x);
+                let sum = if j >= self.first_hand_strip && hand.is_some() {
+                    &mut hand_force
+                } else {
+                    &mut arm_force
+                };
+                sum[0] += f_x;
+                sum[1] += f_z;
+                if distributed {
+                    // Strip velocity in the wing frame is air - u (x and z; F has no y part).
+                    strip_work += f_x * (segment.air_x - u_x) + f_z * (segment.air_z - u_z);
+                }
+                if tracing && j == probe_strip {
+                    alpha_probe = alpha.re().to_degrees();
+                }
+            }
+
+            // Back to wind axes: F = R·(f_x, 0, f_z).
+            let rotate = |segment: &Segment<T>, f: [T; 2]| -> [T; 3] {
+                let r = &segment.rotation;
+                [
+                    r[0][0] * f[0] + r[0][2] * f[1],
+                    r[1][0] * f[0] + r[1][2] * f[1],
+                    r[2][0] * f[0] + r[2][2] * f[1],
+                ]
+            };
+            let mut force = rotate(&arm, arm_force);
+            if let Some(h) = &hand {
+                let f = rotate(h, hand_force);
+                force = [force[0] + f[0], force[1] + f[1], force[2] + f[2]];
+            }
+            force_sum[0] += force[0];
+            force_sum[1] += force[2];
+
+            // The wing's point mass at r_m·e on the span axis (MODEL.md section 7):
+            // r = Ry(gamma)·(0, y·cos phi, y·sin phi) with y = r_m·e.
+            let y = e * mass_span;
+            let y_dot = e_dot * mass_span;
+            let y_ddot = e_ddot * mass_span;
+            let s_dot = y_dot * sin_phi + y * cos_phi * phi_dot;
+            let s_ddot = y_ddot * sin_phi
+                + y_dot * cos_phi * phi_dot * 2.0
+                + y * (cos_phi * phi_ddot - sin_phi * phi_dot * phi_dot);
+            let c_dot = y_dot * cos_phi - y * sin_phi * phi_dot;
+            let c_ddot = y_ddot * cos_phi
+                - y_dot * sin_phi * phi_dot * 2.0
+                - y * (sin_phi * phi_ddot + cos_phi * phi_dot * phi_dot);
+            let velocity = [sin_gamma * s_dot, c_dot, cos_gamma * s_dot];
+            // |a·v| over the stroke plane: the in-plane parts are (s, c) rotated by gamma.
+            let inertial_power = (s_ddot * s_dot + c_ddot * c_dot) * wing_mass;
+            let aerodynamic_power = if distributed {
+                -strip_work
+            } else {
+                -(force[0] * velocity[0] + force[1] * velocity[1] + force[2] * velocity[2])
+            };
+            let power = inertial_power + aerodynamic_power;
+            power_sum += cost(power);
+            aero_power_sum += cost(aerodynamic_power);
+
+            // Hand clearance from the mid-plane: y = e·eta·R·cos phi + x·sin phi·sin theta'.
+            if self.first_hand_strip < self.strips.len() {
+                let sin_theta_hand = if has_circumduction {
+                    (theta - sigma).sin()
+                } else {
+                    theta.sin()
+                };
+                let lateral = sin_phi * sin_theta_hand;
+                let (lat, cphi, ev) = (lateral.re(), cos_phi.re(), e.re());
+                let mut best = (f64::INFINITY, 0.0, 0.0);
+                for strip in &self.strips[self.first_hand_strip..] {
+                    for x in [0.25 * strip.chord_m, -0.75 * strip.chord_m] {
+                        let clearance = ev * strip.span_m * cphi + x * lat;
+                        if clearance < best.0 {
+                            best = (clearance, strip.span_m, x);
+                        }
+                    }
+                }
+                if best.0 < min_clearance.re() {
+                    min_clearance = e * cos_phi * best.1 + lateral * best.2;
+                }
+            }
+
+            if tracing {
+                let r = &arm.rotation;
+                let tip = bird.wing_length_m * e.re();
+                on_step(
+                    k,
+                    TraceRow {
+                        phase: k as f64 / self.phase_table.len() as f64,
+                        elevation_deg: phi.re().to_degrees(),
+                        pronation_deg: theta.re().to_degrees(),
+                        stroke_plane_deg: wingbeat.stroke_plane.re().to_degrees(),
+                        extension: e.re(),
+                        circumduction_deg: sigma.re().to_degrees(),
+                        power_w: power.re(),
+                        force_n: [force[0].re(), force[1].re(), force[2].re()],
+                        tip_m: [r[0][1].re() * tip, r[1][1].re() * tip, r[2][1].re() * tip],
+                        alpha_three_quarter_span_deg: alpha_probe,
+                    },
+                );
+            }
+        }
+
+        let scale = 2.0 / self.phase_table.len() as f64;
+        Pass {
+            mean_force: [force_sum[0] * scale, force_sum[1] * scale],
+            power: power_sum * scale,
+            aerodynamic_power: aero_power_sum * scale,
+            min_clearance,
+        }
+    }
+
+    /// Rotation `Ry(gamma)·Rx(phi)·Ry(theta)`, the air velocity in that frame and the angular
+    /// velocity `(phi_dot·cos theta, theta_dot, phi_dot·sin theta)` in that frame.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn segment<T: Real>(
+        &self,
+        sin_gamma: T,
+        cos_gamma: T,
+        sin_phi: T,
+        cos_phi: T,
+        theta: T,
+        phi_dot: T,
+        theta_dot: T,
+        air_wind_x: T,
+        air_wind_z: T,
+    ) -> Segment<T> {
+        let (sin_theta, cos_theta) = theta.sin_cos();
+        // M = Rx(phi)·Ry(theta), then R = Ry(gamma)·M.
+        let m0 = [cos_theta, T::zero(), sin_theta];
+        let m1 = [sin_phi * sin_theta, cos_phi, -(sin_phi * cos_theta)];
+        let m2 = [-(cos_phi * sin_theta), sin_phi, cos_phi * cos_theta];
+        let row0 = [
+            cos_gamma * m0[0] + sin_gamma * m2[0],
+            sin_gamma * m2[1],
+            cos_gamma * m0[2] + sin_gamma * m2[2],
+        ];
+        let row2 = [
+            cos_gamma * m2[0] - sin_gamma * m0[0],
+            cos_gamma * m2[1],
+            cos_gamma * m2[2] - sin_gamma * m0[2],
+        ];
+        // Wing-frame air velocity = R^T·(air_x, 0, air_z).
+        let air_x = row0[0] * air_wind_x + row2[0] * air_wind_z;
+        let air_z = row0[2] * air_wind_x + row2[2] * air_wind_z;
+        Segment {
+            rotation: [row0, m1, row2],
+            air_x,
+            air_z,
+            omega: [phi_dot * cos_theta, theta_dot, phi_dot * sin_theta],
+        }
+    }
+
+    /// Position and velocity (wind axes) of strip `j`'s control point at time `t` seconds, from
+    /// the closed-form kinematics. Used to check the analytic derivatives against differences.
+    pub fn strip_motion(&self, wingbeat: &Wingbeat<f64>, j: usize, t: f64) -> ([f64; 3], [f64; 3]) {
+        let w = 2.0 * PI * wingbeat.frequency_hz;
+        let (sin_p, cos_p) = (w * t).sin_cos();
+        let big_e = wingbeat.extension_amplitude;
+        let phi = wingbeat.elevation_amplitude * cos_p;
+        let phi_dot = -wingbeat.elevation_amplitude * w * sin_p;
+        let theta = wingbeat.pronation_amplitude * sin_p;
+        let theta_dot = wingbeat.pronation_amplitude * w * cos_p;
+        let e = (1.0 + big_e) / 2.0 + (1.0 - big_e) / 2.0 * sin_p;
+        let e_dot = (1.0 - big_e) / 2.0 * w * cos_p;
+        let (sg, cg) = wingbeat.stroke_plane.sin_cos();
+        let seg = self.segment(sg, cg, phi.sin(), phi.cos(), theta, phi_dot, theta_dot, 0.0, 0.0);
+        let strip = &self.strips[j];
+        let q = [strip.control_x_m, e * strip.span_m, 0.0];
+        let [ox, oy, oz] = seg.omega;
+        // Wing-frame velocity omega × q + dq/dt, then rotate both to wind axes.
+        let v_body = [
+            oy * q[2] - oz * q[1],
+            oz * q[0] - ox * q[2] + e_dot * strip.span_m,
+            ox * q[1] - oy * q[0],
+        ];
+        let r = &seg.rotation;
+        let apply = |v: [f64; 3]| {
+            [
+                r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2],
+                r[1][0] * v[0] + r[1][1] * v[1] + r[1][2] * v[2],
+                r[2][0] * v[0] + r[2][1] * v[1] + r[2][2] * v[2],
+            ]
+        };
+        (apply(q), apply(v_body))
+    }
+}

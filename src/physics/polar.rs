@@ -1,0 +1,344 @@
+//! Section force coefficients (MODEL.md section 4): a tabulated low-angle polar (natural cubic
+//! spline in alpha per Reynolds number, linear in Reynolds number), the trigonometric high-angle
+//! model, and a smoothstep blend between them so that the optimiser sees continuous values.
+
+use crate::input::InputError;
+use crate::physics::scalar::Real;
+use std::f64::consts::PI;
+
+/// The default polar (NACA 6409 stand-in), embedded at build time.
+pub const DEFAULT_POLAR_CSV: &str = include_str!("../../data/polar-naca6409.csv");
+
+/// Width of each blend band, radians (4 degrees).
+const BLEND_BAND_RAD: f64 = 4.0 * PI / 180.0;
+
+/// One coefficient as a natural cubic spline over the alpha knots.
+#[derive(Debug, Clone)]
+struct Spline {
+    /// Per interval `i`: value, slope, curvature/2, and third-derivative/6 at knot `i`.
+    coefficients: Vec<[f64; 4]>,
+    /// Value and slope at the first and last knot (for the linear extension in the bands).
+    start: (f64, f64),
+    end: (f64, f64),
+}
+
+impl Spline {
+    /// Natural cubic spline (zero second derivative at both ends) through `(x, y)`.
+    fn natural(x: &[f64], y: &[f64]) -> Self {
+        let n = x.len();
+        let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+        // Tridiagonal system for the second derivatives m[1..n-1] (Thomas algorithm).
+        let mut m = vec![0.0; n];
+        let mut diag = vec![0.0; n];
+        let mut rhs = vec![0.0; n];
+        for i in 1..n - 1 {
+            diag[i] = 2.0 * (h[i - 1] + h[i]);
+            rhs[i] = 6.0 * ((y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1]);
+        }
+        for i in 2..n - 1 {
+            let factor = h[i - 1] / diag[i - 1];
+            diag[i] -= factor * h[i - 1];
+            rhs[i] -= factor * rhs[i - 1];
+        }
+        for i in (1..n - 1).rev() {
+            m[i] = (rhs[i] - h[i] * m[i + 1]) / diag[i];
+        }
+        let coefficients: Vec<[f64; 4]> = (0..n - 1)
+            .map(|i| {
+                let slope = (y[i + 1] - y[i]) / h[i] - h[i] * (2.0 * m[i] + m[i + 1]) / 6.0;
+                [y[i], slope, m[i] / 2.0, (m[i + 1] - m[i]) / (6.0 * h[i])]
+            })
+            .collect();
+        let last = coefficients[n - 2];
+        let hl = h[n - 2];
+        let end_value = last[0] + hl * (last[1] + hl * (last[2] + hl * last[3]));
+        let end_slope = last[1] + hl * (2.0 * last[2] + 3.0 * hl * last[3]);
+        Self {
+            start: (y[0], coefficients[0][1]),
+            end: (end_value, end_slope),
+            coefficients,
+        }
+    }
+
+    #[inline(always)]
+    fn eval<T: Real>(&self, interval: usize, dx: T) -> T {
+        let [a, b, c, d] = self.coefficients[interval];
+        ((dx * d + c) * dx + b) * dx + a
+    }
+}
+
+/// The low-angle table at one Reynolds number.
+#[derive(Debug, Clone)]
+struct Section {
+    reynolds: f64,
+    lift: Spline,
+    drag: Spline,
+}
+
+/// Lift and drag coefficients for any angle of attack and Reynolds number.
+#[derive(Debug, Clone)]
+pub struct Polar {
+    /// Alpha knots, radians, shared by every Reynolds number.
+    alpha_rad: Vec<f64>,
+    /// Knot spacing when the grid is uniform (fast interval lookup), else `None`.
+    uniform_step: Option<f64>,
+    sections: Vec<Section>,
+}
+
+impl Polar {
+    /// The default polar of `data/polar-naca6409.csv`.
+    pub fn default_naca6409() -> Self {
+        Self::from_csv_str(DEFAULT_POLAR_CSV, "data/polar-naca6409.csv")
+            .expect("the embedded polar is valid")
+    }
+
+    /// Reads a polar from CSV text with the header `reynolds,alpha_deg,cl,cd` (lines starting
+    /// with `#` are comments). The table must be rectangular (the same alpha grid at every
+    /// Reynolds number), sorted, finite, with at least 4 alpha points per Reynolds number.
+    pub fn from_csv_str(text: &str, source: &str) -> Result<Self, InputError> {
+        let err = |line: usize, key: &str, msg: String| {
+            InputError::new(source, key, msg).at_line(Some(line))
+        };
+        let mut rows: Vec<(usize, [f64; 4])> = Vec::new();
+        let mut header_seen = false;
+        for (index, raw) in text.lines().enumerate() {
+            let line_no = index + 1;
+            let line = raw.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            if !header_seen {
+                let header: Vec<&str> = line.split(',').map(str::trim).collect();
+                if header != ["reynolds", "alpha_deg", "cl", "cd"] {
+                    return Err(err(
+                        line_no,
+                        "header",
+                        format!("expected the header `reynolds,alpha_deg,cl,cd`, found `{line}`"),
+                    ));
+                }
+                header_seen = true;
+                continue;
+            }
+            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            if cells.len() != 4 {
+                return Err(err(
+                    line_no,
+                    "",
+                    format!("expected 4 comma-separated values, found {}", cells.len()),
+                ));
+            }
+            let mut values = [0.0; 4];
+            for (k, (cell, name)) in cells
+                .iter()
+                .zip(["reynolds", "alpha_deg", "cl", "cd"])
+                .enumerate()
+            {
+                values[k] = cell
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        err(line_no, name, format!("`{cell}` is not a finite number"))
+                    })?;
+            }
+            if values[0] <= 0.0 {
+                return Err(err(line_no, "reynolds", "must be positive".to_string()));
+            }
+            if !(-180.0..=180.0).contains(&values[1]) {
+                return Err(err(line_no, "alpha_deg", "allowed -180 to 180 deg".to_string()));
+            }
+            if values[3] < 0.0 {
+                return Err(err(line_no, "cd", "a drag coefficient must be at least 0".to_string()));
+            }
+            rows.push((line_no, values));
+        }
+        if !header_seen || rows.is_empty() {
+            return Err(InputError::new(source, "", "no data rows (expected a header `reynolds,alpha_deg,cl,cd` and rows)"));
+        }
+        // Group consecutive rows by Reynolds number.
+        let mut groups: Vec<Vec<(usize, [f64; 4])>> = Vec::new();
+        for row in rows {
+            match groups.last_mut() {
+                Some(group) if group[0].1[0] == row.1[0] => group.push(row),
+                _ => groups.push(vec![row]),
+            }
+        }
+        for pair in groups.windows(2) {
+            if pair[1][0].1[0] <= pair[0][0].1[0] {
+                return Err(err(
+                    pair[1][0].0,
+                    "reynolds",
+                    "Reynolds numbers must be sorted strictly ascending, each in one block".to_string(),
+                ));
+            }
+        }
+        let alpha_deg: Vec<f64> = groups[0].iter().map(|(_, v)| v[1]).collect();
+        if alpha_deg.len() < 4 {
+            return Err(err(groups[0][0].0, "alpha_deg", format!("needs at least 4 alpha points per Reynolds number, found {}", alpha_deg.len())));
+        }
+        for group in &groups {
+            for w in group.windows(2) {
+                if w[1].1[1] <= w[0].1[1] {
+                    return Err(err(w[1].0, "alpha_deg", "alpha must be sorted strictly ascending within each Reynolds number".to_string()));
+                }
+            }
+            let grid: Vec<f64> = group.iter().map(|(_, v)| v[1]).collect();
+            if grid != alpha_deg {
+                return Err(err(group[0].0, "alpha_deg", format!(
+                    "the table is not rectangular: Re = {} has a different alpha grid from Re = {}",
+                    group[0].1[0], groups[0][0].1[0]
+                )));
+            }
+        }
+        let alpha_rad: Vec<f64> = alpha_deg.iter().map(|a| a.to_radians()).collect();
+        let sections = groups
+            .iter()
+            .map(|group| {
+                let cl: Vec<f64> = group.iter().map(|(_, v)| v[2]).collect();
+                let cd: Vec<f64> = group.iter().map(|(_, v)| v[3]).collect();
+                Section {
+                    reynolds: group[0].1[0],
+                    lift: Spline::natural(&alpha_rad, &cl),
+                    drag: Spline::natural(&alpha_rad, &cd),
+                }
+            })
+            .collect();
+        let step = alpha_rad[1] - alpha_rad[0];
+        let uniform = alpha_rad
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - step).abs() < 1e-9 * step);
+        Ok(Self {
+            uniform_step: uniform.then_some(step),
+            alpha_rad,
+            sections,
+        })
+    }
+
+    /// The range of angles covered by the table, radians.
+    pub fn table_alpha_range_rad(&self) -> (f64, f64) {
+        (self.alpha_rad[0], *self.alpha_rad.last().unwrap())
+    }
+
+    /// The Reynolds numbers of the table.
+    pub fn reynolds_numbers(&self) -> Vec<f64> {
+        self.sections.iter().map(|s| s.reynolds).collect()
+    }
+
+    /// The high-angle trigonometric model: `(cl, cd)`.
+    #[inline(always)]
+    pub fn trig_model<T: Real>(alpha: T) -> (T, T) {
+        let (s, c) = (alpha * 2.0).sin_cos();
+        (s * 1.64, T::constant(1.135) - c * 1.05)
+    }
+
+    /// Index of the knot interval holding `alpha` (inside the table range).
+    #[inline(always)]
+    fn interval(&self, alpha: f64) -> usize {
+        let last = self.alpha_rad.len() - 2;
+        match self.uniform_step {
+            Some(step) => (((alpha - self.alpha_rad[0]) / step) as usize).min(last),
+            None => self.alpha_rad[1..=last].partition_point(|&a| a <= alpha),
+        }
+    }
+
+    /// The tabulated model of one section at `alpha` inside the table or its bands (linear
+    /// extension with the end slope outside the table).
+    #[inline(always)]
+    fn low_angle_section<T: Real>(&self, section: &Section, alpha: T, a: f64, lo: f64, hi: f64) -> (T, T) {
+        if a > hi {
+            let dx = alpha - hi;
+            (
+                dx * section.lift.end.1 + section.lift.end.0,
+                dx * section.drag.end.1 + section.drag.end.0,
+            )
+        } else if a < lo {
+            let dx = alpha - lo;
+            (
+                dx * section.lift.start.1 + section.lift.start.0,
+                dx * section.drag.start.1 + section.drag.start.0,
+            )
+        } else {
+            let i = self.interval(a);
+            let dx = alpha - self.alpha_rad[i];
+            (section.lift.eval(i, dx), section.drag.eval(i, dx))
+        }
+    }
+
+    /// The low-angle model at `alpha`, interpolated linearly in Reynolds number (clamped to the
+    /// table's range).
+    #[inline(always)]
+    fn low_angle<T: Real>(&self, alpha: T, reynolds: T, lo: f64, hi: f64) -> (T, T) {
+        let a = alpha.re();
+        let re = reynolds.re();
+        let sections = &self.sections;
+        let last = sections.len() - 1;
+        if last == 0 || re <= sections[0].reynolds {
+            return self.low_angle_section(&sections[0], alpha, a, lo, hi);
+        }
+        if re >= sections[last].reynolds {
+            return self.low_angle_section(&sections[last], alpha, a, lo, hi);
+        }
+        let k = sections.partition_point(|s| s.reynolds <= re) - 1;
+        let (s0, s1) = (&sections[k], &sections[k + 1]);
+        let t = (reynolds - s0.reynolds) * (1.0 / (s1.reynolds - s0.reynolds));
+        let (l0, d0) = self.low_angle_section(s0, alpha, a, lo, hi);
+        let (l1, d1) = self.low_angle_section(s1, alpha, a, lo, hi);
+        (l0 + (l1 - l0) * t, d0 + (d1 - d0) * t)
+    }
+
+    /// Lift and drag coefficients `(cl, cd)` at angle of attack `alpha` (radians, any value:
+    /// it is wrapped to (-pi, pi]) and Reynolds number `reynolds`.
+    #[inline]
+    pub fn coefficients<T: Real>(&self, alpha: T, reynolds: T) -> (T, T) {
+        let mut alpha = alpha;
+        let mut a = alpha.re();
+        if !(a > -PI && a <= PI) {
+            let wrapped = a - 2.0 * PI * ((a - PI) / (2.0 * PI)).ceil();
+            alpha += wrapped - a;
+            a = wrapped;
+        }
+        let (lo, hi) = (self.alpha_rad[0], *self.alpha_rad.last().unwrap());
+        if a >= lo && a <= hi {
+            return self.low_angle(alpha, reynolds, lo, hi);
+        }
+        let s = if a > hi {
+            (alpha - hi) * (1.0 / BLEND_BAND_RAD)
+        } else {
+            (alpha - lo) * (-1.0 / BLEND_BAND_RAD)
+        };
+        if s.re() >= 1.0 {
+            return Self::trig_model(alpha);
+        }
+        // Smoothstep weight of the low-angle model: 1 at the table's end, 0 at the band's edge.
+        let weight = T::constant(1.0) - s * s * (T::constant(3.0) - s * 2.0);
+        let (cl_low, cd_low) = self.low_angle(alpha, reynolds, lo, hi);
+        let (cl_trig, cd_trig) = Self::trig_model(alpha);
+        (
+            cl_trig + (cl_low - cl_trig) * weight,
+            cd_trig + (cd_low - cd_trig) * weight,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn natural_spline_reproduces_a_line_and_its_ends() {
+        let x = [0.0, 1.0, 2.5, 3.0, 4.0];
+        let y: Vec<f64> = x.iter().map(|v| 2.0 * v - 1.0).collect();
+        let s = Spline::natural(&x, &y);
+        assert!((s.eval(2, 0.25) - (2.0 * 2.75 - 1.0)).abs() < 1e-12);
+        assert!((s.end.0 - 7.0).abs() < 1e-12 && (s.end.1 - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wraps_alpha() {
+        let p = Polar::default_naca6409();
+        let a = p.coefficients(0.3, 1.5e5);
+        let b = p.coefficients(0.3 + 2.0 * PI, 1.5e5);
+        let c = p.coefficients(0.3 - 4.0 * PI, 1.5e5);
+        assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - c.1).abs() < 1e-12);
+    }
+}
