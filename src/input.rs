@@ -243,6 +243,13 @@ pub fn describe_range(range: &RangeInclusive<f64>, unit: &str) -> String {
     } else {
         format!(" {unit}")
     };
+    if *range.start() == POSITIVE {
+        return if range.end().is_finite() {
+            format!("greater than 0 and at most {}{unit}", range.end())
+        } else {
+            format!("greater than 0{unit}")
+        };
+    }
     match (range.start().is_finite(), range.end().is_finite()) {
         (true, true) => format!("{} to {}{unit}", range.start(), range.end()),
         (true, false) => format!("at least {}{unit}", range.start()),

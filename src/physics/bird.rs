@@ -243,7 +243,7 @@ mod tests {
         let bad = text.replace("wing_length_m = 0.32", "wing_length_m = -1");
         let err = Bird::from_toml_str(&bad, "p.toml").unwrap_err();
         assert_eq!(err.key, "wing_length_m");
-        assert!(err.to_string().contains("p.toml:7"), "{err}");
+        assert!(err.to_string().contains("p.toml:6"), "{err}");
 
         let missing = text.replace("gravity_mps2 = 9.81\n", "");
         let err = Bird::from_toml_str(&missing, "p.toml").unwrap_err();

@@ -505,8 +505,14 @@ impl Model {
                 let u_z = segment.air_z - wx * span + wy * strip.control_x_m;
                 let q2 = u_x * u_x + u_z * u_z;
                 let q = q2.sqrt();
-                let alpha = u_z.atan2(-u_x);
-                let (cl, cd) = self.polar.coefficients(alpha, q * strip.chord_per_viscosity);
+                let alpha = T::attack_angle(u_z, -u_x);
+                // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
+                let (cl, cd) =
+                    self.polar
+                        .coefficients_with(alpha, q * strip.chord_per_viscosity, || {
+                            let inv = q2.recip();
+                            (-(u_x * u_z * 2.0) * inv, (u_x * u_x - u_z * u_z) * inv)
+                        });
                 // F = ½·rho·q²·s·(cl·l̂ + cd·d̂), with d̂ = u/q and l̂ = ŷ × d̂ = (d_z, 0, -d_x).
                 let k_force = q * e * (half_rho * strip.full_area_m2);
                 let f_x = k_force * (cl * u_z + cd * u_x);

@@ -225,7 +225,6 @@ impl Polar {
     }
 
     /// The high-angle trigonometric model: `(cl, cd)`.
-    #[inline(always)]
     pub fn trig_model<T: Real>(alpha: T) -> (T, T) {
         let (s, c) = (alpha * 2.0).sin_cos();
         (s * 1.64, T::constant(1.135) - c * 1.05)
@@ -241,83 +240,108 @@ impl Polar {
         }
     }
 
-    /// The tabulated model of one section at `alpha` inside the table or its bands (linear
-    /// extension with the end slope outside the table).
+    /// The tabulated model of one section at `alpha`: the spline on knot interval `interval`,
+    /// or, outside the table (`interval` is `None`), its linear extension with the end slope.
     #[inline(always)]
-    fn low_angle_section<T: Real>(&self, section: &Section, alpha: T, a: f64, lo: f64, hi: f64) -> (T, T) {
-        if a > hi {
-            let dx = alpha - hi;
-            (
-                dx * section.lift.end.1 + section.lift.end.0,
-                dx * section.drag.end.1 + section.drag.end.0,
-            )
-        } else if a < lo {
-            let dx = alpha - lo;
-            (
-                dx * section.lift.start.1 + section.lift.start.0,
-                dx * section.drag.start.1 + section.drag.start.0,
-            )
-        } else {
-            let i = self.interval(a);
-            let dx = alpha - self.alpha_rad[i];
-            (section.lift.eval(i, dx), section.drag.eval(i, dx))
+    fn low_angle_section<T: Real>(&self, section: &Section, alpha: T, place: Place) -> (T, T) {
+        match place {
+            Place::Above(hi) => {
+                let dx = alpha - hi;
+                (
+                    dx * section.lift.end.1 + section.lift.end.0,
+                    dx * section.drag.end.1 + section.drag.end.0,
+                )
+            }
+            Place::Below(lo) => {
+                let dx = alpha - lo;
+                (
+                    dx * section.lift.start.1 + section.lift.start.0,
+                    dx * section.drag.start.1 + section.drag.start.0,
+                )
+            }
+            Place::Inside(i) => {
+                let dx = alpha - self.alpha_rad[i];
+                (section.lift.eval(i, dx), section.drag.eval(i, dx))
+            }
         }
     }
 
     /// The low-angle model at `alpha`, interpolated linearly in Reynolds number (clamped to the
     /// table's range).
     #[inline(always)]
-    fn low_angle<T: Real>(&self, alpha: T, reynolds: T, lo: f64, hi: f64) -> (T, T) {
-        let a = alpha.re();
+    fn low_angle<T: Real>(&self, alpha: T, reynolds: T, place: Place) -> (T, T) {
         let re = reynolds.re();
         let sections = &self.sections;
         let last = sections.len() - 1;
         if last == 0 || re <= sections[0].reynolds {
-            return self.low_angle_section(&sections[0], alpha, a, lo, hi);
+            return self.low_angle_section(&sections[0], alpha, place);
         }
         if re >= sections[last].reynolds {
-            return self.low_angle_section(&sections[last], alpha, a, lo, hi);
+            return self.low_angle_section(&sections[last], alpha, place);
         }
         let k = sections.partition_point(|s| s.reynolds <= re) - 1;
         let (s0, s1) = (&sections[k], &sections[k + 1]);
         let t = (reynolds - s0.reynolds) * (1.0 / (s1.reynolds - s0.reynolds));
-        let (l0, d0) = self.low_angle_section(s0, alpha, a, lo, hi);
-        let (l1, d1) = self.low_angle_section(s1, alpha, a, lo, hi);
+        let (l0, d0) = self.low_angle_section(s0, alpha, place);
+        let (l1, d1) = self.low_angle_section(s1, alpha, place);
         (l0 + (l1 - l0) * t, d0 + (d1 - d0) * t)
     }
 
     /// Lift and drag coefficients `(cl, cd)` at angle of attack `alpha` (radians, any value:
     /// it is wrapped to (-pi, pi]) and Reynolds number `reynolds`.
-    #[inline]
     pub fn coefficients<T: Real>(&self, alpha: T, reynolds: T) -> (T, T) {
         let mut alpha = alpha;
-        let mut a = alpha.re();
+        let a = alpha.re();
         if !(a > -PI && a <= PI) {
             let wrapped = a - 2.0 * PI * ((a - PI) / (2.0 * PI)).ceil();
             alpha += wrapped - a;
-            a = wrapped;
         }
+        self.coefficients_with(alpha, reynolds, || {
+            let (s, c) = (alpha * 2.0).sin_cos();
+            (s, c)
+        })
+    }
+
+    /// As [`Polar::coefficients`] for `alpha` already in (-pi, pi], with `sin 2α` and `cos 2α`
+    /// supplied by `double_angle` (called only where the trigonometric model is needed; the
+    /// blade-element pass forms them from the velocity without trigonometry).
+    #[inline(always)]
+    pub fn coefficients_with<T: Real>(
+        &self,
+        alpha: T,
+        reynolds: T,
+        double_angle: impl FnOnce() -> (T, T),
+    ) -> (T, T) {
+        let a = alpha.re();
         let (lo, hi) = (self.alpha_rad[0], *self.alpha_rad.last().unwrap());
-        if a >= lo && a <= hi {
-            return self.low_angle(alpha, reynolds, lo, hi);
-        }
-        let s = if a > hi {
-            (alpha - hi) * (1.0 / BLEND_BAND_RAD)
+        let trig = |(s, c): (T, T)| (s * 1.64, T::constant(1.135) - c * 1.05);
+        let (place, s) = if a > hi {
+            (Place::Above(hi), (alpha - hi) * (1.0 / BLEND_BAND_RAD))
+        } else if a < lo {
+            (Place::Below(lo), (alpha - lo) * (-1.0 / BLEND_BAND_RAD))
         } else {
-            (alpha - lo) * (-1.0 / BLEND_BAND_RAD)
+            return self.low_angle(alpha, reynolds, Place::Inside(self.interval(a)));
         };
         if s.re() >= 1.0 {
-            return Self::trig_model(alpha);
+            return trig(double_angle());
         }
         // Smoothstep weight of the low-angle model: 1 at the table's end, 0 at the band's edge.
         let weight = T::constant(1.0) - s * s * (T::constant(3.0) - s * 2.0);
-        let (cl_low, cd_low) = self.low_angle(alpha, reynolds, lo, hi);
-        let (cl_trig, cd_trig) = Self::trig_model(alpha);
+        let (cl_low, cd_low) = self.low_angle(alpha, reynolds, place);
+        let (cl_trig, cd_trig) = trig(double_angle());
         (
             cl_trig + (cl_low - cl_trig) * weight,
             cd_trig + (cd_low - cd_trig) * weight,
         )
     }
+}
+
+/// Where an angle falls relative to the table: on a knot interval, or above/below its ends.
+#[derive(Clone, Copy)]
+enum Place {
+    Inside(usize),
+    Above(f64),
+    Below(f64),
 }
 
 #[cfg(test)]

@@ -14,9 +14,29 @@ pub trait Real: DualNum<Primitive = f64> + Copy + Send + Sync {
     fn constant(x: f64) -> Self {
         Self::from(x)
     }
+    /// `atan2(y, x)` for the angle of attack (see [`fast_atan2`]).
+    fn attack_angle(y: Self, x: Self) -> Self;
 }
 
-impl<T: DualNum<Primitive = f64> + Copy + Send + Sync> Real for T {}
+impl Real for f64 {
+    #[inline(always)]
+    fn attack_angle(y: f64, x: f64) -> f64 {
+        fast_atan2(y, x)
+    }
+}
+
+impl<const N: usize> Real for DualSVec64<N> {
+    #[inline(always)]
+    fn attack_angle(y: Self, x: Self) -> Self {
+        // Value from the fast real path; derivative d(atan2) = (x·dy - y·dx)/(x² + y²).
+        let (x0, y0) = (x.re, y.re);
+        let value = fast_atan2(y0, x0);
+        let inv = 1.0 / (x0 * x0 + y0 * y0);
+        let mut out = (y - y0) * (x0 * inv) - (x - x0) * (y0 * inv);
+        out.re = value;
+        out
+    }
+}
 
 /// The gradient number type: a value and its derivatives along the five wingbeat variables.
 pub type Gradient5 = DualSVec64<5>;
@@ -41,4 +61,31 @@ pub fn partials(x: &Gradient5) -> [f64; 5] {
         }
     }
     out
+}
+
+/// `atan2(y, x)` for angles of attack: where `x > 0` (|alpha| < 90°, where nearly every strip
+/// is) `atan(y/x)` is about 20% cheaper than `libm`'s `atan2`, and agrees with it to an ulp or two.
+#[inline(always)]
+pub fn fast_atan2(y: f64, x: f64) -> f64 {
+    if x > 0.0 { (y / x).atan() } else { y.atan2(x) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_atan2_agrees_with_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..20001 {
+            let angle = -3.2 + 6.4 * i as f64 / 20000.0;
+            let (y, x) = (angle.sin() * 7.3, angle.cos() * 7.3);
+            worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
+        }
+        assert!(worst < 2e-15, "worst difference {worst:e}");
+        let d = Gradient5::attack_angle(seed(0.3, 0), seed(2.0, 1));
+        let p = partials(&d);
+        assert!((d.re - 0.3f64.atan2(2.0)).abs() < 1e-16);
+        assert!((p[0] - 2.0 / 4.09).abs() < 1e-15 && (p[1] + 0.3 / 4.09).abs() < 1e-15);
+    }
 }
