@@ -1,0 +1,197 @@
+//! Physical and numerical invariants of the wingbeat model (MODEL.md sections 2, 4, 5, 9).
+
+use wingbeat::physics::scalar::{partials, seed};
+use wingbeat::physics::{
+    Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, Wingbeat,
+};
+
+fn pigeon_with(time_steps: usize, strips: usize) -> Model {
+    Model::new(
+        Bird::pigeon(),
+        Polar::default_naca6409(),
+        ModelSettings { time_steps, strips, ..Default::default() },
+    )
+}
+
+#[test]
+fn analytic_velocities_agree_with_central_differences_to_second_order() {
+    let model = Model::pigeon();
+    let wb = Wingbeat::from_degrees(6.0, 50.0, 30.0, -40.0, 0.4);
+    let period = 1.0 / wb.frequency_hz;
+    for j in [0, 13, 31] {
+        for t in [0.07 * period, 0.4 * period, 0.81 * period] {
+            let (_, analytic) = model.strip_motion(&wb, j, t);
+            let error = |h: f64| {
+                let (plus, _) = model.strip_motion(&wb, j, t + h);
+                let (minus, _) = model.strip_motion(&wb, j, t - h);
+                (0..3)
+                    .map(|i| ((plus[i] - minus[i]) / (2.0 * h) - analytic[i]).abs())
+                    .fold(0.0, f64::max)
+            };
+            let h = period / 400.0;
+            let (coarse, fine) = (error(h), error(h / 2.0));
+            let speed = analytic.iter().map(|v| v * v).sum::<f64>().sqrt();
+            // Second order: halving the step quarters the error (within 10%).
+            assert!(coarse < 1e-3 * speed, "strip {j}, t {t}: error {coarse} at speed {speed}");
+            let ratio = coarse / fine;
+            assert!((ratio - 4.0).abs() < 0.4, "strip {j}, t {t}: error ratio {ratio}");
+        }
+    }
+}
+
+/// A symmetric section (cl odd, cd even in alpha) for the symmetry test: the default polar is
+/// cambered, so a wing flying trailing edge first on the upstroke is not the mirror image of the
+/// downstroke and a small axial force remains (about -0.02 N at 8 Hz, 75 deg, 47 deg).
+fn symmetric_polar() -> Polar {
+    let mut csv = String::from("reynolds,alpha_deg,cl,cd\n");
+    for re in [1e5, 2e5] {
+        for a in -18..=18 {
+            let r = f64::from(a).to_radians();
+            csv += &format!("{re},{a},{},{}\n", 5.5 * r - 2.0 * r * r * r, 0.02 + 1.1 * r * r);
+        }
+    }
+    Polar::from_csv_str(&csv, "symmetric").unwrap()
+}
+
+#[test]
+fn hover_with_horizontal_stroke_plane_has_no_mean_axial_force() {
+    // With no pitching (Theta = 0) and a symmetric section, the upstroke is the mirror image of
+    // the downstroke in the stroke plane, so the axial force cancels exactly.
+    let model = Model::new(Bird::pigeon(), symmetric_polar(), ModelSettings::default());
+    let hover = FlightCondition::new(0.0, 0.0);
+    for (frequency, phi) in [(8.0, 60.0), (6.5, 75.0)] {
+        let ev = model.evaluate(&hover, &Wingbeat::from_degrees(frequency, phi, 0.0, -90.0, 1.0));
+        assert!(ev.mean_force_n[1] > 0.2, "some weight support is made: {}", ev.mean_force_n[1]);
+        assert!(
+            ev.mean_force_n[0].abs() < 1e-12 * ev.mean_force_n[1],
+            "x force {} should vanish by symmetry",
+            ev.mean_force_n[0]
+        );
+    }
+    // The default cambered polar breaks the symmetry: the test above can fail.
+    let cambered = Model::pigeon().evaluate(&hover, &Wingbeat::from_degrees(8.0, 60.0, 0.0, -90.0, 1.0));
+    assert!(cambered.mean_force_n[0].abs() > 1e-3);
+}
+
+#[test]
+fn hover_induced_velocity_is_momentum_theory() {
+    let model = Model::pigeon();
+    let ev = model.evaluate(&FlightCondition::new(0.0, 0.0), &Wingbeat::from_degrees(8.0, 70.0, 30.0, -80.0, 0.6));
+    let force = model.bird().weight_n();
+    let expected = (force / (2.0 * 1.225 * ev.disc_area_m2)).sqrt();
+    assert!((ev.induced_velocity_mps[1] + expected).abs() < 1e-12 * expected);
+    assert_eq!(ev.induced_velocity_mps[0], 0.0);
+    assert!((ev.disc_area_m2 - 2.0 * 70f64.to_radians() * 0.32 * 0.32).abs() < 1e-15);
+}
+
+#[test]
+fn doubling_time_steps_or_strips_changes_cruise_power_by_under_0_7_percent() {
+    // The 13.6 m/s case of the evaluation vectors (the paper's stiff-wing mode).
+    let condition = FlightCondition::new(13.6, 0.0);
+    let wb = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);
+    let base = pigeon_with(400, 32).evaluate(&condition, &wb);
+    for (n, j) in [(800, 32), (400, 64), (800, 64)] {
+        let fine = pigeon_with(n, j).evaluate(&condition, &wb);
+        let change = (fine.power_w / base.power_w - 1.0).abs();
+        assert!(change < 0.007, "N={n}, J={j}: power changes by {:.3}%", 100.0 * change);
+        let force_change = (fine.mean_force_n[1] / base.mean_force_n[1] - 1.0).abs();
+        assert!(force_change < 0.007, "N={n}, J={j}: force changes by {:.3}%", 100.0 * force_change);
+    }
+    // And the change shrinks under refinement (convergence, not a fixed offset): measured
+    // 7.6656 W (400, 32), 7.6594 W (800, 64), 7.6592 W (1600, 128).
+    let doubled = pigeon_with(800, 64).evaluate(&condition, &wb);
+    let quadrupled = pigeon_with(1600, 128).evaluate(&condition, &wb);
+    let first_step = (doubled.power_w - base.power_w).abs();
+    let second_step = (quadrupled.power_w - doubled.power_w).abs();
+    assert!(second_step < 0.5 * first_step, "{first_step} then {second_step}");
+}
+
+#[test]
+fn polar_passes_through_table_points() {
+    let polar = Polar::default_naca6409();
+    let text = wingbeat::physics::polar::DEFAULT_POLAR_CSV;
+    let mut checked = 0;
+    for line in text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("reynolds")) {
+        let v: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+        let (cl, cd) = polar.coefficients(v[1].to_radians(), v[0]);
+        assert!((cl - v[2]).abs() < 1e-12 && (cd - v[3]).abs() < 1e-12, "{line}: {cl} {cd}");
+        checked += 1;
+    }
+    assert_eq!(checked, 99);
+    // Halfway in Reynolds number is the mean of the two tables.
+    let a = 5f64.to_radians();
+    let (l1, _) = polar.coefficients(a, 1e5);
+    let (l2, _) = polar.coefficients(a, 1.5e5);
+    let (lm, _) = polar.coefficients(a, 1.25e5);
+    assert!((lm - 0.5 * (l1 + l2)).abs() < 1e-12);
+    // Reynolds numbers outside the table are clamped.
+    assert_eq!(polar.coefficients(a, 1e3), polar.coefficients(a, 1e5));
+}
+
+#[test]
+fn polar_is_continuous_across_table_ends_and_blend_bands() {
+    let polar = Polar::default_naca6409();
+    let eps = 1e-9;
+    for edge_deg in [14.0, 18.0, -18.0, -22.0] {
+        let a = f64::to_radians(edge_deg);
+        for re in [1e5, 1.7e5] {
+            let below = polar.coefficients(a - eps, re);
+            let above = polar.coefficients(a + eps, re);
+            assert!((below.0 - above.0).abs() < 1e-7, "cl jumps at {edge_deg} deg");
+            assert!((below.1 - above.1).abs() < 1e-7, "cd jumps at {edge_deg} deg");
+        }
+    }
+    // Beyond the bands only the trigonometric model acts, and it has period 180 degrees.
+    for deg in [25.0, 60.0, 100.0, -40.0, -150.0] {
+        let a = f64::to_radians(deg);
+        let (cl, cd) = polar.coefficients(a, 1.5e5);
+        let (tl, td) = Polar::trig_model(a);
+        assert!((cl - tl).abs() < 1e-14 && (cd - td).abs() < 1e-14);
+        let shifted = Polar::trig_model(a + std::f64::consts::PI);
+        assert!((shifted.0 - tl).abs() < 1e-12 && (shifted.1 - td).abs() < 1e-12);
+        assert!((cl - 1.64 * (2.0 * a).sin()).abs() < 1e-14);
+        assert!((cd - (1.135 - 1.05 * (2.0 * a).cos())).abs() < 1e-14);
+    }
+}
+
+#[test]
+fn dual_gradients_match_central_differences() {
+    let model = Model::pigeon();
+    // Interior points of several conditions (not at bounds, not where |P| has a kink).
+    let points = [
+        (FlightCondition::new(13.6, 0.0), [5.4, 0.7, 0.3, -0.3, 0.7]),
+        (FlightCondition::new(6.0, 0.0), [7.7, 1.1, 0.55, -0.8, 0.55]),
+        (FlightCondition::new(4.0, 30.0), [6.3, 0.95, 0.4, -1.1, 0.8]),
+        (FlightCondition::new(0.0, 0.0), [8.1, 1.2, 0.7, -1.4, 0.9]),
+    ];
+    for (condition, x) in points {
+        let dual = Wingbeat::<Gradient5> {
+            frequency_hz: seed(x[0], 0),
+            elevation_amplitude: seed(x[1], 1),
+            pronation_amplitude: seed(x[2], 2),
+            stroke_plane: seed(x[3], 3),
+            extension_amplitude: seed(x[4], 4),
+        };
+        let ev = model.evaluate(&condition, &dual);
+        let exact = [partials(&ev.power_w), partials(&ev.mean_force_n[0]), partials(&ev.mean_force_n[1])];
+        for i in 0..5 {
+            let h = 1e-6 * x[i].abs().max(0.1);
+            let at = |delta: f64| {
+                let mut y = x;
+                y[i] += delta;
+                let e = model.evaluate(&condition, &Wingbeat::from_array(y));
+                [e.power_w, e.mean_force_n[0], e.mean_force_n[1]]
+            };
+            let (plus, minus) = (at(h), at(-h));
+            for q in 0..3 {
+                let numeric = (plus[q] - minus[q]) / (2.0 * h);
+                let scale = exact[q][i].abs().max(1e-2 * [ev.power_w.re, 4.0, 4.0][q]);
+                assert!(
+                    (numeric - exact[q][i]).abs() < 1e-4 * scale,
+                    "quantity {q}, variable {i} at {x:?}: dual {} vs difference {numeric}",
+                    exact[q][i]
+                );
+            }
+        }
+    }
+}
