@@ -11,3 +11,6 @@
 
 pub mod input;
 pub mod physics;
+
+#[cfg(feature = "solver")]
+pub mod optimise;

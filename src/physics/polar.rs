@@ -273,7 +273,8 @@ impl Polar {
         let re = reynolds.re();
         let sections = &self.sections;
         let last = sections.len() - 1;
-        if last == 0 || re <= sections[0].reynolds {
+        // Written so that a NaN Reynolds number takes the first branch (no index underflow).
+        if last == 0 || !(re > sections[0].reynolds) {
             return self.low_angle_section(&sections[0], alpha, place);
         }
         if re >= sections[last].reynolds {

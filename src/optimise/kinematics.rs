@@ -1,0 +1,195 @@
+//! The five optimisation variables, their bounds, fixed values and start grid (MODEL.md
+//! section 8). Internal units are Hz, radians and fractions; user units are Hz, degrees and
+//! fractions, converted only here and at the edges.
+
+use serde::{Deserialize, Serialize};
+
+/// One of the five wingbeat variables, in the paper's order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Variable {
+    /// Wingbeat frequency `f`.
+    Frequency,
+    /// Elevation amplitude `Phi`.
+    ElevationAmplitude,
+    /// Pronation amplitude `Theta`.
+    PronationAmplitude,
+    /// Stroke-plane angle `gamma`.
+    StrokePlane,
+    /// Upstroke extension amplitude `E`.
+    ExtensionAmplitude,
+}
+
+impl Variable {
+    /// All five, in the order `(f, Phi, Theta, gamma, E)`.
+    pub const ALL: [Variable; 5] = [
+        Variable::Frequency,
+        Variable::ElevationAmplitude,
+        Variable::PronationAmplitude,
+        Variable::StrokePlane,
+        Variable::ExtensionAmplitude,
+    ];
+
+    /// Position in the variable array.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The name with its user unit, as in `solve --json` and the database.
+    pub fn key(self) -> &'static str {
+        ["frequency_hz", "elevation_amplitude_deg", "pronation_amplitude_deg", "stroke_plane_deg", "extension_amplitude"][self.index()]
+    }
+
+    /// The bare name.
+    pub fn name(self) -> &'static str {
+        ["frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude"][self.index()]
+    }
+
+    /// Parses either the bare name or the name with its unit.
+    pub fn parse(text: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|v| v.name() == text || v.key() == text)
+    }
+
+    /// Whether the user unit is degrees.
+    pub fn is_angle(self) -> bool {
+        matches!(self, Self::ElevationAmplitude | Self::PronationAmplitude | Self::StrokePlane)
+    }
+
+    /// User unit → internal unit.
+    pub fn from_user(self, value: f64) -> f64 {
+        if self.is_angle() { value.to_radians() } else { value }
+    }
+
+    /// Internal unit → user unit.
+    pub fn to_user(self, value: f64) -> f64 {
+        if self.is_angle() { value.to_degrees() } else { value }
+    }
+
+    /// The user unit's symbol.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Self::Frequency => "Hz",
+            Self::ExtensionAmplitude => "",
+            _ => "deg",
+        }
+    }
+
+    /// The widest bounds that make physical sense, user units: a bound outside is refused.
+    pub fn physical_range(self) -> (f64, f64) {
+        match self {
+            Self::Frequency => (0.1, 100.0),
+            Self::ElevationAmplitude => (0.0, 90.0),
+            Self::PronationAmplitude => (0.0, 180.0),
+            Self::StrokePlane => (-180.0, 90.0),
+            Self::ExtensionAmplitude => (0.0, 1.0),
+        }
+    }
+
+    /// The paper's bounds (Table 2; the stroke-plane upper bound is MODEL.md's choice), user units.
+    pub fn default_bounds(self) -> (f64, f64) {
+        match self {
+            Self::Frequency => (3.0, 9.0),
+            Self::ElevationAmplitude => (0.0, 75.0),
+            Self::PronationAmplitude => (0.0, 90.0),
+            Self::StrokePlane => (-90.0, 0.0),
+            Self::ExtensionAmplitude => (0.0, 1.0),
+        }
+    }
+}
+
+/// The frequency ceiling used when a problem asks for none (`frequency_ceiling = "none"`): far
+/// above any bird's wingbeat so that it never binds, but finite so that the variables can be
+/// scaled to [0, 1].
+pub const UNBOUNDED_FREQUENCY_CEILING_HZ: f64 = 40.0;
+
+/// Bounds, fixed values and constraints of one optimisation, in user units (Hz, degrees).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemSpec {
+    /// Lower bounds, user units, in the order `(f, Phi, Theta, gamma, E)`.
+    pub lower: [f64; 5],
+    /// Upper bounds, user units.
+    pub upper: [f64; 5],
+    /// Fixed values, user units (`None` where the variable is free).
+    pub fixed: [Option<f64>; 5],
+    /// Whether the wing-intersection constraint is imposed.
+    pub intersection: bool,
+    /// Start levels per free variable (3 gives the paper's 3⁵ = 243 starts).
+    pub levels: usize,
+}
+
+impl Default for ProblemSpec {
+    fn default() -> Self {
+        let bounds = Variable::ALL.map(Variable::default_bounds);
+        Self {
+            lower: bounds.map(|b| b.0),
+            upper: bounds.map(|b| b.1),
+            fixed: [None; 5],
+            intersection: false,
+            levels: 3,
+        }
+    }
+}
+
+impl ProblemSpec {
+    /// Checks every bound, fixed value and the level count; the message names the variable and
+    /// the allowed range.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        for v in Variable::ALL {
+            let i = v.index();
+            let (lo, hi) = v.physical_range();
+            let unit = v.unit();
+            for (what, value) in [("lower bound", self.lower[i]), ("upper bound", self.upper[i])] {
+                if !(value.is_finite() && value >= lo && value <= hi) {
+                    return Err((v.key().to_string(), format!("{what} {value} is outside the physical range {lo} to {hi} {unit}")));
+                }
+            }
+            if self.lower[i] > self.upper[i] {
+                return Err((v.key().to_string(), format!("lower bound {} is above upper bound {}", self.lower[i], self.upper[i])));
+            }
+            if let Some(value) = self.fixed[i]
+                && !(value.is_finite() && value >= self.lower[i] && value <= self.upper[i])
+            {
+                return Err((v.key().to_string(), format!("fixed value {value} is outside the bounds {} to {} {unit}", self.lower[i], self.upper[i])));
+            }
+        }
+        if !(1..=9).contains(&self.levels) {
+            return Err(("levels".to_string(), format!("{} start levels; allowed 1 to 9", self.levels)));
+        }
+        if self.free_variables().is_empty() {
+            return Err(("fixed".to_string(), "every variable is fixed; at least one must be free".to_string()));
+        }
+        Ok(())
+    }
+
+    /// The free variables, in order.
+    pub fn free_variables(&self) -> Vec<Variable> {
+        Variable::ALL.into_iter().filter(|v| self.fixed[v.index()].is_none()).collect()
+    }
+
+    /// Number of starts: `levels` to the power of the free variable count.
+    pub fn start_count(&self) -> usize {
+        self.levels.pow(self.free_variables().len() as u32)
+    }
+
+    /// Start `index` in user units: the free variables take levels `lo + (hi - lo)·l/(L - 1)`
+    /// (the middle for one level) in mixed radix with the extension amplitude fastest.
+    pub fn start_point(&self, index: usize) -> [f64; 5] {
+        let free = self.free_variables();
+        let levels = self.levels;
+        let mut point = [0.0; 5];
+        let mut rest = index;
+        for v in free.iter().rev() {
+            let i = v.index();
+            let level = rest % levels;
+            rest /= levels;
+            let fraction = if levels == 1 { 0.5 } else { level as f64 / (levels - 1) as f64 };
+            point[i] = self.lower[i] + (self.upper[i] - self.lower[i]) * fraction;
+        }
+        for v in Variable::ALL {
+            if let Some(value) = self.fixed[v.index()] {
+                point[v.index()] = value;
+            }
+        }
+        point
+    }
+}

@@ -1,0 +1,13 @@
+//! The optimiser: SLSQP (NLopt) on the power-optimal wingbeat problem from a grid of starts.
+
+pub mod kinematics;
+pub mod multistart;
+pub mod problem;
+pub mod slsqp;
+pub mod wingbeat_problem;
+
+pub use kinematics::{ProblemSpec, Variable};
+pub use multistart::{ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_start};
+pub use problem::{ConstrainedProblem, PointValues};
+pub use slsqp::{Slsqp, SolverSettings};
+pub use wingbeat_problem::WingbeatProblem;

@@ -1,0 +1,278 @@
+//! Many starts per flight condition, the convergence test of MODEL.md section 8, and the
+//! classification of converged runs into global, near-global and local optima.
+
+use crate::optimise::kinematics::{ProblemSpec, Variable};
+use crate::optimise::slsqp::{Slsqp, SolverSettings, SolverStatus};
+use crate::optimise::wingbeat_problem::WingbeatProblem;
+use crate::physics::{FlightCondition, Model, Wingbeat};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Largest force residual of a converged run, as a fraction of the weight.
+pub const RESIDUAL_TOLERANCE: f64 = 1e-4;
+/// Runs within this fraction of the global power are near-global.
+pub const NEAR_GLOBAL_FRACTION: f64 = 0.05;
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunReason {
+    /// Solver success, force balance within tolerance, bounds hold.
+    Converged,
+    /// The solver stopped but the force balance (or the intersection constraint) does not hold.
+    Infeasible,
+    /// The evaluation limit was reached.
+    IterationLimit,
+    /// The model returned non-finite values.
+    NonFinite,
+    /// NLopt gave up (for example roundoff limited).
+    SolverError,
+    /// The final point is outside the bounds.
+    OutOfBounds,
+}
+
+impl RunReason {
+    /// The name stored in the database and printed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::Infeasible => "infeasible",
+            Self::IterationLimit => "iteration_limit",
+            Self::NonFinite => "non_finite",
+            Self::SolverError => "solver_error",
+            Self::OutOfBounds => "out_of_bounds",
+        }
+    }
+}
+
+/// Global, near-global (within 5% of the global power) or local.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimumClass {
+    /// The lowest power of the condition.
+    Global,
+    /// Within 5% of it.
+    NearGlobal,
+    /// The rest.
+    Local,
+}
+
+impl OptimumClass {
+    /// The name stored and printed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Global => "global",
+            Self::NearGlobal => "near_global",
+            Self::Local => "local",
+        }
+    }
+}
+
+/// One start's run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    /// Index in the start grid.
+    pub start_index: usize,
+    /// Start point, user units `(f Hz, Phi deg, Theta deg, gamma deg, E)`.
+    pub start: [f64; 5],
+    /// Whether the run converged (MODEL.md section 8).
+    pub converged: bool,
+    /// Why it ended.
+    pub reason: RunReason,
+    /// Detail from the solver (for example "roundoff limited"), empty otherwise.
+    pub detail: String,
+    /// Final point, user units.
+    pub variables: [f64; 5],
+    /// Mean power at the final point, W.
+    pub power_w: f64,
+    /// Mean force minus required force `[x, z]`, N.
+    pub residual_n: [f64; 2],
+    /// Smallest hand clearance from the mid-plane, m.
+    pub min_hand_clearance_m: f64,
+    /// Objective calls by the solver.
+    pub iterations: usize,
+    /// Model evaluations with gradients.
+    pub evaluations: usize,
+}
+
+/// Runs one start.
+pub fn solve_start(
+    model: &Model,
+    condition: FlightCondition,
+    spec: &ProblemSpec,
+    settings: &SolverSettings,
+    start_index: usize,
+) -> RunResult {
+    let problem = WingbeatProblem::new(model, condition, spec);
+    let start_user = spec.start_point(start_index);
+    let start_internal = Variable::ALL.map(|v| v.from_user(start_user[v.index()]));
+    let outcome = Slsqp::new(*settings).minimise(&problem, &problem.scaled(&start_internal));
+    let internal = problem.physical(&outcome.x);
+    let ev = model.evaluate(&condition, &Wingbeat::from_array(internal));
+    let residual = ev.residual_n();
+    let weight = problem.weight_n();
+    let balanced = residual.iter().all(|r| r.abs() <= RESIDUAL_TOLERANCE * weight);
+    let clear = !spec.intersection || ev.min_hand_clearance_m >= -1e-6 * model.bird().wing_length_m;
+    let in_bounds = outcome.x.iter().all(|&s| (-1e-9..=1.0 + 1e-9).contains(&s));
+    let finite = ev.power_w.is_finite() && residual.iter().all(|r| r.is_finite());
+    let (reason, detail) = match outcome.status {
+        SolverStatus::NonFinite => (RunReason::NonFinite, String::new()),
+        _ if !finite => (RunReason::NonFinite, String::new()),
+        SolverStatus::EvaluationLimit => (RunReason::IterationLimit, String::new()),
+        SolverStatus::Failure(why) => (RunReason::SolverError, why.to_string()),
+        SolverStatus::Success if !in_bounds => (RunReason::OutOfBounds, String::new()),
+        SolverStatus::Success if !(balanced && clear) => (RunReason::Infeasible, String::new()),
+        SolverStatus::Success => (RunReason::Converged, String::new()),
+    };
+    RunResult {
+        start_index,
+        start: start_user,
+        converged: reason == RunReason::Converged,
+        reason,
+        detail,
+        variables: Variable::ALL.map(|v| v.to_user(internal[v.index()])),
+        power_w: ev.power_w,
+        residual_n: residual,
+        min_hand_clearance_m: ev.min_hand_clearance_m,
+        iterations: outcome.iterations,
+        evaluations: outcome.evaluations + 1,
+    }
+}
+
+/// A distinct optimum: converged runs that reached the same point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Optimum {
+    /// Position (in the condition's run list) of the lowest-power run of the group.
+    pub representative: usize,
+    /// Number of runs that reached it.
+    pub count: usize,
+    /// Its class.
+    pub class: OptimumClass,
+    /// Its power, W.
+    pub power_w: f64,
+}
+
+/// The class of each converged run (`None` for the others), from the powers of one condition.
+pub fn classify(powers: &[Option<f64>]) -> Vec<Option<OptimumClass>> {
+    let global = powers.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+    let mut global_taken = false;
+    powers
+        .iter()
+        .map(|p| {
+            p.map(|p| {
+                if p == global && !global_taken {
+                    global_taken = true;
+                    OptimumClass::Global
+                } else if p <= global * (1.0 + NEAR_GLOBAL_FRACTION) {
+                    OptimumClass::NearGlobal
+                } else {
+                    OptimumClass::Local
+                }
+            })
+        })
+        .collect()
+}
+
+/// Whether two runs reached the same optimum: variables within 0.1% of the bounds' widths and
+/// power within 1e-5 relative.
+pub fn same_optimum(a: &RunResult, b: &RunResult, spec: &ProblemSpec) -> bool {
+    let close_power = (a.power_w - b.power_w).abs() <= 1e-5 * a.power_w.abs().max(b.power_w.abs());
+    close_power
+        && Variable::ALL.iter().all(|v| {
+            let i = v.index();
+            let width = (spec.upper[i] - spec.lower[i]).max(1e-12);
+            (a.variables[i] - b.variables[i]).abs() <= 1e-3 * width
+        })
+}
+
+/// Everything solved at one flight condition.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConditionResult {
+    /// Flight speed, m/s.
+    pub speed_mps: f64,
+    /// Climb angle, degrees.
+    pub climb_deg: f64,
+    /// Every run, in start order.
+    pub runs: Vec<RunResult>,
+    /// Class of each run (converged runs only).
+    pub classes: Vec<Option<OptimumClass>>,
+    /// Distinct optima, lowest power first.
+    pub optima: Vec<Optimum>,
+    /// Wall time of the whole condition, s.
+    pub wall_time_s: f64,
+}
+
+impl ConditionResult {
+    /// The global run, if any run converged.
+    pub fn global(&self) -> Option<&RunResult> {
+        self.classes.iter().position(|c| *c == Some(OptimumClass::Global)).map(|i| &self.runs[i])
+    }
+
+    /// Counts of runs that did not converge, by reason.
+    pub fn failures(&self) -> Vec<(RunReason, usize)> {
+        let mut counts: Vec<(RunReason, usize)> = Vec::new();
+        for run in self.runs.iter().filter(|r| !r.converged) {
+            match counts.iter_mut().find(|(reason, _)| *reason == run.reason) {
+                Some((_, n)) => *n += 1,
+                None => counts.push((run.reason, 1)),
+            }
+        }
+        counts
+    }
+}
+
+/// Groups converged runs into distinct optima, lowest power first.
+pub fn group_optima(runs: &[RunResult], classes: &[Option<OptimumClass>], spec: &ProblemSpec) -> Vec<Optimum> {
+    let mut order: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].converged).collect();
+    order.sort_by(|&a, &b| runs[a].power_w.total_cmp(&runs[b].power_w).then(a.cmp(&b)));
+    let mut optima: Vec<Optimum> = Vec::new();
+    for i in order {
+        match optima.iter_mut().find(|o| same_optimum(&runs[o.representative], &runs[i], spec)) {
+            Some(o) => o.count += 1,
+            None => optima.push(Optimum {
+                representative: i,
+                count: 1,
+                class: classes[i].unwrap_or(OptimumClass::Local),
+                power_w: runs[i].power_w,
+            }),
+        }
+    }
+    optima
+}
+
+/// Solves every start (or the listed ones) of one condition on a pool of `threads` threads.
+/// The result does not depend on the number of threads.
+pub fn solve_condition(
+    model: &Model,
+    condition: FlightCondition,
+    spec: &ProblemSpec,
+    settings: &SolverSettings,
+    starts: Option<&[usize]>,
+    threads: usize,
+) -> ConditionResult {
+    let begin = std::time::Instant::now();
+    let indices: Vec<usize> = match starts {
+        Some(list) => list.to_vec(),
+        None => (0..spec.start_count()).collect(),
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .expect("thread pool");
+    let runs: Vec<RunResult> = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| solve_start(model, condition, spec, settings, i))
+            .collect()
+    });
+    let classes = classify(&runs.iter().map(|r| r.converged.then_some(r.power_w)).collect::<Vec<_>>());
+    let optima = group_optima(&runs, &classes, spec);
+    ConditionResult {
+        speed_mps: condition.speed_mps,
+        climb_deg: condition.climb_deg(),
+        runs,
+        classes,
+        optima,
+        wall_time_s: begin.elapsed().as_secs_f64(),
+    }
+}

@@ -1,0 +1,57 @@
+//! The constrained problem as the solver sees it, kept apart from any solver (as argmin keeps
+//! problems and solvers apart): a smooth objective, equality and inequality constraints, all
+//! with gradients, over variables scaled to the unit box.
+
+/// Values and gradients at one point. Gradients are row-major: constraint `i`, variable `j` at
+/// `i·n + j`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PointValues {
+    /// Objective value.
+    pub objective: f64,
+    /// Objective gradient (length `n`).
+    pub objective_gradient: Vec<f64>,
+    /// Equality constraint values `h(x)` (feasible at 0).
+    pub equalities: Vec<f64>,
+    /// Equality constraint Jacobian (`m_eq × n`).
+    pub equality_jacobian: Vec<f64>,
+    /// Inequality constraint values `g(x)` (feasible at `≤ 0`).
+    pub inequalities: Vec<f64>,
+    /// Inequality constraint Jacobian (`m_in × n`).
+    pub inequality_jacobian: Vec<f64>,
+}
+
+impl PointValues {
+    /// Zeroed values for a problem's sizes.
+    pub fn zeros(n: usize, equalities: usize, inequalities: usize) -> Self {
+        Self {
+            objective: 0.0,
+            objective_gradient: vec![0.0; n],
+            equalities: vec![0.0; equalities],
+            equality_jacobian: vec![0.0; equalities * n],
+            inequalities: vec![0.0; inequalities],
+            inequality_jacobian: vec![0.0; inequalities * n],
+        }
+    }
+
+    /// Whether every value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.objective.is_finite()
+            && self.objective_gradient.iter().all(|v| v.is_finite())
+            && self.equalities.iter().all(|v| v.is_finite())
+            && self.equality_jacobian.iter().all(|v| v.is_finite())
+            && self.inequalities.iter().all(|v| v.is_finite())
+            && self.inequality_jacobian.iter().all(|v| v.is_finite())
+    }
+}
+
+/// A smooth problem: minimise `f(x)` subject to `h(x) = 0`, `g(x) ≤ 0`, `0 ≤ x ≤ 1`.
+pub trait ConstrainedProblem {
+    /// Number of variables `n`.
+    fn dimension(&self) -> usize;
+    /// Number of equality constraints.
+    fn equality_count(&self) -> usize;
+    /// Number of inequality constraints.
+    fn inequality_count(&self) -> usize;
+    /// Fills `out` (sized by [`PointValues::zeros`]) at `x`.
+    fn evaluate(&self, x: &[f64], out: &mut PointValues);
+}

@@ -1,0 +1,135 @@
+//! The power-optimal wingbeat as a [`ConstrainedProblem`]: minimise mean power subject to the
+//! force balance (MODEL.md section 8), over the free variables scaled to [0, 1], with power and
+//! forces scaled by the weight.
+
+use crate::optimise::kinematics::{ProblemSpec, Variable};
+use crate::optimise::problem::{ConstrainedProblem, PointValues};
+use crate::physics::scalar::{partials, seed};
+use crate::physics::{FlightCondition, Gradient5, Model, Real, Wingbeat};
+
+/// One flight condition's optimisation problem.
+pub struct WingbeatProblem<'m> {
+    model: &'m Model,
+    condition: FlightCondition,
+    free: Vec<Variable>,
+    /// Lower bounds and spans in internal units (Hz, radians).
+    lower: [f64; 5],
+    span: [f64; 5],
+    fixed: [Option<f64>; 5],
+    intersection: bool,
+    weight_n: f64,
+}
+
+impl<'m> WingbeatProblem<'m> {
+    /// The problem of `spec` (assumed valid) at `condition`.
+    pub fn new(model: &'m Model, condition: FlightCondition, spec: &ProblemSpec) -> Self {
+        let mut lower = [0.0; 5];
+        let mut span = [0.0; 5];
+        let mut fixed = [None; 5];
+        for v in Variable::ALL {
+            let i = v.index();
+            lower[i] = v.from_user(spec.lower[i]);
+            span[i] = v.from_user(spec.upper[i]) - lower[i];
+            fixed[i] = spec.fixed[i].map(|x| v.from_user(x));
+        }
+        Self {
+            model,
+            condition,
+            free: spec.free_variables(),
+            lower,
+            span,
+            fixed,
+            intersection: spec.intersection,
+            weight_n: model.bird().weight_n(),
+        }
+    }
+
+    /// The weight `m·g` that scales forces and power, N.
+    pub fn weight_n(&self) -> f64 {
+        self.weight_n
+    }
+
+    /// Internal-unit variables `(f, Phi, Theta, gamma, E)` of scaled point `x`.
+    pub fn physical(&self, x: &[f64]) -> [f64; 5] {
+        let mut out = [0.0; 5];
+        for v in Variable::ALL {
+            let i = v.index();
+            out[i] = self.fixed[i].unwrap_or(self.lower[i]);
+        }
+        for (k, v) in self.free.iter().enumerate() {
+            let i = v.index();
+            out[i] = self.lower[i] + self.span[i] * x[k];
+        }
+        out
+    }
+
+    /// Scaled point of internal-unit variables (free ones only).
+    pub fn scaled(&self, physical: &[f64; 5]) -> Vec<f64> {
+        self.free
+            .iter()
+            .map(|v| {
+                let i = v.index();
+                if self.span[i] > 0.0 { (physical[i] - self.lower[i]) / self.span[i] } else { 0.0 }
+            })
+            .collect()
+    }
+
+    /// The model at scaled point `x`, with gradients along the five physical variables.
+    fn evaluate_dual(&self, x: &[f64]) -> crate::physics::Evaluation<Gradient5> {
+        let p = self.physical(x);
+        let var = |i: usize| -> Gradient5 {
+            if self.fixed[i].is_some() { Gradient5::constant(p[i]) } else { seed(p[i], i) }
+        };
+        let wingbeat = Wingbeat {
+            frequency_hz: var(0),
+            elevation_amplitude: var(1),
+            pronation_amplitude: var(2),
+            stroke_plane: var(3),
+            extension_amplitude: var(4),
+        };
+        self.model.evaluate(&self.condition, &wingbeat)
+    }
+
+    /// Scaled gradient along the free variables of a value with physical partials.
+    fn scaled_gradient(&self, value: &Gradient5, scale: f64, out: &mut [f64]) {
+        let d = partials(value);
+        for (k, v) in self.free.iter().enumerate() {
+            let i = v.index();
+            out[k] = d[i] * self.span[i] * scale;
+        }
+    }
+}
+
+impl ConstrainedProblem for WingbeatProblem<'_> {
+    fn dimension(&self) -> usize {
+        self.free.len()
+    }
+
+    fn equality_count(&self) -> usize {
+        2
+    }
+
+    fn inequality_count(&self) -> usize {
+        usize::from(self.intersection)
+    }
+
+    fn evaluate(&self, x: &[f64], out: &mut PointValues) {
+        let n = self.free.len();
+        let ev = self.evaluate_dual(x);
+        let inv_weight = 1.0 / self.weight_n;
+        // Power over weight has units of m/s: order one for a bird.
+        out.objective = ev.power_w.re * inv_weight;
+        self.scaled_gradient(&ev.power_w, inv_weight, &mut out.objective_gradient);
+        let residual = ev.residual_n();
+        for axis in 0..2 {
+            out.equalities[axis] = residual[axis].re * inv_weight;
+            self.scaled_gradient(&residual[axis], inv_weight, &mut out.equality_jacobian[axis * n..(axis + 1) * n]);
+        }
+        if self.intersection {
+            // No hand strip may cross the mid-plane: -clearance / R ≤ 0.
+            let inv_length = 1.0 / self.model.bird().wing_length_m;
+            out.inequalities[0] = -ev.min_hand_clearance_m.re * inv_length;
+            self.scaled_gradient(&ev.min_hand_clearance_m, -inv_length, &mut out.inequality_jacobian[..n]);
+        }
+    }
+}
