@@ -54,13 +54,14 @@ impl std::error::Error for InputError {}
 /// searched for), so that range errors, which the parser does not see, still point at a line.
 pub fn line_of_key(text: &str, key: &str) -> Option<usize> {
     let leaf = key.rsplit('.').next().unwrap_or(key);
-    text.lines().position(|line| {
-        let line = line.trim_start();
-        line.strip_prefix(leaf)
-            .map(|rest| rest.trim_start().starts_with('='))
-            .unwrap_or(false)
-    })
-    .map(|index| index + 1)
+    text.lines()
+        .position(|line| {
+            let line = line.trim_start();
+            line.strip_prefix(leaf)
+                .map(|rest| rest.trim_start().starts_with('='))
+                .unwrap_or(false)
+        })
+        .map(|index| index + 1)
 }
 
 /// Reads typed, range-checked values out of one TOML table, remembering which keys were used
@@ -141,19 +142,22 @@ impl<'a> TomlFields<'a> {
         range: RangeInclusive<f64>,
         unit: &str,
     ) -> Result<f64, InputError> {
-        self.optional_number(key, range.clone(), unit)?.ok_or_else(|| {
-            self.error(
-                key,
-                format!("missing; allowed {}", describe_range(&range, unit)),
-            )
-            .at_line(None)
-        })
+        self.optional_number(key, range.clone(), unit)?
+            .ok_or_else(|| {
+                self.error(
+                    key,
+                    format!("missing; allowed {}", describe_range(&range, unit)),
+                )
+                .at_line(None)
+            })
     }
 
     /// A list of numbers for `key` (required).
     pub fn number_list(&mut self, key: &'a str) -> Result<Vec<f64>, InputError> {
         let Some(value) = self.get(key) else {
-            return Err(self.error(key, "missing; expected a list of numbers").at_line(None));
+            return Err(self
+                .error(key, "missing; expected a list of numbers")
+                .at_line(None));
         };
         let toml::Value::Array(items) = value else {
             return Err(self.error(
@@ -203,10 +207,9 @@ impl<'a> TomlFields<'a> {
         match self.get(key) {
             None => Ok(None),
             Some(toml::Value::Table(t)) => Ok(Some(t)),
-            Some(other) => Err(self.error(
-                key,
-                format!("expected a table, found {}", other.type_str()),
-            )),
+            Some(other) => {
+                Err(self.error(key, format!("expected a table, found {}", other.type_str())))
+            }
         }
     }
 
@@ -271,7 +274,10 @@ mod tests {
         assert_eq!(line_of_key(text, "sweep.speed_mps"), Some(3));
         assert_eq!(line_of_key(text, "b"), None);
         assert_eq!(describe_range(&(0.0..=75.0), "deg"), "0 to 75 deg");
-        assert_eq!(describe_range(&(0.0..=f64::INFINITY), "kg"), "at least 0 kg");
+        assert_eq!(
+            describe_range(&(0.0..=f64::INFINITY), "kg"),
+            "at least 0 kg"
+        );
         assert!(check_range(f64::NAN, &(0.0..=1.0), "").is_err());
     }
 }

@@ -1,1 +1,17 @@
-fn main() {}
+//! The `wingbeat` command.
+
+mod cli;
+
+use clap::Parser;
+
+fn main() {
+    let cli = cli::Cli::parse();
+    let result = match cli.command {
+        cli::Command::Eval(args) => cli::eval::run(args),
+        cli::Command::Solve(args) => cli::solve::run(args),
+    };
+    if let Err(error) = result {
+        eprintln!("error: {error}");
+        std::process::exit(2);
+    }
+}

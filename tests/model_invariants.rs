@@ -1,15 +1,17 @@
 //! Physical and numerical invariants of the wingbeat model (MODEL.md sections 2, 4, 5, 9).
 
 use wingbeat::physics::scalar::{partials, seed};
-use wingbeat::physics::{
-    Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, Wingbeat,
-};
+use wingbeat::physics::{Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, Wingbeat};
 
 fn pigeon_with(time_steps: usize, strips: usize) -> Model {
     Model::new(
         Bird::pigeon(),
         Polar::default_naca6409(),
-        ModelSettings { time_steps, strips, ..Default::default() },
+        ModelSettings {
+            time_steps,
+            strips,
+            ..Default::default()
+        },
     )
 }
 
@@ -32,9 +34,15 @@ fn analytic_velocities_agree_with_central_differences_to_second_order() {
             let (coarse, fine) = (error(h), error(h / 2.0));
             let speed = analytic.iter().map(|v| v * v).sum::<f64>().sqrt();
             // Second order: halving the step quarters the error (within 10%).
-            assert!(coarse < 1e-3 * speed, "strip {j}, t {t}: error {coarse} at speed {speed}");
+            assert!(
+                coarse < 1e-3 * speed,
+                "strip {j}, t {t}: error {coarse} at speed {speed}"
+            );
             let ratio = coarse / fine;
-            assert!((ratio - 4.0).abs() < 0.4, "strip {j}, t {t}: error ratio {ratio}");
+            assert!(
+                (ratio - 4.0).abs() < 0.4,
+                "strip {j}, t {t}: error ratio {ratio}"
+            );
         }
     }
 }
@@ -47,7 +55,11 @@ fn symmetric_polar() -> Polar {
     for re in [1e5, 2e5] {
         for a in -18..=18 {
             let r = f64::from(a).to_radians();
-            csv += &format!("{re},{a},{},{}\n", 5.5 * r - 2.0 * r * r * r, 0.02 + 1.1 * r * r);
+            csv += &format!(
+                "{re},{a},{},{}\n",
+                5.5 * r - 2.0 * r * r * r,
+                0.02 + 1.1 * r * r
+            );
         }
     }
     Polar::from_csv_str(&csv, "symmetric").unwrap()
@@ -60,8 +72,15 @@ fn hover_with_horizontal_stroke_plane_has_no_mean_axial_force() {
     let model = Model::new(Bird::pigeon(), symmetric_polar(), ModelSettings::default());
     let hover = FlightCondition::new(0.0, 0.0);
     for (frequency, phi) in [(8.0, 60.0), (6.5, 75.0)] {
-        let ev = model.evaluate(&hover, &Wingbeat::from_degrees(frequency, phi, 0.0, -90.0, 1.0));
-        assert!(ev.mean_force_n[1] > 0.2, "some weight support is made: {}", ev.mean_force_n[1]);
+        let ev = model.evaluate(
+            &hover,
+            &Wingbeat::from_degrees(frequency, phi, 0.0, -90.0, 1.0),
+        );
+        assert!(
+            ev.mean_force_n[1] > 0.2,
+            "some weight support is made: {}",
+            ev.mean_force_n[1]
+        );
         assert!(
             ev.mean_force_n[0].abs() < 1e-12 * ev.mean_force_n[1],
             "x force {} should vanish by symmetry",
@@ -69,14 +88,18 @@ fn hover_with_horizontal_stroke_plane_has_no_mean_axial_force() {
         );
     }
     // The default cambered polar breaks the symmetry: the test above can fail.
-    let cambered = Model::pigeon().evaluate(&hover, &Wingbeat::from_degrees(8.0, 60.0, 0.0, -90.0, 1.0));
+    let cambered =
+        Model::pigeon().evaluate(&hover, &Wingbeat::from_degrees(8.0, 60.0, 0.0, -90.0, 1.0));
     assert!(cambered.mean_force_n[0].abs() > 1e-3);
 }
 
 #[test]
 fn hover_induced_velocity_is_momentum_theory() {
     let model = Model::pigeon();
-    let ev = model.evaluate(&FlightCondition::new(0.0, 0.0), &Wingbeat::from_degrees(8.0, 70.0, 30.0, -80.0, 0.6));
+    let ev = model.evaluate(
+        &FlightCondition::new(0.0, 0.0),
+        &Wingbeat::from_degrees(8.0, 70.0, 30.0, -80.0, 0.6),
+    );
     let force = model.bird().weight_n();
     let expected = (force / (2.0 * 1.225 * ev.disc_area_m2)).sqrt();
     assert!((ev.induced_velocity_mps[1] + expected).abs() < 1e-12 * expected);
@@ -93,9 +116,17 @@ fn doubling_time_steps_or_strips_changes_cruise_power_by_under_0_7_percent() {
     for (n, j) in [(800, 32), (400, 64), (800, 64)] {
         let fine = pigeon_with(n, j).evaluate(&condition, &wb);
         let change = (fine.power_w / base.power_w - 1.0).abs();
-        assert!(change < 0.007, "N={n}, J={j}: power changes by {:.3}%", 100.0 * change);
+        assert!(
+            change < 0.007,
+            "N={n}, J={j}: power changes by {:.3}%",
+            100.0 * change
+        );
         let force_change = (fine.mean_force_n[1] / base.mean_force_n[1] - 1.0).abs();
-        assert!(force_change < 0.007, "N={n}, J={j}: force changes by {:.3}%", 100.0 * force_change);
+        assert!(
+            force_change < 0.007,
+            "N={n}, J={j}: force changes by {:.3}%",
+            100.0 * force_change
+        );
     }
     // And the change shrinks under refinement (convergence, not a fixed offset): measured
     // 7.6656 W (400, 32), 7.6594 W (800, 64), 7.6592 W (1600, 128).
@@ -103,7 +134,10 @@ fn doubling_time_steps_or_strips_changes_cruise_power_by_under_0_7_percent() {
     let quadrupled = pigeon_with(1600, 128).evaluate(&condition, &wb);
     let first_step = (doubled.power_w - base.power_w).abs();
     let second_step = (quadrupled.power_w - doubled.power_w).abs();
-    assert!(second_step < 0.5 * first_step, "{first_step} then {second_step}");
+    assert!(
+        second_step < 0.5 * first_step,
+        "{first_step} then {second_step}"
+    );
 }
 
 #[test]
@@ -111,10 +145,16 @@ fn polar_passes_through_table_points() {
     let polar = Polar::default_naca6409();
     let text = wingbeat::physics::polar::DEFAULT_POLAR_CSV;
     let mut checked = 0;
-    for line in text.lines().filter(|l| !l.starts_with('#') && !l.starts_with("reynolds")) {
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("reynolds"))
+    {
         let v: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
         let (cl, cd) = polar.coefficients(v[1].to_radians(), v[0]);
-        assert!((cl - v[2]).abs() < 1e-12 && (cd - v[3]).abs() < 1e-12, "{line}: {cl} {cd}");
+        assert!(
+            (cl - v[2]).abs() < 1e-12 && (cd - v[3]).abs() < 1e-12,
+            "{line}: {cl} {cd}"
+        );
         checked += 1;
     }
     assert_eq!(checked, 99);
@@ -137,8 +177,14 @@ fn polar_is_continuous_across_table_ends_and_blend_bands() {
         for re in [1e5, 1.7e5] {
             let below = polar.coefficients(a - eps, re);
             let above = polar.coefficients(a + eps, re);
-            assert!((below.0 - above.0).abs() < 1e-7, "cl jumps at {edge_deg} deg");
-            assert!((below.1 - above.1).abs() < 1e-7, "cd jumps at {edge_deg} deg");
+            assert!(
+                (below.0 - above.0).abs() < 1e-7,
+                "cl jumps at {edge_deg} deg"
+            );
+            assert!(
+                (below.1 - above.1).abs() < 1e-7,
+                "cd jumps at {edge_deg} deg"
+            );
         }
     }
     // Beyond the bands only the trigonometric model acts, and it has period 180 degrees.
@@ -157,13 +203,32 @@ fn polar_is_continuous_across_table_ends_and_blend_bands() {
 #[test]
 fn dual_gradients_match_central_differences() {
     let model = Model::pigeon();
-    // Interior points of several conditions (not at bounds, not where |P| has a kink).
-    let points = [
-        (FlightCondition::new(13.6, 0.0), [5.4, 0.7, 0.3, -0.3, 0.7]),
-        (FlightCondition::new(6.0, 0.0), [7.7, 1.1, 0.55, -0.8, 0.55]),
-        (FlightCondition::new(4.0, 30.0), [6.3, 0.95, 0.4, -1.1, 0.8]),
-        (FlightCondition::new(0.0, 0.0), [8.1, 1.2, 0.7, -1.4, 0.9]),
-    ];
+    // Pseudo-random interior points (a fixed linear congruential sequence, so the test is
+    // repeatable) at pseudo-random conditions, plus hover.
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut uniform = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut points = Vec::new();
+    for k in 0..8 {
+        let speed = if k == 0 { 0.0 } else { 20.0 * uniform() };
+        let climb = if k < 4 {
+            0.0
+        } else {
+            -60.0 + 120.0 * uniform()
+        };
+        let x = [
+            3.5 + 5.0 * uniform(),
+            (10.0 + 60.0 * uniform()).to_radians(),
+            (5.0 + 70.0 * uniform()).to_radians(),
+            (-85.0 + 80.0 * uniform()).to_radians(),
+            0.1 + 0.8 * uniform(),
+        ];
+        points.push((FlightCondition::new(speed, climb), x));
+    }
     for (condition, x) in points {
         let dual = Wingbeat::<Gradient5> {
             frequency_hz: seed(x[0], 0),
@@ -173,7 +238,11 @@ fn dual_gradients_match_central_differences() {
             extension_amplitude: seed(x[4], 4),
         };
         let ev = model.evaluate(&condition, &dual);
-        let exact = [partials(&ev.power_w), partials(&ev.mean_force_n[0]), partials(&ev.mean_force_n[1])];
+        let exact = [
+            partials(&ev.power_w),
+            partials(&ev.mean_force_n[0]),
+            partials(&ev.mean_force_n[1]),
+        ];
         for i in 0..5 {
             let h = 1e-6 * x[i].abs().max(0.1);
             let at = |delta: f64| {

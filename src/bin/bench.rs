@@ -1,31 +1,73 @@
-//! `wingbeat-bench`: measures evaluations per second (f64 and dual-number gradients).
+//! `wingbeat-bench` (run by `scripts/bench`): single-core evaluations per second of the
+//! default model with `f64` and with five-direction dual numbers, and solves per second and
+//! the wall time of a full 243-start condition at 13.6 m/s on 2 threads.
+
+use std::hint::black_box;
 use std::time::Instant;
+use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition};
 use wingbeat::physics::scalar::seed;
 use wingbeat::physics::{FlightCondition, Gradient5, Model, Wingbeat};
 
+/// Median of `rounds` timings of `reps` calls, seconds per call.
+fn time_per_call(rounds: usize, reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut samples: Vec<f64> = (0..rounds)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            start.elapsed().as_secs_f64() / reps as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[rounds / 2]
+}
+
 fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
     let model = Model::pigeon();
     let condition = FlightCondition::new(13.6, 0.0);
-    let wb = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);
-    let x = wb.to_array();
-    let wd = Wingbeat::<Gradient5> {
+    let wingbeat = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);
+    let x = wingbeat.to_array();
+    let dual = Wingbeat::<Gradient5> {
         frequency_hz: seed(x[0], 0),
         elevation_amplitude: seed(x[1], 1),
         pronation_amplitude: seed(x[2], 2),
         stroke_plane: seed(x[3], 3),
         extension_amplitude: seed(x[4], 4),
     };
-    for (name, reps) in [("f64", 4000), ("dual", 1000)] {
-        let start = Instant::now();
-        let mut acc = 0.0;
-        for _ in 0..reps {
-            acc += if name == "f64" {
-                model.evaluate(&condition, std::hint::black_box(&wb)).power_w
-            } else {
-                model.evaluate(&condition, std::hint::black_box(&wd)).power_w.re
-            };
-        }
-        let dt = start.elapsed().as_secs_f64() / reps as f64;
-        println!("{name}: {:.1} us per evaluation ({:.0}/s) {acc}", dt * 1e6, 1.0 / dt);
-    }
+    let rounds = if quick { 3 } else { 9 };
+    let f64_time = time_per_call(rounds, 300, || {
+        black_box(model.evaluate(&condition, black_box(&wingbeat)).power_w);
+    });
+    let dual_time = time_per_call(rounds, 60, || {
+        black_box(model.evaluate(&condition, black_box(&dual)).power_w.re);
+    });
+    println!("model evaluation, N=400, J=32, one core:");
+    println!(
+        "  f64 value                    {:>8.1} us  ({:>6.0} evaluations/s)",
+        f64_time * 1e6,
+        1.0 / f64_time
+    );
+    println!(
+        "  value + 5-direction gradient {:>8.1} us  ({:>6.0} evaluations/s)",
+        dual_time * 1e6,
+        1.0 / dual_time
+    );
+
+    let spec = ProblemSpec::default();
+    let settings = SolverSettings::default();
+    let result = solve_condition(&model, condition, &spec, &settings, None, 2);
+    let evaluations: usize = result.runs.iter().map(|r| r.evaluations).sum();
+    let converged = result.runs.iter().filter(|r| r.converged).count();
+    println!("full condition, 13.6 m/s level, 243 starts, 2 threads:");
+    println!(
+        "  wall time {:.2} s, {:.1} solves/s, {} evaluations ({:.1} per start), {} converged, global {:.4} W",
+        result.wall_time_s,
+        result.runs.len() as f64 / result.wall_time_s,
+        evaluations,
+        evaluations as f64 / result.runs.len() as f64,
+        converged,
+        result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
+    );
 }

@@ -36,32 +36,57 @@ impl Variable {
 
     /// The name with its user unit, as in `solve --json` and the database.
     pub fn key(self) -> &'static str {
-        ["frequency_hz", "elevation_amplitude_deg", "pronation_amplitude_deg", "stroke_plane_deg", "extension_amplitude"][self.index()]
+        [
+            "frequency_hz",
+            "elevation_amplitude_deg",
+            "pronation_amplitude_deg",
+            "stroke_plane_deg",
+            "extension_amplitude",
+        ][self.index()]
     }
 
     /// The bare name.
     pub fn name(self) -> &'static str {
-        ["frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude"][self.index()]
+        [
+            "frequency",
+            "elevation_amplitude",
+            "pronation_amplitude",
+            "stroke_plane",
+            "extension_amplitude",
+        ][self.index()]
     }
 
     /// Parses either the bare name or the name with its unit.
     pub fn parse(text: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.name() == text || v.key() == text)
+        Self::ALL
+            .into_iter()
+            .find(|v| v.name() == text || v.key() == text)
     }
 
     /// Whether the user unit is degrees.
     pub fn is_angle(self) -> bool {
-        matches!(self, Self::ElevationAmplitude | Self::PronationAmplitude | Self::StrokePlane)
+        matches!(
+            self,
+            Self::ElevationAmplitude | Self::PronationAmplitude | Self::StrokePlane
+        )
     }
 
     /// User unit → internal unit.
     pub fn from_user(self, value: f64) -> f64 {
-        if self.is_angle() { value.to_radians() } else { value }
+        if self.is_angle() {
+            value.to_radians()
+        } else {
+            value
+        }
     }
 
     /// Internal unit → user unit.
     pub fn to_user(self, value: f64) -> f64 {
-        if self.is_angle() { value.to_degrees() } else { value }
+        if self.is_angle() {
+            value.to_degrees()
+        } else {
+            value
+        }
     }
 
     /// The user unit's symbol.
@@ -138,32 +163,59 @@ impl ProblemSpec {
             let i = v.index();
             let (lo, hi) = v.physical_range();
             let unit = v.unit();
-            for (what, value) in [("lower bound", self.lower[i]), ("upper bound", self.upper[i])] {
+            for (what, value) in [
+                ("lower bound", self.lower[i]),
+                ("upper bound", self.upper[i]),
+            ] {
                 if !(value.is_finite() && value >= lo && value <= hi) {
-                    return Err((v.key().to_string(), format!("{what} {value} is outside the physical range {lo} to {hi} {unit}")));
+                    return Err((
+                        v.key().to_string(),
+                        format!("{what} {value} is outside the physical range {lo} to {hi} {unit}"),
+                    ));
                 }
             }
             if self.lower[i] > self.upper[i] {
-                return Err((v.key().to_string(), format!("lower bound {} is above upper bound {}", self.lower[i], self.upper[i])));
+                return Err((
+                    v.key().to_string(),
+                    format!(
+                        "lower bound {} is above upper bound {}",
+                        self.lower[i], self.upper[i]
+                    ),
+                ));
             }
             if let Some(value) = self.fixed[i]
                 && !(value.is_finite() && value >= self.lower[i] && value <= self.upper[i])
             {
-                return Err((v.key().to_string(), format!("fixed value {value} is outside the bounds {} to {} {unit}", self.lower[i], self.upper[i])));
+                return Err((
+                    v.key().to_string(),
+                    format!(
+                        "fixed value {value} is outside the bounds {} to {} {unit}",
+                        self.lower[i], self.upper[i]
+                    ),
+                ));
             }
         }
         if !(1..=9).contains(&self.levels) {
-            return Err(("levels".to_string(), format!("{} start levels; allowed 1 to 9", self.levels)));
+            return Err((
+                "levels".to_string(),
+                format!("{} start levels; allowed 1 to 9", self.levels),
+            ));
         }
         if self.free_variables().is_empty() {
-            return Err(("fixed".to_string(), "every variable is fixed; at least one must be free".to_string()));
+            return Err((
+                "fixed".to_string(),
+                "every variable is fixed; at least one must be free".to_string(),
+            ));
         }
         Ok(())
     }
 
     /// The free variables, in order.
     pub fn free_variables(&self) -> Vec<Variable> {
-        Variable::ALL.into_iter().filter(|v| self.fixed[v.index()].is_none()).collect()
+        Variable::ALL
+            .into_iter()
+            .filter(|v| self.fixed[v.index()].is_none())
+            .collect()
     }
 
     /// Number of starts: `levels` to the power of the free variable count.
@@ -182,7 +234,11 @@ impl ProblemSpec {
             let i = v.index();
             let level = rest % levels;
             rest /= levels;
-            let fraction = if levels == 1 { 0.5 } else { level as f64 / (levels - 1) as f64 };
+            let fraction = if levels == 1 {
+                0.5
+            } else {
+                level as f64 / (levels - 1) as f64
+            };
             point[i] = self.lower[i] + (self.upper[i] - self.lower[i]) * fraction;
         }
         for v in Variable::ALL {

@@ -7,7 +7,9 @@ pub mod slsqp;
 pub mod wingbeat_problem;
 
 pub use kinematics::{ProblemSpec, Variable};
-pub use multistart::{ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_start};
+pub use multistart::{
+    ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_start,
+};
 pub use problem::{ConstrainedProblem, PointValues};
 pub use slsqp::{Slsqp, SolverSettings};
 pub use wingbeat_problem::WingbeatProblem;

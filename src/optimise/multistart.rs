@@ -111,7 +111,9 @@ pub fn solve_start(
     let ev = model.evaluate(&condition, &Wingbeat::from_array(internal));
     let residual = ev.residual_n();
     let weight = problem.weight_n();
-    let balanced = residual.iter().all(|r| r.abs() <= RESIDUAL_TOLERANCE * weight);
+    let balanced = residual
+        .iter()
+        .all(|r| r.abs() <= RESIDUAL_TOLERANCE * weight);
     let clear = !spec.intersection || ev.min_hand_clearance_m >= -1e-6 * model.bird().wing_length_m;
     let in_bounds = outcome.x.iter().all(|&s| (-1e-9..=1.0 + 1e-9).contains(&s));
     let finite = ev.power_w.is_finite() && residual.iter().all(|r| r.is_finite());
@@ -154,7 +156,11 @@ pub struct Optimum {
 
 /// The class of each converged run (`None` for the others), from the powers of one condition.
 pub fn classify(powers: &[Option<f64>]) -> Vec<Option<OptimumClass>> {
-    let global = powers.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+    let global = powers
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
     let mut global_taken = false;
     powers
         .iter()
@@ -205,7 +211,10 @@ pub struct ConditionResult {
 impl ConditionResult {
     /// The global run, if any run converged.
     pub fn global(&self) -> Option<&RunResult> {
-        self.classes.iter().position(|c| *c == Some(OptimumClass::Global)).map(|i| &self.runs[i])
+        self.classes
+            .iter()
+            .position(|c| *c == Some(OptimumClass::Global))
+            .map(|i| &self.runs[i])
     }
 
     /// Counts of runs that did not converge, by reason.
@@ -222,12 +231,19 @@ impl ConditionResult {
 }
 
 /// Groups converged runs into distinct optima, lowest power first.
-pub fn group_optima(runs: &[RunResult], classes: &[Option<OptimumClass>], spec: &ProblemSpec) -> Vec<Optimum> {
+pub fn group_optima(
+    runs: &[RunResult],
+    classes: &[Option<OptimumClass>],
+    spec: &ProblemSpec,
+) -> Vec<Optimum> {
     let mut order: Vec<usize> = (0..runs.len()).filter(|&i| runs[i].converged).collect();
     order.sort_by(|&a, &b| runs[a].power_w.total_cmp(&runs[b].power_w).then(a.cmp(&b)));
     let mut optima: Vec<Optimum> = Vec::new();
     for i in order {
-        match optima.iter_mut().find(|o| same_optimum(&runs[o.representative], &runs[i], spec)) {
+        match optima
+            .iter_mut()
+            .find(|o| same_optimum(&runs[o.representative], &runs[i], spec))
+        {
             Some(o) => o.count += 1,
             None => optima.push(Optimum {
                 representative: i,
@@ -265,7 +281,12 @@ pub fn solve_condition(
             .map(|&i| solve_start(model, condition, spec, settings, i))
             .collect()
     });
-    let classes = classify(&runs.iter().map(|r| r.converged.then_some(r.power_w)).collect::<Vec<_>>());
+    let classes = classify(
+        &runs
+            .iter()
+            .map(|r| r.converged.then_some(r.power_w))
+            .collect::<Vec<_>>(),
+    );
     let optima = group_optima(&runs, &classes, spec);
     ConditionResult {
         speed_mps: condition.speed_mps,

@@ -112,18 +112,25 @@ impl Slsqp {
             objective_calls: 0,
             non_finite: false,
         }));
-        let objective = |x: &[f64], gradient: Option<&mut [f64]>, cache: &mut Rc<RefCell<Cache<P>>>| {
-            let mut c = cache.borrow_mut();
-            c.objective_calls += 1;
-            let values = c.at(x);
-            if let Some(g) = gradient {
-                g.copy_from_slice(&values.objective_gradient);
-            }
-            let f = values.objective;
-            // NLopt stops cleanly on NaN only if told to: force a stop instead of wandering.
-            if f.is_finite() { f } else { f64::INFINITY }
-        };
-        let mut opt = Nlopt::new(Algorithm::Slsqp, n, objective, Target::Minimize, Rc::clone(&cache));
+        let objective =
+            |x: &[f64], gradient: Option<&mut [f64]>, cache: &mut Rc<RefCell<Cache<P>>>| {
+                let mut c = cache.borrow_mut();
+                c.objective_calls += 1;
+                let values = c.at(x);
+                if let Some(g) = gradient {
+                    g.copy_from_slice(&values.objective_gradient);
+                }
+                let f = values.objective;
+                // NLopt stops cleanly on NaN only if told to: force a stop instead of wandering.
+                if f.is_finite() { f } else { f64::INFINITY }
+            };
+        let mut opt = Nlopt::new(
+            Algorithm::Slsqp,
+            n,
+            objective,
+            Target::Minimize,
+            Rc::clone(&cache),
+        );
         let s = &self.settings;
         let setup = [
             opt.set_lower_bounds(&vec![0.0; n]),
@@ -141,7 +148,10 @@ impl Slsqp {
             };
         }
         if m_eq > 0 {
-            let equalities = |result: &mut [f64], x: &[f64], gradient: Option<&mut [f64]>, cache: &mut Rc<RefCell<Cache<P>>>| {
+            let equalities = |result: &mut [f64],
+                              x: &[f64],
+                              gradient: Option<&mut [f64]>,
+                              cache: &mut Rc<RefCell<Cache<P>>>| {
                 let mut c = cache.borrow_mut();
                 let values = c.at(x);
                 result.copy_from_slice(&values.equalities);
@@ -149,10 +159,18 @@ impl Slsqp {
                     g.copy_from_slice(&values.equality_jacobian);
                 }
             };
-            let _ = opt.add_equality_mconstraint(m_eq, equalities, Rc::clone(&cache), &vec![s.constraint_tol; m_eq]);
+            let _ = opt.add_equality_mconstraint(
+                m_eq,
+                equalities,
+                Rc::clone(&cache),
+                &vec![s.constraint_tol; m_eq],
+            );
         }
         if m_in > 0 {
-            let inequalities = |result: &mut [f64], x: &[f64], gradient: Option<&mut [f64]>, cache: &mut Rc<RefCell<Cache<P>>>| {
+            let inequalities = |result: &mut [f64],
+                                x: &[f64],
+                                gradient: Option<&mut [f64]>,
+                                cache: &mut Rc<RefCell<Cache<P>>>| {
                 let mut c = cache.borrow_mut();
                 let values = c.at(x);
                 result.copy_from_slice(&values.inequalities);
@@ -160,7 +178,12 @@ impl Slsqp {
                     g.copy_from_slice(&values.inequality_jacobian);
                 }
             };
-            let _ = opt.add_inequality_mconstraint(m_in, inequalities, Rc::clone(&cache), &vec![s.constraint_tol; m_in]);
+            let _ = opt.add_inequality_mconstraint(
+                m_in,
+                inequalities,
+                Rc::clone(&cache),
+                &vec![s.constraint_tol; m_in],
+            );
         }
         let mut x: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 1.0)).collect();
         let result = opt.optimize(&mut x);

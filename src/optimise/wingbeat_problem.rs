@@ -69,7 +69,11 @@ impl<'m> WingbeatProblem<'m> {
             .iter()
             .map(|v| {
                 let i = v.index();
-                if self.span[i] > 0.0 { (physical[i] - self.lower[i]) / self.span[i] } else { 0.0 }
+                if self.span[i] > 0.0 {
+                    (physical[i] - self.lower[i]) / self.span[i]
+                } else {
+                    0.0
+                }
             })
             .collect()
     }
@@ -78,7 +82,11 @@ impl<'m> WingbeatProblem<'m> {
     fn evaluate_dual(&self, x: &[f64]) -> crate::physics::Evaluation<Gradient5> {
         let p = self.physical(x);
         let var = |i: usize| -> Gradient5 {
-            if self.fixed[i].is_some() { Gradient5::constant(p[i]) } else { seed(p[i], i) }
+            if self.fixed[i].is_some() {
+                Gradient5::constant(p[i])
+            } else {
+                seed(p[i], i)
+            }
         };
         let wingbeat = Wingbeat {
             frequency_hz: var(0),
@@ -121,15 +129,23 @@ impl ConstrainedProblem for WingbeatProblem<'_> {
         out.objective = ev.power_w.re * inv_weight;
         self.scaled_gradient(&ev.power_w, inv_weight, &mut out.objective_gradient);
         let residual = ev.residual_n();
-        for axis in 0..2 {
-            out.equalities[axis] = residual[axis].re * inv_weight;
-            self.scaled_gradient(&residual[axis], inv_weight, &mut out.equality_jacobian[axis * n..(axis + 1) * n]);
+        for (axis, r) in residual.iter().enumerate() {
+            out.equalities[axis] = r.re * inv_weight;
+            self.scaled_gradient(
+                r,
+                inv_weight,
+                &mut out.equality_jacobian[axis * n..(axis + 1) * n],
+            );
         }
         if self.intersection {
             // No hand strip may cross the mid-plane: -clearance / R ≤ 0.
             let inv_length = 1.0 / self.model.bird().wing_length_m;
             out.inequalities[0] = -ev.min_hand_clearance_m.re * inv_length;
-            self.scaled_gradient(&ev.min_hand_clearance_m, -inv_length, &mut out.inequality_jacobian[..n]);
+            self.scaled_gradient(
+                &ev.min_hand_clearance_m,
+                -inv_length,
+                &mut out.inequality_jacobian[..n],
+            );
         }
     }
 }

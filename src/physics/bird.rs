@@ -164,7 +164,10 @@ impl Bird {
         let gravity_mps2 = fields.number("gravity_mps2", POSITIVE..=100.0, "m/s^2")?;
         let planform_table = fields.optional_table("planform")?.ok_or_else(|| {
             fields
-                .error("planform", "missing; expected a [planform] table with span_fraction and chord_m")
+                .error(
+                    "planform",
+                    "missing; expected a [planform] table with span_fraction and chord_m",
+                )
                 .at_line(None)
         })?;
         fields.finish(&BIRD_KEYS)?;

@@ -68,7 +68,11 @@ fn solve_speed(a: f64, target: f64, speed: f64) -> f64 {
             hi = w;
         }
         let slope = dg(w);
-        let mut next = if slope > 0.0 { w - value / slope } else { f64::NAN };
+        let mut next = if slope > 0.0 {
+            w - value / slope
+        } else {
+            f64::NAN
+        };
         if !(next > lo && next < hi) {
             next = 0.5 * (lo + hi);
         }

@@ -402,7 +402,10 @@ impl Model {
                 damping *= 0.5;
             }
             last_change = change;
-            induced = [induced[0] + step[0] * damping, induced[1] + step[1] * damping];
+            induced = [
+                induced[0] + step[0] * damping,
+                induced[1] + step[1] * damping,
+            ];
             if !change.is_finite() {
                 return (induced, iteration);
             }
@@ -683,7 +686,17 @@ impl Model {
         let e = (1.0 + big_e) / 2.0 + (1.0 - big_e) / 2.0 * sin_p;
         let e_dot = (1.0 - big_e) / 2.0 * w * cos_p;
         let (sg, cg) = wingbeat.stroke_plane.sin_cos();
-        let seg = self.segment(sg, cg, phi.sin(), phi.cos(), theta, phi_dot, theta_dot, 0.0, 0.0);
+        let seg = self.segment(
+            sg,
+            cg,
+            phi.sin(),
+            phi.cos(),
+            theta,
+            phi_dot,
+            theta_dot,
+            0.0,
+            0.0,
+        );
         let strip = &self.strips[j];
         let q = [strip.control_x_m, e * strip.span_m, 0.0];
         let [ox, oy, oz] = seg.omega;

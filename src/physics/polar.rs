@@ -145,15 +145,27 @@ impl Polar {
                 return Err(err(line_no, "reynolds", "must be positive".to_string()));
             }
             if !(-180.0..=180.0).contains(&values[1]) {
-                return Err(err(line_no, "alpha_deg", "allowed -180 to 180 deg".to_string()));
+                return Err(err(
+                    line_no,
+                    "alpha_deg",
+                    "allowed -180 to 180 deg".to_string(),
+                ));
             }
             if values[3] < 0.0 {
-                return Err(err(line_no, "cd", "a drag coefficient must be at least 0".to_string()));
+                return Err(err(
+                    line_no,
+                    "cd",
+                    "a drag coefficient must be at least 0".to_string(),
+                ));
             }
             rows.push((line_no, values));
         }
         if !header_seen || rows.is_empty() {
-            return Err(InputError::new(source, "", "no data rows (expected a header `reynolds,alpha_deg,cl,cd` and rows)"));
+            return Err(InputError::new(
+                source,
+                "",
+                "no data rows (expected a header `reynolds,alpha_deg,cl,cd` and rows)",
+            ));
         }
         // Group consecutive rows by Reynolds number.
         let mut groups: Vec<Vec<(usize, [f64; 4])>> = Vec::new();
@@ -168,26 +180,43 @@ impl Polar {
                 return Err(err(
                     pair[1][0].0,
                     "reynolds",
-                    "Reynolds numbers must be sorted strictly ascending, each in one block".to_string(),
+                    "Reynolds numbers must be sorted strictly ascending, each in one block"
+                        .to_string(),
                 ));
             }
         }
         let alpha_deg: Vec<f64> = groups[0].iter().map(|(_, v)| v[1]).collect();
         if alpha_deg.len() < 4 {
-            return Err(err(groups[0][0].0, "alpha_deg", format!("needs at least 4 alpha points per Reynolds number, found {}", alpha_deg.len())));
+            return Err(err(
+                groups[0][0].0,
+                "alpha_deg",
+                format!(
+                    "needs at least 4 alpha points per Reynolds number, found {}",
+                    alpha_deg.len()
+                ),
+            ));
         }
         for group in &groups {
             for w in group.windows(2) {
                 if w[1].1[1] <= w[0].1[1] {
-                    return Err(err(w[1].0, "alpha_deg", "alpha must be sorted strictly ascending within each Reynolds number".to_string()));
+                    return Err(err(
+                        w[1].0,
+                        "alpha_deg",
+                        "alpha must be sorted strictly ascending within each Reynolds number"
+                            .to_string(),
+                    ));
                 }
             }
             let grid: Vec<f64> = group.iter().map(|(_, v)| v[1]).collect();
             if grid != alpha_deg {
-                return Err(err(group[0].0, "alpha_deg", format!(
-                    "the table is not rectangular: Re = {} has a different alpha grid from Re = {}",
-                    group[0].1[0], groups[0][0].1[0]
-                )));
+                return Err(err(
+                    group[0].0,
+                    "alpha_deg",
+                    format!(
+                        "the table is not rectangular: Re = {} has a different alpha grid from Re = {}",
+                        group[0].1[0], groups[0][0].1[0]
+                    ),
+                ));
             }
         }
         let alpha_rad: Vec<f64> = alpha_deg.iter().map(|a| a.to_radians()).collect();
@@ -273,8 +302,8 @@ impl Polar {
         let re = reynolds.re();
         let sections = &self.sections;
         let last = sections.len() - 1;
-        // Written so that a NaN Reynolds number takes the first branch (no index underflow).
-        if last == 0 || !(re > sections[0].reynolds) {
+        // A NaN Reynolds number takes the first branch (no index underflow below).
+        if last == 0 || re.is_nan() || re <= sections[0].reynolds {
             return self.low_angle_section(&sections[0], alpha, place);
         }
         if re >= sections[last].reynolds {

@@ -1,0 +1,183 @@
+//! `wingbeat eval`: one wingbeat at one flight condition.
+
+use crate::cli::args::{ConditionArgs, GREATER_THAN_ZERO, ModelArgs, UsageError, check_flag};
+use clap::Args;
+use std::io::Write;
+use std::path::PathBuf;
+use wingbeat::physics::Wingbeat;
+
+/// Evaluate one wingbeat: forces, induced velocity and power.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    #[command(flatten)]
+    condition: ConditionArgs,
+    /// Wingbeat frequency, Hz.
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
+    frequency: f64,
+    /// Elevation amplitude, degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    elevation_amplitude: f64,
+    /// Pronation amplitude, degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pronation_amplitude: f64,
+    /// Stroke-plane angle, degrees (0 vertical, -90 horizontal).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    stroke_plane: f64,
+    /// Upstroke extension amplitude, 0 (fully flexed) to 1 (fully extended).
+    #[arg(long, value_name = "E", allow_negative_numbers = true)]
+    extension_amplitude: f64,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Write one CSV row per time step to FILE.
+    #[arg(long, value_name = "FILE.csv")]
+    trace: Option<PathBuf>,
+}
+
+pub fn run(args: EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let condition = args.condition.condition()?;
+    check_flag(
+        "--frequency",
+        args.frequency,
+        GREATER_THAN_ZERO..=100.0,
+        "Hz",
+    )?;
+    check_flag(
+        "--elevation-amplitude",
+        args.elevation_amplitude,
+        0.0..=90.0,
+        "deg",
+    )?;
+    check_flag(
+        "--pronation-amplitude",
+        args.pronation_amplitude,
+        0.0..=180.0,
+        "deg",
+    )?;
+    check_flag("--stroke-plane", args.stroke_plane, -180.0..=90.0, "deg")?;
+    check_flag(
+        "--extension-amplitude",
+        args.extension_amplitude,
+        0.0..=1.0,
+        "",
+    )?;
+    let model = args.model.model()?;
+    let wingbeat = Wingbeat::from_degrees(
+        args.frequency,
+        args.elevation_amplitude,
+        args.pronation_amplitude,
+        args.stroke_plane,
+        args.extension_amplitude,
+    );
+    let (ev, rows) = model.trace(&condition, &wingbeat);
+    if let Some(path) = &args.trace {
+        let mut out = String::from(
+            "phase,elevation_deg,pronation_deg,stroke_plane_deg,extension,circumduction_deg,power_w,force_x_n,force_y_n,force_z_n,tip_x_m,tip_y_m,tip_z_m,alpha_three_quarter_span_deg\n",
+        );
+        for r in &rows {
+            out += &format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                r.phase,
+                r.elevation_deg,
+                r.pronation_deg,
+                r.stroke_plane_deg,
+                r.extension,
+                r.circumduction_deg,
+                r.power_w,
+                r.force_n[0],
+                r.force_n[1],
+                r.force_n[2],
+                r.tip_m[0],
+                r.tip_m[1],
+                r.tip_m[2],
+                r.alpha_three_quarter_span_deg
+            );
+        }
+        std::fs::write(path, out)
+            .map_err(|e| UsageError(format!("--trace {}: cannot write: {e}", path.display())))?;
+    }
+    let settings = model.settings();
+    let residual = ev.residual_n();
+    let mut stdout = std::io::stdout().lock();
+    if args.json {
+        let json = serde_json::json!({
+            "speed_mps": condition.speed_mps,
+            "climb_deg": args.condition.climb,
+            "frequency_hz": args.frequency,
+            "elevation_amplitude_deg": args.elevation_amplitude,
+            "pronation_amplitude_deg": args.pronation_amplitude,
+            "stroke_plane_deg": args.stroke_plane,
+            "extension_amplitude": args.extension_amplitude,
+            "power_mode": settings.power.name(),
+            "induced_mode": settings.induced.name(),
+            "required_force_n": ev.required_force_n,
+            "mean_force_n": ev.mean_force_n,
+            "residual_n": residual,
+            "induced_velocity_mps": ev.induced_velocity_mps,
+            "disc_area_m2": ev.disc_area_m2,
+            "power_w": ev.power_w,
+            "aerodynamic_power_w": ev.aerodynamic_power_w,
+            "inertial_power_w": ev.inertial_power_w(),
+            "min_hand_clearance_m": ev.min_hand_clearance_m,
+        });
+        writeln!(stdout, "{}", serde_json::to_string_pretty(&json)?)?;
+    } else {
+        let w = model.bird().weight_n();
+        writeln!(
+            stdout,
+            "{} at {} m/s, climb {} deg ({} power, {} induced velocity, N={}, J={})",
+            model.bird().name,
+            condition.speed_mps,
+            args.condition.climb,
+            settings.power.name(),
+            settings.induced.name(),
+            settings.time_steps,
+            settings.strips
+        )?;
+        writeln!(
+            stdout,
+            "                          x (along path)   z (normal)"
+        )?;
+        writeln!(
+            stdout,
+            "  required force     N  {:>14.6} {:>12.6}",
+            ev.required_force_n[0], ev.required_force_n[1]
+        )?;
+        writeln!(
+            stdout,
+            "  mean force         N  {:>14.6} {:>12.6}",
+            ev.mean_force_n[0], ev.mean_force_n[1]
+        )?;
+        writeln!(
+            stdout,
+            "  residual           N  {:>14.6} {:>12.6}   ({:.2e}, {:.2e} of the weight)",
+            residual[0],
+            residual[1],
+            residual[0] / w,
+            residual[1] / w
+        )?;
+        writeln!(
+            stdout,
+            "  induced velocity m/s  {:>14.6} {:>12.6}",
+            ev.induced_velocity_mps[0], ev.induced_velocity_mps[1]
+        )?;
+        writeln!(stdout, "  disc area         m2  {:>14.6}", ev.disc_area_m2)?;
+        writeln!(stdout, "  mean power         W  {:>14.6}", ev.power_w)?;
+        writeln!(
+            stdout,
+            "    aerodynamic      W  {:>14.6}   (the same beat with a massless wing)",
+            ev.aerodynamic_power_w
+        )?;
+        writeln!(
+            stdout,
+            "    inertial         W  {:>14.6}   (the rest)",
+            ev.inertial_power_w()
+        )?;
+        if let Some(path) = &args.trace {
+            writeln!(stdout, "  trace: {} rows in {}", rows.len(), path.display())?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,298 @@
+//! The optimiser: a problem with a known answer, the paper's reference figures on the pigeon
+//! (with the agreement seen, and the tolerance asserted), mode agreement and determinism.
+
+use wingbeat::optimise::{
+    ConstrainedProblem, OptimumClass, PointValues, ProblemSpec, Slsqp, SolverSettings, Variable,
+    solve_condition, solve_start,
+};
+use wingbeat::physics::{
+    Bird, FlightCondition, InducedMode, Model, ModelSettings, Polar, Wingbeat,
+};
+
+/// Minimise ½·Σ(x_i - a_i)² subject to Σx = 2.5 and x0 - x1 = 0.1 on the unit box. Lagrange:
+/// x_i = a_i - λ1 - λ2·c_i with c = (1, -1, 0, 0, 0), λ1 = (Σa - 2.5)/5 = 0.02 and
+/// λ2 = (a0 - a1 - 0.1)/2 = -0.15, so x = (0.33, 0.23, 0.48, 0.58, 0.88).
+struct Quadratic;
+
+const A: [f64; 5] = [0.2, 0.4, 0.5, 0.6, 0.9];
+
+impl ConstrainedProblem for Quadratic {
+    fn dimension(&self) -> usize {
+        5
+    }
+    fn equality_count(&self) -> usize {
+        2
+    }
+    fn inequality_count(&self) -> usize {
+        0
+    }
+    fn evaluate(&self, x: &[f64], out: &mut PointValues) {
+        out.objective = 0.5 * x.iter().zip(A).map(|(x, a)| (x - a).powi(2)).sum::<f64>();
+        for i in 0..5 {
+            out.objective_gradient[i] = x[i] - A[i];
+            out.equality_jacobian[i] = 1.0;
+            out.equality_jacobian[5 + i] = [1.0, -1.0, 0.0, 0.0, 0.0][i];
+        }
+        out.equalities[0] = x.iter().sum::<f64>() - 2.5;
+        out.equalities[1] = x[0] - x[1] - 0.1;
+    }
+}
+
+#[test]
+fn slsqp_solves_a_problem_with_a_known_answer() {
+    let expected = [0.33, 0.23, 0.48, 0.58, 0.88];
+    for start in [[0.0; 5], [1.0; 5], [0.9, 0.1, 0.5, 0.2, 0.7]] {
+        let outcome = Slsqp::new(SolverSettings::default()).minimise(&Quadratic, &start);
+        assert_eq!(
+            outcome.status,
+            wingbeat::optimise::slsqp::SolverStatus::Success
+        );
+        for (x, e) in outcome.x.iter().zip(expected) {
+            assert!((x - e).abs() < 1e-7, "from {start:?}: {:?}", outcome.x);
+        }
+    }
+}
+
+fn spec_with_levels(levels: usize) -> ProblemSpec {
+    ProblemSpec {
+        levels,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn six_metres_per_second_costs_over_34_watts_with_a_flexed_upstroke() {
+    // Paper: more than 34 W at 6 m/s, flexed-upstroke mode. Seen here: 35.38 W at f = 9 Hz
+    // (the bound), Phi = 75 deg (the bound), Theta 34.7 deg, gamma -45.6 deg, E 0.57.
+    let result = solve_condition(
+        &Model::pigeon(),
+        FlightCondition::new(6.0, 0.0),
+        &spec_with_levels(2),
+        &SolverSettings::default(),
+        None,
+        2,
+    );
+    let g = result.global().expect("a converged run");
+    assert!(
+        (g.power_w - 35.38).abs() < 0.05 * 35.38 && g.power_w > 34.0,
+        "{}",
+        g.power_w
+    );
+    assert!(
+        g.variables[4] > 0.4 && g.variables[4] < 0.75,
+        "flexed upstroke, E = {}",
+        g.variables[4]
+    );
+    assert!((g.variables[0] - 9.0).abs() < 1e-6 && (g.variables[1] - 75.0).abs() < 1e-6);
+    let w = Bird::pigeon().weight_n();
+    assert!(g.residual_n.iter().all(|r| r.abs() <= 1e-4 * w));
+}
+
+#[test]
+fn six_metres_per_second_without_wing_mass_costs_about_8_7_watts() {
+    // Paper: 8.7 W. Seen here: 8.61 W (full 243-start grid; the 32-start grid finds the same).
+    let model = Model::new(
+        Bird::pigeon(),
+        Polar::default_naca6409(),
+        ModelSettings {
+            wing_mass_kg: Some(0.0),
+            ..Default::default()
+        },
+    );
+    let result = solve_condition(
+        &model,
+        FlightCondition::new(6.0, 0.0),
+        &spec_with_levels(2),
+        &SolverSettings::default(),
+        None,
+        2,
+    );
+    let g = result.global().expect("a converged run");
+    assert!((g.power_w - 8.7).abs() < 0.05 * 8.7, "{}", g.power_w);
+}
+
+#[test]
+fn minimum_power_cruise_is_near_the_papers_5_watts() {
+    // Paper: minimum 5 W at 13.6 m/s. MODEL.md warns that the stand-in polar and planform put
+    // the minimum lower and faster: seen here 3.73 W at 14, 3.69 W at 16, 4.11 W at 18 m/s.
+    let model = Model::pigeon();
+    let powers: Vec<(f64, f64)> = [10.0, 14.0, 16.0, 18.0]
+        .iter()
+        .map(|&v| {
+            let r = solve_condition(
+                &model,
+                FlightCondition::new(v, 0.0),
+                &spec_with_levels(2),
+                &SolverSettings::default(),
+                None,
+                2,
+            );
+            (v, r.global().expect("converged").power_w)
+        })
+        .collect();
+    let (best_speed, best_power) = powers
+        .iter()
+        .copied()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    assert!((3.0..5.0).contains(&best_power), "{powers:?}");
+    assert!((13.0..=17.0).contains(&best_speed), "{powers:?}");
+    // A U-shaped curve: slower and faster both cost more.
+    assert!(powers[0].1 > best_power && powers[3].1 > best_power);
+}
+
+#[test]
+fn hover_keeps_the_wing_extended_at_full_elevation_with_a_flat_stroke_plane() {
+    // Paper: extended-wing upstroke, elevation amplitude at its bound, near-horizontal stroke
+    // plane. Seen here: 45.56 W, E = 1, Phi = 75 deg, gamma = -89.7 deg.
+    let result = solve_condition(
+        &Model::pigeon(),
+        FlightCondition::new(0.0, 0.0),
+        &spec_with_levels(2),
+        &SolverSettings::default(),
+        None,
+        2,
+    );
+    let g = result.global().expect("a converged run");
+    assert!(g.variables[4] > 0.99, "E = {}", g.variables[4]);
+    assert!(
+        (g.variables[1] - 75.0).abs() < 1e-6,
+        "Phi = {}",
+        g.variables[1]
+    );
+    assert!(g.variables[3] < -85.0, "gamma = {}", g.variables[3]);
+    assert!((40.0..50.0).contains(&g.power_w), "{}", g.power_w);
+}
+
+#[test]
+fn required_and_iterated_induced_velocity_agree_at_converged_solutions() {
+    let required = Model::pigeon();
+    let iterated = Model::new(
+        Bird::pigeon(),
+        Polar::default_naca6409(),
+        ModelSettings {
+            induced: InducedMode::Iterated,
+            ..Default::default()
+        },
+    );
+    let w = required.bird().weight_n();
+    for (speed, climb) in [(13.6, 0.0), (4.0, 30.0)] {
+        let condition = FlightCondition::new(speed, climb);
+        let run = (0..32)
+            .map(|i| {
+                solve_start(
+                    &required,
+                    condition,
+                    &spec_with_levels(2),
+                    &SolverSettings::default(),
+                    i,
+                )
+            })
+            .find(|r| r.converged)
+            .expect("a converged start");
+        let x = Variable::ALL.map(|v| v.from_user(run.variables[v.index()]));
+        let a = required.evaluate(&condition, &Wingbeat::from_array(x));
+        let b = iterated.evaluate(&condition, &Wingbeat::from_array(x));
+        // Residuals of up to 1e-4 of the weight are allowed at convergence, so the two
+        // induced velocities agree to that order.
+        assert!(
+            (a.power_w - b.power_w).abs() < 1e-4 * a.power_w,
+            "{} vs {}",
+            a.power_w,
+            b.power_w
+        );
+        for axis in 0..2 {
+            assert!((a.mean_force_n[axis] - b.mean_force_n[axis]).abs() < 2e-4 * w);
+            assert!((a.induced_velocity_mps[axis] - b.induced_velocity_mps[axis]).abs() < 1e-4);
+        }
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_threads() {
+    let model = Model::pigeon();
+    let starts = [0, 5, 17, 31];
+    let spec = spec_with_levels(2);
+    let one = solve_condition(
+        &model,
+        FlightCondition::new(13.6, 0.0),
+        &spec,
+        &SolverSettings::default(),
+        Some(&starts),
+        1,
+    );
+    let two = solve_condition(
+        &model,
+        FlightCondition::new(13.6, 0.0),
+        &spec,
+        &SolverSettings::default(),
+        Some(&starts),
+        2,
+    );
+    assert_eq!(one.runs, two.runs);
+    assert_eq!(one.classes, two.classes);
+}
+
+#[test]
+fn fixed_variables_and_start_numbering() {
+    let spec = ProblemSpec {
+        fixed: [None, None, None, None, Some(0.25)],
+        ..Default::default()
+    };
+    assert_eq!(spec.start_count(), 81);
+    let full = ProblemSpec::default();
+    assert_eq!(full.start_count(), 243);
+    // i = 81·l_f + 27·l_Phi + 9·l_Theta + 3·l_gamma + l_E.
+    assert_eq!(full.start_point(0), [3.0, 0.0, 0.0, -90.0, 0.0]);
+    assert_eq!(full.start_point(242), [9.0, 75.0, 90.0, 0.0, 1.0]);
+    assert_eq!(
+        full.start_point(81 + 2 * 27 + 1),
+        [6.0, 75.0, 0.0, -90.0, 0.5]
+    );
+    let run = solve_start(
+        &Model::pigeon(),
+        FlightCondition::new(13.6, 0.0),
+        &spec,
+        &SolverSettings::default(),
+        40,
+    );
+    assert_eq!(run.variables[4], 0.25);
+    let bad = ProblemSpec {
+        upper: [9.0, 75.0, 90.0, 0.0, 1.5],
+        ..Default::default()
+    };
+    assert!(bad.validate().unwrap_err().1.contains("physical range"));
+}
+
+#[test]
+fn classification_marks_global_near_global_and_local() {
+    let result = solve_condition(
+        &Model::pigeon(),
+        FlightCondition::new(13.6, 0.0),
+        &spec_with_levels(2),
+        &SolverSettings::default(),
+        None,
+        2,
+    );
+    let g = result.global().unwrap().power_w;
+    for (run, class) in result.runs.iter().zip(&result.classes) {
+        match class {
+            Some(OptimumClass::Global) => assert_eq!(run.power_w, g),
+            Some(OptimumClass::NearGlobal) => assert!(run.power_w <= 1.05 * g),
+            Some(OptimumClass::Local) => assert!(run.power_w > 1.05 * g),
+            None => assert!(!run.converged),
+        }
+    }
+    assert_eq!(
+        result
+            .classes
+            .iter()
+            .filter(|c| **c == Some(OptimumClass::Global))
+            .count(),
+        1
+    );
+    assert_eq!(
+        result.optima.iter().map(|o| o.count).sum::<usize>(),
+        result.runs.iter().filter(|r| r.converged).count()
+    );
+}
