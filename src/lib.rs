@@ -14,3 +14,6 @@ pub mod physics;
 
 #[cfg(feature = "solver")]
 pub mod optimise;
+
+#[cfg(feature = "solver")]
+pub mod sweep;

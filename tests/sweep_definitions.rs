@@ -1,0 +1,132 @@
+//! Sweep files: the shipped sweeps expand to the expected grids, and bad files are refused with
+//! a message naming the file, the key and the line.
+
+use std::path::Path;
+use wingbeat::sweep::SweepDefinition;
+
+fn load(name: &str) -> SweepDefinition {
+    SweepDefinition::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("sweeps")
+            .join(name),
+    )
+    .unwrap()
+}
+
+#[test]
+fn shipped_sweeps_expand_to_their_grids() {
+    // (file, conditions, starts per condition)
+    let expected = [
+        ("cruise.toml", 61, 243),
+        ("climb.toml", 25, 243),
+        ("climb-cost.toml", 23 * 7, 243),
+        ("cruise-control-e025.toml", 61, 81),
+        ("cruise-extended.toml", 61, 81),
+        ("cruise-massless.toml", 61, 243),
+        ("hover-unbounded.toml", 1, 243),
+        ("smoke.toml", 3, 32),
+    ];
+    for (file, conditions, starts) in expected {
+        let sweep = load(file);
+        assert_eq!(sweep.conditions().len(), conditions, "{file}");
+        assert_eq!(sweep.problem.start_count(), starts, "{file}");
+        assert_eq!(sweep.job_count(), conditions * starts, "{file}");
+    }
+    let cruise = load("cruise.toml");
+    assert_eq!(cruise.speeds_mps[1], 0.5);
+    assert_eq!(*cruise.speeds_mps.last().unwrap(), 30.0);
+    let climb = load("climb.toml");
+    assert_eq!(climb.problem.upper[0], 9.4);
+    assert_eq!(climb.climbs_deg[0], -60.0);
+    assert_eq!(load("cruise-massless.toml").model.wing_mass_kg, Some(0.0));
+    assert_eq!(load("hover-unbounded.toml").problem.upper[0], 40.0);
+    assert_eq!(
+        load("cruise-control-e025.toml").problem.fixed[4],
+        Some(0.25)
+    );
+}
+
+fn refused(text: &str, needles: &[&str]) {
+    let err = SweepDefinition::parse(text, "bad.toml", Path::new("."))
+        .expect_err(text)
+        .to_string();
+    for needle in needles {
+        assert!(err.contains(needle), "`{needle}` not in: {err}");
+    }
+}
+
+const GOOD: &str =
+    "name = \"t\"\n[grid]\nspeed_mps = { from = 0, to = 4, step = 2 }\nclimb_deg = 0\n";
+
+#[test]
+fn bad_sweep_files_are_refused_with_file_key_and_line() {
+    assert_eq!(
+        SweepDefinition::parse(GOOD, "t", Path::new("."))
+            .unwrap()
+            .speeds_mps,
+        vec![0.0, 2.0, 4.0]
+    );
+    refused(
+        &format!("colour = 3\n{GOOD}"),
+        &[
+            "bad.toml:1",
+            "`colour`",
+            "unknown key",
+            "allowed keys here: name",
+        ],
+    );
+    refused(
+        &format!("{GOOD}colour = 3\n"),
+        &["bad.toml:5", "`grid.colour`", "unknown key"],
+    );
+    refused(
+        &GOOD.replace("climb_deg = 0", "climb_deg = \"flat\""),
+        &["bad.toml:4", "grid.climb_deg", "found string"],
+    );
+    refused(
+        &GOOD.replace("step = 2", "step = 0"),
+        &["bad.toml:3", "grid.speed_mps", "step 0"],
+    );
+    refused(
+        &GOOD.replace("from = 0, to = 4", "from = 4, to = 0"),
+        &["grid.speed_mps", "reversed"],
+    );
+    refused(
+        &GOOD.replace("climb_deg = 0", "climb_deg = []"),
+        &["grid.climb_deg", "empty"],
+    );
+    refused(
+        &GOOD.replace("to = 4", "to = 400"),
+        &["grid.speed_mps", "400 is out of range", "0 to 100 m/s"],
+    );
+    refused(
+        &format!("{GOOD}[problem]\nbounds = {{ frequency_hz = [3, 200] }}\n"),
+        &["problem.frequency_hz", "physical range 0.1 to 100 Hz"],
+    );
+    refused(
+        &format!("{GOOD}[problem]\nfix = {{ wingspan = 3 }}\n"),
+        &["problem.fix", "unknown variable `wingspan`"],
+    );
+    refused(
+        &format!("{GOOD}[model]\nbird = \"no-such-bird.toml\"\n"),
+        &[
+            "bad.toml:6",
+            "model.bird",
+            "cannot read",
+            "no-such-bird.toml",
+        ],
+    );
+    refused(
+        &format!("{GOOD}[model]\npower = \"muscle\"\n"),
+        &["model.power", "\"point\" or \"distributed\""],
+    );
+    refused(
+        &format!("{GOOD}[problem]\nlevels = 2.5\n"),
+        &["problem.levels", "whole number"],
+    );
+    refused("name = \"t\"\n[grid\n", &["bad.toml:2"]);
+    refused(
+        "[grid]\nspeed_mps = 1\nclimb_deg = 0\n",
+        &["`name`", "missing"],
+    );
+}
