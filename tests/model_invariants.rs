@@ -1,6 +1,6 @@
 //! Physical and numerical invariants of the wingbeat model (MODEL.md sections 2, 4, 5, 9).
 
-use wingbeat::physics::scalar::{partials, seed};
+use wingbeat::physics::scalar::partials;
 use wingbeat::physics::{Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, Wingbeat};
 
 fn pigeon_with(time_steps: usize, strips: usize) -> Model {
@@ -230,13 +230,7 @@ fn dual_gradients_match_central_differences() {
         points.push((FlightCondition::new(speed, climb), x));
     }
     for (condition, x) in points {
-        let dual = Wingbeat::<Gradient5> {
-            frequency_hz: seed(x[0], 0),
-            elevation_amplitude: seed(x[1], 1),
-            pronation_amplitude: seed(x[2], 2),
-            stroke_plane: seed(x[3], 3),
-            extension_amplitude: seed(x[4], 4),
-        };
+        let dual = Wingbeat::<Gradient5>::seeded(x);
         let ev = model.evaluate(&condition, &dual);
         let exact = [
             partials(&ev.power_w),

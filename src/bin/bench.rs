@@ -5,7 +5,6 @@
 use std::hint::black_box;
 use std::time::Instant;
 use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition};
-use wingbeat::physics::scalar::seed;
 use wingbeat::physics::{FlightCondition, Gradient5, Model, Wingbeat};
 
 /// Median of `rounds` timings of `reps` calls, seconds per call.
@@ -29,13 +28,7 @@ fn main() {
     let condition = FlightCondition::new(13.6, 0.0);
     let wingbeat = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);
     let x = wingbeat.to_array();
-    let dual = Wingbeat::<Gradient5> {
-        frequency_hz: seed(x[0], 0),
-        elevation_amplitude: seed(x[1], 1),
-        pronation_amplitude: seed(x[2], 2),
-        stroke_plane: seed(x[3], 3),
-        extension_amplitude: seed(x[4], 4),
-    };
+    let dual = Wingbeat::<Gradient5>::seeded(x);
     let rounds = if quick { 3 } else { 9 };
     let f64_time = time_per_call(rounds, 300, || {
         black_box(model.evaluate(&condition, black_box(&wingbeat)).power_w);

@@ -67,6 +67,9 @@ pub struct Slsqp {
 
 /// The last point evaluated, shared by the objective and constraint callbacks (NLopt asks for
 /// them separately at the same point; the model computes all of them in one pass).
+/// The cache as NLopt's callbacks receive it.
+type SharedCache<'p, P> = Rc<RefCell<Cache<'p, P>>>;
+
 struct Cache<'p, P> {
     problem: &'p P,
     x: Vec<f64>,
@@ -90,6 +93,22 @@ impl<P: ConstrainedProblem> Cache<'_, P> {
             }
         }
         &self.values
+    }
+}
+
+/// An NLopt vector-constraint callback that serves one constraint group (values and Jacobian,
+/// chosen by `select`) from the shared cache. (The long type is NLopt's callback signature.)
+#[allow(clippy::type_complexity)]
+fn constraint_callback<P: ConstrainedProblem>(
+    select: fn(&PointValues) -> (&Vec<f64>, &Vec<f64>),
+) -> impl Fn(&mut [f64], &[f64], Option<&mut [f64]>, &mut SharedCache<'_, P>) {
+    move |result, x, gradient, cache| {
+        let mut c = cache.borrow_mut();
+        let (values, jacobian) = select(c.at(x));
+        result.copy_from_slice(values);
+        if let Some(g) = gradient {
+            g.copy_from_slice(jacobian);
+        }
     }
 }
 
@@ -148,17 +167,8 @@ impl Slsqp {
             };
         }
         if m_eq > 0 {
-            let equalities = |result: &mut [f64],
-                              x: &[f64],
-                              gradient: Option<&mut [f64]>,
-                              cache: &mut Rc<RefCell<Cache<P>>>| {
-                let mut c = cache.borrow_mut();
-                let values = c.at(x);
-                result.copy_from_slice(&values.equalities);
-                if let Some(g) = gradient {
-                    g.copy_from_slice(&values.equality_jacobian);
-                }
-            };
+            let equalities =
+                constraint_callback(|v: &PointValues| (&v.equalities, &v.equality_jacobian));
             let _ = opt.add_equality_mconstraint(
                 m_eq,
                 equalities,
@@ -167,17 +177,8 @@ impl Slsqp {
             );
         }
         if m_in > 0 {
-            let inequalities = |result: &mut [f64],
-                                x: &[f64],
-                                gradient: Option<&mut [f64]>,
-                                cache: &mut Rc<RefCell<Cache<P>>>| {
-                let mut c = cache.borrow_mut();
-                let values = c.at(x);
-                result.copy_from_slice(&values.inequalities);
-                if let Some(g) = gradient {
-                    g.copy_from_slice(&values.inequality_jacobian);
-                }
-            };
+            let inequalities =
+                constraint_callback(|v: &PointValues| (&v.inequalities, &v.inequality_jacobian));
             let _ = opt.add_inequality_mconstraint(
                 m_in,
                 inequalities,

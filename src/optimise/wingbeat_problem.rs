@@ -4,8 +4,8 @@
 
 use crate::optimise::kinematics::{ProblemSpec, Variable};
 use crate::optimise::problem::{ConstrainedProblem, PointValues};
-use crate::physics::scalar::{partials, seed};
-use crate::physics::{FlightCondition, Gradient5, Model, Real, Wingbeat};
+use crate::physics::scalar::partials;
+use crate::physics::{FlightCondition, Gradient5, Model, Wingbeat};
 
 /// One flight condition's optimisation problem.
 pub struct WingbeatProblem<'m> {
@@ -78,24 +78,11 @@ impl<'m> WingbeatProblem<'m> {
             .collect()
     }
 
-    /// The model at scaled point `x`, with gradients along the five physical variables.
+    /// The model at scaled point `x`, with gradients along all five physical variables (those
+    /// of fixed variables are computed but never read).
     fn evaluate_dual(&self, x: &[f64]) -> crate::physics::Evaluation<Gradient5> {
-        let p = self.physical(x);
-        let var = |i: usize| -> Gradient5 {
-            if self.fixed[i].is_some() {
-                Gradient5::constant(p[i])
-            } else {
-                seed(p[i], i)
-            }
-        };
-        let wingbeat = Wingbeat {
-            frequency_hz: var(0),
-            elevation_amplitude: var(1),
-            pronation_amplitude: var(2),
-            stroke_plane: var(3),
-            extension_amplitude: var(4),
-        };
-        self.model.evaluate(&self.condition, &wingbeat)
+        self.model
+            .evaluate(&self.condition, &Wingbeat::seeded(self.physical(x)))
     }
 
     /// Scaled gradient along the free variables of a value with physical partials.

@@ -148,6 +148,21 @@ impl Wingbeat<f64> {
     }
 }
 
+impl Wingbeat<crate::physics::scalar::Gradient5> {
+    /// Internal-unit variables `(f, Phi, Theta, gamma, E)` seeded as the five gradient
+    /// directions, in that order.
+    pub fn seeded(x: [f64; 5]) -> Self {
+        use crate::physics::scalar::seed;
+        Self {
+            frequency_hz: seed(x[0], 0),
+            elevation_amplitude: seed(x[1], 1),
+            pronation_amplitude: seed(x[2], 2),
+            stroke_plane: seed(x[3], 3),
+            extension_amplitude: seed(x[4], 4),
+        }
+    }
+}
+
 /// The result of one wingbeat evaluation. Forces are both wings' means in wind axes `[x, z]`.
 #[derive(Debug, Clone, Copy)]
 pub struct Evaluation<T> {
