@@ -17,3 +17,6 @@ pub mod optimise;
 
 #[cfg(feature = "solver")]
 pub mod sweep;
+
+#[cfg(feature = "runner")]
+pub mod store;

@@ -9,6 +9,9 @@ fn main() {
     let result = match cli.command {
         cli::Command::Eval(args) => cli::eval::run(args),
         cli::Command::Solve(args) => cli::solve::run(args),
+        cli::Command::Sweep(command) => cli::sweep::run(command),
+        cli::Command::Query(args) => cli::sweep::query(args),
+        cli::Command::Export(args) => cli::sweep::export(args),
     };
     if let Err(error) = result {
         eprintln!("error: {error}");

@@ -130,3 +130,18 @@ fn bad_sweep_files_are_refused_with_file_key_and_line() {
         &["`name`", "missing"],
     );
 }
+
+#[test]
+fn canonical_json_round_trips() {
+    for file in ["cruise-massless.toml", "climb.toml", "smoke.toml"] {
+        let sweep = load(file);
+        let json = sweep.canonical_json();
+        let back = SweepDefinition::from_canonical_json(&json).unwrap();
+        assert_eq!(back.canonical_json(), json, "{file}");
+        assert_eq!(back.job_count(), sweep.job_count());
+    }
+    assert_ne!(
+        load("cruise.toml").canonical_json(),
+        load("cruise-massless.toml").canonical_json()
+    );
+}

@@ -3,6 +3,7 @@
 pub mod args;
 pub mod eval;
 pub mod solve;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -21,4 +22,11 @@ pub enum Command {
     Eval(eval::EvalArgs),
     /// Find the power-optimal wingbeat of one flight condition from many starts.
     Solve(solve::SolveArgs),
+    /// Sweeps of many conditions, stored in SQLite: run, status, retry, list.
+    #[command(subcommand)]
+    Sweep(sweep::SweepCommand),
+    /// Run a read-only SQL query on the database.
+    Query(sweep::QueryArgs),
+    /// Write a sweep's converged solutions to CSV.
+    Export(sweep::ExportArgs),
 }

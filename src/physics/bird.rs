@@ -3,7 +3,7 @@
 use crate::input::{InputError, POSITIVE, TomlFields};
 
 /// Chord against span fraction, linear between points (MODEL.md section 3).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Planform {
     /// Span fractions `eta = y/R`, strictly increasing from 0 to 1.
     pub span_fraction: Vec<f64>,
@@ -38,7 +38,7 @@ impl Planform {
 }
 
 /// Every physical parameter of the bird and the air (paper Table 1, MODEL.md section 3).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Bird {
     /// A label for reports.
     pub name: String,

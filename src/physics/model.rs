@@ -60,7 +60,7 @@ impl InducedMode {
 }
 
 /// Numerical and modelling options of a [`Model`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModelSettings {
     /// Time points per wingbeat `N` (default 400).
     pub time_steps: usize,

@@ -83,9 +83,16 @@ pub struct Polar {
     /// Knot spacing when the grid is uniform (fast interval lookup), else `None`.
     uniform_step: Option<f64>,
     sections: Vec<Section>,
+    /// The CSV text it was read from (stored with sweeps, so results can be traced to it).
+    csv: String,
 }
 
 impl Polar {
+    /// The CSV text the polar was read from.
+    pub fn source_csv(&self) -> &str {
+        &self.csv
+    }
+
     /// The default polar of `data/polar-naca6409.csv`.
     pub fn default_naca6409() -> Self {
         Self::from_csv_str(DEFAULT_POLAR_CSV, "data/polar-naca6409.csv")
@@ -237,6 +244,7 @@ impl Polar {
             .windows(2)
             .all(|w| ((w[1] - w[0]) - step).abs() < 1e-9 * step);
         Ok(Self {
+            csv: text.to_string(),
             uniform_step: uniform.then_some(step),
             alpha_rad,
             sections,

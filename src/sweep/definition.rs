@@ -49,6 +49,59 @@ impl SweepDefinition {
         self.conditions().len() * self.problem.start_count()
     }
 
+    /// Canonical JSON of everything that determines the sweep's results (bird and polar
+    /// contents included, so that a changed bird file counts as a changed sweep). Keys are
+    /// sorted, so equal definitions give equal text and equal hashes.
+    pub fn canonical_json(&self) -> String {
+        let value = serde_json::json!({
+            "name": self.name,
+            "description": self.description,
+            "speeds_mps": self.speeds_mps,
+            "climbs_deg": self.climbs_deg,
+            "problem": self.problem,
+            "solver": self.solver,
+            "model": self.model,
+            "bird": self.bird,
+            "polar_csv": self.polar.source_csv(),
+        });
+        value.to_string()
+    }
+
+    /// Rebuilds a definition from its canonical JSON (as stored with a sweep).
+    pub fn from_canonical_json(text: &str) -> Result<Self, String> {
+        #[derive(serde::Deserialize)]
+        struct Stored {
+            name: String,
+            description: String,
+            speeds_mps: Vec<f64>,
+            climbs_deg: Vec<f64>,
+            problem: ProblemSpec,
+            solver: SolverSettings,
+            model: ModelSettings,
+            bird: Bird,
+            polar_csv: String,
+        }
+        let s: Stored =
+            serde_json::from_str(text).map_err(|e| format!("stored sweep definition: {e}"))?;
+        let polar = Polar::from_csv_str(&s.polar_csv, "stored polar").map_err(|e| e.to_string())?;
+        Ok(Self {
+            name: s.name,
+            description: s.description,
+            speeds_mps: s.speeds_mps,
+            climbs_deg: s.climbs_deg,
+            problem: s.problem,
+            solver: s.solver,
+            model: s.model,
+            bird: s.bird,
+            polar,
+        })
+    }
+
+    /// The model every job of the sweep uses.
+    pub fn build_model(&self) -> crate::physics::Model {
+        crate::physics::Model::new(self.bird.clone(), self.polar.clone(), self.model.clone())
+    }
+
     /// Reads and validates the sweep file at `path` (bird and polar paths are relative to it).
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let source = path.display().to_string();

@@ -1,6 +1,7 @@
 //! Sweeps: definitions of families of flight conditions, expanded into optimisation jobs.
-//! (The job store and the runner are still to come: see issue 4.)
 
 pub mod definition;
+#[cfg(feature = "runner")]
+pub mod runner;
 
 pub use definition::SweepDefinition;

@@ -1,0 +1,411 @@
+//! `wingbeat sweep run|status|retry|list`, `wingbeat query` and `wingbeat export`.
+
+use crate::cli::args::UsageError;
+use clap::{Args, Subcommand};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use wingbeat::optimise::SolverSettings;
+use wingbeat::store::Store;
+use wingbeat::sweep::SweepDefinition;
+use wingbeat::sweep::runner::{Progress, RunOptions, run_sweep};
+
+type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+/// The database flag.
+#[derive(Debug, Clone, Args)]
+pub struct DbArgs {
+    /// The SQLite database file.
+    #[arg(long, default_value = "wingbeat.db", value_name = "PATH")]
+    pub db: PathBuf,
+}
+
+/// Sweeps: expand into jobs, run, inspect, retry.
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Expand a sweep file into jobs (or find it expanded) and solve every pending job.
+    Run(RunArgs),
+    /// Jobs by state, finished conditions, wall time and ETA of each sweep.
+    Status {
+        /// Only this sweep.
+        name: Option<String>,
+        #[command(flatten)]
+        db: DbArgs,
+    },
+    /// Put failed jobs back to pending (optionally with other solver settings), then run them.
+    Retry(RetryArgs),
+    /// The sweeps in the database.
+    List {
+        #[command(flatten)]
+        db: DbArgs,
+    },
+}
+
+/// `sweep run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The sweep file (TOML).
+    file: PathBuf,
+    #[command(flatten)]
+    db: DbArgs,
+    /// Solver threads (at most this many cores are used).
+    #[arg(long, default_value_t = 2)]
+    workers: usize,
+    /// If the stored sweep of this name came from a different definition, delete it and its
+    /// results, then expand the file anew.
+    #[arg(long)]
+    replace: bool,
+    /// Results per commit at most (commits also happen every 2 s).
+    #[arg(long, default_value_t = 64)]
+    batch: usize,
+}
+
+/// `sweep retry`.
+#[derive(Debug, Args)]
+pub struct RetryArgs {
+    /// The sweep's name.
+    name: String,
+    #[command(flatten)]
+    db: DbArgs,
+    /// Only this condition: SPEED or SPEED:CLIMB (m/s, degrees). Repeatable.
+    #[arg(long, value_name = "SPEED[:CLIMB]", allow_hyphen_values = true)]
+    condition: Vec<String>,
+    /// Record this evaluation limit on the retried jobs.
+    #[arg(long)]
+    max_evaluations: Option<u32>,
+    /// Record this relative objective tolerance on the retried jobs.
+    #[arg(long)]
+    ftol_rel: Option<f64>,
+    /// Record this relative variable tolerance on the retried jobs.
+    #[arg(long)]
+    xtol_rel: Option<f64>,
+    /// Solver threads.
+    #[arg(long, default_value_t = 2)]
+    workers: usize,
+}
+
+/// `query`.
+#[derive(Debug, Args)]
+pub struct QueryArgs {
+    /// One SQL statement (read-only: a statement that writes is refused).
+    sql: String,
+    #[command(flatten)]
+    db: DbArgs,
+    /// CSV output.
+    #[arg(long, conflicts_with = "json")]
+    csv: bool,
+    /// JSON output (an array of objects).
+    #[arg(long)]
+    json: bool,
+}
+
+/// `export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The sweep's name.
+    name: String,
+    #[command(flatten)]
+    db: DbArgs,
+    /// Write the converged solutions (solutions_view) to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    csv: PathBuf,
+}
+
+fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+}
+
+fn check_workers(workers: usize) -> Result<(), UsageError> {
+    if (1..=256).contains(&workers) {
+        Ok(())
+    } else {
+        Err(UsageError(format!(
+            "invalid value for --workers: {workers}; allowed 1 to 256"
+        )))
+    }
+}
+
+/// First Ctrl-C: stop taking jobs. Second: exit at once (committed work is safe in the WAL).
+fn install_stop_handler(stop: Arc<AtomicBool>) {
+    tokio::spawn(async move {
+        if tokio::signal::ctrl_c().await.is_ok() {
+            stop.store(true, Ordering::SeqCst);
+            eprintln!(
+                "\nstopping: finishing the running jobs and committing (Ctrl-C again to exit at once)"
+            );
+            if tokio::signal::ctrl_c().await.is_ok() {
+                eprintln!("exiting at once; jobs left running are reclaimed by the next run");
+                std::process::exit(130);
+            }
+        }
+    });
+}
+
+fn progress_mode() -> Progress {
+    if std::io::stderr().is_terminal() {
+        Progress::Bar
+    } else {
+        Progress::Lines
+    }
+}
+
+async fn run_expanded(
+    store: &Store,
+    definition: &SweepDefinition,
+    sweep_id: i64,
+    workers: usize,
+    batch: usize,
+    resume_hint: &str,
+) -> CliResult {
+    let stop = Arc::new(AtomicBool::new(false));
+    install_stop_handler(Arc::clone(&stop));
+    let options = RunOptions {
+        workers,
+        batch,
+        progress: progress_mode(),
+        ..Default::default()
+    };
+    let summary = run_sweep(store, definition, sweep_id, &options, stop)
+        .await
+        .map_err(|e| e.to_string())?;
+    let status = store
+        .status(Some(&definition.name))
+        .await
+        .map_err(|e| e.to_string())?;
+    let s = status.first().cloned().unwrap_or_default();
+    println!(
+        "sweep `{}`: this run committed {} converged and {} failed jobs in {:.1} s; in the database: {} done, {} failed, {} pending, {}/{} conditions finished",
+        definition.name,
+        summary.done,
+        summary.failed,
+        summary.wall_time_s,
+        s.done,
+        s.failed,
+        s.pending + s.running,
+        s.conditions_finished,
+        s.conditions
+    );
+    if summary.interrupted {
+        eprintln!(
+            "interrupted: everything finished so far is committed; to resume, run `{resume_hint}` again"
+        );
+        std::process::exit(130);
+    }
+    if s.failed > 0 {
+        println!(
+            "{} jobs did not converge; `wingbeat sweep retry {}` reruns them",
+            s.failed, definition.name
+        );
+    }
+    Ok(())
+}
+
+/// `wingbeat sweep ...`.
+pub fn run(command: SweepCommand) -> CliResult {
+    match command {
+        SweepCommand::Run(args) => {
+            check_workers(args.workers)?;
+            if !(1..=10_000).contains(&args.batch) {
+                return Err(UsageError(format!("invalid value for --batch: {}; allowed 1 to 10000", args.batch)).into());
+            }
+            // Everything is validated before the database is touched.
+            let definition = SweepDefinition::load(&args.file)?;
+            runtime()?.block_on(async {
+                let store = Store::open(&args.db.db).await.map_err(|e| e.to_string())?;
+                let expansion = store.expand(&definition, args.replace).await.map_err(|e| format!("{}: {e}", args.db.db.display()))?;
+                if expansion.created {
+                    println!("expanded sweep `{}`: {} conditions, {} jobs into {}", definition.name, definition.conditions().len(), definition.job_count(), args.db.db.display());
+                }
+                let hint = format!("wingbeat sweep run {} --db {}", args.file.display(), args.db.db.display());
+                run_expanded(&store, &definition, expansion.sweep.id, args.workers, args.batch, &hint).await
+            })
+        }
+        SweepCommand::Retry(args) => {
+            check_workers(args.workers)?;
+            runtime()?.block_on(async {
+                let store = Store::open(&args.db.db).await.map_err(|e| e.to_string())?;
+                let sweep = store.find_sweep(&args.name).await.map_err(|e| e.to_string())?.ok_or_else(|| UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())))?;
+                let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
+                let conditions = store.conditions(sweep.id).await.map_err(|e| e.to_string())?;
+                let mut ids: Vec<i64> = Vec::new();
+                for text in &args.condition {
+                    let (speed, climb) = match text.split_once(':') {
+                        Some((v, c)) => (v.trim().parse::<f64>(), c.trim().parse::<f64>()),
+                        None => (text.trim().parse::<f64>(), Ok(0.0)),
+                    };
+                    let (Ok(speed), Ok(climb)) = (speed, climb) else {
+                        return Err(UsageError(format!("invalid value for --condition: `{text}`; expected SPEED or SPEED:CLIMB")).into());
+                    };
+                    let matching: Vec<i64> = conditions.iter().filter(|(_, c)| (c.speed_mps - speed).abs() < 1e-9 && (c.climb_deg() - climb).abs() < 1e-9).map(|(id, _)| *id).collect();
+                    if matching.is_empty() {
+                        return Err(UsageError(format!("invalid value for --condition: sweep `{}` has no condition at {speed} m/s, {climb} deg", args.name)).into());
+                    }
+                    ids.extend(matching);
+                }
+                let override_settings = (args.max_evaluations.is_some() || args.ftol_rel.is_some() || args.xtol_rel.is_some()).then(|| {
+                    let base = definition.solver;
+                    SolverSettings {
+                        max_evaluations: args.max_evaluations.unwrap_or(base.max_evaluations),
+                        ftol_rel: args.ftol_rel.unwrap_or(base.ftol_rel),
+                        xtol_rel: args.xtol_rel.unwrap_or(base.xtol_rel),
+                        ..base
+                    }
+                });
+                if let Some(s) = &override_settings {
+                    crate::cli::args::check_flag("--ftol-rel", s.ftol_rel, 0.0..=1.0, "")?;
+                    crate::cli::args::check_flag("--xtol-rel", s.xtol_rel, 0.0..=1.0, "")?;
+                }
+                let filter = (!ids.is_empty()).then_some(ids.as_slice());
+                let count = store.retry(sweep.id, filter, override_settings.as_ref()).await.map_err(|e| e.to_string())?;
+                println!("{count} failed jobs of `{}` back to pending", args.name);
+                let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db.display());
+                run_expanded(&store, &definition, sweep.id, args.workers, RunOptions::default().batch, &hint).await
+            })
+        }
+        SweepCommand::Status { name, db } => runtime()?.block_on(async {
+            let store = Store::open_read_only(&db.db).await.map_err(|e| e.to_string())?;
+            let statuses = store.status(name.as_deref()).await.map_err(|e| e.to_string())?;
+            if statuses.is_empty() {
+                return Err(UsageError(match name {
+                    Some(n) => format!("no sweep `{n}` in {}", db.db.display()),
+                    None => format!("no sweeps in {}", db.db.display()),
+                })
+                .into());
+            }
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "{:<24} {:>8} {:>8} {:>8} {:>8} {:>11} {:>10} {:>10}", "sweep", "pending", "running", "done", "failed", "conditions", "wall_s", "eta_s")?;
+            for s in statuses {
+                let finished = s.done + s.failed;
+                let left = s.pending + s.running;
+                let eta = if finished > 0 && s.wall_time_s > 0.0 && left > 0 { format!("{:.0}", left as f64 * s.wall_time_s / finished as f64) } else { "-".to_string() };
+                writeln!(out, "{:<24} {:>8} {:>8} {:>8} {:>8} {:>5}/{:<5} {:>10.1} {:>10}", s.name, s.pending, s.running, s.done, s.failed, s.conditions_finished, s.conditions, s.wall_time_s, eta)?;
+            }
+            Ok(())
+        }),
+        SweepCommand::List { db } => runtime()?.block_on(async {
+            let store = Store::open_read_only(&db.db).await.map_err(|e| e.to_string())?;
+            let (columns, rows) = store
+                .query_rows("SELECT s.name, s.program_version, (SELECT COUNT(*) FROM conditions c WHERE c.sweep_id = s.id) AS conditions, (SELECT COUNT(*) FROM jobs j WHERE j.sweep_id = s.id) AS jobs, substr(s.definition_hash, 1, 12) AS hash FROM sweeps s ORDER BY s.name")
+                .await
+                .map_err(|e| e.to_string())?;
+            print_table(&columns, &rows, &mut std::io::stdout().lock())?;
+            Ok(())
+        }),
+    }
+}
+
+fn cell(value: &serde_json::Value) -> String {
+    match value {
+        serde_json::Value::Null => String::new(),
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn csv_cell(value: &serde_json::Value) -> String {
+    let text = cell(value);
+    if text.contains([',', '"', '\n']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text
+    }
+}
+
+fn print_table(
+    columns: &[String],
+    rows: &[Vec<serde_json::Value>],
+    out: &mut impl Write,
+) -> std::io::Result<()> {
+    let cells: Vec<Vec<String>> = rows.iter().map(|r| r.iter().map(cell).collect()).collect();
+    let widths: Vec<usize> = (0..columns.len())
+        .map(|i| {
+            cells
+                .iter()
+                .map(|r| r[i].len())
+                .chain([columns[i].len()])
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let line = |values: Vec<&str>| {
+        values
+            .iter()
+            .zip(&widths)
+            .map(|(v, w)| format!("{v:<w$}"))
+            .collect::<Vec<_>>()
+            .join("  ")
+    };
+    writeln!(
+        out,
+        "{}",
+        line(columns.iter().map(String::as_str).collect())
+    )?;
+    for r in &cells {
+        writeln!(out, "{}", line(r.iter().map(String::as_str).collect()))?;
+    }
+    Ok(())
+}
+
+fn write_csv(
+    columns: &[String],
+    rows: &[Vec<serde_json::Value>],
+    out: &mut impl Write,
+) -> std::io::Result<()> {
+    writeln!(out, "{}", columns.join(","))?;
+    for r in rows {
+        writeln!(
+            out,
+            "{}",
+            r.iter().map(csv_cell).collect::<Vec<_>>().join(",")
+        )?;
+    }
+    Ok(())
+}
+
+/// `wingbeat query`.
+pub fn query(args: QueryArgs) -> CliResult {
+    runtime()?.block_on(async {
+        let store = Store::open_read_only(&args.db.db).await.map_err(|e| e.to_string())?;
+        let (columns, rows) = store.query_rows(&args.sql).await.map_err(|e| {
+            let text = e.to_string();
+            if text.contains("readonly") || text.contains("read-only") {
+                format!("query refused: the database is opened read-only and this statement writes ({text})")
+            } else {
+                format!("query failed: {text}")
+            }
+        })?;
+        let mut out = std::io::stdout().lock();
+        if args.csv {
+            write_csv(&columns, &rows, &mut out)?;
+        } else if args.json {
+            let objects: Vec<serde_json::Value> = rows.iter().map(|r| serde_json::Value::Object(columns.iter().cloned().zip(r.iter().cloned()).collect())).collect();
+            writeln!(out, "{}", serde_json::to_string_pretty(&objects)?)?;
+        } else {
+            print_table(&columns, &rows, &mut out)?;
+        }
+        Ok(())
+    })
+}
+
+/// `wingbeat export`.
+pub fn export(args: ExportArgs) -> CliResult {
+    runtime()?.block_on(async {
+        let store = Store::open_read_only(&args.db.db).await.map_err(|e| e.to_string())?;
+        if store.find_sweep(&args.name).await.map_err(|e| e.to_string())?.is_none() {
+            return Err(UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())).into());
+        }
+        let name = args.name.replace('\'', "''");
+        let (columns, rows) = store
+            .query_rows(&format!("SELECT * FROM solutions_view WHERE sweep = '{name}' ORDER BY condition_index, start_index"))
+            .await
+            .map_err(|e| e.to_string())?;
+        let mut file = std::io::BufWriter::new(std::fs::File::create(&args.csv).map_err(|e| format!("--csv {}: {e}", args.csv.display()))?);
+        write_csv(&columns, &rows, &mut file)?;
+        file.flush()?;
+        println!("{} solutions of `{}` written to {}", rows.len(), args.name, args.csv.display());
+        Ok(())
+    })
+}

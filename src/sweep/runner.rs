@@ -1,0 +1,368 @@
+//! The sweep runner: one coordinator task owns the database (it claims jobs, commits results in
+//! batches and keeps the runner's heartbeat); a fixed pool of worker threads solves. Stopping
+//! (Ctrl-C) stops the claiming, lets running solves finish, hands unstarted jobs back and
+//! commits everything before returning.
+
+use crate::optimise::{ProblemSpec, SolverSettings, solve_start};
+use crate::physics::{FlightCondition, Model};
+use crate::store::{ClaimedJob, JobOutcome, Store, StoreResult};
+use crate::sweep::SweepDefinition;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
+use std::time::{Duration, Instant};
+
+/// How progress is shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    /// An indicatif bar (for a terminal).
+    Bar,
+    /// A plain line every few seconds (for logs).
+    Lines,
+    /// Nothing.
+    Quiet,
+}
+
+/// Options of one run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Solver threads (never more are used).
+    pub workers: usize,
+    /// Results per commit at most.
+    pub batch: usize,
+    /// Longest time between commits.
+    pub commit_every: Duration,
+    /// Progress display.
+    pub progress: Progress,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            workers: 2,
+            batch: 64,
+            commit_every: Duration::from_secs(2),
+            progress: Progress::Quiet,
+        }
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default)]
+pub struct RunSummary {
+    /// Jobs committed as done (converged).
+    pub done: usize,
+    /// Jobs committed as failed (did not converge).
+    pub failed: usize,
+    /// Jobs handed back unstarted because of a stop.
+    pub released: usize,
+    /// Whether the run was stopped before the sweep finished.
+    pub interrupted: bool,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+}
+
+/// This runner's identity in the `runners` table: host, pid and start time.
+pub fn runner_identity() -> (String, String, u32) {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "localhost".to_string());
+    let pid = std::process::id();
+    (
+        format!("{host}:{pid}:{}", crate::store::now_ms()),
+        host,
+        pid,
+    )
+}
+
+enum WorkerMessage {
+    Finished(JobOutcome),
+    Abandoned(i64),
+}
+
+/// Solves every pending job of the expanded sweep `sweep_id`, until none is left or `stop` is
+/// set.
+pub async fn run_sweep(
+    store: &Store,
+    definition: &SweepDefinition,
+    sweep_id: i64,
+    options: &RunOptions,
+    stop: Arc<AtomicBool>,
+) -> StoreResult<RunSummary> {
+    let begin = Instant::now();
+    let (runner_id, host, pid) = runner_identity();
+    store.reclaim_stale(&host, Duration::from_secs(120)).await?;
+    store.register_runner(&runner_id, &host, pid).await?;
+    let result = coordinate(store, definition, sweep_id, options, stop, &runner_id).await;
+    let cleanup = store.unregister_runner(&runner_id).await;
+    let mut summary = result?;
+    cleanup?;
+    summary.wall_time_s = begin.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+async fn coordinate(
+    store: &Store,
+    definition: &SweepDefinition,
+    sweep_id: i64,
+    options: &RunOptions,
+    stop: Arc<AtomicBool>,
+    runner_id: &str,
+) -> StoreResult<RunSummary> {
+    let conditions: HashMap<i64, FlightCondition> =
+        store.conditions(sweep_id).await?.into_iter().collect();
+    let conditions = Arc::new(conditions);
+    let model = Arc::new(definition.build_model());
+    let spec = Arc::new(definition.problem.clone());
+    let settings = definition.solver;
+    let workers = options.workers.max(1);
+
+    let (job_tx, job_rx) = mpsc::channel::<ClaimedJob>();
+    let job_rx = Arc::new(Mutex::new(job_rx));
+    let (result_tx, mut result_rx) = tokio::sync::mpsc::unbounded_channel::<WorkerMessage>();
+    let handles: Vec<_> = (0..workers)
+        .map(|_| {
+            let (job_rx, result_tx, stop) =
+                (Arc::clone(&job_rx), result_tx.clone(), Arc::clone(&stop));
+            let (model, spec, conditions) = (
+                Arc::clone(&model),
+                Arc::clone(&spec),
+                Arc::clone(&conditions),
+            );
+            std::thread::spawn(move || {
+                worker(
+                    &job_rx,
+                    &result_tx,
+                    &stop,
+                    &model,
+                    &spec,
+                    &settings,
+                    &conditions,
+                )
+            })
+        })
+        .collect();
+    drop(result_tx);
+
+    let status = store.status(Some(&definition.name)).await?;
+    let total = status
+        .first()
+        .map(|s| s.pending + s.running + s.done + s.failed)
+        .unwrap_or(0) as u64;
+    let already = status.first().map(|s| s.done + s.failed).unwrap_or(0) as u64;
+    let mut display = ProgressDisplay::new(options.progress, total, already);
+
+    let mut summary = RunSummary::default();
+    let mut in_flight = 0usize;
+    let mut buffer: Vec<JobOutcome> = Vec::new();
+    let mut released: Vec<i64> = Vec::new();
+    let mut exhausted = false;
+    let mut last_commit = Instant::now();
+    let mut last_heartbeat = Instant::now();
+    let mut ticker = tokio::time::interval(Duration::from_millis(200));
+    let mut job_tx = Some(job_tx);
+    loop {
+        let stopping = stop.load(Ordering::SeqCst);
+        // Keep every worker busy with one job queued behind it.
+        if !stopping && !exhausted && in_flight < 2 * workers {
+            let jobs = store
+                .claim(sweep_id, runner_id, 2 * workers - in_flight)
+                .await?;
+            if jobs.is_empty() {
+                exhausted = true;
+            }
+            for job in jobs {
+                in_flight += 1;
+                if let Some(tx) = &job_tx {
+                    let _ = tx.send(job);
+                }
+            }
+        }
+        if in_flight == 0 && (exhausted || stopping) {
+            break;
+        }
+        tokio::select! {
+            message = result_rx.recv() => match message {
+                Some(WorkerMessage::Finished(outcome)) => {
+                    in_flight -= 1;
+                    display.record(outcome.run.converged);
+                    buffer.push(outcome);
+                }
+                Some(WorkerMessage::Abandoned(job_id)) => {
+                    in_flight -= 1;
+                    released.push(job_id);
+                }
+                None => break,
+            },
+            _ = ticker.tick() => {}
+        }
+        if buffer.len() >= options.batch
+            || (!buffer.is_empty() && last_commit.elapsed() >= options.commit_every)
+        {
+            commit(store, runner_id, &mut buffer, &mut summary).await?;
+            last_commit = Instant::now();
+        }
+        if last_heartbeat.elapsed() >= Duration::from_secs(5) {
+            store.heartbeat(runner_id).await?;
+            last_heartbeat = Instant::now();
+        }
+        display.tick();
+    }
+    commit(store, runner_id, &mut buffer, &mut summary).await?;
+    store.release(runner_id, &released).await?;
+    summary.released = released.len();
+    summary.interrupted = stop.load(Ordering::SeqCst);
+    job_tx.take();
+    for handle in handles {
+        let _ = handle.join();
+    }
+    display.finish();
+    Ok(summary)
+}
+
+async fn commit(
+    store: &Store,
+    runner_id: &str,
+    buffer: &mut Vec<JobOutcome>,
+    summary: &mut RunSummary,
+) -> StoreResult<()> {
+    if buffer.is_empty() {
+        return Ok(());
+    }
+    store.commit(runner_id, buffer).await?;
+    for outcome in buffer.iter() {
+        if outcome.run.converged {
+            summary.done += 1;
+        } else {
+            summary.failed += 1;
+        }
+    }
+    buffer.clear();
+    Ok(())
+}
+
+fn worker(
+    jobs: &Mutex<mpsc::Receiver<ClaimedJob>>,
+    results: &tokio::sync::mpsc::UnboundedSender<WorkerMessage>,
+    stop: &AtomicBool,
+    model: &Model,
+    spec: &ProblemSpec,
+    settings: &SolverSettings,
+    conditions: &HashMap<i64, FlightCondition>,
+) {
+    loop {
+        let job = match jobs.lock() {
+            Ok(rx) => match rx.recv() {
+                Ok(job) => job,
+                Err(_) => return,
+            },
+            Err(_) => return,
+        };
+        if stop.load(Ordering::SeqCst) {
+            let _ = results.send(WorkerMessage::Abandoned(job.job_id));
+            continue;
+        }
+        let condition = conditions[&job.condition_id];
+        let begin = Instant::now();
+        let run = solve_start(
+            model,
+            condition,
+            spec,
+            job.solver.as_ref().unwrap_or(settings),
+            job.start_index,
+        );
+        let outcome = JobOutcome {
+            job_id: job.job_id,
+            condition_id: job.condition_id,
+            run,
+            wall_time_s: begin.elapsed().as_secs_f64(),
+        };
+        if results.send(WorkerMessage::Finished(outcome)).is_err() {
+            return;
+        }
+    }
+}
+
+/// Progress as a bar or as periodic lines: done and failed counts, rate and ETA.
+struct ProgressDisplay {
+    mode: Progress,
+    bar: Option<indicatif::ProgressBar>,
+    total: u64,
+    position: u64,
+    done: u64,
+    failed: u64,
+    begin: Instant,
+    last_line: Instant,
+    this_run: u64,
+}
+
+impl ProgressDisplay {
+    fn new(mode: Progress, total: u64, already: u64) -> Self {
+        let bar = (mode == Progress::Bar).then(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} jobs  {msg}  {per_sec}  ETA {eta}",
+                )
+                .expect("template"),
+            );
+            bar.set_position(already);
+            bar
+        });
+        Self {
+            mode,
+            bar,
+            total,
+            position: already,
+            done: 0,
+            failed: 0,
+            begin: Instant::now(),
+            last_line: Instant::now(),
+            this_run: 0,
+        }
+    }
+
+    fn record(&mut self, converged: bool) {
+        self.position += 1;
+        self.this_run += 1;
+        if converged {
+            self.done += 1;
+        } else {
+            self.failed += 1;
+        }
+        if let Some(bar) = &self.bar {
+            bar.set_position(self.position);
+            bar.set_message(format!("{} converged, {} failed", self.done, self.failed));
+        }
+    }
+
+    fn tick(&mut self) {
+        if self.mode == Progress::Lines && self.last_line.elapsed() >= Duration::from_secs(10) {
+            self.last_line = Instant::now();
+            eprintln!("{}", self.line());
+        }
+    }
+
+    fn line(&self) -> String {
+        let elapsed = self.begin.elapsed().as_secs_f64();
+        let rate = self.this_run as f64 / elapsed.max(1e-9);
+        let left = self.total.saturating_sub(self.position);
+        let eta = if rate > 0.0 {
+            format!("{:.0} s", left as f64 / rate)
+        } else {
+            "unknown".to_string()
+        };
+        format!(
+            "{}/{} jobs ({} converged, {} failed this run), {:.1} jobs/s, ETA {eta}",
+            self.position, self.total, self.done, self.failed, rate
+        )
+    }
+
+    fn finish(&self) {
+        match (&self.bar, self.mode) {
+            (Some(bar), _) => bar.finish_and_clear(),
+            (None, Progress::Lines) => eprintln!("{}", self.line()),
+            _ => {}
+        }
+    }
+}

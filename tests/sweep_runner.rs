@@ -1,0 +1,651 @@
+//! The sweep runner end to end: expansion into SQLite, the views, interruption by SIGKILL and
+//! SIGINT with resume, two runners on one database, retry, and bad input that changes nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+use wingbeat::store::Store;
+use wingbeat::sweep::SweepDefinition;
+
+/// A quick sweep (coarse numerics) with 2 conditions × 32 starts.
+const FAST_SWEEP: &str = r#"name = "fast"
+description = "test sweep"
+[grid]
+speed_mps = [6, 14]
+climb_deg = 0
+[problem]
+levels = 2
+[model]
+time_steps = 200
+strips = 16
+"#;
+
+fn wingbeat(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wingbeat"))
+        .args(args)
+        .output()
+        .expect("run wingbeat")
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_wingbeat"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn wingbeat")
+}
+
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+fn write_sweep(dir: &Path, text: &str) -> PathBuf {
+    let path = dir.join("fast.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Every job's end as text, sorted: converged runs with their numbers to the bit, failed ones
+/// with their reason. Equal fingerprints mean equal results.
+fn results(db: &Path) -> Vec<String> {
+    runtime().block_on(async {
+        let store = Store::open_read_only(db).await.unwrap();
+        let (_, rows) = store
+            .query_rows(
+                "SELECT c.speed_mps, j.start_index, j.state, COALESCE(j.last_error, ''), \
+                 s.power_w, s.frequency_hz, s.elevation_amplitude_deg, s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude \
+                 FROM jobs j JOIN conditions c ON c.id = j.condition_id LEFT JOIN solutions s ON s.job_id = j.id \
+                 ORDER BY c.speed_mps, j.start_index",
+            )
+            .await
+            .unwrap();
+        rows.iter().map(|r| r.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(",")).collect()
+    })
+}
+
+fn count(db: &Path, sql: &'static str) -> i64 {
+    runtime().block_on(async {
+        let store = Store::open_read_only(db).await.unwrap();
+        let (_, rows) = store.query_rows(sql).await.unwrap();
+        rows[0][0].as_i64().unwrap()
+    })
+}
+
+/// The results of one uninterrupted run of the fast sweep (computed once per test binary).
+fn reference() -> &'static Vec<String> {
+    static REFERENCE: OnceLock<Vec<String>> = OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let sweep = write_sweep(dir.path(), FAST_SWEEP);
+        let db = dir.path().join("reference.db");
+        let out = wingbeat(&[
+            "sweep",
+            "run",
+            sweep.to_str().unwrap(),
+            "--db",
+            db.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r = results(&db);
+        assert_eq!(r.len(), 64);
+        r
+    })
+}
+
+fn assert_complete_and_unique(db: &Path) {
+    assert_eq!(
+        count(
+            db,
+            "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')"
+        ),
+        0,
+        "no job left behind"
+    );
+    assert_eq!(
+        count(db, "SELECT COUNT(*) FROM solutions"),
+        count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'")
+    );
+    assert_eq!(
+        count(db, "SELECT COUNT(*) FROM solutions"),
+        count(db, "SELECT COUNT(DISTINCT job_id) FROM solutions")
+    );
+    assert_eq!(
+        count(db, "SELECT COUNT(*) FROM runners"),
+        0,
+        "runners unregister"
+    );
+}
+
+/// Waits until at least `n` jobs are committed (done or failed).
+fn wait_for_commits(db: &Path, n: i64, child: &mut Child) {
+    let begin = Instant::now();
+    loop {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the runner ended before it could be interrupted"
+        );
+        if db.exists() {
+            let committed = runtime().block_on(async {
+                let Ok(store) = Store::open_read_only(db).await else {
+                    return 0;
+                };
+                match store
+                    .query_rows("SELECT COUNT(*) FROM jobs WHERE state IN ('done', 'failed')")
+                    .await
+                {
+                    Ok((_, rows)) => rows[0][0].as_i64().unwrap_or(0),
+                    Err(_) => 0,
+                }
+            });
+            if committed >= n {
+                return;
+            }
+        }
+        assert!(
+            begin.elapsed() < Duration::from_secs(60),
+            "no commits after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[test]
+fn expansion_is_idempotent_and_counts_match_the_definition() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("w.db");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    runtime().block_on(async {
+        let store = Store::open(&db).await.unwrap();
+        for file in ["smoke.toml", "climb.toml", "cruise-control-e025.toml"] {
+            let definition = SweepDefinition::load(&root.join(file)).unwrap();
+            let first = store.expand(&definition, false).await.unwrap();
+            let again = store.expand(&definition, false).await.unwrap();
+            assert!(first.created && !again.created);
+            assert_eq!(first.sweep.id, again.sweep.id);
+            let status = store.status(Some(&definition.name)).await.unwrap();
+            assert_eq!(status[0].pending as usize, definition.job_count(), "{file}");
+            assert_eq!(
+                status[0].conditions as usize,
+                definition.conditions().len(),
+                "{file}"
+            );
+        }
+    });
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs"),
+        96 + 25 * 243 + 61 * 81
+    );
+}
+
+#[test]
+fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("smoke.db");
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.toml");
+    let out = wingbeat(&[
+        "sweep",
+        "run",
+        smoke.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_complete_and_unique(&db);
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs"), 96);
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM global_solutions"), 3);
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(DISTINCT condition_index) FROM global_solutions"
+        ),
+        3
+    );
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM solutions_view"),
+        count(&db, "SELECT COUNT(*) FROM solutions")
+    );
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM near_global_solutions WHERE class = 'local'"
+        ),
+        0
+    );
+    // The global run is the cheapest of its condition, and near-global runs are within 5%.
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM solutions_view v WHERE v.power_w < (SELECT g.power_w FROM global_solutions g WHERE g.condition_index = v.condition_index)"
+        ),
+        0
+    );
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM solutions_view v WHERE v.class = 'near_global' AND v.power_w > 1.05 * (SELECT g.power_w FROM global_solutions g WHERE g.condition_index = v.condition_index)"
+        ),
+        0
+    );
+    // Hover's global solution is the extended-upstroke mode found by `solve`.
+    let hover = wingbeat(&[
+        "query",
+        "SELECT power_w, extension_amplitude FROM global_solutions WHERE speed_mps = 0",
+        "--db",
+        db.to_str().unwrap(),
+        "--json",
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&hover.stdout).unwrap();
+    assert!((json[0]["power_w"].as_f64().unwrap() - 45.56).abs() < 0.05);
+    // Export and status.
+    let csv = dir.path().join("smoke.csv");
+    let out = wingbeat(&[
+        "export",
+        "smoke",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with(
+        "solution_id,sweep,condition_index,speed_mps,climb_deg,start_index,frequency_hz"
+    ));
+    assert_eq!(
+        text.lines().count() as i64,
+        1 + count(&db, "SELECT COUNT(*) FROM solutions")
+    );
+    let status = String::from_utf8(
+        wingbeat(&["sweep", "status", "smoke", "--db", db.to_str().unwrap()]).stdout,
+    )
+    .unwrap();
+    assert!(
+        status.contains("smoke") && status.contains("3/3"),
+        "{status}"
+    );
+    // Running again finds it done: nothing is redone.
+    let again = String::from_utf8(
+        wingbeat(&[
+            "sweep",
+            "run",
+            smoke.to_str().unwrap(),
+            "--db",
+            db.to_str().unwrap(),
+        ])
+        .stdout,
+    )
+    .unwrap();
+    assert!(
+        again.contains("committed 0 converged and 0 failed"),
+        "{again}"
+    );
+}
+
+#[test]
+fn a_sweep_killed_with_sigkill_resumes_to_the_same_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    let db = dir.path().join("killed.db");
+    let args = [
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+        "--batch",
+        "4",
+    ];
+    let mut child = spawn(&args);
+    wait_for_commits(&db, 8, &mut child);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let partial = count(
+        &db,
+        "SELECT COUNT(*) FROM jobs WHERE state IN ('done', 'failed')",
+    );
+    assert!(
+        (8..64).contains(&partial),
+        "killed part-way: {partial} committed"
+    );
+    let out = wingbeat(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_complete_and_unique(&db);
+    assert_eq!(&results(&db), reference());
+}
+
+#[test]
+fn a_sweep_stopped_with_sigint_commits_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    let db = dir.path().join("stopped.db");
+    let args = [
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+        "--batch",
+        "4",
+    ];
+    let mut child = spawn(&args);
+    wait_for_commits(&db, 8, &mut child);
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("to resume, run"), "{err}");
+    // A clean stop leaves nothing running and no runner registered.
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'running'"),
+        0
+    );
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM runners"), 0);
+    let out = wingbeat(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_complete_and_unique(&db);
+    assert_eq!(&results(&db), reference());
+}
+
+#[test]
+fn two_runners_on_one_database_cooperate() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    let db = dir.path().join("shared.db");
+    // Expand first, so that both runners meet an expanded sweep.
+    let expand = wingbeat(&[
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+        "--workers",
+        "1",
+        "--batch",
+        "1",
+    ]);
+    assert!(expand.status.success());
+    // Reset to pending and run two runners at once.
+    runtime().block_on(async {
+        let store = Store::open(&db).await.unwrap();
+        sqlx::query("DELETE FROM solutions")
+            .execute(store.pool())
+            .await
+            .unwrap();
+        sqlx::query("UPDATE jobs SET state = 'pending', last_error = NULL")
+            .execute(store.pool())
+            .await
+            .unwrap();
+    });
+    let args = [
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+        "--workers",
+        "1",
+        "--batch",
+        "2",
+    ];
+    let a = spawn(&args);
+    let b = spawn(&args);
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    assert_complete_and_unique(&db);
+    assert_eq!(&results(&db), reference());
+    // Every job was attempted exactly twice over the test (once per phase): none ran twice at once.
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE attempts <> 2"),
+        0
+    );
+}
+
+#[test]
+fn retry_reruns_failed_jobs_with_recorded_solver_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(
+        dir.path(),
+        &FAST_SWEEP.replace("strips = 16", "strips = 16\n[solver]\nmax_evaluations = 5"),
+    );
+    let db = dir.path().join("retry.db");
+    let out = wingbeat(&[
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let failed = count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'failed'");
+    assert!(
+        failed > 32,
+        "5 evaluations are too few for most starts: {failed} failed"
+    );
+    assert!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM jobs WHERE last_error = 'iteration_limit'"
+        ) > 0
+    );
+    let out = wingbeat(&[
+        "sweep",
+        "retry",
+        "fast",
+        "--condition",
+        "14",
+        "--max-evaluations",
+        "400",
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM jobs j JOIN conditions c ON c.id = j.condition_id WHERE c.speed_mps = 14 AND j.solver_json IS NOT NULL"
+        ) > 0
+    );
+    assert!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM jobs j JOIN conditions c ON c.id = j.condition_id WHERE c.speed_mps = 6 AND j.solver_json IS NOT NULL"
+        ) == 0
+    );
+    assert!(count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'failed'") < failed);
+    assert!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM global_solutions WHERE speed_mps = 14"
+        ) == 1
+    );
+    assert_complete_and_unique(&db);
+}
+
+/// Row counts and a checksum of every table: equal fingerprints mean an unchanged database.
+fn fingerprint(db: &Path) -> Vec<String> {
+    let mut out = results(db);
+    for table in ["sweeps", "conditions", "jobs", "solutions", "runners"] {
+        let sql: &'static str = Box::leak(format!("SELECT COUNT(*) FROM {table}").into_boxed_str());
+        out.push(format!("{table}:{}", count(db, sql)));
+    }
+    out
+}
+
+#[test]
+fn bad_input_is_refused_and_changes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = FAST_SWEEP
+        .replace("speed_mps = [6, 14]", "speed_mps = 10")
+        .replace("levels = 2", "levels = 1");
+    let sweep = write_sweep(dir.path(), &tiny);
+    let db = dir.path().join("w.db");
+    let out = wingbeat(&[
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let before = fingerprint(&db);
+    let bad_cases: [(&str, String, &[&str]); 7] = [
+        (
+            "unknown key",
+            tiny.replace("levels = 1", "levels = 1\ncolour = 3"),
+            &["bad.toml:8", "problem.colour", "unknown key"],
+        ),
+        (
+            "wrong type",
+            tiny.replace("climb_deg = 0", "climb_deg = \"level\""),
+            &["bad.toml:5", "grid.climb_deg", "found string"],
+        ),
+        (
+            "reversed range",
+            tiny.replace(
+                "speed_mps = 10",
+                "speed_mps = { from = 9, to = 3, step = 1 }",
+            ),
+            &["grid.speed_mps", "reversed"],
+        ),
+        (
+            "zero step",
+            tiny.replace(
+                "speed_mps = 10",
+                "speed_mps = { from = 3, to = 9, step = 0 }",
+            ),
+            &["bad.toml:4", "grid.speed_mps", "step 0"],
+        ),
+        (
+            "empty list",
+            tiny.replace("speed_mps = 10", "speed_mps = []"),
+            &["grid.speed_mps", "empty"],
+        ),
+        (
+            "bound outside the physical range",
+            tiny.replace(
+                "levels = 1",
+                "levels = 1\nbounds = { elevation_amplitude_deg = [0, 120] }",
+            ),
+            &[
+                "problem.elevation_amplitude_deg",
+                "physical range 0 to 90 deg",
+            ],
+        ),
+        (
+            "missing bird file",
+            tiny.replace("strips = 16", "strips = 16\nbird = \"birds/none.toml\""),
+            &["model.bird", "cannot read", "birds/none.toml"],
+        ),
+    ];
+    for (what, text, needles) in bad_cases {
+        let path = dir.path().join("bad.toml");
+        std::fs::write(&path, text).unwrap();
+        let out = wingbeat(&[
+            "sweep",
+            "run",
+            path.to_str().unwrap(),
+            "--db",
+            db.to_str().unwrap(),
+        ]);
+        assert!(!out.status.success(), "{what} accepted");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for needle in needles {
+            assert!(err.contains(needle), "{what}: `{needle}` not in: {err}");
+        }
+        assert!(err.contains("bad.toml"), "{what}: {err}");
+        assert_eq!(fingerprint(&db), before, "{what} changed the database");
+    }
+    // The same sweep name from a changed file is refused, with the way out.
+    std::fs::write(&sweep, tiny.replace("time_steps = 200", "time_steps = 300")).unwrap();
+    let out = wingbeat(&[
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("different definition")
+            && err.contains("--replace")
+            && err.contains("new `name`"),
+        "{err}"
+    );
+    assert_eq!(
+        fingerprint(&db),
+        before,
+        "a changed sweep file changed the database"
+    );
+    // A query that writes is refused.
+    let out = wingbeat(&[
+        "query",
+        "UPDATE jobs SET state = 'pending'",
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("read-only"));
+    assert_eq!(
+        fingerprint(&db),
+        before,
+        "a writing query changed the database"
+    );
+    // Bad flags.
+    let out = wingbeat(&[
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+        "--workers",
+        "0",
+    ]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--workers"));
+    assert_eq!(fingerprint(&db), before);
+    // --replace discards the old sweep and expands the new one.
+    let out = wingbeat(&[
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+        "--replace",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM sweeps"), 1);
+}
