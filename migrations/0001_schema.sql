@@ -17,6 +17,7 @@ CREATE TABLE conditions (
     condition_index BIGINT NOT NULL,
     speed_mps DOUBLE PRECISION NOT NULL,
     climb_deg DOUBLE PRECISION NOT NULL,
+    vertical_speed_mps DOUBLE PRECISION NOT NULL,   -- V·sin(climb), for costs of climbing
     UNIQUE (sweep_id, condition_index)
 );
 
@@ -83,6 +84,7 @@ SELECT
     c.condition_index,
     c.speed_mps,
     c.climb_deg,
+    c.vertical_speed_mps,
     j.start_index,
     s.frequency_hz,
     s.elevation_amplitude_deg,

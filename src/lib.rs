@@ -20,3 +20,6 @@ pub mod sweep;
 
 #[cfg(feature = "runner")]
 pub mod store;
+
+#[cfg(feature = "runner")]
+pub mod report;

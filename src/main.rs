@@ -12,6 +12,8 @@ fn main() {
         cli::Command::Sweep(command) => cli::sweep::run(command),
         cli::Command::Query(args) => cli::sweep::query(args),
         cli::Command::Export(args) => cli::sweep::export(args),
+        cli::Command::Plot(args) => cli::plot::plot(args),
+        cli::Command::Report(args) => cli::plot::report(args),
     };
     if let Err(error) = result {
         eprintln!("error: {error}");

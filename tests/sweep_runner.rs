@@ -262,7 +262,7 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
     assert!(out.status.success());
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(text.starts_with(
-        "solution_id,sweep,condition_index,speed_mps,climb_deg,start_index,frequency_hz"
+        "solution_id,sweep,condition_index,speed_mps,climb_deg,vertical_speed_mps,start_index,frequency_hz"
     ));
     assert_eq!(
         text.lines().count() as i64,

@@ -1,6 +1,7 @@
 //! `wingbeat-bench` (run by `scripts/bench`): single-core evaluations per second of the
-//! default model with `f64` and with five-direction dual numbers, and solves per second and
-//! the wall time of a full 243-start condition at 13.6 m/s on 2 threads.
+//! default model with `f64` and with five-direction dual numbers, solves per second and the
+//! wall time of a full 243-start condition at 13.6 m/s on 2 threads, and jobs written per second
+//! by the SQLite store.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -22,8 +23,66 @@ fn time_per_call(rounds: usize, reps: usize, mut f: impl FnMut()) -> f64 {
     samples[rounds / 2]
 }
 
+/// Expands the cruise sweep into a fresh database and commits a synthetic result for every job
+/// in batches of 64, as the runner does: jobs written per second by the store alone.
+fn store_throughput() {
+    use wingbeat::optimise::{RunReason, RunResult};
+    use wingbeat::store::{JobOutcome, Store};
+    let dir = std::env::temp_dir().join(format!("wingbeat-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let db = dir.join("bench.db");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/cruise.toml");
+    let definition = wingbeat::sweep::SweepDefinition::load(&root).expect("cruise.toml");
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    runtime.block_on(async {
+        let store = Store::open(&db).await.expect("open");
+        let begin = Instant::now();
+        let expansion = store.expand(&definition, false).await.expect("expand");
+        let expand_s = begin.elapsed().as_secs_f64();
+        store.register_runner("bench", "bench", 0).await.expect("runner");
+        let begin = Instant::now();
+        let mut written = 0;
+        loop {
+            let jobs = store.claim(expansion.sweep.id, "bench", 64).await.expect("claim");
+            if jobs.is_empty() {
+                break;
+            }
+            let outcomes: Vec<JobOutcome> = jobs
+                .iter()
+                .map(|j| JobOutcome {
+                    job_id: j.job_id,
+                    condition_id: j.condition_id,
+                    run: RunResult {
+                        start_index: j.start_index,
+                        start: [0.0; 5],
+                        converged: j.start_index % 4 != 0,
+                        reason: if j.start_index % 4 != 0 { RunReason::Converged } else { RunReason::Infeasible },
+                        detail: String::new(),
+                        variables: [5.0, 40.0, 10.0, -10.0, 0.5],
+                        power_w: 4.0 + j.start_index as f64 * 1e-3,
+                        residual_n: [1e-9, -1e-9],
+                        min_hand_clearance_m: 0.01,
+                        iterations: 50,
+                        evaluations: 51,
+                    },
+                    wall_time_s: 0.1,
+                })
+                .collect();
+            written += store.commit("bench", &outcomes).await.expect("commit");
+        }
+        let commit_s = begin.elapsed().as_secs_f64();
+        println!("store (SQLite, WAL), the cruise sweep's {} jobs:", definition.job_count());
+        println!("  expansion {expand_s:.2} s; claiming and committing in batches of 64: {:.0} jobs written/s", written as f64 / commit_s);
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    store_throughput();
     let model = Model::pigeon();
     let condition = FlightCondition::new(13.6, 0.0);
     let wingbeat = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);

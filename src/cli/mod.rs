@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod eval;
+pub mod plot;
 pub mod solve;
 pub mod sweep;
 
@@ -29,4 +30,8 @@ pub enum Command {
     Query(sweep::QueryArgs),
     /// Write a sweep's converged solutions to CSV.
     Export(sweep::ExportArgs),
+    /// Draw a sweep's figures (or one solution's wingbeat) as SVG.
+    Plot(plot::PlotArgs),
+    /// Write report/paper-comparison.md: the paper's numbers beside the program's.
+    Report(plot::ReportArgs),
 }

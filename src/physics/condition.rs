@@ -20,9 +20,10 @@ impl FlightCondition {
         }
     }
 
-    /// The climb angle in degrees.
+    /// The climb angle in degrees (rounded to 1e-9 degree, so that 30 comes back as 30 and not
+    /// 29.999999999999996 after the trip through radians).
     pub fn climb_deg(&self) -> f64 {
-        self.climb_rad.to_degrees()
+        (self.climb_rad.to_degrees() * 1e9).round() / 1e9
     }
 
     /// Body drag `D0 = ½·rho·V²·S_b·C_Db`, N.

@@ -228,15 +228,18 @@ impl Store {
         let starts: Vec<[f64; 5]> = (0..definition.problem.start_count())
             .map(|i| definition.problem.start_point(i))
             .collect();
-        for (index, condition) in definition.conditions().iter().enumerate() {
+        // Degrees as written in the file (not converted there and back), so that SQL can match them.
+        for (index, (speed, climb_deg)) in definition.grid().into_iter().enumerate() {
+            let condition = FlightCondition::new(speed, climb_deg);
             sqlx::query(
-                "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg) VALUES (?, ?, ?, ?) \
+                "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps) VALUES (?, ?, ?, ?, ?) \
                  ON CONFLICT (sweep_id, condition_index) DO NOTHING",
             )
             .bind(sweep_id)
             .bind(index as i64)
-            .bind(condition.speed_mps)
-            .bind(condition.climb_deg())
+            .bind(speed)
+            .bind(climb_deg)
+            .bind(speed * condition.climb_rad.sin())
             .execute(&mut *tx)
             .await?;
             let condition_id: i64 = sqlx::query_scalar(

@@ -32,15 +32,19 @@ pub struct SweepDefinition {
 }
 
 impl SweepDefinition {
-    /// The flight conditions, speed outer and climb inner.
-    pub fn conditions(&self) -> Vec<FlightCondition> {
+    /// The grid in user units `(speed m/s, climb deg)`, speed outer and climb inner.
+    pub fn grid(&self) -> Vec<(f64, f64)> {
         self.speeds_mps
             .iter()
-            .flat_map(|&v| {
-                self.climbs_deg
-                    .iter()
-                    .map(move |&c| FlightCondition::new(v, c))
-            })
+            .flat_map(|&v| self.climbs_deg.iter().map(move |&c| (v, c)))
+            .collect()
+    }
+
+    /// The flight conditions, in the order of [`SweepDefinition::grid`].
+    pub fn conditions(&self) -> Vec<FlightCondition> {
+        self.grid()
+            .into_iter()
+            .map(|(v, c)| FlightCondition::new(v, c))
             .collect()
     }
 

@@ -1,0 +1,156 @@
+//! `wingbeat plot` and `wingbeat report`.
+
+use crate::cli::args::UsageError;
+use crate::cli::sweep::DbArgs;
+use clap::Args;
+use std::path::{Path, PathBuf};
+use wingbeat::physics::FlightCondition;
+use wingbeat::report::figures::{
+    SweepKind, climb_cost_figures, climb_figures, cruise_figures, load_solutions, solution_figures,
+};
+use wingbeat::report::paper;
+use wingbeat::report::svg::Chart;
+use wingbeat::store::Store;
+use wingbeat::sweep::SweepDefinition;
+
+type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Draw a sweep's figures (or one solution's wingbeat) as SVG.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// The sweep to draw.
+    #[arg(required_unless_present = "solution", conflicts_with = "solution")]
+    name: Option<String>,
+    /// Draw one solution's wingbeat instead (its `solution_id` in solutions_view).
+    #[arg(long, value_name = "ID")]
+    solution: Option<i64>,
+    #[command(flatten)]
+    db: DbArgs,
+    /// Directory for the SVG files.
+    #[arg(long, default_value = "report/figures", value_name = "DIR")]
+    out: PathBuf,
+}
+
+/// Write the comparison of the paper's numbers with the program's.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    #[command(flatten)]
+    db: DbArgs,
+    /// The Markdown file to write.
+    #[arg(
+        long,
+        default_value = "report/paper-comparison.md",
+        value_name = "FILE"
+    )]
+    out: PathBuf,
+}
+
+fn write_charts(dir: &Path, charts: &[(String, Chart)]) -> CliResult {
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    for (file, chart) in charts {
+        let path = dir.join(file);
+        std::fs::write(&path, chart.to_svg()).map_err(|e| format!("{}: {e}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+}
+
+/// `wingbeat plot`.
+pub fn plot(args: PlotArgs) -> CliResult {
+    runtime()?.block_on(async {
+        let store = Store::open_read_only(&args.db.db).await.map_err(|e| e.to_string())?;
+        if let Some(id) = args.solution {
+            use sqlx::Row;
+            let row = sqlx::query(
+                "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \
+                 v.stroke_plane_deg, v.extension_amplitude, sw.definition_json FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
+                 WHERE v.solution_id = ?",
+            )
+            .bind(id)
+            .fetch_optional(store.pool())
+            .await
+            .map_err(|e| e.to_string())?
+            .ok_or_else(|| UsageError(format!("invalid value for --solution: no solution {id} in {}", args.db.db.display())))?;
+            let definition = SweepDefinition::from_canonical_json(&row.get::<String, _>(8))?;
+            let variables = [row.get(3), row.get(4), row.get(5), row.get(6), row.get(7)];
+            let condition = FlightCondition::new(row.get(1), row.get(2));
+            let label = format!("solution-{id}");
+            let charts = solution_figures(&label, &definition.build_model(), &condition, variables);
+            return write_charts(&args.out, &charts);
+        }
+        let name = args.name.expect("clap requires a name without --solution");
+        let stored = store.find_sweep(&name).await.map_err(|e| e.to_string())?.ok_or_else(|| UsageError(format!("no sweep `{name}` in {}", args.db.db.display())))?;
+        let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
+        let points = load_solutions(&store, &name).await.map_err(|e| e.to_string())?;
+        if points.is_empty() {
+            return Err(UsageError(format!("sweep `{name}` has no converged solution yet; run it first")).into());
+        }
+        let charts = match SweepKind::of(&definition) {
+            SweepKind::Cruise => {
+                // Overlay control sweeps (same grid kind, a fixed extension amplitude) found in the database.
+                let mut controls = Vec::new();
+                for other in paper::PAPER_SWEEPS {
+                    if other == name || !other.starts_with("cruise-") {
+                        continue;
+                    }
+                    if let Some(s) = store.find_sweep(other).await.map_err(|e| e.to_string())? {
+                        let d = SweepDefinition::from_canonical_json(&s.definition_json)?;
+                        if let Some(e) = d.problem.fixed[4] {
+                            controls.push((format!("{other} (E = {e})"), load_solutions(&store, other).await.map_err(|e| e.to_string())?));
+                        }
+                    }
+                }
+                cruise_figures(&name, &points, &controls)
+            }
+            SweepKind::Climb => climb_figures(&name, &points),
+            SweepKind::ClimbCost => climb_cost_figures(&name, &points),
+            SweepKind::Single => {
+                // One condition: draw its global wingbeat.
+                let global = points.iter().find(|p| p.class == "global").expect("a converged condition has a global run");
+                solution_figures(&format!("{name}-global"), &definition.build_model(), &FlightCondition::new(global.speed_mps, global.climb_deg), global.variables)
+            }
+        };
+        write_charts(&args.out, &charts)
+    })
+}
+
+/// `wingbeat report`.
+pub fn report(args: ReportArgs) -> CliResult {
+    runtime()?.block_on(async {
+        let store = Store::open_read_only(&args.db.db)
+            .await
+            .map_err(|e| e.to_string())?;
+        let sweeps = paper::load_paper_sweeps(&store)
+            .await
+            .map_err(|e| e.to_string())?;
+        let bird = match store
+            .find_sweep("cruise")
+            .await
+            .map_err(|e| e.to_string())?
+        {
+            Some(s) => SweepDefinition::from_canonical_json(&s.definition_json)?.bird,
+            None => wingbeat::physics::Bird::pigeon(),
+        };
+        let text = paper::markdown(&sweeps, &bird);
+        if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .map_err(|e| format!("--out {}: {e}", parent.display()))?;
+        }
+        std::fs::write(&args.out, &text)
+            .map_err(|e| format!("--out {}: {e}", args.out.display()))?;
+        let rows = paper::rows(&sweeps);
+        println!(
+            "wrote {} ({} of {} rows filled)",
+            args.out.display(),
+            rows.iter().filter(|r| r.filled).count(),
+            rows.len()
+        );
+        Ok(())
+    })
+}

@@ -1,0 +1,434 @@
+//! The paper's figures from a sweep in the database: figure 5 (cruise), 6 and 7 (climb), 8 (the
+//! cost of climbing), and one wingbeat (`plot --solution`).
+
+use crate::optimise::Variable;
+use crate::physics::{FlightCondition, Model, Wingbeat};
+use crate::report::svg::{Chart, Series, Style};
+use crate::store::{Store, StoreResult};
+use crate::sweep::SweepDefinition;
+
+/// One converged run as the figures need it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolutionPoint {
+    /// Flight speed, m/s.
+    pub speed_mps: f64,
+    /// Climb angle, degrees.
+    pub climb_deg: f64,
+    /// The five variables, user units.
+    pub variables: [f64; 5],
+    /// Mean power, W.
+    pub power_w: f64,
+    /// `global`, `near_global` or `local`.
+    pub class: String,
+}
+
+impl SolutionPoint {
+    /// Global or near-global (the paper's black dots).
+    pub fn is_near_global(&self) -> bool {
+        self.class != "local"
+    }
+}
+
+/// What a sweep's grid is, which decides its figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepKind {
+    /// Many speeds at one climb angle (figure 5).
+    Cruise,
+    /// Many climb angles at one speed (figures 6 and 7).
+    Climb,
+    /// Many speeds and many climb angles (figure 8).
+    ClimbCost,
+    /// One condition.
+    Single,
+}
+
+impl SweepKind {
+    /// The kind of a definition's grid.
+    pub fn of(definition: &SweepDefinition) -> Self {
+        match (
+            definition.speeds_mps.len() > 1,
+            definition.climbs_deg.len() > 1,
+        ) {
+            (true, false) => Self::Cruise,
+            (false, true) => Self::Climb,
+            (true, true) => Self::ClimbCost,
+            (false, false) => Self::Single,
+        }
+    }
+}
+
+/// Every converged run of a sweep, with its class.
+pub async fn load_solutions(store: &Store, sweep: &str) -> StoreResult<Vec<SolutionPoint>> {
+    use sqlx::Row;
+    let rows = sqlx::query(
+        "SELECT speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, \
+         extension_amplitude, power_w, class FROM solutions_view WHERE sweep = ? ORDER BY condition_index, start_index",
+    )
+    .bind(sweep)
+    .fetch_all(store.pool())
+    .await?;
+    Ok(rows
+        .iter()
+        .map(|r| SolutionPoint {
+            speed_mps: r.get(0),
+            climb_deg: r.get(1),
+            variables: [r.get(2), r.get(3), r.get(4), r.get(5), r.get(6)],
+            power_w: r.get(7),
+            class: r.get(8),
+        })
+        .collect())
+}
+
+/// The global runs only.
+pub fn globals(points: &[SolutionPoint]) -> Vec<&SolutionPoint> {
+    points.iter().filter(|p| p.class == "global").collect()
+}
+
+const BLACK: &str = "black";
+const GREY: &str = "#a0a0a0";
+const RED: &str = "#c0392b";
+const BLUE: &str = "#1f5fa8";
+
+fn labelled(variable: Option<Variable>) -> (&'static str, &'static str) {
+    match variable {
+        None => ("power_w", "mean mechanical power (W)"),
+        Some(Variable::Frequency) => ("frequency_hz", "wingbeat frequency (Hz)"),
+        Some(Variable::ElevationAmplitude) => {
+            ("elevation_amplitude_deg", "elevation amplitude (deg)")
+        }
+        Some(Variable::PronationAmplitude) => {
+            ("pronation_amplitude_deg", "pronation amplitude (deg)")
+        }
+        Some(Variable::StrokePlane) => ("stroke_plane_deg", "stroke-plane angle (deg)"),
+        Some(Variable::ExtensionAmplitude) => {
+            ("extension_amplitude", "upstroke extension amplitude")
+        }
+    }
+}
+
+fn value(p: &SolutionPoint, variable: Option<Variable>) -> f64 {
+    variable
+        .map(|v| p.variables[v.index()])
+        .unwrap_or(p.power_w)
+}
+
+/// Local runs in grey underneath, global and near-global in black (the paper's convention).
+fn class_series(
+    points: &[SolutionPoint],
+    x: impl Fn(&SolutionPoint) -> f64,
+    y: impl Fn(&SolutionPoint) -> f64,
+) -> Vec<Series> {
+    let pick = |near: bool| {
+        points
+            .iter()
+            .filter(|p| p.is_near_global() == near)
+            .map(|p| (x(p), y(p)))
+            .collect::<Vec<_>>()
+    };
+    vec![
+        Series {
+            name: "local".to_string(),
+            points: pick(false),
+            style: Style::Points {
+                colour: GREY,
+                radius: 2.0,
+            },
+        },
+        Series {
+            name: "global and near-global (within 5%)".to_string(),
+            points: pick(true),
+            style: Style::Points {
+                colour: BLACK,
+                radius: 2.5,
+            },
+        },
+    ]
+}
+
+/// Figure 5: power and the five variables against speed; `controls` (name, global runs) are
+/// overlaid on the power figure as crosses.
+pub fn cruise_figures(
+    name: &str,
+    points: &[SolutionPoint],
+    controls: &[(String, Vec<SolutionPoint>)],
+) -> Vec<(String, Chart)> {
+    let mut out = Vec::new();
+    for variable in [
+        None,
+        Some(Variable::Frequency),
+        Some(Variable::ElevationAmplitude),
+        Some(Variable::PronationAmplitude),
+        Some(Variable::StrokePlane),
+        Some(Variable::ExtensionAmplitude),
+    ] {
+        let (file, label) = labelled(variable);
+        let mut series = class_series(points, |p| p.speed_mps, |p| value(p, variable));
+        if variable.is_none() {
+            for (i, (control, control_points)) in controls.iter().enumerate() {
+                let g: Vec<(f64, f64)> = globals(control_points)
+                    .iter()
+                    .map(|p| (p.speed_mps, p.power_w))
+                    .collect();
+                series.push(Series {
+                    name: format!("control: {control}"),
+                    points: g,
+                    style: Style::Crosses {
+                        colour: [RED, BLUE][i % 2],
+                        size: 3.0,
+                    },
+                });
+            }
+        }
+        out.push((
+            format!("{name}-{file}.svg"),
+            Chart {
+                title: format!("{name}: {label} against flight speed"),
+                x_label: "flight speed (m/s)".to_string(),
+                y_label: label.to_string(),
+                series,
+                ..Default::default()
+            },
+        ));
+    }
+    out
+}
+
+/// Stroke-plane angle from the horizontal (paper figure 7c): `90 + gamma - chi`, degrees.
+pub fn stroke_plane_from_horizontal_deg(stroke_plane_deg: f64, climb_deg: f64) -> f64 {
+    90.0 + stroke_plane_deg - climb_deg
+}
+
+/// Figures 6 and 7: power and the five variables against climb angle, and the stroke plane from
+/// the horizontal.
+pub fn climb_figures(name: &str, points: &[SolutionPoint]) -> Vec<(String, Chart)> {
+    let mut out = Vec::new();
+    for variable in [
+        None,
+        Some(Variable::Frequency),
+        Some(Variable::ElevationAmplitude),
+        Some(Variable::PronationAmplitude),
+        Some(Variable::StrokePlane),
+        Some(Variable::ExtensionAmplitude),
+    ] {
+        let (file, label) = labelled(variable);
+        out.push((
+            format!("{name}-{file}.svg"),
+            Chart {
+                title: format!("{name}: {label} against climb angle"),
+                x_label: "climb angle (deg)".to_string(),
+                y_label: label.to_string(),
+                series: class_series(points, |p| p.climb_deg, |p| value(p, variable)),
+                ..Default::default()
+            },
+        ));
+    }
+    out.push((
+        format!("{name}-stroke_plane_from_horizontal_deg.svg"),
+        Chart {
+            title: format!("{name}: stroke plane from the horizontal against climb angle"),
+            x_label: "climb angle (deg)".to_string(),
+            y_label: "stroke plane from the horizontal (deg; 0 horizontal)".to_string(),
+            series: class_series(
+                points,
+                |p| p.climb_deg,
+                |p| stroke_plane_from_horizontal_deg(p.variables[3], p.climb_deg),
+            ),
+            ..Default::default()
+        },
+    ));
+    out
+}
+
+/// At one climb angle, the speed of least cost of vertical transport.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClimbOptimum {
+    /// Climb angle, degrees.
+    pub climb_deg: f64,
+    /// The speed of least cost, m/s.
+    pub speed_mps: f64,
+    /// Least cost of vertical transport `P / (V·sin chi)`, J/m.
+    pub cost_j_per_m: f64,
+    /// Power there, W.
+    pub power_w: f64,
+}
+
+/// The least cost of vertical transport per climb angle (climb angles above zero), from the
+/// global runs of a climb-cost sweep.
+pub fn climb_optima(points: &[SolutionPoint]) -> Vec<ClimbOptimum> {
+    let mut best: Vec<ClimbOptimum> = Vec::new();
+    for p in globals(points)
+        .into_iter()
+        .filter(|p| p.climb_deg > 0.0 && p.speed_mps > 0.0)
+    {
+        let cost = p.power_w / (p.speed_mps * p.climb_deg.to_radians().sin());
+        match best.iter_mut().find(|b| b.climb_deg == p.climb_deg) {
+            Some(b) if cost < b.cost_j_per_m => {
+                *b = ClimbOptimum {
+                    climb_deg: p.climb_deg,
+                    speed_mps: p.speed_mps,
+                    cost_j_per_m: cost,
+                    power_w: p.power_w,
+                }
+            }
+            Some(_) => {}
+            None => best.push(ClimbOptimum {
+                climb_deg: p.climb_deg,
+                speed_mps: p.speed_mps,
+                cost_j_per_m: cost,
+                power_w: p.power_w,
+            }),
+        }
+    }
+    best.sort_by(|a, b| a.climb_deg.total_cmp(&b.climb_deg));
+    best
+}
+
+/// Figure 8: least cost of vertical transport, its speed and its power against climb angle.
+pub fn climb_cost_figures(name: &str, points: &[SolutionPoint]) -> Vec<(String, Chart)> {
+    let optima = climb_optima(points);
+    let line = |label: &str, f: &dyn Fn(&ClimbOptimum) -> f64| Series {
+        name: label.to_string(),
+        points: optima.iter().map(|o| (o.climb_deg, f(o))).collect(),
+        style: Style::Line {
+            colour: BLACK,
+            width: 1.5,
+            dashed: false,
+        },
+    };
+    let dots = |f: &dyn Fn(&ClimbOptimum) -> f64| Series {
+        name: String::new(),
+        points: optima.iter().map(|o| (o.climb_deg, f(o))).collect(),
+        style: Style::Points {
+            colour: BLACK,
+            radius: 3.0,
+        },
+    };
+    let chart = |file: &str, label: &str, f: &dyn Fn(&ClimbOptimum) -> f64| {
+        (
+            format!("{name}-{file}.svg"),
+            Chart {
+                title: format!("{name}: {label} against climb angle"),
+                x_label: "climb angle (deg)".to_string(),
+                y_label: label.to_string(),
+                series: vec![line("", f), dots(f)],
+                ..Default::default()
+            },
+        )
+    };
+    vec![
+        chart(
+            "least_cost_of_vertical_transport",
+            "least cost of vertical transport (J/m)",
+            &|o| o.cost_j_per_m,
+        ),
+        chart("speed_of_least_cost", "speed of least cost (m/s)", &|o| {
+            o.speed_mps
+        }),
+        chart("power_at_least_cost", "power at the least cost (W)", &|o| {
+            o.power_w
+        }),
+    ]
+}
+
+/// One wingbeat: the wing-tip path seen from the side and from the front, and the angle of attack
+/// at 3/4 span and the power over the beat.
+pub fn solution_figures(
+    label: &str,
+    model: &Model,
+    condition: &FlightCondition,
+    variables_user: [f64; 5],
+) -> Vec<(String, Chart)> {
+    let internal = Variable::ALL.map(|v| v.from_user(variables_user[v.index()]));
+    let (_, rows) = model.trace(condition, &Wingbeat::from_array(internal));
+    let path =
+        |f: &dyn Fn(&crate::physics::TraceRow) -> (f64, f64), name: &str, colour: &'static str| {
+            let mut points: Vec<(f64, f64)> = rows.iter().map(f).collect();
+            if let Some(first) = points.first().copied() {
+                points.push(first);
+            }
+            Series {
+                name: name.to_string(),
+                points,
+                style: Style::Line {
+                    colour,
+                    width: 1.5,
+                    dashed: false,
+                },
+            }
+        };
+    let downstroke = |f: &dyn Fn(&crate::physics::TraceRow) -> (f64, f64)| Series {
+        name: "downstroke".to_string(),
+        points: rows.iter().filter(|r| r.phase < 0.5).map(f).collect(),
+        style: Style::Points {
+            colour: BLACK,
+            radius: 1.5,
+        },
+    };
+    let side = |r: &crate::physics::TraceRow| (r.tip_m[0], r.tip_m[2]);
+    let front = |r: &crate::physics::TraceRow| (r.tip_m[1], r.tip_m[2]);
+    vec![
+        (
+            format!("{label}-tip-path-side.svg"),
+            Chart {
+                title: format!("{label}: wing-tip path seen from the side"),
+                x_label: "x along the flight path (m)".to_string(),
+                y_label: "z normal to the path (m)".to_string(),
+                series: vec![path(&side, "tip path", BLUE), downstroke(&side)],
+                equal_aspect: true,
+                ..Default::default()
+            },
+        ),
+        (
+            format!("{label}-tip-path-front.svg"),
+            Chart {
+                title: format!("{label}: wing-tip path seen from the front"),
+                x_label: "y to the left (m)".to_string(),
+                y_label: "z normal to the path (m)".to_string(),
+                series: vec![path(&front, "tip path", BLUE), downstroke(&front)],
+                equal_aspect: true,
+                ..Default::default()
+            },
+        ),
+        (
+            format!("{label}-angle-of-attack.svg"),
+            Chart {
+                title: format!("{label}: angle of attack at 3/4 span over the beat"),
+                x_label: "phase of the wingbeat (0 = start of the downstroke)".to_string(),
+                y_label: "angle of attack (deg)".to_string(),
+                series: vec![Series {
+                    name: String::new(),
+                    points: rows
+                        .iter()
+                        .map(|r| (r.phase, r.alpha_three_quarter_span_deg))
+                        .collect(),
+                    style: Style::Line {
+                        colour: BLACK,
+                        width: 1.5,
+                        dashed: false,
+                    },
+                }],
+                x_range: Some((0.0, 1.0)),
+                ..Default::default()
+            },
+        ),
+        (
+            format!("{label}-power.svg"),
+            Chart {
+                title: format!("{label}: actuation power of one wing over the beat"),
+                x_label: "phase of the wingbeat (0 = start of the downstroke)".to_string(),
+                y_label: "power (W)".to_string(),
+                series: vec![Series {
+                    name: String::new(),
+                    points: rows.iter().map(|r| (r.phase, r.power_w)).collect(),
+                    style: Style::Line {
+                        colour: BLACK,
+                        width: 1.5,
+                        dashed: false,
+                    },
+                }],
+                x_range: Some((0.0, 1.0)),
+                ..Default::default()
+            },
+        ),
+    ]
+}

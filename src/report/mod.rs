@@ -1,0 +1,6 @@
+//! Figures and the comparison with the paper, from sweeps in the database.
+
+pub mod figures;
+pub mod paper;
+pub mod pennycuick;
+pub mod svg;

@@ -1,0 +1,335 @@
+//! A small SVG chart writer: axes with ticks and units, points and lines, a legend. Written
+//! here rather than with plotters because plotters needs a font backend (system fontconfig and
+//! freetype, or a bundled font file) to lay out text; SVG text is laid out by the viewer.
+
+use std::fmt::Write;
+
+/// How a series is drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Style {
+    /// Filled circles of radius `radius` px.
+    Points {
+        /// CSS colour.
+        colour: &'static str,
+        /// Radius, px.
+        radius: f64,
+    },
+    /// Crosses of half-size `size` px.
+    Crosses {
+        /// CSS colour.
+        colour: &'static str,
+        /// Half-size, px.
+        size: f64,
+    },
+    /// A polyline.
+    Line {
+        /// CSS colour.
+        colour: &'static str,
+        /// Width, px.
+        width: f64,
+        /// Dashed.
+        dashed: bool,
+    },
+}
+
+/// One named series of `(x, y)` points.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend text.
+    pub name: String,
+    /// Points; non-finite ones are skipped.
+    pub points: Vec<(f64, f64)>,
+    /// Drawing style.
+    pub style: Style,
+}
+
+/// A chart: title, axis labels with units, series.
+#[derive(Debug, Clone, Default)]
+pub struct Chart {
+    /// Title above the plot.
+    pub title: String,
+    /// X-axis label, with unit.
+    pub x_label: String,
+    /// Y-axis label, with unit.
+    pub y_label: String,
+    /// The series, drawn in order (later on top).
+    pub series: Vec<Series>,
+    /// Fixed x range, or automatic.
+    pub x_range: Option<(f64, f64)>,
+    /// Fixed y range, or automatic.
+    pub y_range: Option<(f64, f64)>,
+    /// Same scale on both axes (for wing-tip paths).
+    pub equal_aspect: bool,
+}
+
+const WIDTH: f64 = 640.0;
+const HEIGHT: f64 = 440.0;
+const LEFT: f64 = 80.0;
+const RIGHT: f64 = 20.0;
+const TOP: f64 = 62.0;
+const BOTTOM: f64 = 60.0;
+
+/// "Nice" tick positions covering `[lo, hi]`, about `target` of them.
+pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
+    let span = (hi - lo).abs().max(1e-12);
+    let raw = span / target.max(1) as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * magnitude)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * magnitude);
+    let first = (lo / step).ceil() * step;
+    let mut out = Vec::new();
+    let mut t = first;
+    while t <= hi + 1e-9 * step {
+        out.push(if t.abs() < 1e-12 * step { 0.0 } else { t });
+        t += step;
+    }
+    out
+}
+
+fn format_tick(t: f64) -> String {
+    let text = format!("{:.6}", t);
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    if text == "-0" {
+        "0".to_string()
+    } else {
+        text.to_string()
+    }
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        let pad = lo.abs().max(1.0) * 0.1;
+        return (lo - pad, hi + pad);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+impl Chart {
+    /// The chart as a complete SVG document.
+    pub fn to_svg(&self) -> String {
+        let all = || self.series.iter().flat_map(|s| s.points.iter().copied());
+        let (mut x0, mut x1) = self
+            .x_range
+            .unwrap_or_else(|| padded_range(all().map(|p| p.0)));
+        let (mut y0, mut y1) = self
+            .y_range
+            .unwrap_or_else(|| padded_range(all().map(|p| p.1)));
+        let (pw, ph) = (WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
+        if self.equal_aspect {
+            // Widen the narrower range so one unit is the same length on both axes.
+            let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
+            let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+            (x0, x1) = (cx - scale * pw / 2.0, cx + scale * pw / 2.0);
+            (y0, y1) = (cy - scale * ph / 2.0, cy + scale * ph / 2.0);
+        }
+        let sx = |x: f64| LEFT + (x - x0) / (x1 - x0) * pw;
+        let sy = |y: f64| TOP + ph - (y - y0) / (y1 - y0) * ph;
+        let inside = |(x, y): (f64, f64)| {
+            x.is_finite() && y.is_finite() && x >= x0 && x <= x1 && y >= y0 && y <= y1
+        };
+        let mut svg = String::new();
+        let _ = writeln!(
+            svg,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="Helvetica, Arial, sans-serif">"#
+        );
+        let _ = writeln!(
+            svg,
+            r#"<rect width="{WIDTH}" height="{HEIGHT}" fill="white"/>"#
+        );
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="22" font-size="16" text-anchor="middle">{}</text>"#,
+            LEFT + pw / 2.0,
+            escape(&self.title)
+        );
+        // Axes, ticks, grid.
+        let _ = writeln!(
+            svg,
+            r#"<g class="axes" stroke="black" stroke-width="1" fill="none"><rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}"/></g>"#
+        );
+        let _ = writeln!(svg, r#"<g class="ticks" font-size="12">"#);
+        for t in ticks(x0, x1, 8) {
+            let x = sx(t);
+            let _ = writeln!(
+                svg,
+                r##"<line x1="{x:.2}" y1="{}" x2="{x:.2}" y2="{}" stroke="black"/><line x1="{x:.2}" y1="{TOP}" x2="{x:.2}" y2="{}" stroke="#e6e6e6"/><text x="{x:.2}" y="{}" text-anchor="middle">{}</text>"##,
+                TOP + ph,
+                TOP + ph + 5.0,
+                TOP + ph,
+                TOP + ph + 20.0,
+                format_tick(t)
+            );
+        }
+        for t in ticks(y0, y1, 6) {
+            let y = sy(t);
+            let _ = writeln!(
+                svg,
+                r##"<line x1="{}" y1="{y:.2}" x2="{LEFT}" y2="{y:.2}" stroke="black"/><line x1="{LEFT}" y1="{y:.2}" x2="{}" y2="{y:.2}" stroke="#e6e6e6"/><text x="{}" y="{:.2}" text-anchor="end">{}</text>"##,
+                LEFT - 5.0,
+                LEFT + pw,
+                LEFT - 8.0,
+                y + 4.0,
+                format_tick(t)
+            );
+        }
+        let _ = writeln!(svg, "</g>");
+        let _ = writeln!(
+            svg,
+            r#"<text x="{}" y="{}" font-size="14" text-anchor="middle">{}</text>"#,
+            LEFT + pw / 2.0,
+            HEIGHT - 15.0,
+            escape(&self.x_label)
+        );
+        let _ = writeln!(
+            svg,
+            r#"<text x="18" y="{}" font-size="14" text-anchor="middle" transform="rotate(-90 18 {})">{}</text>"#,
+            TOP + ph / 2.0,
+            TOP + ph / 2.0,
+            escape(&self.y_label)
+        );
+        // Series.
+        for series in &self.series {
+            let _ = writeln!(
+                svg,
+                r#"<g class="series" data-name="{}">"#,
+                escape(&series.name)
+            );
+            match &series.style {
+                Style::Points { colour, radius } => {
+                    for &p in series.points.iter().filter(|&&p| inside(p)) {
+                        let _ = writeln!(
+                            svg,
+                            r#"<circle cx="{:.2}" cy="{:.2}" r="{radius}" fill="{colour}"/>"#,
+                            sx(p.0),
+                            sy(p.1)
+                        );
+                    }
+                }
+                Style::Crosses { colour, size } => {
+                    for &p in series.points.iter().filter(|&&p| inside(p)) {
+                        let (x, y) = (sx(p.0), sy(p.1));
+                        let _ = writeln!(
+                            svg,
+                            r#"<path d="M{:.2},{:.2}L{:.2},{:.2}M{:.2},{:.2}L{:.2},{:.2}" stroke="{colour}" stroke-width="1.5"/>"#,
+                            x - size,
+                            y - size,
+                            x + size,
+                            y + size,
+                            x - size,
+                            y + size,
+                            x + size,
+                            y - size
+                        );
+                    }
+                }
+                Style::Line {
+                    colour,
+                    width,
+                    dashed,
+                } => {
+                    let path: Vec<String> = series
+                        .points
+                        .iter()
+                        .filter(|&&p| inside(p))
+                        .map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y)))
+                        .collect();
+                    if path.len() > 1 {
+                        let dash = if *dashed {
+                            r#" stroke-dasharray="6,4""#
+                        } else {
+                            ""
+                        };
+                        let _ = writeln!(
+                            svg,
+                            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="{width}"{dash}/>"#,
+                            path.join(" ")
+                        );
+                    }
+                }
+            }
+            let _ = writeln!(svg, "</g>");
+        }
+        // Legend: one row between the title and the plot, so that it never hides data.
+        let named: Vec<&Series> = self.series.iter().filter(|s| !s.name.is_empty()).collect();
+        if !named.is_empty() {
+            let _ = writeln!(svg, r#"<g class="legend" font-size="12">"#);
+            let mut x = LEFT;
+            let y = TOP - 12.0;
+            for s in named {
+                let marker = match &s.style {
+                    Style::Points { colour, .. } => format!(
+                        r#"<circle cx="{:.2}" cy="{:.2}" r="3.5" fill="{colour}"/>"#,
+                        x + 8.0,
+                        y - 4.0
+                    ),
+                    Style::Crosses { colour, .. } => format!(
+                        r#"<path d="M{:.2},{:.2}l8,8m-8,0l8,-8" stroke="{colour}" stroke-width="1.5"/>"#,
+                        x + 4.0,
+                        y - 8.0
+                    ),
+                    Style::Line {
+                        colour,
+                        width,
+                        dashed,
+                    } => format!(
+                        r#"<line x1="{:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="{colour}" stroke-width="{width}"{}/>"#,
+                        x,
+                        y - 4.0,
+                        x + 18.0,
+                        y - 4.0,
+                        if *dashed {
+                            r#" stroke-dasharray="6,4""#
+                        } else {
+                            ""
+                        }
+                    ),
+                };
+                let _ = writeln!(
+                    svg,
+                    r#"{marker}<text x="{:.2}" y="{:.2}">{}</text>"#,
+                    x + 24.0,
+                    y,
+                    escape(&s.name)
+                );
+                x += 40.0 + 6.5 * s.name.chars().count() as f64;
+            }
+            let _ = writeln!(svg, "</g>");
+        }
+        svg.push_str("</svg>\n");
+        svg
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_cover_the_range() {
+        assert_eq!(
+            ticks(0.0, 30.0, 6),
+            vec![0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0]
+        );
+        assert_eq!(ticks(-0.9, 0.9, 4), vec![-0.5, 0.0, 0.5]);
+        assert_eq!(format_tick(2.5), "2.5");
+        assert_eq!(format_tick(-0.0), "0");
+    }
+}

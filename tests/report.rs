@@ -1,0 +1,202 @@
+//! Figures and the paper report from small sweeps: valid SVG with the expected series, and a
+//! report that fills every row it can and marks the rest as not run.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn wingbeat(args: &[&str]) -> Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_wingbeat"))
+        .args(args)
+        .output()
+        .expect("run wingbeat");
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// A tiny stand-in for a paper sweep: coarse numerics, 32 starts per condition.
+fn sweep_file(dir: &Path, name: &str, speeds: &str, climbs: &str) -> String {
+    let path = dir.join(format!("{name}.toml"));
+    let text = format!(
+        "name = \"{name}\"\n[grid]\nspeed_mps = {speeds}\nclimb_deg = {climbs}\n[problem]\nlevels = 2\n[model]\ntime_steps = 200\nstrips = 16\n"
+    );
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+/// Checks that every tag is closed in order (a small well-formedness test) and returns the
+/// number of elements.
+fn check_well_formed(svg: &str) -> usize {
+    let mut stack: Vec<String> = Vec::new();
+    let mut elements = 0;
+    let mut rest = svg;
+    while let Some(start) = rest.find('<') {
+        let end = rest[start..].find('>').expect("unclosed tag") + start;
+        let tag = &rest[start + 1..end];
+        if let Some(name) = tag.strip_prefix('/') {
+            assert_eq!(
+                stack.pop().as_deref(),
+                Some(name.trim()),
+                "mismatched </{name}>"
+            );
+        } else {
+            elements += 1;
+            let name = tag
+                .split_whitespace()
+                .next()
+                .unwrap()
+                .trim_end_matches('/')
+                .to_string();
+            if !tag.ends_with('/') {
+                stack.push(name);
+            }
+        }
+        rest = &rest[end + 1..];
+    }
+    assert!(stack.is_empty(), "unclosed: {stack:?}");
+    elements
+}
+
+fn count_in_series(svg: &str, series: &str, element: &str) -> usize {
+    let marker = format!("data-name=\"{series}\"");
+    let start = svg
+        .find(&marker)
+        .unwrap_or_else(|| panic!("no series {series}"));
+    let end = svg[start..].find("</g>").unwrap() + start;
+    svg[start..end].matches(element).count()
+}
+
+fn query_count(db: &str, sql: &str) -> usize {
+    let out = wingbeat(&["query", sql, "--db", db, "--csv"]);
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .nth(1)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn figures_and_report_from_small_sweeps() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("paper.db");
+    let db = db.to_str().unwrap();
+    let figures = dir.path().join("figures");
+    let figures_dir = figures.to_str().unwrap();
+    wingbeat(&[
+        "sweep",
+        "run",
+        &sweep_file(dir.path(), "cruise", "[0, 6, 14]", "0"),
+        "--db",
+        db,
+    ]);
+    wingbeat(&[
+        "sweep",
+        "run",
+        &sweep_file(dir.path(), "climb-cost", "[4, 8]", "[0, 30]"),
+        "--db",
+        db,
+    ]);
+
+    // Figure 5: six figures, each with the local and the global/near-global series.
+    wingbeat(&["plot", "cruise", "--db", db, "--out", figures_dir]);
+    let near_global = query_count(
+        db,
+        "SELECT COUNT(*) FROM near_global_solutions WHERE sweep = 'cruise'",
+    );
+    let local = query_count(
+        db,
+        "SELECT COUNT(*) FROM solutions_view WHERE sweep = 'cruise' AND class = 'local'",
+    );
+    for file in [
+        "power_w",
+        "frequency_hz",
+        "elevation_amplitude_deg",
+        "pronation_amplitude_deg",
+        "stroke_plane_deg",
+        "extension_amplitude",
+    ] {
+        let svg = std::fs::read_to_string(figures.join(format!("cruise-{file}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+        assert!(check_well_formed(&svg) > 20);
+        assert!(svg.contains("flight speed (m/s)"), "x axis with units");
+        assert_eq!(
+            count_in_series(&svg, "global and near-global (within 5%)", "<circle"),
+            near_global,
+            "{file}"
+        );
+        assert_eq!(count_in_series(&svg, "local", "<circle"), local, "{file}");
+    }
+    // Figure 8: the least cost of vertical transport at the one climb angle above zero.
+    wingbeat(&["plot", "climb-cost", "--db", db, "--out", figures_dir]);
+    let svg =
+        std::fs::read_to_string(figures.join("climb-cost-least_cost_of_vertical_transport.svg"))
+            .unwrap();
+    check_well_formed(&svg);
+    assert!(
+        svg.contains("least cost of vertical transport (J/m)") && svg.contains("climb angle (deg)")
+    );
+    // One wingbeat.
+    let out = wingbeat(&[
+        "query",
+        "SELECT solution_id FROM global_solutions WHERE sweep = 'cruise' AND speed_mps = 6",
+        "--db",
+        db,
+        "--csv",
+    ]);
+    let id = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .nth(1)
+        .unwrap()
+        .trim()
+        .to_string();
+    wingbeat(&["plot", "--solution", &id, "--db", db, "--out", figures_dir]);
+    for part in [
+        "tip-path-side",
+        "tip-path-front",
+        "angle-of-attack",
+        "power",
+    ] {
+        let svg =
+            std::fs::read_to_string(figures.join(format!("solution-{id}-{part}.svg"))).unwrap();
+        check_well_formed(&svg);
+        assert!(svg.contains("<polyline"), "{part} has a curve");
+    }
+
+    // The report fills the rows these sweeps allow and marks the rest as not run.
+    let report = dir.path().join("paper-comparison.md");
+    wingbeat(&["report", "--db", db, "--out", report.to_str().unwrap()]);
+    let text = std::fs::read_to_string(&report).unwrap();
+    let row = |quantity: &str| {
+        text.lines()
+            .find(|l| l.starts_with(&format!("| {quantity} |")))
+            .unwrap_or_else(|| panic!("no row {quantity}"))
+            .to_string()
+    };
+    assert!(
+        row("Power at 6 m/s").contains(" W (f "),
+        "{}",
+        row("Power at 6 m/s")
+    );
+    assert!(row("Minimum power in cruise, and its speed").contains(" W at 14 m/s"));
+    assert!(row("Hover: the optimal upstroke").contains("E 1.00"));
+    assert!(
+        row("Cost of vertical transport against climb angle").contains("30°:"),
+        "{}",
+        row("Cost of vertical transport against climb angle")
+    );
+    assert!(
+        row("Power at 6 m/s, massless wings")
+            .contains("not run (sweep `cruise-massless` not in the database)")
+    );
+    assert!(row("Climb at 4 m/s: what changes with climb angle").contains("not run"));
+    assert!(row("Control case E = 0.25: excess power over the free optimum").contains("not run"));
+    assert!(text.contains("## Peers: the classic power curve"));
+    assert!(text.contains("| 6 | ") && text.contains("| 14 | "));
+}
