@@ -294,11 +294,17 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
     );
 }
 
-#[test]
-fn a_sweep_killed_with_sigkill_resumes_to_the_same_results() {
+/// Runs the fast sweep, interrupts it with `interrupt` once 8 jobs are committed, checks with
+/// `after_stop` what the stop left, resumes with the same command, and checks that the results
+/// equal those of an uninterrupted run, with no job lost or duplicated.
+fn interrupt_then_resume(
+    db_name: &str,
+    interrupt: impl FnOnce(Child) -> Output,
+    after_stop: impl FnOnce(&Path, &Output),
+) {
     let dir = tempfile::tempdir().unwrap();
     let sweep = write_sweep(dir.path(), FAST_SWEEP);
-    let db = dir.path().join("killed.db");
+    let db = dir.path().join(db_name);
     let args = [
         "sweep",
         "run",
@@ -310,16 +316,16 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_results() {
     ];
     let mut child = spawn(&args);
     wait_for_commits(&db, 8, &mut child);
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
+    let stopped = interrupt(child);
     let partial = count(
         &db,
         "SELECT COUNT(*) FROM jobs WHERE state IN ('done', 'failed')",
     );
     assert!(
         (8..64).contains(&partial),
-        "killed part-way: {partial} committed"
+        "interrupted part-way: {partial} committed"
     );
+    after_stop(&db, &stopped);
     let out = wingbeat(&args);
     assert!(
         out.status.success(),
@@ -331,44 +337,41 @@ fn a_sweep_killed_with_sigkill_resumes_to_the_same_results() {
 }
 
 #[test]
+fn a_sweep_killed_with_sigkill_resumes_to_the_same_results() {
+    interrupt_then_resume(
+        "killed.db",
+        |mut child| {
+            child.kill().unwrap(); // SIGKILL
+            child.wait_with_output().unwrap()
+        },
+        |_, _| {},
+    );
+}
+
+#[test]
 fn a_sweep_stopped_with_sigint_commits_and_resumes() {
-    let dir = tempfile::tempdir().unwrap();
-    let sweep = write_sweep(dir.path(), FAST_SWEEP);
-    let db = dir.path().join("stopped.db");
-    let args = [
-        "sweep",
-        "run",
-        sweep.to_str().unwrap(),
-        "--db",
-        db.to_str().unwrap(),
-        "--batch",
-        "4",
-    ];
-    let mut child = spawn(&args);
-    wait_for_commits(&db, 8, &mut child);
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
-    assert!(err.contains("to resume, run"), "{err}");
-    // A clean stop leaves nothing running and no runner registered.
-    assert_eq!(
-        count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'running'"),
-        0
+    interrupt_then_resume(
+        "stopped.db",
+        |child| {
+            let status = Command::new("kill")
+                .args(["-INT", &child.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(status.success());
+            child.wait_with_output().unwrap()
+        },
+        |db, out| {
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(130), "{err}");
+            assert!(err.contains("to resume, run"), "{err}");
+            // A clean stop leaves nothing running and no runner registered.
+            assert_eq!(
+                count(db, "SELECT COUNT(*) FROM jobs WHERE state = 'running'"),
+                0
+            );
+            assert_eq!(count(db, "SELECT COUNT(*) FROM runners"), 0);
+        },
     );
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM runners"), 0);
-    let out = wingbeat(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_complete_and_unique(&db);
-    assert_eq!(&results(&db), reference());
 }
 
 #[test]

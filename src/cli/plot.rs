@@ -137,7 +137,8 @@ pub fn report(args: ReportArgs) -> CliResult {
             Some(s) => SweepDefinition::from_canonical_json(&s.definition_json)?.bird,
             None => wingbeat::physics::Bird::pigeon(),
         };
-        let text = paper::markdown(&sweeps, &bird);
+        let coverage = store.status(None).await.map_err(|e| e.to_string())?;
+        let text = paper::markdown(&sweeps, &coverage, &bird);
         if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent)
                 .map_err(|e| format!("--out {}: {e}", parent.display()))?;

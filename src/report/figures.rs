@@ -2,7 +2,7 @@
 //! cost of climbing), and one wingbeat (`plot --solution`).
 
 use crate::optimise::Variable;
-use crate::physics::{FlightCondition, Model, Wingbeat};
+use crate::physics::{FlightCondition, Model, TraceRow, Wingbeat};
 use crate::report::svg::{Chart, Series, Style};
 use crate::store::{Store, StoreResult};
 use crate::sweep::SweepDefinition;
@@ -340,23 +340,22 @@ pub fn solution_figures(
 ) -> Vec<(String, Chart)> {
     let internal = Variable::ALL.map(|v| v.from_user(variables_user[v.index()]));
     let (_, rows) = model.trace(condition, &Wingbeat::from_array(internal));
-    let path =
-        |f: &dyn Fn(&crate::physics::TraceRow) -> (f64, f64), name: &str, colour: &'static str| {
-            let mut points: Vec<(f64, f64)> = rows.iter().map(f).collect();
-            if let Some(first) = points.first().copied() {
-                points.push(first);
-            }
-            Series {
-                name: name.to_string(),
-                points,
-                style: Style::Line {
-                    colour,
-                    width: 1.5,
-                    dashed: false,
-                },
-            }
-        };
-    let downstroke = |f: &dyn Fn(&crate::physics::TraceRow) -> (f64, f64)| Series {
+    let path = |f: &dyn Fn(&TraceRow) -> (f64, f64), name: &str, colour: &'static str| {
+        let mut points: Vec<(f64, f64)> = rows.iter().map(f).collect();
+        if let Some(first) = points.first().copied() {
+            points.push(first);
+        }
+        Series {
+            name: name.to_string(),
+            points,
+            style: Style::Line {
+                colour,
+                width: 1.5,
+                dashed: false,
+            },
+        }
+    };
+    let downstroke = |f: &dyn Fn(&TraceRow) -> (f64, f64)| Series {
         name: "downstroke".to_string(),
         points: rows.iter().filter(|r| r.phase < 0.5).map(f).collect(),
         style: Style::Points {
@@ -364,71 +363,53 @@ pub fn solution_figures(
             radius: 1.5,
         },
     };
-    let side = |r: &crate::physics::TraceRow| (r.tip_m[0], r.tip_m[2]);
-    let front = |r: &crate::physics::TraceRow| (r.tip_m[1], r.tip_m[2]);
+    let side = |r: &TraceRow| (r.tip_m[0], r.tip_m[2]);
+    let front = |r: &TraceRow| (r.tip_m[1], r.tip_m[2]);
+    let tip_chart = |view: &str, x_label: &str, f: &dyn Fn(&TraceRow) -> (f64, f64)| {
+        (
+            format!("{label}-tip-path-{view}.svg"),
+            Chart {
+                title: format!("{label}: wing-tip path seen from the {view}"),
+                x_label: x_label.to_string(),
+                y_label: "z normal to the path (m)".to_string(),
+                series: vec![path(f, "tip path", BLUE), downstroke(f)],
+                equal_aspect: true,
+                ..Default::default()
+            },
+        )
+    };
+    let beat_chart = |file: &str, what: &str, y_label: &str, f: &dyn Fn(&TraceRow) -> f64| {
+        (
+            format!("{label}-{file}.svg"),
+            Chart {
+                title: format!("{label}: {what} over the beat"),
+                x_label: "phase of the wingbeat (0 = start of the downstroke)".to_string(),
+                y_label: y_label.to_string(),
+                series: vec![Series {
+                    name: String::new(),
+                    points: rows.iter().map(|r| (r.phase, f(r))).collect(),
+                    style: Style::Line {
+                        colour: BLACK,
+                        width: 1.5,
+                        dashed: false,
+                    },
+                }],
+                x_range: Some((0.0, 1.0)),
+                ..Default::default()
+            },
+        )
+    };
     vec![
-        (
-            format!("{label}-tip-path-side.svg"),
-            Chart {
-                title: format!("{label}: wing-tip path seen from the side"),
-                x_label: "x along the flight path (m)".to_string(),
-                y_label: "z normal to the path (m)".to_string(),
-                series: vec![path(&side, "tip path", BLUE), downstroke(&side)],
-                equal_aspect: true,
-                ..Default::default()
-            },
+        tip_chart("side", "x along the flight path (m)", &side),
+        tip_chart("front", "y to the left (m)", &front),
+        beat_chart(
+            "angle-of-attack",
+            "angle of attack at 3/4 span",
+            "angle of attack (deg)",
+            &|r| r.alpha_three_quarter_span_deg,
         ),
-        (
-            format!("{label}-tip-path-front.svg"),
-            Chart {
-                title: format!("{label}: wing-tip path seen from the front"),
-                x_label: "y to the left (m)".to_string(),
-                y_label: "z normal to the path (m)".to_string(),
-                series: vec![path(&front, "tip path", BLUE), downstroke(&front)],
-                equal_aspect: true,
-                ..Default::default()
-            },
-        ),
-        (
-            format!("{label}-angle-of-attack.svg"),
-            Chart {
-                title: format!("{label}: angle of attack at 3/4 span over the beat"),
-                x_label: "phase of the wingbeat (0 = start of the downstroke)".to_string(),
-                y_label: "angle of attack (deg)".to_string(),
-                series: vec![Series {
-                    name: String::new(),
-                    points: rows
-                        .iter()
-                        .map(|r| (r.phase, r.alpha_three_quarter_span_deg))
-                        .collect(),
-                    style: Style::Line {
-                        colour: BLACK,
-                        width: 1.5,
-                        dashed: false,
-                    },
-                }],
-                x_range: Some((0.0, 1.0)),
-                ..Default::default()
-            },
-        ),
-        (
-            format!("{label}-power.svg"),
-            Chart {
-                title: format!("{label}: actuation power of one wing over the beat"),
-                x_label: "phase of the wingbeat (0 = start of the downstroke)".to_string(),
-                y_label: "power (W)".to_string(),
-                series: vec![Series {
-                    name: String::new(),
-                    points: rows.iter().map(|r| (r.phase, r.power_w)).collect(),
-                    style: Style::Line {
-                        colour: BLACK,
-                        width: 1.5,
-                        dashed: false,
-                    },
-                }],
-                x_range: Some((0.0, 1.0)),
-                ..Default::default()
-            },
-        ),
+        beat_chart("power", "actuation power of one wing", "power (W)", &|r| {
+            r.power_w
+        }),
     ]
 }

@@ -6,7 +6,7 @@ use crate::report::figures::{
     SolutionPoint, climb_optima, globals, load_solutions, stroke_plane_from_horizontal_deg,
 };
 use crate::report::pennycuick;
-use crate::store::{Store, StoreResult};
+use crate::store::{Store, StoreResult, SweepStatus};
 use std::collections::HashMap;
 use std::fmt::Write;
 
@@ -352,8 +352,12 @@ pub async fn load_paper_sweeps(store: &Store) -> StoreResult<HashMap<String, Vec
     Ok(out)
 }
 
-/// The whole report as Markdown.
-pub fn markdown(sweeps: &HashMap<String, Vec<SolutionPoint>>, bird: &Bird) -> String {
+/// The whole report as Markdown; `coverage` says how far each sweep in the database has run.
+pub fn markdown(
+    sweeps: &HashMap<String, Vec<SolutionPoint>>,
+    coverage: &[SweepStatus],
+    bird: &Bird,
+) -> String {
     let rows = rows(sweeps);
     let mut md = String::new();
     let _ = writeln!(md, "# Parslew (2015) and wingbeat, side by side\n");
@@ -363,6 +367,36 @@ pub fn markdown(sweeps: &HashMap<String, Vec<SolutionPoint>>, bird: &Bird) -> St
         rows.iter().filter(|r| r.filled).count(),
         rows.len()
     );
+    let _ = writeln!(
+        md,
+        "| sweep | conditions finished | jobs converged | jobs failed | jobs not yet run | solve time (s) |\n|---|---|---|---|---|---|"
+    );
+    for name in PAPER_SWEEPS {
+        match coverage.iter().find(|c| c.name == name) {
+            Some(c) => {
+                let _ = writeln!(
+                    md,
+                    "| {name} | {}/{} | {} | {} | {} | {:.0} |",
+                    c.conditions_finished,
+                    c.conditions,
+                    c.done,
+                    c.failed,
+                    c.pending + c.running,
+                    c.solve_time_s
+                );
+            }
+            None => {
+                let _ = writeln!(md, "| {name} | not run | | | | |");
+            }
+        }
+    }
+    if coverage.iter().any(|c| c.pending + c.running > 0) {
+        let _ = writeln!(
+            md,
+            "\nA sweep that has not finished is read as it stands: its rows use only the conditions solved so far (run `scripts/reproduce-paper` again to finish it)."
+        );
+    }
+    let _ = writeln!(md);
     let _ = writeln!(md, "| quantity | paper | wingbeat |\n|---|---|---|");
     for r in &rows {
         let _ = writeln!(
@@ -419,9 +453,38 @@ pub fn markdown(sweeps: &HashMap<String, Vec<SolutionPoint>>, bird: &Bird) -> St
             pennycuick::power(bird, speed).total_w
         );
     }
+    let ratio = |speed: f64| {
+        curve
+            .iter()
+            .find(|c| c.0 == speed)
+            .map(|c| c.1 / pennycuick::power(bird, speed).total_w)
+    };
+    let mut observed: Vec<String> = Vec::new();
+    for speed in [2.0, 6.0] {
+        if let Some(r) = ratio(speed) {
+            observed.push(format!("{r:.1} times the classic power at {speed} m/s"));
+        }
+    }
+    if let Some(&(v, p)) = curve.iter().min_by(|a, b| a.1.total_cmp(&b.1)) {
+        let classic = pennycuick::power(bird, v).total_w;
+        observed.push(format!(
+            "{:.2} times at its own minimum-power speed ({v} m/s, {p:.2} W against {classic:.2} W)",
+            p / classic
+        ));
+    }
+    if let Some(r) = ratio(24.0) {
+        observed.push(format!("{r:.2} times at 24 m/s"));
+    }
+    if !observed.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nHere the flapping model needs {}.",
+            observed.join(", ")
+        );
+    }
     let _ = writeln!(
         md,
-        "\nThe classic curve has no wing inertia and a fixed profile-power share. The flapping model pays for accelerating the wing's mass at every stroke reversal (with no elastic storage, negative work costs too), and at low speed it needs large amplitudes and high frequencies to make enough force, so its power there is several times the classic value. At cruise speeds the inertial cost almost vanishes (the power stays positive over the beat) and the two curves come together; at high speed both are dominated by the body's parasite power."
+        "\nWhy they differ: the classic curve has no wing inertia and a fixed profile-power share. The flapping model pays for accelerating the wing's mass at every stroke reversal (with no elastic storage, negative work costs as much as positive), and at low speed its bounds force large amplitudes and high frequencies to make enough force, so its power there is far above the classic value. At speed the wing's power stays positive over the beat, the inertial work averages out, and what remains is the aerodynamic cost of the flapping kinematics (lateral force wasted at large elevation angles, a section working away from its best lift-to-drag ratio) against the classic curve's idealised induced and profile terms; at high speed both curves are dominated by the body's parasite power."
     );
     md
 }
