@@ -196,7 +196,7 @@ fn figures_and_report_from_small_sweeps() {
             .contains("not run (sweep `cruise-massless` not in the database)")
     );
     assert!(row("Climb at 4 m/s: what changes with climb angle").contains("not run"));
-    assert!(row("Control case E = 0.25: excess power over the free optimum").contains("not run"));
+    assert!(row("Control case E = 0.25: saving of the free optimum").contains("not run"));
     assert!(text.contains("## Peers: the classic power curve"));
     assert!(
         text.contains("| cruise | 3/3 |") && text.contains("| climb | not run |"),

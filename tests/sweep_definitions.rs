@@ -38,6 +38,10 @@ fn shipped_sweeps_expand_to_their_grids() {
     let climb = load("climb.toml");
     assert_eq!(climb.problem.upper[0], 9.4);
     assert_eq!(climb.climbs_deg[0], -60.0);
+    assert_eq!(
+        climb.problem.lower[3], -180.0,
+        "descent needs the stroke plane past -90 deg"
+    );
     assert_eq!(load("cruise-massless.toml").model.wing_mass_kg, Some(0.0));
     assert_eq!(load("hover-unbounded.toml").problem.upper[0], 40.0);
     assert_eq!(

@@ -41,13 +41,6 @@ fn at_speed(points: &[SolutionPoint], speed: f64) -> Option<&SolutionPoint> {
         .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
 }
 
-fn nearest_speed(points: &[SolutionPoint], speed: f64) -> Option<f64> {
-    points
-        .iter()
-        .map(|p| p.speed_mps)
-        .min_by(|a, b| (a - speed).abs().total_cmp(&(b - speed).abs()))
-}
-
 fn describe(p: &SolutionPoint) -> String {
     let v = p.variables;
     format!(
@@ -123,34 +116,46 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
         &["cruise-massless"],
         &|| at_speed(get("cruise-massless")?, 6.0).map(describe),
     );
+    let own_minimum = || {
+        power_curve(cruise())
+            .into_iter()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|c| c.0)
+    };
+    let mode_at_minimum = |select: &dyn Fn(&SolutionPoint) -> bool, what: &str| -> Option<String> {
+        let v = own_minimum()?;
+        Some(
+            match cruise()
+                .iter()
+                .filter(|p| p.speed_mps == v && select(p))
+                .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
+            {
+                Some(best) => format!(
+                    "at {v} m/s (the program's minimum-power speed): {} [{}]",
+                    describe(best),
+                    best.class
+                ),
+                None => format!(
+                    "no converged run {what} at {v} m/s (the program's minimum-power speed)"
+                ),
+            },
+        )
+    };
     row(
         "Stiff-wing mode at the minimum-power speed",
         "5.1 Hz, Φ 36°, fully extended (E = 1)",
         &["cruise"],
-        &|| {
-            let v = nearest_speed(cruise(), 13.6)?;
-            let best = cruise()
-                .iter()
-                .filter(|p| p.speed_mps == v && p.variables[4] >= 0.99)
-                .min_by(|a, b| a.power_w.total_cmp(&b.power_w))?;
-            Some(format!("at {v} m/s: {} [{}]", describe(best), best.class))
-        },
+        &|| mode_at_minimum(&|p| p.variables[4] >= 0.95, "with E ≥ 0.95"),
     );
     row(
         "Flex mode at the minimum-power speed",
         "wing flexed to about half length at mid-upstroke, more than 8 Hz",
         &["cruise"],
         &|| {
-            let v = nearest_speed(cruise(), 13.6)?;
-            let best = cruise()
-                .iter()
-                .filter(|p| {
-                    p.speed_mps == v
-                        && (0.3..=0.7).contains(&p.variables[4])
-                        && p.variables[0] > 8.0
-                })
-                .min_by(|a, b| a.power_w.total_cmp(&b.power_w))?;
-            Some(format!("at {v} m/s: {} [{}]", describe(best), best.class))
+            mode_at_minimum(
+                &|p| (0.3..=0.7).contains(&p.variables[4]) && p.variables[0] > 8.0,
+                "with 0.3 ≤ E ≤ 0.7 above 8 Hz",
+            )
         },
     );
     row(
@@ -176,37 +181,46 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
             })
         },
     );
+    // Savings of the free optimum relative to a control sweep, per speed: 1 - P_free / P_control.
+    let savings = |control: &str| -> Option<Vec<(f64, f64)>> {
+        let free: HashMap<String, f64> = power_curve(cruise())
+            .into_iter()
+            .map(|(v, p)| (format!("{v}"), p))
+            .collect();
+        let s: Vec<(f64, f64)> = power_curve(get(control)?)
+            .into_iter()
+            .filter_map(|(v, p)| free.get(&format!("{v}")).map(|f| (v, 1.0 - f / p)))
+            .collect();
+        (!s.is_empty()).then_some(s)
+    };
+    let largest = |s: &[(f64, f64)], below: f64| {
+        s.iter()
+            .copied()
+            .filter(|x| x.0 <= below)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let saving_text = |s: &[(f64, f64)], below: f64| -> Option<String> {
+        let (v, x) = largest(s, below)?;
+        let (va, xa) = largest(s, f64::INFINITY)?;
+        Some(format!(
+            "up to {:.0}% less at or below {below} m/s (at {v} m/s); over the whole sweep up to {:.0}% (at {va} m/s); the control converges at {} of {} speeds",
+            100.0 * x,
+            100.0 * xa,
+            s.len(),
+            power_curve(cruise()).len()
+        ))
+    };
     row(
-        "Control case E = 0.25: excess power over the free optimum",
-        "up to 55% more at speeds below mode 5",
+        "Control case E = 0.25: saving of the free optimum",
+        "below the 17–18 m/s where E = 0.25 is optimal, the free optimum uses up to 55% less power than the control",
         &["cruise", "cruise-control-e025"],
-        &|| {
-            let free: HashMap<String, f64> = power_curve(cruise())
-                .into_iter()
-                .map(|(v, p)| (format!("{v}"), p))
-                .collect();
-            power_curve(get("cruise-control-e025")?)
-                .into_iter()
-                .filter_map(|(v, p)| free.get(&format!("{v}")).map(|f| (v, p / f - 1.0)))
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(v, x)| format!("up to {:.0}% more (at {v} m/s)", 100.0 * x))
-        },
+        &|| saving_text(&savings("cruise-control-e025")?, 17.0),
     );
     row(
         "Control case E = 1: saving of the free (flexed) upstroke",
-        "a flexed upstroke uses up to 25% less power than an extended one at low speed",
+        "at low speed (modes 1 to 2) a flexed upstroke uses up to 25% less power than a fully extended one",
         &["cruise", "cruise-extended"],
-        &|| {
-            let free: HashMap<String, f64> = power_curve(cruise())
-                .into_iter()
-                .map(|(v, p)| (format!("{v}"), p))
-                .collect();
-            power_curve(get("cruise-extended")?)
-                .into_iter()
-                .filter_map(|(v, p)| free.get(&format!("{v}")).map(|f| (v, 1.0 - f / p)))
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(v, x)| format!("up to {:.0}% less (at {v} m/s)", 100.0 * x))
-        },
+        &|| saving_text(&savings("cruise-extended")?, 10.0),
     );
     row(
         "Hover: the optimal upstroke",
@@ -256,8 +270,10 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
                 format!("{lo:.2}–{hi:.2}")
             };
             Some(format!(
-                "over {} climb angles: E {}, Φ {}°, f {} Hz, Θ {}°, γ {}°",
+                "over the {} climb angles with a converged run ({}° to {}°): E {}, Φ {}°, f {} Hz, Θ {}°, γ {}°",
                 g.len(),
+                g.first()?.climb_deg,
+                g.last()?.climb_deg,
                 range(4),
                 range(1),
                 range(0),
@@ -295,6 +311,9 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
         &["climb-cost"],
         &|| {
             let optima = climb_optima(get("climb-cost")?);
+            if optima.is_empty() {
+                return None;
+            }
             let text: Vec<String> = optima
                 .iter()
                 .map(|o| {
