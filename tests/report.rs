@@ -126,7 +126,7 @@ fn figures_and_report_from_small_sweeps() {
         assert!(check_well_formed(&svg) > 20);
         assert!(svg.contains("flight speed (m/s)"), "x axis with units");
         assert_eq!(
-            count_in_series(&svg, "global and near-global (within 5%)", "<circle"),
+            count_in_series(&svg, "global and near-global", "<circle"),
             near_global,
             "{file}"
         );

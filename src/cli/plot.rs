@@ -102,7 +102,7 @@ pub fn plot(args: PlotArgs) -> CliResult {
                     if let Some(s) = store.find_sweep(other).await.map_err(|e| e.to_string())? {
                         let d = SweepDefinition::from_canonical_json(&s.definition_json)?;
                         if let Some(e) = d.problem.fixed[4] {
-                            controls.push((format!("{other} (E = {e})"), load_solutions(&store, other).await.map_err(|e| e.to_string())?));
+                            controls.push((format!("E fixed at {e}"), load_solutions(&store, other).await.map_err(|e| e.to_string())?));
                         }
                     }
                 }

@@ -135,7 +135,7 @@ fn class_series(
             },
         },
         Series {
-            name: "global and near-global (within 5%)".to_string(),
+            name: "global and near-global".to_string(),
             points: pick(true),
             style: Style::Points {
                 colour: BLACK,

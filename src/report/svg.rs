@@ -132,7 +132,22 @@ impl Chart {
         let (mut y0, mut y1) = self
             .y_range
             .unwrap_or_else(|| padded_range(all().map(|p| p.1)));
-        let (pw, ph) = (WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
+        // Legend entries are laid out in rows between the title and the plot; more rows push the
+        // plot down, so that the legend never hides data or runs off the page.
+        let named: Vec<&Series> = self.series.iter().filter(|s| !s.name.is_empty()).collect();
+        let mut legend_at: Vec<(f64, usize)> = Vec::new();
+        let (mut lx, mut row) = (LEFT, 0usize);
+        for s in &named {
+            let w = 40.0 + 6.5 * s.name.chars().count() as f64;
+            if lx + w > WIDTH - RIGHT && lx > LEFT {
+                lx = LEFT;
+                row += 1;
+            }
+            legend_at.push((lx, row));
+            lx += w;
+        }
+        let top = TOP + 16.0 * row as f64;
+        let (pw, ph) = (WIDTH - LEFT - RIGHT, HEIGHT - top - BOTTOM);
         if self.equal_aspect {
             // Widen the narrower range so one unit is the same length on both axes.
             let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
@@ -141,7 +156,7 @@ impl Chart {
             (y0, y1) = (cy - scale * ph / 2.0, cy + scale * ph / 2.0);
         }
         let sx = |x: f64| LEFT + (x - x0) / (x1 - x0) * pw;
-        let sy = |y: f64| TOP + ph - (y - y0) / (y1 - y0) * ph;
+        let sy = |y: f64| top + ph - (y - y0) / (y1 - y0) * ph;
         let inside = |(x, y): (f64, f64)| {
             x.is_finite() && y.is_finite() && x >= x0 && x <= x1 && y >= y0 && y <= y1
         };
@@ -163,18 +178,18 @@ impl Chart {
         // Axes, ticks, grid.
         let _ = writeln!(
             svg,
-            r#"<g class="axes" stroke="black" stroke-width="1" fill="none"><rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}"/></g>"#
+            r#"<g class="axes" stroke="black" stroke-width="1" fill="none"><rect x="{LEFT}" y="{top}" width="{pw}" height="{ph}"/></g>"#
         );
         let _ = writeln!(svg, r#"<g class="ticks" font-size="12">"#);
         for t in ticks(x0, x1, 8) {
             let x = sx(t);
             let _ = writeln!(
                 svg,
-                r##"<line x1="{x:.2}" y1="{}" x2="{x:.2}" y2="{}" stroke="black"/><line x1="{x:.2}" y1="{TOP}" x2="{x:.2}" y2="{}" stroke="#e6e6e6"/><text x="{x:.2}" y="{}" text-anchor="middle">{}</text>"##,
-                TOP + ph,
-                TOP + ph + 5.0,
-                TOP + ph,
-                TOP + ph + 20.0,
+                r##"<line x1="{x:.2}" y1="{}" x2="{x:.2}" y2="{}" stroke="black"/><line x1="{x:.2}" y1="{top}" x2="{x:.2}" y2="{}" stroke="#e6e6e6"/><text x="{x:.2}" y="{}" text-anchor="middle">{}</text>"##,
+                top + ph,
+                top + ph + 5.0,
+                top + ph,
+                top + ph + 20.0,
                 format_tick(t)
             );
         }
@@ -201,8 +216,8 @@ impl Chart {
         let _ = writeln!(
             svg,
             r#"<text x="18" y="{}" font-size="14" text-anchor="middle" transform="rotate(-90 18 {})">{}</text>"#,
-            TOP + ph / 2.0,
-            TOP + ph / 2.0,
+            top + ph / 2.0,
+            top + ph / 2.0,
             escape(&self.y_label)
         );
         // Series.
@@ -267,13 +282,10 @@ impl Chart {
             }
             let _ = writeln!(svg, "</g>");
         }
-        // Legend: one row between the title and the plot, so that it never hides data.
-        let named: Vec<&Series> = self.series.iter().filter(|s| !s.name.is_empty()).collect();
         if !named.is_empty() {
             let _ = writeln!(svg, r#"<g class="legend" font-size="12">"#);
-            let mut x = LEFT;
-            let y = TOP - 12.0;
-            for s in named {
+            for (s, &(x, row)) in named.iter().zip(&legend_at) {
+                let y = TOP - 12.0 + 16.0 * row as f64;
                 let marker = match &s.style {
                     Style::Points { colour, .. } => format!(
                         r#"<circle cx="{:.2}" cy="{:.2}" r="3.5" fill="{colour}"/>"#,
@@ -309,7 +321,6 @@ impl Chart {
                     y,
                     escape(&s.name)
                 );
-                x += 40.0 + 6.5 * s.name.chars().count() as f64;
             }
             let _ = writeln!(svg, "</g>");
         }
