@@ -145,6 +145,35 @@ fn class_series(
     ]
 }
 
+/// Power and the five variables (in that order), each against `x`; `extra` may add series to
+/// a figure (it is given the figure's variable, `None` for power).
+fn quantity_figures(
+    name: &str,
+    points: &[SolutionPoint],
+    (x_what, x_label): (&str, &str),
+    x: &dyn Fn(&SolutionPoint) -> f64,
+    extra: impl Fn(Option<Variable>, &mut Vec<Series>),
+) -> Vec<(String, Chart)> {
+    let quantities = std::iter::once(None).chain(Variable::ALL.into_iter().map(Some));
+    quantities
+        .map(|variable| {
+            let (file, label) = labelled(variable);
+            let mut series = class_series(points, x, |p| value(p, variable));
+            extra(variable, &mut series);
+            (
+                format!("{name}-{file}.svg"),
+                Chart {
+                    title: format!("{name}: {label} against {x_what}"),
+                    x_label: x_label.to_string(),
+                    y_label: label.to_string(),
+                    series,
+                    ..Default::default()
+                },
+            )
+        })
+        .collect()
+}
+
 /// Figure 5: power and the five variables against speed; `controls` (name, global runs) are
 /// overlaid on the power figure as crosses.
 pub fn cruise_figures(
@@ -152,45 +181,31 @@ pub fn cruise_figures(
     points: &[SolutionPoint],
     controls: &[(String, Vec<SolutionPoint>)],
 ) -> Vec<(String, Chart)> {
-    let mut out = Vec::new();
-    for variable in [
-        None,
-        Some(Variable::Frequency),
-        Some(Variable::ElevationAmplitude),
-        Some(Variable::PronationAmplitude),
-        Some(Variable::StrokePlane),
-        Some(Variable::ExtensionAmplitude),
-    ] {
-        let (file, label) = labelled(variable);
-        let mut series = class_series(points, |p| p.speed_mps, |p| value(p, variable));
-        if variable.is_none() {
-            for (i, (control, control_points)) in controls.iter().enumerate() {
-                let g: Vec<(f64, f64)> = globals(control_points)
+    let overlay_controls = |variable: Option<Variable>, series: &mut Vec<Series>| {
+        if variable.is_some() {
+            return;
+        }
+        for (i, (control, control_points)) in controls.iter().enumerate() {
+            series.push(Series {
+                name: format!("control: {control}"),
+                points: globals(control_points)
                     .iter()
                     .map(|p| (p.speed_mps, p.power_w))
-                    .collect();
-                series.push(Series {
-                    name: format!("control: {control}"),
-                    points: g,
-                    style: Style::Crosses {
-                        colour: [RED, BLUE][i % 2],
-                        size: 3.0,
-                    },
-                });
-            }
+                    .collect(),
+                style: Style::Crosses {
+                    colour: [RED, BLUE][i % 2],
+                    size: 3.0,
+                },
+            });
         }
-        out.push((
-            format!("{name}-{file}.svg"),
-            Chart {
-                title: format!("{name}: {label} against flight speed"),
-                x_label: "flight speed (m/s)".to_string(),
-                y_label: label.to_string(),
-                series,
-                ..Default::default()
-            },
-        ));
-    }
-    out
+    };
+    quantity_figures(
+        name,
+        points,
+        ("flight speed", "flight speed (m/s)"),
+        &|p| p.speed_mps,
+        overlay_controls,
+    )
 }
 
 /// Stroke-plane angle from the horizontal (paper figure 7c): `90 + gamma - chi`, degrees.
@@ -201,27 +216,13 @@ pub fn stroke_plane_from_horizontal_deg(stroke_plane_deg: f64, climb_deg: f64) -
 /// Figures 6 and 7: power and the five variables against climb angle, and the stroke plane from
 /// the horizontal.
 pub fn climb_figures(name: &str, points: &[SolutionPoint]) -> Vec<(String, Chart)> {
-    let mut out = Vec::new();
-    for variable in [
-        None,
-        Some(Variable::Frequency),
-        Some(Variable::ElevationAmplitude),
-        Some(Variable::PronationAmplitude),
-        Some(Variable::StrokePlane),
-        Some(Variable::ExtensionAmplitude),
-    ] {
-        let (file, label) = labelled(variable);
-        out.push((
-            format!("{name}-{file}.svg"),
-            Chart {
-                title: format!("{name}: {label} against climb angle"),
-                x_label: "climb angle (deg)".to_string(),
-                y_label: label.to_string(),
-                series: class_series(points, |p| p.climb_deg, |p| value(p, variable)),
-                ..Default::default()
-            },
-        ));
-    }
+    let mut out = quantity_figures(
+        name,
+        points,
+        ("climb angle", "climb angle (deg)"),
+        &|p| p.climb_deg,
+        |_, _| {},
+    );
     out.push((
         format!("{name}-stroke_plane_from_horizontal_deg.svg"),
         Chart {
