@@ -28,6 +28,17 @@ fn wingbeat(args: &[&str]) -> Output {
         .expect("run wingbeat")
 }
 
+/// Runs the command and asserts that it succeeded, showing its stderr if not.
+fn wingbeat_ok(args: &[&str]) -> Output {
+    let out = wingbeat(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_wingbeat"))
         .args(args)
@@ -83,18 +94,13 @@ fn reference() -> &'static Vec<String> {
         let dir = tempfile::tempdir().unwrap();
         let sweep = write_sweep(dir.path(), FAST_SWEEP);
         let db = dir.path().join("reference.db");
-        let out = wingbeat(&[
+        wingbeat_ok(&[
             "sweep",
             "run",
             sweep.to_str().unwrap(),
             "--db",
             db.to_str().unwrap(),
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
         let r = results(&db);
         assert_eq!(r.len(), 64);
         r
@@ -191,18 +197,13 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("smoke.db");
     let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.toml");
-    let out = wingbeat(&[
+    wingbeat_ok(&[
         "sweep",
         "run",
         smoke.to_str().unwrap(),
         "--db",
         db.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert_complete_and_unique(&db);
     assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs"), 96);
     assert_eq!(count(&db, "SELECT COUNT(*) FROM global_solutions"), 3);
@@ -251,7 +252,7 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
     assert!((json[0]["power_w"].as_f64().unwrap() - 45.56).abs() < 0.05);
     // Export and status.
     let csv = dir.path().join("smoke.csv");
-    let out = wingbeat(&[
+    wingbeat_ok(&[
         "export",
         "smoke",
         "--csv",
@@ -259,7 +260,6 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
         "--db",
         db.to_str().unwrap(),
     ]);
-    assert!(out.status.success());
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(text.starts_with(
         "solution_id,sweep,condition_index,speed_mps,climb_deg,vertical_speed_mps,start_index,frequency_hz"
@@ -437,14 +437,13 @@ fn retry_reruns_failed_jobs_with_recorded_solver_settings() {
         &FAST_SWEEP.replace("strips = 16", "strips = 16\n[solver]\nmax_evaluations = 5"),
     );
     let db = dir.path().join("retry.db");
-    let out = wingbeat(&[
+    wingbeat_ok(&[
         "sweep",
         "run",
         sweep.to_str().unwrap(),
         "--db",
         db.to_str().unwrap(),
     ]);
-    assert!(out.status.success());
     let failed = count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'failed'");
     assert!(
         failed > 32,
@@ -456,7 +455,7 @@ fn retry_reruns_failed_jobs_with_recorded_solver_settings() {
             "SELECT COUNT(*) FROM jobs WHERE last_error = 'iteration_limit'"
         ) > 0
     );
-    let out = wingbeat(&[
+    wingbeat_ok(&[
         "sweep",
         "retry",
         "fast",
@@ -467,11 +466,6 @@ fn retry_reruns_failed_jobs_with_recorded_solver_settings() {
         "--db",
         db.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert!(
         count(
             &db,
@@ -512,14 +506,13 @@ fn bad_input_is_refused_and_changes_nothing() {
         .replace("levels = 2", "levels = 1");
     let sweep = write_sweep(dir.path(), &tiny);
     let db = dir.path().join("w.db");
-    let out = wingbeat(&[
+    wingbeat_ok(&[
         "sweep",
         "run",
         sweep.to_str().unwrap(),
         "--db",
         db.to_str().unwrap(),
     ]);
-    assert!(out.status.success());
     let before = fingerprint(&db);
     let bad_cases: [(&str, String, &[&str]); 7] = [
         (
@@ -637,7 +630,7 @@ fn bad_input_is_refused_and_changes_nothing() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--workers"));
     assert_eq!(fingerprint(&db), before);
     // --replace discards the old sweep and expands the new one.
-    let out = wingbeat(&[
+    wingbeat_ok(&[
         "sweep",
         "run",
         sweep.to_str().unwrap(),
@@ -645,10 +638,5 @@ fn bad_input_is_refused_and_changes_nothing() {
         db.to_str().unwrap(),
         "--replace",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert_eq!(count(&db, "SELECT COUNT(*) FROM sweeps"), 1);
 }
