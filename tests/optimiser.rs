@@ -1,6 +1,8 @@
 //! The optimiser: a problem with a known answer, the paper's reference figures on the pigeon
 //! (with the agreement seen, and the tolerance asserted), mode agreement and determinism.
 
+use wingbeat::optimise::multistart::perturb;
+use wingbeat::optimise::problem::Feasibility;
 use wingbeat::optimise::{
     ConstrainedProblem, OptimumClass, PointValues, ProblemSpec, Slsqp, SolverSettings, Variable,
     solve_condition, solve_start,
@@ -49,6 +51,141 @@ fn slsqp_solves_a_problem_with_a_known_answer() {
         );
         for (x, e) in outcome.x.iter().zip(expected) {
             assert!((x - e).abs() < 1e-7, "from {start:?}: {:?}", outcome.x);
+        }
+    }
+}
+
+/// Hock–Schittkowski problem 71 on the unit box (x = 1 + 4u): minimise
+/// x1·x4·(x1 + x2 + x3) + x3 subject to x1·x2·x3·x4 ≥ 25 and Σx² = 40, 1 ≤ x ≤ 5. Its optimum
+/// is x* = (1, 4.7429996, 3.8211500, 1.3794083), f* = 17.0140173, with the inequality active:
+/// it exercises the inequality path (the wing-intersection constraint's).
+struct Hs71;
+
+impl ConstrainedProblem for Hs71 {
+    fn dimension(&self) -> usize {
+        4
+    }
+    fn equality_count(&self) -> usize {
+        1
+    }
+    fn inequality_count(&self) -> usize {
+        1
+    }
+    fn evaluate(&self, u: &[f64], out: &mut PointValues) {
+        let x: Vec<f64> = u.iter().map(|u| 1.0 + 4.0 * u).collect();
+        let (a, b, c, d) = (x[0], x[1], x[2], x[3]);
+        out.objective = a * d * (a + b + c) + c;
+        let gradient = [d * (2.0 * a + b + c), a * d, a * d + 1.0, a * (a + b + c)];
+        let product = a * b * c * d;
+        out.equalities[0] = x.iter().map(|v| v * v).sum::<f64>() - 40.0;
+        out.inequalities[0] = 25.0 - product;
+        for i in 0..4 {
+            // d/du = 4·d/dx.
+            out.objective_gradient[i] = 4.0 * gradient[i];
+            out.equality_jacobian[i] = 4.0 * 2.0 * x[i];
+            out.inequality_jacobian[i] = -4.0 * product / x[i];
+        }
+    }
+}
+
+#[test]
+fn slsqp_solves_hs71_with_an_active_inequality() {
+    let expected = [
+        1.0,
+        4.742999642848332,
+        3.8211499768953514,
+        1.3794082941785437,
+    ];
+    let outcome = Slsqp::new(SolverSettings::default()).minimise(&Hs71, &[0.0, 1.0, 1.0, 0.0]);
+    assert_eq!(
+        outcome.status,
+        wingbeat::optimise::slsqp::SolverStatus::Success
+    );
+    let x: Vec<f64> = outcome.x.iter().map(|u| 1.0 + 4.0 * u).collect();
+    for (x, e) in x.iter().zip(expected) {
+        assert!((x - e).abs() < 1e-6, "{x:?}");
+    }
+    let mut values = PointValues::zeros(4, 1, 1);
+    Hs71.evaluate(&outcome.x, &mut values);
+    assert!((values.objective - 17.014017289134703).abs() < 1e-8);
+    assert!(values.inequalities[0].abs() < 1e-8 && values.equalities[0].abs() < 1e-8);
+    // The cache serves the solver's separate requests at one point with one evaluation.
+    assert!(
+        outcome.evaluations <= outcome.iterations + 10,
+        "{outcome:?}"
+    );
+}
+
+#[test]
+fn the_phase_one_problem_finds_a_feasible_point() {
+    // From x = 2 (u = 0.25): product 16 < 25 and Σx² = 16 ≠ 40. (At the corner x = 1 the
+    // linearised constraints are incompatible and SLSQP stops at once, as it should.)
+    let outcome = Slsqp::new(SolverSettings::default()).minimise(&Feasibility(&Hs71), &[0.25; 4]);
+    let mut values = PointValues::zeros(4, 1, 1);
+    Hs71.evaluate(&outcome.x, &mut values);
+    assert!(values.equalities[0].abs() < 1e-8, "{values:?} {outcome:?}");
+    assert!(values.inequalities[0] < 1e-8, "{values:?}");
+}
+
+#[test]
+fn perturbed_starts_are_deterministic_distinct_and_in_the_box() {
+    let base = [0.0, 0.5, 1.0, 0.5, 0.0];
+    let moved = |k| {
+        let mut x = base;
+        perturb(&mut x, 17, k);
+        x
+    };
+    assert_eq!(moved(1), moved(1));
+    assert_ne!(moved(1), moved(2));
+    let mut other = base;
+    perturb(&mut other, 18, 1);
+    assert_ne!(moved(1), other);
+    for k in 1..200 {
+        for (v, b) in moved(k).iter().zip(base) {
+            assert!(
+                (0.0..=1.0).contains(v) && (v - b).abs() <= 0.2 + 1e-12,
+                "{v} from {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn restarts_bring_every_start_of_the_coarse_grid_to_an_optimum() {
+    // Measured (32 starts, levels 2): one SLSQP run converges from 18, 17 and 9 starts at 6,
+    // 13.6 and 20 m/s; with the default restarts every start converges, to the same global
+    // optimum.
+    let model = Model::pigeon();
+    let single = SolverSettings {
+        restarts: 0,
+        ..Default::default()
+    };
+    for (speed, single_converged) in [(6.0, 18), (13.6, 17), (20.0, 9)] {
+        let condition = FlightCondition::new(speed, 0.0);
+        let spec = spec_with_levels(2);
+        let once = solve_condition(&model, condition, &spec, &single, None, 2);
+        let full = solve_condition(
+            &model,
+            condition,
+            &spec,
+            &SolverSettings::default(),
+            None,
+            2,
+        );
+        let count =
+            |r: &wingbeat::optimise::ConditionResult| r.runs.iter().filter(|r| r.converged).count();
+        assert_eq!(count(&once), single_converged, "{speed} m/s, one run");
+        assert_eq!(count(&full), 32, "{speed} m/s: {:?}", full.failures());
+        let (a, b) = (
+            once.global().unwrap().power_w,
+            full.global().unwrap().power_w,
+        );
+        assert!((a - b).abs() <= 1e-9 * a, "{speed} m/s: {a} vs {b}");
+        // A converged first run is never restarted, so those runs are unchanged.
+        for (o, f) in once.runs.iter().zip(&full.runs) {
+            if o.converged {
+                assert_eq!(o, f);
+            }
         }
     }
 }

@@ -67,6 +67,7 @@ fn store_throughput() {
                         min_hand_clearance_m: 0.01,
                         iterations: 50,
                         evaluations: 51,
+                        restarts: 0,
                     },
                     wall_time_s: 0.1,
                 })

@@ -29,6 +29,24 @@ pub fn check_flag(
         .map_err(|m| UsageError(format!("invalid value for {flag}: {m}")))
 }
 
+/// `--accuracy`, `--restarts` and `--max-evaluations`, against the solver's own ranges.
+pub fn check_solver_flags(settings: &wingbeat::optimise::SolverSettings) -> Result<(), UsageError> {
+    use wingbeat::optimise::slsqp::{ACCURACY_RANGE, MAX_EVALUATIONS_RANGE, RESTARTS_RANGE};
+    check_flag("--accuracy", settings.accuracy, ACCURACY_RANGE, "")?;
+    check_flag(
+        "--restarts",
+        f64::from(settings.restarts),
+        RESTARTS_RANGE,
+        "",
+    )?;
+    check_flag(
+        "--max-evaluations",
+        f64::from(settings.max_evaluations),
+        MAX_EVALUATIONS_RANGE,
+        "",
+    )
+}
+
 /// `--power`.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum PowerArg {

@@ -32,15 +32,16 @@ pub struct ProblemArgs {
     /// Do not impose it (the default, as in the paper).
     #[arg(long, overrides_with = "intersection")]
     no_intersection: bool,
-    /// Solver: relative objective tolerance.
-    #[arg(long, default_value_t = SolverSettings::default().ftol_rel)]
-    ftol_rel: f64,
-    /// Solver: relative variable tolerance.
-    #[arg(long, default_value_t = SolverSettings::default().xtol_rel)]
-    xtol_rel: f64,
+    /// Solver: SLSQP accuracy (scaled units).
+    #[arg(long, default_value_t = SolverSettings::default().accuracy)]
+    accuracy: f64,
     /// Solver: most evaluations per start.
     #[arg(long, default_value_t = SolverSettings::default().max_evaluations)]
     max_evaluations: u32,
+    /// Solver: further runs for a start that does not converge, each from its final point
+    /// pulled halfway toward the centre of the box (0 for a single run).
+    #[arg(long, default_value_t = SolverSettings::default().restarts)]
+    restarts: u32,
 }
 
 fn parse_variable(flag: &str, name: &str) -> Result<Variable, UsageError> {
@@ -109,17 +110,12 @@ impl ProblemArgs {
             }
         }
         let settings = SolverSettings {
-            ftol_rel: self.ftol_rel,
-            xtol_rel: self.xtol_rel,
+            accuracy: self.accuracy,
             max_evaluations: self.max_evaluations,
+            restarts: self.restarts,
             ..Default::default()
         };
-        for (flag, value) in [
-            ("--ftol-rel", settings.ftol_rel),
-            ("--xtol-rel", settings.xtol_rel),
-        ] {
-            crate::cli::args::check_flag(flag, value, 0.0..=1.0, "")?;
-        }
+        crate::cli::args::check_solver_flags(&settings)?;
         Ok((spec, settings))
     }
 }

@@ -74,12 +74,9 @@ pub struct RetryArgs {
     /// Record this evaluation limit on the retried jobs.
     #[arg(long)]
     max_evaluations: Option<u32>,
-    /// Record this relative objective tolerance on the retried jobs.
+    /// Record this solver accuracy on the retried jobs.
     #[arg(long)]
-    ftol_rel: Option<f64>,
-    /// Record this relative variable tolerance on the retried jobs.
-    #[arg(long)]
-    xtol_rel: Option<f64>,
+    accuracy: Option<f64>,
     /// Solver threads.
     #[arg(long, default_value_t = 2)]
     workers: usize,
@@ -245,22 +242,22 @@ pub fn run(command: SweepCommand) -> CliResult {
                     }
                     ids.extend(matching);
                 }
-                let override_settings = (args.max_evaluations.is_some() || args.ftol_rel.is_some() || args.xtol_rel.is_some()).then(|| {
-                    let base = definition.solver;
+                // A retry never repeats the failed computation: each job starts from its start
+                // point moved by its attempt count's perturbation (README "sweep retry").
+                let base = definition.solver;
+                let next = |previous: Option<SolverSettings>, attempts: i64| {
+                    let last = previous.unwrap_or(base);
                     SolverSettings {
-                        max_evaluations: args.max_evaluations.unwrap_or(base.max_evaluations),
-                        ftol_rel: args.ftol_rel.unwrap_or(base.ftol_rel),
-                        xtol_rel: args.xtol_rel.unwrap_or(base.xtol_rel),
-                        ..base
+                        max_evaluations: args.max_evaluations.unwrap_or(last.max_evaluations),
+                        accuracy: args.accuracy.unwrap_or(last.accuracy),
+                        perturbation: u32::try_from(attempts.max(1)).unwrap_or(u32::MAX),
+                        ..last
                     }
-                });
-                if let Some(s) = &override_settings {
-                    crate::cli::args::check_flag("--ftol-rel", s.ftol_rel, 0.0..=1.0, "")?;
-                    crate::cli::args::check_flag("--xtol-rel", s.xtol_rel, 0.0..=1.0, "")?;
-                }
+                };
+                crate::cli::args::check_solver_flags(&next(None, 1))?;
                 let filter = (!ids.is_empty()).then_some(ids.as_slice());
-                let count = store.retry(sweep.id, filter, override_settings.as_ref()).await.map_err(|e| e.to_string())?;
-                println!("{count} failed jobs of `{}` back to pending", args.name);
+                let count = store.retry(sweep.id, filter, next).await.map_err(|e| e.to_string())?;
+                println!("{count} failed jobs of `{}` back to pending, each from its start moved by a new perturbation (recorded in jobs.solver_json)", args.name);
                 let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db.display());
                 run_expanded(&store, &definition, sweep.id, args.workers, RunOptions::default().batch, &hint).await
             })

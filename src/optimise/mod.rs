@@ -1,4 +1,4 @@
-//! The optimiser: SLSQP (NLopt) on the power-optimal wingbeat problem from a grid of starts.
+//! The optimiser: SLSQP (the `basin` crate) on the power-optimal wingbeat problem from a grid of starts.
 
 pub mod kinematics;
 pub mod multistart;

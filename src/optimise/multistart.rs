@@ -2,7 +2,8 @@
 //! classification of converged runs into global, near-global and local optima.
 
 use crate::optimise::kinematics::{ProblemSpec, Variable};
-use crate::optimise::slsqp::{Slsqp, SolverSettings, SolverStatus};
+use crate::optimise::problem::Feasibility;
+use crate::optimise::slsqp::{Slsqp, SolverOutcome, SolverSettings, SolverStatus};
 use crate::optimise::wingbeat_problem::WingbeatProblem;
 use crate::physics::{FlightCondition, Model, Wingbeat};
 use rayon::prelude::*;
@@ -25,7 +26,7 @@ pub enum RunReason {
     IterationLimit,
     /// The model returned non-finite values.
     NonFinite,
-    /// NLopt gave up (for example roundoff limited).
+    /// The solver gave up (for example `non_descent_direction`).
     SolverError,
     /// The final point is outside the bounds.
     OutOfBounds,
@@ -79,7 +80,7 @@ pub struct RunResult {
     pub converged: bool,
     /// Why it ended.
     pub reason: RunReason,
-    /// Detail from the solver (for example "roundoff limited"), empty otherwise.
+    /// Detail from the solver (for example `non_descent_direction`), empty otherwise.
     pub detail: String,
     /// Final point, user units.
     pub variables: [f64; 5],
@@ -91,11 +92,22 @@ pub struct RunResult {
     pub min_hand_clearance_m: f64,
     /// Objective calls by the solver.
     pub iterations: usize,
-    /// Model evaluations with gradients.
+    /// Model evaluations with gradients, over every run of this start.
     pub evaluations: usize,
+    /// Runs after the first (see [`solve_start`]).
+    pub restarts: usize,
 }
 
-/// Runs one start.
+/// Runs one start: a first SLSQP run from the start point (moved by the settings'
+/// perturbation, if any), the paper's method. While the run has not converged, up to
+/// `settings.restarts` more: each takes the last run's final point, pulled halfway toward the
+/// centre of the box (odd restarts) or mirrored through the centre and pulled likewise (even
+/// ones), searches from there for a feasible point with no objective (phase one,
+/// [`Feasibility`]), and minimises power from that point.
+///
+/// Failed runs stop in corners of the box where several bounds are active and the force balance
+/// cannot be met (README "Optimiser"); a run that starts feasible rarely falls back into one.
+/// Deterministic: the result depends only on the inputs.
 pub fn solve_start(
     model: &Model,
     condition: FlightCondition,
@@ -106,7 +118,73 @@ pub fn solve_start(
     let problem = WingbeatProblem::new(model, condition, spec);
     let start_user = spec.start_point(start_index);
     let start_internal = Variable::ALL.map(|v| v.from_user(start_user[v.index()]));
-    let outcome = Slsqp::new(*settings).minimise(&problem, &problem.scaled(&start_internal));
+    let mut x = problem.scaled(&start_internal);
+    if settings.perturbation > 0 {
+        perturb(&mut x, start_index, settings.perturbation);
+    }
+    let solver = Slsqp::new(*settings);
+    let (mut iterations, mut evaluations) = (0, 0);
+    let mut restarts = 0;
+    loop {
+        let outcome = solver.minimise(&problem, &x);
+        iterations += outcome.iterations;
+        evaluations += outcome.evaluations + 1;
+        let run = judge(model, condition, spec, &problem, &outcome);
+        if run.reason == RunReason::Converged || restarts >= settings.restarts as usize {
+            let internal = problem.physical(&outcome.x);
+            return RunResult {
+                start_index,
+                start: start_user,
+                converged: run.reason == RunReason::Converged,
+                reason: run.reason,
+                detail: run.detail,
+                variables: Variable::ALL.map(|v| v.to_user(internal[v.index()])),
+                power_w: run.power_w,
+                residual_n: run.residual_n,
+                min_hand_clearance_m: run.min_hand_clearance_m,
+                iterations,
+                evaluations,
+                restarts,
+            };
+        }
+        restarts += 1;
+        // Odd restarts pull the final point halfway to the centre of the box; even ones start
+        // from its mirror image through the centre, pulled likewise (a corner that traps
+        // twice is left for the opposite one).
+        let mirror = restarts % 2 == 0;
+        x = outcome
+            .x
+            .iter()
+            .map(|&v| {
+                let v = v.clamp(0.0, 1.0);
+                0.5 * if mirror { 1.0 - v } else { v } + 0.25
+            })
+            .collect();
+        // Phase one: find a feasible point near there with no objective pulling toward the
+        // infeasible corner, then minimise power from it.
+        let phase_one = solver.minimise(&Feasibility(&problem), &x);
+        evaluations += phase_one.evaluations;
+        iterations += phase_one.iterations;
+        x = phase_one.x;
+    }
+}
+
+/// The verdict on one solver run, by MODEL.md section 8's definition.
+struct Verdict {
+    reason: RunReason,
+    detail: String,
+    power_w: f64,
+    residual_n: [f64; 2],
+    min_hand_clearance_m: f64,
+}
+
+fn judge(
+    model: &Model,
+    condition: FlightCondition,
+    spec: &ProblemSpec,
+    problem: &WingbeatProblem,
+    outcome: &SolverOutcome,
+) -> Verdict {
     let internal = problem.physical(&outcome.x);
     let ev = model.evaluate(&condition, &Wingbeat::from_array(internal));
     let residual = ev.residual_n();
@@ -126,18 +204,35 @@ pub fn solve_start(
         SolverStatus::Success if !(balanced && clear) => (RunReason::Infeasible, String::new()),
         SolverStatus::Success => (RunReason::Converged, String::new()),
     };
-    RunResult {
-        start_index,
-        start: start_user,
-        converged: reason == RunReason::Converged,
+    Verdict {
         reason,
         detail,
-        variables: Variable::ALL.map(|v| v.to_user(internal[v.index()])),
         power_w: ev.power_w,
         residual_n: residual,
         min_hand_clearance_m: ev.min_hand_clearance_m,
-        iterations: outcome.iterations,
-        evaluations: outcome.evaluations + 1,
+    }
+}
+
+/// Moves a scaled start point by the `k`-th deterministic offset of start `start_index`: each
+/// coordinate by up to ±0.2 of its range (splitmix64 of the pair, so no state and no crate),
+/// reflected back into the box.
+pub fn perturb(x: &mut [f64], start_index: usize, k: u32) {
+    let mut state = (start_index as u64) << 32 ^ u64::from(k);
+    for v in x.iter_mut() {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        let unit = (z >> 11) as f64 / (1u64 << 53) as f64;
+        let moved = *v + 0.4 * (unit - 0.5);
+        *v = if moved < 0.0 {
+            -moved
+        } else if moved > 1.0 {
+            2.0 - moved
+        } else {
+            moved
+        };
     }
 }
 

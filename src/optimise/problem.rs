@@ -55,3 +55,25 @@ pub trait ConstrainedProblem {
     /// Fills `out` (sized by [`PointValues::zeros`]) at `x`.
     fn evaluate(&self, x: &[f64], out: &mut PointValues);
 }
+
+/// The feasibility problem of another problem: the same constraints with a zero objective, so
+/// that SLSQP's steps are least-norm Newton steps onto the constraints (a phase-one search for
+/// a feasible point, with no pull from the objective toward an infeasible corner).
+pub struct Feasibility<'p, P>(pub &'p P);
+
+impl<P: ConstrainedProblem> ConstrainedProblem for Feasibility<'_, P> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
+    }
+    fn equality_count(&self) -> usize {
+        self.0.equality_count()
+    }
+    fn inequality_count(&self) -> usize {
+        self.0.inequality_count()
+    }
+    fn evaluate(&self, x: &[f64], out: &mut PointValues) {
+        self.0.evaluate(x, out);
+        out.objective = 0.0;
+        out.objective_gradient.iter_mut().for_each(|g| *g = 0.0);
+    }
+}

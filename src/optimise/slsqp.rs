@@ -1,58 +1,84 @@
-//! Sequential least-squares quadratic programming (SLSQP, Kraft 1988) from NLopt: a
-//! gradient-based SQP method for smooth problems with bounds and nonlinear equality and
-//! inequality constraints, like the paper's optimiser.
+//! Sequential least-squares quadratic programming (SLSQP, Kraft 1988) from the pure-Rust
+//! `basin` crate: a gradient-based SQP method for smooth problems with bounds and native
+//! nonlinear equality and inequality constraints, like the paper's optimiser.
+//!
+//! This file is the only one that knows the solver crate: everything else sees
+//! [`ConstrainedProblem`], [`SolverSettings`] and [`SolverOutcome`].
 
 use crate::optimise::problem::{ConstrainedProblem, PointValues};
-use nlopt::{Algorithm, FailState, Nlopt, SuccessState, Target};
+use basin::{
+    BoxBounds, ConstraintDescription, ConstraintSet, ConstraintSolveError, CostFunction,
+    DenseMatrix, Executor, Gradient, NoLinearConstraints, NonlinearBlock, NonlinearBlocks,
+    SelectedFirstOrderState, SlsqpFailure, State, TerminationCode,
+};
 use std::cell::RefCell;
-use std::rc::Rc;
+use std::convert::Infallible;
 
-/// Stopping rules of the solver.
+/// Stopping rules of the solver, and how a start that fails is tried again.
+///
+/// Stored with every sweep and on every retried job (as JSON), so that each result can be
+/// recomputed exactly. Unknown keys are ignored when reading, so that records written by older
+/// versions (NLopt's `ftol_rel`, `xtol_rel`) still load.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(default)]
 pub struct SolverSettings {
-    /// Relative change of the objective that stops the solver.
-    pub ftol_rel: f64,
-    /// Relative change of the variables that stops the solver.
-    pub xtol_rel: f64,
-    /// Feasibility tolerance NLopt uses for its stopping test, in scaled units.
-    pub constraint_tol: f64,
-    /// Most function evaluations per run.
+    /// SLSQP's composite accuracy (Kraft's `acc`): the run succeeds when the predicted change of
+    /// the merit function and the constraint violation, in scaled units, fall below it.
+    pub accuracy: f64,
+    /// Most model evaluations per run (checked between iterations, so the last line search may
+    /// overshoot it by a few).
     pub max_evaluations: u32,
+    /// Further runs for a start whose run did not converge, each from the last run's final
+    /// point pulled halfway toward the centre of the box (README "Optimiser" says why).
+    pub restarts: u32,
+    /// 0: begin at the start point itself. `k > 0`: begin at the start point moved by the
+    /// `k`-th deterministic pseudo-random offset (what `sweep retry` uses, so that a retry does
+    /// not repeat the failing computation).
+    pub perturbation: u32,
 }
 
 impl Default for SolverSettings {
     fn default() -> Self {
         Self {
-            ftol_rel: 1e-10,
-            xtol_rel: 1e-8,
-            constraint_tol: 1e-7,
+            // 1e-6 (basin's default) leaves optima 1e-6 relative low; 1e-10 matches a tight
+            // polish to about 1e-10 (README "Optimiser").
+            accuracy: 1e-10,
             max_evaluations: 400,
+            restarts: 3,
+            perturbation: 0,
         }
     }
 }
 
-/// How a solver run ended, as NLopt reports it.
+/// Allowed values of [`SolverSettings::accuracy`]; every entry point checks against this.
+pub const ACCURACY_RANGE: std::ops::RangeInclusive<f64> = 1e-14..=1e-2;
+/// Allowed values of [`SolverSettings::max_evaluations`]; every entry point checks against this.
+pub const MAX_EVALUATIONS_RANGE: std::ops::RangeInclusive<f64> = 1.0..=100_000.0;
+
+/// Allowed values of [`SolverSettings::restarts`].
+pub const RESTARTS_RANGE: std::ops::RangeInclusive<f64> = 0.0..=10.0;
+
+/// How a solver run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolverStatus {
-    /// A convergence test was met.
+    /// The convergence test was met.
     Success,
     /// The evaluation limit was reached.
     EvaluationLimit,
     /// The problem returned non-finite values.
     NonFinite,
-    /// NLopt gave up (roundoff limited, failure, invalid arguments...).
+    /// The solver gave up; the name says why (for example `non_descent_direction`).
     Failure(&'static str),
 }
 
 /// The end of one solver run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverOutcome {
-    /// The last point (scaled variables).
+    /// The last accepted point (scaled variables).
     pub x: Vec<f64>,
     /// How it ended.
     pub status: SolverStatus,
-    /// Objective calls made by the solver.
+    /// SQP iterations.
     pub iterations: usize,
     /// Problem evaluations (values and gradients); repeated points are served from a cache.
     pub evaluations: usize,
@@ -65,50 +91,126 @@ pub struct Slsqp {
     pub settings: SolverSettings,
 }
 
-/// The last point evaluated, shared by the objective and constraint callbacks (NLopt asks for
-/// them separately at the same point; the model computes all of them in one pass).
-/// The cache as NLopt's callbacks receive it.
-type SharedCache<'p, P> = Rc<RefCell<Cache<'p, P>>>;
-
-struct Cache<'p, P> {
-    problem: &'p P,
+/// The last point evaluated. The solver asks for the objective, its gradient, the constraints
+/// and their Jacobian separately at the same point; the model computes all of them in one pass.
+struct Cache {
     x: Vec<f64>,
     values: PointValues,
     valid: bool,
     evaluations: usize,
-    objective_calls: usize,
-    non_finite: bool,
 }
 
-impl<P: ConstrainedProblem> Cache<'_, P> {
-    fn at(&mut self, x: &[f64]) -> &PointValues {
-        if !self.valid || self.x != x {
-            self.x.clear();
-            self.x.extend_from_slice(x);
-            self.problem.evaluate(x, &mut self.values);
-            self.valid = true;
-            self.evaluations += 1;
-            if !self.values.is_finite() {
-                self.non_finite = true;
-            }
+/// The problem as basin sees it: the model behind a last-point cache, on the unit box.
+struct Adapter<'p, P> {
+    problem: &'p P,
+    cache: &'p RefCell<Cache>,
+    bounds: BoxBounds<Vec<f64>>,
+}
+
+impl<P: ConstrainedProblem> Adapter<'_, P> {
+    /// Runs `read` on the values at `x`, evaluating the model only for a new point.
+    fn with_values<R>(&self, x: &[f64], read: impl FnOnce(&PointValues) -> R) -> R {
+        let mut cache = self.cache.borrow_mut();
+        let c = &mut *cache;
+        if !c.valid || c.x != x {
+            c.x.clear();
+            c.x.extend_from_slice(x);
+            self.problem.evaluate(x, &mut c.values);
+            c.valid = true;
+            c.evaluations += 1;
         }
-        &self.values
+        read(&c.values)
     }
 }
 
-/// An NLopt vector-constraint callback that serves one constraint group (values and Jacobian,
-/// chosen by `select`) from the shared cache. (The long type is NLopt's callback signature.)
-#[allow(clippy::type_complexity)]
-fn constraint_callback<P: ConstrainedProblem>(
-    select: fn(&PointValues) -> (&Vec<f64>, &Vec<f64>),
-) -> impl Fn(&mut [f64], &[f64], Option<&mut [f64]>, &mut SharedCache<'_, P>) {
-    move |result, x, gradient, cache| {
-        let mut c = cache.borrow_mut();
-        let (values, jacobian) = select(c.at(x));
-        result.copy_from_slice(values);
-        if let Some(g) = gradient {
-            g.copy_from_slice(jacobian);
-        }
+type AdapterSet = ConstraintSet<
+    BoxBounds<Vec<f64>>,
+    NoLinearConstraints,
+    NonlinearBlocks<NonlinearBlock, NonlinearBlock>,
+>;
+
+impl<P: ConstrainedProblem> basin::Constraints for Adapter<'_, P> {
+    type Set = AdapterSet;
+    fn constraints(&self) -> <Self::Set as ConstraintDescription>::Borrowed<'_> {
+        ConstraintSet::new()
+            .with_bounds(BoxBounds::new(self.bounds.lower(), self.bounds.upper()))
+            .with_nonlinear_equalities(self.problem.equality_count())
+            .with_nonlinear_inequalities(self.problem.inequality_count())
+    }
+}
+
+impl<P: ConstrainedProblem> CostFunction for Adapter<'_, P> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    type Error = Infallible;
+    fn cost(&self, x: &Vec<f64>) -> Result<f64, Infallible> {
+        Ok(self.with_values(x, |v| v.objective))
+    }
+}
+
+impl<P: ConstrainedProblem> Gradient for Adapter<'_, P> {
+    type Gradient = Vec<f64>;
+    fn gradient(&self, x: &Vec<f64>) -> Result<Vec<f64>, Infallible> {
+        Ok(self.with_values(x, |v| v.objective_gradient.clone()))
+    }
+}
+
+impl<P: ConstrainedProblem> basin::NonlinearEqualityValues for Adapter<'_, P> {
+    type Param = Vec<f64>;
+    type Values = Vec<f64>;
+    type Error = Infallible;
+    fn nonlinear_equalities(
+        &self,
+        x: &Vec<f64>,
+    ) -> Result<Vec<f64>, ConstraintSolveError<Infallible>> {
+        Ok(self.with_values(x, |v| v.equalities.clone()))
+    }
+}
+
+impl<P: ConstrainedProblem> basin::NonlinearInequalityValues for Adapter<'_, P> {
+    type Param = Vec<f64>;
+    type Values = Vec<f64>;
+    type Error = Infallible;
+    fn nonlinear_inequalities(
+        &self,
+        x: &Vec<f64>,
+    ) -> Result<Vec<f64>, ConstraintSolveError<Infallible>> {
+        Ok(self.with_values(x, |v| v.inequalities.clone()))
+    }
+}
+
+impl<P: ConstrainedProblem> basin::ConstraintJacobian for Adapter<'_, P> {
+    type Param = Vec<f64>;
+    type Jacobian = DenseMatrix;
+    type Error = Infallible;
+    fn constraint_jacobian(
+        &self,
+        x: &Vec<f64>,
+    ) -> Result<DenseMatrix, ConstraintSolveError<Infallible>> {
+        let n = self.problem.dimension();
+        let rows = self.problem.equality_count() + self.problem.inequality_count();
+        // Equality rows first, then inequality rows (basin's stacking).
+        Ok(self.with_values(x, |v| {
+            let mut stacked = Vec::with_capacity(rows * n);
+            stacked.extend_from_slice(&v.equality_jacobian);
+            stacked.extend_from_slice(&v.inequality_jacobian);
+            DenseMatrix::from_row_slice(rows, n, &stacked)
+        }))
+    }
+}
+
+/// The name recorded for a numerical failure of the solver.
+fn failure_name(failure: Option<SlsqpFailure>) -> &'static str {
+    match failure {
+        Some(SlsqpFailure::TooManyEqualities) => "too_many_equalities",
+        Some(SlsqpFailure::RankDeficientEqualities) => "rank_deficient_equalities",
+        Some(SlsqpFailure::SingularSubproblem) => "singular_subproblem",
+        Some(SlsqpFailure::IncompatibleConstraints) => "incompatible_constraints",
+        Some(SlsqpFailure::SubproblemIterationLimit) => "subproblem_iteration_limit",
+        Some(SlsqpFailure::NonDescentDirection) => "non_descent_direction",
+        Some(SlsqpFailure::LineSearchFailed) => "line_search_failed",
+        Some(SlsqpFailure::NonFiniteEvaluation) => "non_finite_evaluation",
+        _ => "solver_failed",
     }
 }
 
@@ -118,98 +220,66 @@ impl Slsqp {
         Self { settings }
     }
 
-    /// Minimises `problem` from `start` (scaled variables in [0, 1]).
+    /// Minimises `problem` from `start` (scaled variables, clamped into [0, 1]).
     pub fn minimise<P: ConstrainedProblem>(&self, problem: &P, start: &[f64]) -> SolverOutcome {
         let n = problem.dimension();
         let (m_eq, m_in) = (problem.equality_count(), problem.inequality_count());
-        let cache = Rc::new(RefCell::new(Cache {
-            problem,
+        let x0: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 1.0)).collect();
+        let invalid = |x0: Vec<f64>, why| SolverOutcome {
+            x: x0,
+            status: SolverStatus::Failure(why),
+            iterations: 0,
+            evaluations: 0,
+        };
+        let accuracy = self.settings.accuracy;
+        if !(accuracy.is_finite() && accuracy > 0.0) || self.settings.max_evaluations == 0 {
+            return invalid(x0, "invalid_settings");
+        }
+        let cache = RefCell::new(Cache {
             x: Vec::with_capacity(n),
             values: PointValues::zeros(n, m_eq, m_in),
             valid: false,
             evaluations: 0,
-            objective_calls: 0,
-            non_finite: false,
-        }));
-        let objective =
-            |x: &[f64], gradient: Option<&mut [f64]>, cache: &mut Rc<RefCell<Cache<P>>>| {
-                let mut c = cache.borrow_mut();
-                c.objective_calls += 1;
-                let values = c.at(x);
-                if let Some(g) = gradient {
-                    g.copy_from_slice(&values.objective_gradient);
-                }
-                let f = values.objective;
-                // NLopt stops cleanly on NaN only if told to: force a stop instead of wandering.
-                if f.is_finite() { f } else { f64::INFINITY }
-            };
-        let mut opt = Nlopt::new(
-            Algorithm::Slsqp,
-            n,
-            objective,
-            Target::Minimize,
-            Rc::clone(&cache),
-        );
-        let s = &self.settings;
-        let setup = [
-            opt.set_lower_bounds(&vec![0.0; n]),
-            opt.set_upper_bounds(&vec![1.0; n]),
-            opt.set_ftol_rel(s.ftol_rel),
-            opt.set_xtol_rel(s.xtol_rel),
-            opt.set_maxeval(s.max_evaluations),
-        ];
-        if setup.iter().any(|r| r.is_err()) {
-            return SolverOutcome {
-                x: start.to_vec(),
-                status: SolverStatus::Failure("invalid solver settings"),
-                iterations: 0,
-                evaluations: 0,
-            };
-        }
-        if m_eq > 0 {
-            let equalities =
-                constraint_callback(|v: &PointValues| (&v.equalities, &v.equality_jacobian));
-            let _ = opt.add_equality_mconstraint(
-                m_eq,
-                equalities,
-                Rc::clone(&cache),
-                &vec![s.constraint_tol; m_eq],
-            );
-        }
-        if m_in > 0 {
-            let inequalities =
-                constraint_callback(|v: &PointValues| (&v.inequalities, &v.inequality_jacobian));
-            let _ = opt.add_inequality_mconstraint(
-                m_in,
-                inequalities,
-                Rc::clone(&cache),
-                &vec![s.constraint_tol; m_in],
-            );
-        }
-        let mut x: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 1.0)).collect();
-        let result = opt.optimize(&mut x);
-        drop(opt);
-        let c = cache.borrow();
-        let status = if c.non_finite {
-            SolverStatus::NonFinite
-        } else {
-            match result {
-                Ok((SuccessState::MaxEvalReached | SuccessState::MaxTimeReached, _)) => {
-                    SolverStatus::EvaluationLimit
-                }
-                Ok(_) => SolverStatus::Success,
-                Err((FailState::RoundoffLimited, _)) => SolverStatus::Failure("roundoff limited"),
-                Err((FailState::Failure, _)) => SolverStatus::Failure("nlopt failure"),
-                Err((FailState::InvalidArgs, _)) => SolverStatus::Failure("invalid arguments"),
-                Err((FailState::OutOfMemory, _)) => SolverStatus::Failure("out of memory"),
-                Err((FailState::ForcedStop, _)) => SolverStatus::Failure("forced stop"),
+        });
+        let adapter = Adapter {
+            problem,
+            cache: &cache,
+            bounds: BoxBounds::new(Some(vec![0.0; n]), Some(vec![1.0; n])),
+        };
+        let run = Executor::new(
+            adapter,
+            basin::Slsqp::new().with_absolute_accuracy_tolerance(accuracy),
+            SelectedFirstOrderState::new(x0.clone()),
+        )
+        .max_cost_evals(u64::from(self.settings.max_evaluations))
+        .run_with_solver();
+        let evaluations = cache.borrow().evaluations;
+        let result = match run {
+            Ok(result) => result,
+            Err(_) => {
+                return SolverOutcome {
+                    evaluations,
+                    ..invalid(x0, "solver_error")
+                };
             }
         };
+        let status = match result.report.code() {
+            TerminationCode::SolverConverged => SolverStatus::Success,
+            TerminationCode::MaxCostEvals
+            | TerminationCode::MaxGradientEvals
+            | TerminationCode::MaxEvaluations
+            | TerminationCode::MaxIter => SolverStatus::EvaluationLimit,
+            TerminationCode::SolverFailed => match result.solver.failure() {
+                Some(SlsqpFailure::NonFiniteEvaluation) => SolverStatus::NonFinite,
+                other => SolverStatus::Failure(failure_name(other)),
+            },
+            _ => SolverStatus::Failure("solver_stopped"),
+        };
         SolverOutcome {
-            x,
+            x: result.state.param().clone(),
             status,
-            iterations: c.objective_calls,
-            evaluations: c.evaluations,
+            iterations: result.state.iter() as usize,
+            evaluations,
         }
     }
 }

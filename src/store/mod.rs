@@ -474,14 +474,15 @@ impl Store {
     }
 
     /// Failed jobs of a sweep (optionally only those of conditions matching `filter`) back to
-    /// pending, recording `solver` settings on them if given. Returns how many.
+    /// pending. Each job's solver settings for its next attempt come from `settings`, given the
+    /// settings it last ran with (`None`: the sweep's own) and its attempt count; they are
+    /// recorded on the job, so that its result can be recomputed. Returns how many.
     pub async fn retry(
         &self,
         sweep_id: i64,
         condition_ids: Option<&[i64]>,
-        solver: Option<&SolverSettings>,
+        settings: impl Fn(Option<SolverSettings>, i64) -> SolverSettings,
     ) -> StoreResult<u64> {
-        let solver_json = solver.map(|s| serde_json::to_string(s).expect("settings serialise"));
         let mut tx = self.pool.begin().await?;
         let mut count = 0;
         let ids: Vec<Option<i64>> = match condition_ids {
@@ -489,17 +490,31 @@ impl Store {
             None => vec![None],
         };
         for id in ids {
-            count += sqlx::query(
-                "UPDATE jobs SET state = 'pending', solver_json = COALESCE(?, solver_json) \
-                 WHERE sweep_id = ? AND state = 'failed' AND (? IS NULL OR condition_id = ?)",
+            let failed = sqlx::query(
+                "SELECT id, attempts, solver_json FROM jobs \
+                 WHERE sweep_id = ? AND state = 'failed' AND (? IS NULL OR condition_id = ?) ORDER BY id",
             )
-            .bind(&solver_json)
             .bind(sweep_id)
             .bind(id)
             .bind(id)
-            .execute(&mut *tx)
-            .await?
-            .rows_affected();
+            .fetch_all(&mut *tx)
+            .await?;
+            for row in failed {
+                let job_id: i64 = row.get("id");
+                let attempts: i64 = row.get("attempts");
+                let previous: Option<String> = row.get("solver_json");
+                let previous = previous.and_then(|s| serde_json::from_str(&s).ok());
+                let next = settings(previous, attempts);
+                let json = serde_json::to_string(&next).expect("settings serialise");
+                count += sqlx::query(
+                    "UPDATE jobs SET state = 'pending', solver_json = ? WHERE id = ? AND state = 'failed'",
+                )
+                .bind(json)
+                .bind(job_id)
+                .execute(&mut *tx)
+                .await?
+                .rows_affected();
+            }
         }
         tx.commit().await?;
         Ok(count)

@@ -4,6 +4,7 @@
 
 use crate::input::{InputError, TomlFields, describe_range};
 use crate::optimise::kinematics::UNBOUNDED_FREQUENCY_CEILING_HZ;
+use crate::optimise::slsqp::{ACCURACY_RANGE, MAX_EVALUATIONS_RANGE, RESTARTS_RANGE};
 use crate::optimise::{ProblemSpec, SolverSettings, Variable};
 use crate::physics::{Bird, FlightCondition, InducedMode, ModelSettings, Polar, PowerMode};
 use std::path::{Path, PathBuf};
@@ -162,19 +163,20 @@ impl SweepDefinition {
         let mut s = TomlFields::new(source, text, "solver", solver_table);
         let defaults = SolverSettings::default();
         let solver = SolverSettings {
-            ftol_rel: s
-                .optional_number("ftol_rel", 0.0..=1.0, "")?
-                .unwrap_or(defaults.ftol_rel),
-            xtol_rel: s
-                .optional_number("xtol_rel", 0.0..=1.0, "")?
-                .unwrap_or(defaults.xtol_rel),
-            constraint_tol: defaults.constraint_tol,
+            accuracy: s
+                .optional_number("accuracy", ACCURACY_RANGE, "")?
+                .unwrap_or(defaults.accuracy),
             max_evaluations: s
-                .optional_number("max_evaluations", 1.0..=100_000.0, "")?
+                .optional_number("max_evaluations", MAX_EVALUATIONS_RANGE, "")?
                 .map(|v| v as u32)
                 .unwrap_or(defaults.max_evaluations),
+            restarts: s
+                .optional_number("restarts", RESTARTS_RANGE, "")?
+                .map(|v| v as u32)
+                .unwrap_or(defaults.restarts),
+            perturbation: defaults.perturbation,
         };
-        s.finish(&["ftol_rel", "xtol_rel", "max_evaluations"])?;
+        s.finish(&["accuracy", "max_evaluations", "restarts"])?;
         Ok(Self {
             name,
             description,
