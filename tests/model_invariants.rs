@@ -205,13 +205,7 @@ fn dual_gradients_match_central_differences() {
     let model = Model::pigeon();
     // Pseudo-random interior points (a fixed linear congruential sequence, so the test is
     // repeatable) at pseudo-random conditions, plus hover.
-    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-    let mut uniform = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = uniform_sequence(0x9e37_79b9_7f4a_7c15);
     let mut points = Vec::new();
     for k in 0..8 {
         let speed = if k == 0 { 0.0 } else { 20.0 * uniform() };
@@ -256,5 +250,75 @@ fn dual_gradients_match_central_differences() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
+    // The fast path sums hand-derived strip partials in f64; the reference carries the dual
+    // numbers through every strip operation. Both are exact, so they agree to rounding, in
+    // every mode that uses the fast path (circumduction splits the wing into two segments).
+    let settings = [
+        ModelSettings::default(),
+        ModelSettings {
+            sigma_max_rad: 20f64.to_radians(),
+            ..Default::default()
+        },
+        ModelSettings {
+            induced: wingbeat::physics::InducedMode::Iterated,
+            negative_work_factor: 0.3,
+            ..Default::default()
+        },
+    ];
+    let mut uniform = uniform_sequence(0x2545_f491_4f6c_dd1d);
+    for settings in settings {
+        let fast = Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
+        let reference = fast.clone().with_reference_strip_loop();
+        for k in 0..12 {
+            let condition = FlightCondition::new(30.0 * uniform(), if k < 6 { 0.0 } else { 40.0 });
+            let x = [
+                3.0 + 6.0 * uniform(),
+                (75.0 * uniform()).to_radians(),
+                (90.0 * uniform()).to_radians(),
+                (-90.0 * uniform()).to_radians(),
+                uniform(),
+            ];
+            let a = fast.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
+            let b = reference.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
+            let pairs = [
+                (a.power_w, b.power_w),
+                (a.mean_force_n[0], b.mean_force_n[0]),
+                (a.mean_force_n[1], b.mean_force_n[1]),
+            ];
+            for (q, (p, r)) in pairs.iter().enumerate() {
+                let scale = r.re.abs().max(1.0);
+                assert!((p.re - r.re).abs() <= 1e-12 * scale, "value {q} at {x:?}");
+                let (dp, dr) = (partials(p), partials(r));
+                let gradient_scale = dr.iter().fold(scale, |m, d| m.max(d.abs()));
+                for i in 0..5 {
+                    assert!(
+                        (dp[i] - dr[i]).abs() <= 1e-10 * gradient_scale,
+                        "quantity {q}, variable {i} at {x:?}: fast {} vs reference {}",
+                        dp[i],
+                        dr[i]
+                    );
+                }
+            }
+            // The f64 path is the same arithmetic as the reference, bit for bit.
+            let f = fast.evaluate(&condition, &Wingbeat::from_array(x));
+            let g = reference.evaluate(&condition, &Wingbeat::from_array(x));
+            assert_eq!(f.power_w.to_bits(), g.power_w.to_bits());
+        }
+    }
+}
+
+/// A repeatable pseudo-random sequence in [0, 1) (a fixed linear congruential generator).
+fn uniform_sequence(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
     }
 }

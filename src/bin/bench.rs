@@ -96,6 +96,11 @@ fn main() {
     let dual_time = time_per_call(rounds, 60, || {
         black_box(model.evaluate(&condition, black_box(&dual)).power_w.re);
     });
+    // The all-dual strip loop the fast kernel replaced (kept as the tests' reference).
+    let reference = model.clone().with_reference_strip_loop();
+    let reference_time = time_per_call(rounds, 30, || {
+        black_box(reference.evaluate(&condition, black_box(&dual)).power_w.re);
+    });
     println!("model evaluation, N=400, J=32, one core:");
     println!(
         "  f64 value                    {:>8.1} us  ({:>6.0} evaluations/s)",
@@ -107,20 +112,35 @@ fn main() {
         dual_time * 1e6,
         1.0 / dual_time
     );
+    println!(
+        "  the same, all-dual reference {:>8.1} us  ({:>6.0} evaluations/s)",
+        reference_time * 1e6,
+        1.0 / reference_time
+    );
 
     let spec = ProblemSpec::default();
     let settings = SolverSettings::default();
-    let result = solve_condition(&model, condition, &spec, &settings, None, 2);
-    let evaluations: usize = result.runs.iter().map(|r| r.evaluations).sum();
-    let converged = result.runs.iter().filter(|r| r.converged).count();
-    println!("full condition, 13.6 m/s level, 243 starts, 2 threads:");
-    println!(
-        "  wall time {:.2} s, {:.1} solves/s, {} evaluations ({:.1} per start), {} converged, global {:.4} W",
-        result.wall_time_s,
-        result.runs.len() as f64 / result.wall_time_s,
-        evaluations,
-        evaluations as f64 / result.runs.len() as f64,
-        converged,
-        result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
-    );
+    println!("full conditions, level flight, 243 starts, 2 threads:");
+    let speeds: &[f64] = if quick { &[13.6] } else { &[6.0, 13.6, 20.0] };
+    for &speed in speeds {
+        let result = solve_condition(
+            &model,
+            FlightCondition::new(speed, 0.0),
+            &spec,
+            &settings,
+            None,
+            2,
+        );
+        let evaluations: usize = result.runs.iter().map(|r| r.evaluations).sum();
+        let converged = result.runs.iter().filter(|r| r.converged).count();
+        let runs = result.runs.len() as f64;
+        println!(
+            "  {speed:>4} m/s: wall time {:.2} s, {:.1} solves/s, {:.1} evaluations per start, {:.1}% converged, global {:.7} W",
+            result.wall_time_s,
+            runs / result.wall_time_s,
+            evaluations as f64 / runs,
+            100.0 * converged as f64 / runs,
+            result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
+        );
+    }
 }

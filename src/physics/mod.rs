@@ -7,6 +7,7 @@ pub mod induced;
 pub mod model;
 pub mod polar;
 pub mod scalar;
+pub(crate) mod strips;
 
 pub use bird::{Bird, Planform};
 pub use condition::FlightCondition;

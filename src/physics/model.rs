@@ -17,6 +17,7 @@ use crate::physics::condition::FlightCondition;
 use crate::physics::induced::{disc_area_m2, induced_velocity};
 use crate::physics::polar::Polar;
 use crate::physics::scalar::Real;
+use crate::physics::strips::Strip;
 use std::f64::consts::PI;
 
 /// How the actuation power is formed from the forces (MODEL.md section 7).
@@ -225,21 +226,6 @@ pub struct TraceRow {
     pub alpha_three_quarter_span_deg: f64,
 }
 
-/// One blade-element strip, with everything that does not change between evaluations.
-#[derive(Debug, Clone, Copy)]
-struct Strip {
-    /// Chord `c_j`, m.
-    chord_m: f64,
-    /// Chordwise position of the control point on the 3/4-chord line, `-c_j/2`, m.
-    control_x_m: f64,
-    /// Span position when fully extended, `eta_j·R`, m.
-    span_m: f64,
-    /// Area when fully extended, `c_j·R/J`, m².
-    full_area_m2: f64,
-    /// `c_j / nu`, so that `Re = q·chord_per_viscosity`.
-    chord_per_viscosity: f64,
-}
-
 /// Per time step values that are the same for every strip of one wing segment.
 struct Segment<T> {
     /// Rows of the rotation from wing to wind axes.
@@ -272,6 +258,8 @@ pub struct Model {
     /// Index of the first hand strip (`eta_j > 1 - hand_wing_ratio`).
     first_hand_strip: usize,
     wing_mass_kg: f64,
+    /// Run every strip through the generic loop (see [`Model::with_reference_strip_loop`]).
+    reference: bool,
 }
 
 impl Model {
@@ -296,7 +284,7 @@ impl Model {
                     chord_m: chord,
                     control_x_m: -0.5 * chord,
                     span_m: eta * r,
-                    full_area_m2: chord * r / j_count,
+                    force_factor: 0.5 * bird.air_density_kgpm3 * (chord * r / j_count),
                     chord_per_viscosity: chord / bird.kinematic_viscosity_m2ps,
                 }
             })
@@ -313,7 +301,16 @@ impl Model {
             strips,
             first_hand_strip,
             wing_mass_kg,
+            reference: false,
         }
+    }
+
+    /// The same model evaluated with the strip loop written over the number type throughout,
+    /// dual numbers included: slower, and the reference the fast strip kernel (hand-derived
+    /// partials for gradients) is tested against. Results agree to rounding.
+    pub fn with_reference_strip_loop(mut self) -> Self {
+        self.reference = true;
+        self
     }
 
     /// The pigeon with the default polar and settings.
@@ -444,7 +441,6 @@ impl Model {
     ) -> Pass<T> {
         let bird = &self.bird;
         let settings = &self.settings;
-        let half_rho = 0.5 * bird.air_density_kgpm3;
         let omega_beat = wingbeat.frequency_hz * (2.0 * PI);
         let omega_beat2 = omega_beat * omega_beat;
         let big_phi = wingbeat.elevation_amplitude;
@@ -505,51 +501,33 @@ impl Model {
             };
 
             // Strip forces (MODEL.md section 4), summed per segment in the wing frame.
-            let mut arm_force = [T::zero(), T::zero()];
-            let mut hand_force = [T::zero(), T::zero()];
             let mut strip_work = T::zero();
             let mut alpha_probe = 0.0;
-            let probe_strip = (3 * self.strips.len()) / 4;
-            for (j, strip) in self.strips.iter().enumerate() {
-                let segment = match &hand {
-                    Some(h) if j >= self.first_hand_strip => h,
-                    _ => &arm,
-                };
-                let span = e * strip.span_m;
-                let [wx, wy, wz] = segment.omega;
-                // u = air velocity relative to the control point q = (x_c, e·eta·R, 0):
-                // u = air - (omega × q + dq/dt); dq/dt is spanwise and drops out.
-                let u_x = segment.air_x + wz * span;
-                let u_z = segment.air_z - wx * span + wy * strip.control_x_m;
-                let q2 = u_x * u_x + u_z * u_z;
-                let q = q2.sqrt();
-                let alpha = T::attack_angle(u_z, -u_x);
-                // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
-                let (cl, cd) =
-                    self.polar
-                        .coefficients_with(alpha, q * strip.chord_per_viscosity, || {
-                            let inv = q2.recip();
-                            (-(u_x * u_z * 2.0) * inv, (u_x * u_x - u_z * u_z) * inv)
-                        });
-                // F = ½·rho·q²·s·(cl·l̂ + cd·d̂), with d̂ = u/q and l̂ = ŷ × d̂ = (d_z, 0, -d_x).
-                let k_force = q * e * (half_rho * strip.full_area_m2);
-                let f_x = k_force * (cl * u_z + cd * u_x);
-                let f_z = k_force * (cd * u_z - cl * u_x);
-                let sum = if j >= self.first_hand_strip && hand.is_some() {
-                    &mut hand_force
+            let (arm_force, hand_force) = if self.reference || distributed || tracing {
+                self.strip_loop(&arm, hand.as_ref(), e, &mut strip_work, &mut alpha_probe)
+            } else {
+                let split = if hand.is_some() {
+                    self.first_hand_strip
                 } else {
-                    &mut arm_force
+                    self.strips.len()
                 };
-                sum[0] += f_x;
-                sum[1] += f_z;
-                if distributed {
-                    // Strip velocity in the wing frame is air - u (x and z; F has no y part).
-                    strip_work += f_x * (segment.air_x - u_x) + f_z * (segment.air_z - u_z);
-                }
-                if tracing && j == probe_strip {
-                    alpha_probe = alpha.re().to_degrees();
-                }
-            }
+                let (arm_strips, hand_strips) = self.strips.split_at(split);
+                let segment_force = |segment: &Segment<T>, strips: &[Strip]| {
+                    T::segment_forces(
+                        &self.polar,
+                        strips,
+                        [segment.air_x, segment.air_z],
+                        segment.omega,
+                        e,
+                    )
+                };
+                let arm_force = segment_force(&arm, arm_strips);
+                let hand_force = match &hand {
+                    Some(h) => segment_force(h, hand_strips),
+                    None => [T::zero(), T::zero()],
+                };
+                (arm_force, hand_force)
+            };
 
             // Back to wind axes: F = R·(f_x, 0, f_z).
             let rotate = |segment: &Segment<T>, f: [T; 2]| -> [T; 3] {
@@ -644,6 +622,64 @@ impl Model {
             aerodynamic_power: aero_power_sum * scale,
             min_clearance,
         }
+    }
+
+    /// The strip loop in `T` throughout: the reference for [`crate::physics::strips`]'s fast
+    /// path, and the path for distributed power and traces (which need per-strip values).
+    fn strip_loop<T: Real>(
+        &self,
+        arm: &Segment<T>,
+        hand: Option<&Segment<T>>,
+        e: T,
+        strip_work: &mut T,
+        alpha_probe: &mut f64,
+    ) -> ([T; 2], [T; 2]) {
+        let distributed = self.settings.power == PowerMode::Distributed;
+        let mut arm_force = [T::zero(), T::zero()];
+        let mut hand_force = [T::zero(), T::zero()];
+        let probe_strip = (3 * self.strips.len()) / 4;
+        for (j, strip) in self.strips.iter().enumerate() {
+            let in_hand = hand.is_some() && j >= self.first_hand_strip;
+            let segment = match hand {
+                Some(h) if in_hand => h,
+                _ => arm,
+            };
+            let span = e * strip.span_m;
+            let [wx, wy, wz] = segment.omega;
+            // u = air velocity relative to the control point q = (x_c, e·eta·R, 0):
+            // u = air - (omega × q + dq/dt); dq/dt is spanwise and drops out.
+            let u_x = segment.air_x + wz * span;
+            let u_z = segment.air_z - wx * span + wy * strip.control_x_m;
+            let q2 = u_x * u_x + u_z * u_z;
+            let q = q2.sqrt();
+            let alpha = T::attack_angle(u_z, -u_x);
+            // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
+            let (cl, cd) =
+                self.polar
+                    .coefficients_with(alpha, q * strip.chord_per_viscosity, || {
+                        let inv = q2.recip();
+                        (-(u_x * u_z * 2.0) * inv, (u_x * u_x - u_z * u_z) * inv)
+                    });
+            // F = ½·rho·q²·s·(cl·l̂ + cd·d̂), with d̂ = u/q and l̂ = ŷ × d̂ = (d_z, 0, -d_x).
+            let k_force = q * e * strip.force_factor;
+            let f_x = k_force * (cl * u_z + cd * u_x);
+            let f_z = k_force * (cd * u_z - cl * u_x);
+            let sum = if in_hand {
+                &mut hand_force
+            } else {
+                &mut arm_force
+            };
+            sum[0] += f_x;
+            sum[1] += f_z;
+            if distributed {
+                // Strip velocity in the wing frame is air - u (x and z; F has no y part).
+                *strip_work += f_x * (segment.air_x - u_x) + f_z * (segment.air_z - u_z);
+            }
+            if j == probe_strip {
+                *alpha_probe = alpha.re().to_degrees();
+            }
+        }
+        (arm_force, hand_force)
     }
 
     /// Rotation `Ry(gamma)·Rx(phi)·Ry(theta)`, the air velocity in that frame and the angular

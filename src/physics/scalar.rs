@@ -1,6 +1,8 @@
 //! The number type the model is written over: plain `f64` for speed, or a forward-mode dual
 //! number (num-dual's `DualSVec64<5>`) for exact gradients with respect to the five variables.
 
+use crate::physics::polar::Polar;
+use crate::physics::strips::{StepInputs, Strip, input, strip_sums};
 use num_dual::{DualNum, DualSVec64};
 
 /// A real number or a dual number over `f64`. Branches in the model are taken on the real part,
@@ -16,12 +18,40 @@ pub trait Real: DualNum<Primitive = f64> + Copy + Send + Sync {
     }
     /// `atan2(y, x)` for the angle of attack (see [`fast_atan2`]).
     fn attack_angle(y: Self, x: Self) -> Self;
+    /// The summed forces `[x, z]` (wing frame) of `strips` at one time step, from the air
+    /// velocity `(air_x, air_z)` and the angular velocity `omega` in the wing frame and the
+    /// extension `e` (the model's hot loop; see `physics/strips.rs`).
+    #[doc(hidden)]
+    fn segment_forces(
+        polar: &Polar,
+        strips: &[Strip],
+        air: [Self; 2],
+        omega: [Self; 3],
+        extension: Self,
+    ) -> [Self; 2];
 }
 
 impl Real for f64 {
     #[inline(always)]
     fn attack_angle(y: f64, x: f64) -> f64 {
         fast_atan2(y, x)
+    }
+
+    #[inline(always)]
+    fn segment_forces(
+        polar: &Polar,
+        strips: &[Strip],
+        air: [f64; 2],
+        omega: [f64; 3],
+        extension: f64,
+    ) -> [f64; 2] {
+        let step = StepInputs {
+            air_x: air[0],
+            air_z: air[1],
+            omega,
+            extension,
+        };
+        strip_sums::<false>(polar, strips, &step).force
     }
 }
 
@@ -35,6 +65,40 @@ impl<const N: usize> Real for DualSVec64<N> {
         let mut out = (y - y0) * (x0 * inv) - (x - x0) * (y0 * inv);
         out.re = value;
         out
+    }
+
+    #[inline(always)]
+    fn segment_forces(
+        polar: &Polar,
+        strips: &[Strip],
+        air: [Self; 2],
+        omega: [Self; 3],
+        extension: Self,
+    ) -> [Self; 2] {
+        let step = StepInputs {
+            air_x: air[0].re,
+            air_z: air[1].re,
+            omega: [omega[0].re, omega[1].re, omega[2].re],
+            extension: extension.re,
+        };
+        let sums = strip_sums::<true>(polar, strips, &step);
+        // Chain rule: each force is its value plus Σ_i ∂F/∂input_i · d(input_i).
+        let mut inputs = [Self::from_re(0.0); 6];
+        inputs[input::AIR_X] = air[0];
+        inputs[input::AIR_Z] = air[1];
+        inputs[input::OMEGA_Z_E] = omega[2] * extension;
+        inputs[input::OMEGA_X_E] = omega[0] * extension;
+        inputs[input::OMEGA_Y] = omega[1];
+        inputs[input::EXTENSION] = extension;
+        let combine = |f: usize| {
+            let mut total = Self::from_re(sums.force[f]);
+            for (x, &c) in inputs.iter().zip(&sums.partials[f]) {
+                total += (*x - x.re) * c;
+            }
+            total.re = sums.force[f];
+            total
+        };
+        [combine(0), combine(1)]
     }
 }
 
