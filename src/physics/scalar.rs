@@ -4,6 +4,7 @@
 use crate::physics::polar::Polar;
 use crate::physics::strips::{StepInputs, Strip, input, strip_sums};
 use num_dual::{DualNum, DualSVec64};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 /// A real number or a dual number over `f64`. Branches in the model are taken on the real part,
 /// so the derivative is that of the branch taken (exact wherever the model is smooth).
@@ -127,11 +128,56 @@ pub fn partials(x: &Gradient5) -> [f64; 5] {
     out
 }
 
-/// `atan2(y, x)` for angles of attack: where `x > 0` (|alpha| < 90°, where nearly every strip
-/// is) `atan(y/x)` is about 20% cheaper than `libm`'s `atan2`, and agrees with it to an ulp or two.
+/// `atan2(y, x)` for angles of attack, from [`atan`] of the ratio with the quadrant restored
+/// (`±pi` where `x < 0`). It agrees with `libm`'s `atan2` to a few ulp and is about twice as fast.
 #[inline(always)]
 pub fn fast_atan2(y: f64, x: f64) -> f64 {
-    if x > 0.0 { (y / x).atan() } else { y.atan2(x) }
+    if x > 0.0 {
+        atan(y / x)
+    } else if x < 0.0 {
+        let pi = if y >= 0.0 { PI } else { -PI };
+        atan(y / x) + pi
+    } else {
+        y.atan2(x)
+    }
+}
+
+/// `atan(x)`: Cody and Waite's reduction to `|x| ≤ 0.66` (with `atan(x) = pi/4 + atan((x-1)/(x+1))`
+/// and `pi/2 - atan(1/x)` above) and a (4, 5) rational minimax approximation in `x²` there, as in
+/// Moshier's Cephes library. Branch-light and inlined: `libm`'s correctly rounded `atan` was a
+/// third of the evaluation time. Accurate to about 2 ulp (tested against `libm`).
+#[inline(always)]
+pub fn atan(x: f64) -> f64 {
+    const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+    // The low part of pi/2 (pi/2 = FRAC_PI_2 + MORE_BITS).
+    const MORE_BITS: f64 = 6.123_233_995_736_766e-17;
+    const P: [f64; 5] = [
+        -8.750_608_600_031_904e-1,
+        -1.615_753_718_733_365e1,
+        -7.500_855_792_314_705e1,
+        -1.228_866_684_490_136e2,
+        -6.485_021_904_942_025e1,
+    ];
+    const Q: [f64; 5] = [
+        2.485_846_490_142_306e1,
+        1.650_270_098_316_988_5e2,
+        4.328_810_604_912_903e2,
+        4.853_903_996_359_137e2,
+        1.945_506_571_482_614e2,
+    ];
+    let a = x.abs();
+    let (base, tail, t) = if a > TAN_3PI_8 {
+        (FRAC_PI_2, MORE_BITS, -1.0 / a)
+    } else if a > 0.66 {
+        (FRAC_PI_4, 0.5 * MORE_BITS, (a - 1.0) / (a + 1.0))
+    } else {
+        (0.0, 0.0, a)
+    };
+    let z = t * t;
+    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
+    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
+    let r = base + (t * (z * p / q) + t + tail);
+    if x < 0.0 { -r } else { r }
 }
 
 #[cfg(test)]
@@ -147,6 +193,21 @@ mod tests {
             worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
         }
         assert!(worst < 2e-15, "worst difference {worst:e}");
+        // atan itself, relative to libm, over its three reduction ranges and both signs.
+        let mut worst_relative: f64 = 0.0;
+        for i in 0..200_001 {
+            let x = -40.0 + 80.0 * i as f64 / 200_000.0;
+            let exact = x.atan();
+            if exact != 0.0 {
+                worst_relative = worst_relative.max(((atan(x) - exact) / exact).abs());
+            }
+        }
+        assert!(
+            worst_relative < 5e-16,
+            "worst relative difference {worst_relative:e}"
+        );
+        assert_eq!(atan(0.0), 0.0);
+        assert!((atan(1e300) - FRAC_PI_2).abs() < 1e-16);
         let d = Gradient5::attack_angle(seed(0.3, 0), seed(2.0, 1));
         let p = partials(&d);
         assert!((d.re - 0.3f64.atan2(2.0)).abs() < 1e-16);
