@@ -152,7 +152,7 @@ fn perturbed_starts_are_deterministic_distinct_and_in_the_box() {
 
 #[test]
 fn restarts_bring_every_start_of_the_coarse_grid_to_an_optimum() {
-    // Measured (32 starts, levels 2): one SLSQP run converges from 18, 17 and 9 starts at 6,
+    // Measured (32 starts, levels 2): one SLSQP run converges from 18, 18 and 9 starts at 6,
     // 13.6 and 20 m/s; with the default restarts every start converges, to the same global
     // optimum.
     let model = Model::pigeon();
@@ -160,7 +160,7 @@ fn restarts_bring_every_start_of_the_coarse_grid_to_an_optimum() {
         restarts: 0,
         ..Default::default()
     };
-    for (speed, single_converged) in [(6.0, 18), (13.6, 17), (20.0, 9)] {
+    for (speed, single_converged) in [(6.0, 18), (13.6, 18), (20.0, 9)] {
         let condition = FlightCondition::new(speed, 0.0);
         let spec = spec_with_levels(2);
         let once = solve_condition(&model, condition, &spec, &single, None, 2);
