@@ -44,7 +44,7 @@ impl Default for SolverSettings {
             // polish to about 1e-10 (README "Optimiser").
             accuracy: 1e-10,
             max_evaluations: 400,
-            restarts: 3,
+            restarts: 5,
             perturbation: 0,
         }
     }

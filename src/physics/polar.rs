@@ -65,6 +65,16 @@ impl Spline {
         let [a, b, c, d] = self.coefficients[interval];
         ((dx * d + c) * dx + b) * dx + a
     }
+
+    /// Value and slope on knot interval `interval` at offset `dx`.
+    #[inline(always)]
+    fn eval_with_slope(&self, interval: usize, dx: f64) -> (f64, f64) {
+        let [a, b, c, d] = self.coefficients[interval];
+        (
+            ((dx * d + c) * dx + b) * dx + a,
+            (3.0 * d * dx + 2.0 * c) * dx + b,
+        )
+    }
 }
 
 /// The low-angle table at one Reynolds number.
@@ -81,7 +91,9 @@ pub struct Polar {
     /// Alpha knots, radians, shared by every Reynolds number.
     alpha_rad: Vec<f64>,
     /// Knot spacing when the grid is uniform (fast interval lookup), else `None`.
-    uniform_step: Option<f64>,
+    /// `1 / step` of a uniform alpha grid (a multiplication, not a division, per lookup), else
+    /// `None`.
+    inverse_uniform_step: Option<f64>,
     sections: Vec<Section>,
     /// The CSV text it was read from (stored with sweeps, so results can be traced to it).
     csv: String,
@@ -245,7 +257,7 @@ impl Polar {
             .all(|w| ((w[1] - w[0]) - step).abs() < 1e-9 * step);
         Ok(Self {
             csv: text.to_string(),
-            uniform_step: uniform.then_some(step),
+            inverse_uniform_step: uniform.then_some(1.0 / step),
             alpha_rad,
             sections,
         })
@@ -271,8 +283,8 @@ impl Polar {
     #[inline(always)]
     fn interval(&self, alpha: f64) -> usize {
         let last = self.alpha_rad.len() - 2;
-        match self.uniform_step {
-            Some(step) => (((alpha - self.alpha_rad[0]) / step) as usize).min(last),
+        match self.inverse_uniform_step {
+            Some(inverse) => (((alpha - self.alpha_rad[0]) * inverse) as usize).min(last),
             None => self.alpha_rad[1..=last].partition_point(|&a| a <= alpha),
         }
     }
@@ -374,6 +386,150 @@ impl Polar {
     }
 }
 
+/// Lift and drag coefficients with their partial derivatives, from
+/// [`Polar::coefficients_and_partials`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoefficientPartials {
+    /// `[cl, cd]`.
+    pub value: [f64; 2],
+    /// `[dcl/dα, dcd/dα]`, per radian.
+    pub d_alpha: [f64; 2],
+    /// `[dcl/dRe, dcd/dRe]`.
+    pub d_reynolds: [f64; 2],
+}
+
+impl Polar {
+    /// As [`Polar::coefficients_with`] in plain `f64`, with the exact partial derivatives of
+    /// `(cl, cd)` in alpha and in Reynolds number (the strip kernel's gradients; the same
+    /// branches, so the values are those of `coefficients_with`, and the partials those a dual
+    /// number would carry through it). `sin_2a` and `cos_2a` are `sin 2α` and `cos 2α`.
+    #[inline(always)]
+    pub fn coefficients_and_partials(
+        &self,
+        alpha: f64,
+        reynolds: f64,
+        sin_2a: f64,
+        cos_2a: f64,
+    ) -> CoefficientPartials {
+        let (lo, hi) = (self.alpha_rad[0], *self.alpha_rad.last().unwrap());
+        let (place, s, ds) = if alpha > hi {
+            (
+                Place::Above(hi),
+                (alpha - hi) * (1.0 / BLEND_BAND_RAD),
+                1.0 / BLEND_BAND_RAD,
+            )
+        } else if alpha < lo {
+            (
+                Place::Below(lo),
+                (alpha - lo) * (-1.0 / BLEND_BAND_RAD),
+                -1.0 / BLEND_BAND_RAD,
+            )
+        } else {
+            return self.low_angle_partials(alpha, reynolds, Place::Inside(self.interval(alpha)));
+        };
+        // cl = 1.64·sin 2α, cd = 1.135 - 1.05·cos 2α.
+        let trig = CoefficientPartials {
+            value: [1.64 * sin_2a, 1.135 - 1.05 * cos_2a],
+            d_alpha: [3.28 * cos_2a, 2.1 * sin_2a],
+            d_reynolds: [0.0, 0.0],
+        };
+        if s >= 1.0 {
+            return trig;
+        }
+        let weight = 1.0 - s * s * (3.0 - s * 2.0);
+        let d_weight = -(6.0 * s - 6.0 * s * s) * ds;
+        let low = self.low_angle_partials(alpha, reynolds, place);
+        let mut out = trig;
+        for c in 0..2 {
+            let gap = low.value[c] - trig.value[c];
+            out.value[c] = trig.value[c] + gap * weight;
+            out.d_alpha[c] =
+                trig.d_alpha[c] + (low.d_alpha[c] - trig.d_alpha[c]) * weight + gap * d_weight;
+            out.d_reynolds[c] = low.d_reynolds[c] * weight;
+        }
+        out
+    }
+
+    /// Value and alpha-slope of one section's low-angle model (see `low_angle_section`).
+    #[inline(always)]
+    fn section_partials(&self, section: &Section, alpha: f64, place: Place) -> [(f64, f64); 2] {
+        match place {
+            Place::Above(hi) => {
+                let dx = alpha - hi;
+                [
+                    (
+                        dx * section.lift.end.1 + section.lift.end.0,
+                        section.lift.end.1,
+                    ),
+                    (
+                        dx * section.drag.end.1 + section.drag.end.0,
+                        section.drag.end.1,
+                    ),
+                ]
+            }
+            Place::Below(lo) => {
+                let dx = alpha - lo;
+                [
+                    (
+                        dx * section.lift.start.1 + section.lift.start.0,
+                        section.lift.start.1,
+                    ),
+                    (
+                        dx * section.drag.start.1 + section.drag.start.0,
+                        section.drag.start.1,
+                    ),
+                ]
+            }
+            Place::Inside(i) => {
+                let dx = alpha - self.alpha_rad[i];
+                [
+                    section.lift.eval_with_slope(i, dx),
+                    section.drag.eval_with_slope(i, dx),
+                ]
+            }
+        }
+    }
+
+    /// The low-angle model with its partials, interpolated linearly in Reynolds number (see
+    /// `low_angle`; the clamped ends have no Reynolds-number slope).
+    #[inline(always)]
+    fn low_angle_partials(&self, alpha: f64, reynolds: f64, place: Place) -> CoefficientPartials {
+        let sections = &self.sections;
+        let last = sections.len() - 1;
+        let single = |section: &Section| {
+            let [(cl, cl_a), (cd, cd_a)] = self.section_partials(section, alpha, place);
+            CoefficientPartials {
+                value: [cl, cd],
+                d_alpha: [cl_a, cd_a],
+                d_reynolds: [0.0, 0.0],
+            }
+        };
+        if last == 0 || reynolds.is_nan() || reynolds <= sections[0].reynolds {
+            return single(&sections[0]);
+        }
+        if reynolds >= sections[last].reynolds {
+            return single(&sections[last]);
+        }
+        let k = sections.partition_point(|s| s.reynolds <= reynolds) - 1;
+        let (s0, s1) = (&sections[k], &sections[k + 1]);
+        let inv_width = 1.0 / (s1.reynolds - s0.reynolds);
+        let t = (reynolds - s0.reynolds) * inv_width;
+        let a = self.section_partials(s0, alpha, place);
+        let b = self.section_partials(s1, alpha, place);
+        let mut out = CoefficientPartials {
+            value: [0.0; 2],
+            d_alpha: [0.0; 2],
+            d_reynolds: [0.0; 2],
+        };
+        for c in 0..2 {
+            out.value[c] = a[c].0 + (b[c].0 - a[c].0) * t;
+            out.d_alpha[c] = a[c].1 + (b[c].1 - a[c].1) * t;
+            out.d_reynolds[c] = (b[c].0 - a[c].0) * inv_width;
+        }
+        out
+    }
+}
+
 /// Where an angle falls relative to the table: on a knot interval, or above/below its ends.
 #[derive(Clone, Copy)]
 enum Place {
@@ -402,5 +558,37 @@ mod tests {
         let b = p.coefficients(0.3 + 2.0 * PI, 1.5e5);
         let c = p.coefficients(0.3 - 4.0 * PI, 1.5e5);
         assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - c.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn analytic_partials_match_dual_numbers_on_every_branch() {
+        use num_dual::DualSVec64;
+        let polar = Polar::default_naca6409();
+        // Every region: the table, both blend bands, the trigonometric model; every Reynolds
+        // branch: clamped below, interpolated, clamped above.
+        for i in 0..3601 {
+            let alpha = -PI + 2.0 * PI * i as f64 / 3600.0;
+            if alpha <= -PI {
+                continue;
+            }
+            for reynolds in [5e4, 1.2e5, 1.7e5, 3e5] {
+                let a = DualSVec64::<2>::from_re(alpha).derivative(0);
+                let r = DualSVec64::<2>::from_re(reynolds).derivative(1);
+                let (cl, cd) = polar.coefficients(a, r);
+                let fast = polar.coefficients_and_partials(
+                    alpha,
+                    reynolds,
+                    (2.0 * alpha).sin(),
+                    (2.0 * alpha).cos(),
+                );
+                for (c, dual) in [cl, cd].iter().enumerate() {
+                    let eps = dual.eps.0.map(|m| [m[0], m[1]]).unwrap_or([0.0; 2]);
+                    let at = format!("alpha {alpha}, Re {reynolds}, coefficient {c}");
+                    assert!((fast.value[c] - dual.re).abs() < 1e-14, "{at}");
+                    assert!((fast.d_alpha[c] - eps[0]).abs() < 1e-12, "{at}");
+                    assert!((fast.d_reynolds[c] - eps[1]).abs() < 1e-18, "{at}");
+                }
+            }
+        }
     }
 }

@@ -128,29 +128,40 @@ pub fn partials(x: &Gradient5) -> [f64; 5] {
     out
 }
 
-/// `atan2(y, x)` for angles of attack, from [`atan`] of the ratio with the quadrant restored
-/// (`±pi` where `x < 0`). It agrees with `libm`'s `atan2` to a few ulp and is about twice as fast.
+/// `atan2(y, x)` for angles of attack: [`atan`]'s reduction applied to `|y|/|x|` without
+/// forming the ratio first (one division fewer), then the quadrant restored. Agrees with
+/// `libm`'s `atan2` to a few ulp (tested) and is about twice as fast.
 #[inline(always)]
 pub fn fast_atan2(y: f64, x: f64) -> f64 {
-    if x > 0.0 {
-        atan(y / x)
-    } else if x < 0.0 {
-        let pi = if y >= 0.0 { PI } else { -PI };
-        atan(y / x) + pi
+    if x == 0.0 || !(x.is_finite() && y.is_finite()) {
+        return y.atan2(x);
+    }
+    let (ay, ax) = (y.abs(), x.abs());
+    let (base, tail, t) = if ay > TAN_3PI_8 * ax {
+        (FRAC_PI_2, MORE_BITS, -ax / ay)
+    } else if ay > 0.66 * ax {
+        (FRAC_PI_4, 0.5 * MORE_BITS, (ay - ax) / (ay + ax))
     } else {
-        y.atan2(x)
+        (0.0, 0.0, ay / ax)
+    };
+    // atan(|y/x|), then the quadrant: x < 0 mirrors about pi/2.
+    let r = base + atan_reduced(t, tail);
+    let r = if x < 0.0 { PI - r } else { r };
+    if y < 0.0 || (y == 0.0 && y.is_sign_negative()) {
+        -r
+    } else {
+        r
     }
 }
 
-/// `atan(x)`: Cody and Waite's reduction to `|x| ≤ 0.66` (with `atan(x) = pi/4 + atan((x-1)/(x+1))`
-/// and `pi/2 - atan(1/x)` above) and a (4, 5) rational minimax approximation in `x²` there, as in
-/// Moshier's Cephes library. Branch-light and inlined: `libm`'s correctly rounded `atan` was a
-/// third of the evaluation time. Accurate to about 2 ulp (tested against `libm`).
+/// `tan(3·pi/8)`: above it `atan` reduces by `pi/2 - atan(1/x)`.
+const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+/// The low part of pi/2 (pi/2 = FRAC_PI_2 + MORE_BITS).
+const MORE_BITS: f64 = 6.123_233_995_736_766e-17;
+
+/// `atan(t) + tail` for a reduced `|t| ≤ 0.66`: a (4, 5) rational minimax approximation in `t²`.
 #[inline(always)]
-pub fn atan(x: f64) -> f64 {
-    const TAN_3PI_8: f64 = 2.414_213_562_373_095;
-    // The low part of pi/2 (pi/2 = FRAC_PI_2 + MORE_BITS).
-    const MORE_BITS: f64 = 6.123_233_995_736_766e-17;
+fn atan_reduced(t: f64, tail: f64) -> f64 {
     const P: [f64; 5] = [
         -8.750_608_600_031_904e-1,
         -1.615_753_718_733_365e1,
@@ -165,6 +176,18 @@ pub fn atan(x: f64) -> f64 {
         4.853_903_996_359_137e2,
         1.945_506_571_482_614e2,
     ];
+    let z = t * t;
+    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
+    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
+    t * (z * p / q) + t + tail
+}
+
+/// `atan(x)`: Cody and Waite's reduction to `|x| ≤ 0.66` (with `atan(x) = pi/4 + atan((x-1)/(x+1))`
+/// and `pi/2 - atan(1/x)` above) and a (4, 5) rational minimax approximation in `x²` there, as in
+/// Moshier's Cephes library. Branch-light and inlined: `libm`'s correctly rounded `atan` was a
+/// third of the evaluation time. Accurate to about 2 ulp (tested against `libm`).
+#[inline(always)]
+pub fn atan(x: f64) -> f64 {
     let a = x.abs();
     let (base, tail, t) = if a > TAN_3PI_8 {
         (FRAC_PI_2, MORE_BITS, -1.0 / a)
@@ -173,10 +196,7 @@ pub fn atan(x: f64) -> f64 {
     } else {
         (0.0, 0.0, a)
     };
-    let z = t * t;
-    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
-    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
-    let r = base + (t * (z * p / q) + t + tail);
+    let r = base + atan_reduced(t, tail);
     if x < 0.0 { -r } else { r }
 }
 

@@ -11,7 +11,6 @@
 
 use crate::physics::polar::Polar;
 use crate::physics::scalar::fast_atan2;
-use num_dual::DualSVec64;
 
 /// One blade-element strip, with everything that does not change between evaluations.
 #[derive(Debug, Clone, Copy)]
@@ -98,20 +97,11 @@ pub fn strip_sums<const PARTIALS: bool>(
             out.force[1] += k * (cd * u_z - cl * u_x);
             continue;
         }
-        // The coefficients with their partials in alpha and Re (a two-direction dual through
-        // the polar; d(sin 2α)/dα = 2·cos 2α, d(cos 2α)/dα = -2·sin 2α).
-        let a = DualSVec64::<2>::from_re(alpha).derivative(0);
-        let r = DualSVec64::<2>::from_re(reynolds).derivative(1);
-        let (cl, cd) = polar.coefficients_with(a, r, || {
-            let mut s = (a - alpha) * (2.0 * cos_2a);
-            s.re = sin_2a;
-            let mut c = (a - alpha) * (-2.0 * sin_2a);
-            c.re = cos_2a;
-            (s, c)
-        });
-        let [cl_a, cl_r] = derivative2(&cl);
-        let [cd_a, cd_r] = derivative2(&cd);
-        let (cl, cd) = (cl.re, cd.re);
+        // The coefficients with their exact partials in alpha and Re.
+        let c = polar.coefficients_and_partials(alpha, reynolds, sin_2a, cos_2a);
+        let [cl, cd] = c.value;
+        let [cl_a, cd_a] = c.d_alpha;
+        let [cl_r, cd_r] = c.d_reynolds;
         let g_x = cl * u_z + cd * u_x;
         let g_z = cd * u_z - cl * u_x;
         out.force[0] += k * g_x;
@@ -144,13 +134,4 @@ pub fn strip_sums<const PARTIALS: bool>(
         }
     }
     out
-}
-
-/// The two partials of a two-direction dual (zeros for a constant).
-#[inline(always)]
-fn derivative2(x: &DualSVec64<2>) -> [f64; 2] {
-    match x.eps.0.as_ref() {
-        Some(m) => [m[0], m[1]],
-        None => [0.0, 0.0],
-    }
 }
