@@ -17,7 +17,7 @@ use crate::physics::condition::FlightCondition;
 use crate::physics::induced::{disc_area_m2, induced_velocity};
 use crate::physics::polar::Polar;
 use crate::physics::scalar::Real;
-use crate::physics::strips::Strip;
+use crate::physics::strips::{Strip, StripColumns};
 use std::f64::consts::PI;
 
 /// How the actuation power is formed from the forces (MODEL.md section 7).
@@ -255,6 +255,8 @@ pub struct Model {
     /// `(cos p_k, sin p_k)` for `p_k = 2·pi·k/N`.
     phase_table: Vec<(f64, f64)>,
     strips: Vec<Strip>,
+    /// The same strips as columns, for the strip kernel.
+    columns: StripColumns,
     /// Index of the first hand strip (`eta_j > 1 - hand_wing_ratio`).
     first_hand_strip: usize,
     wing_mass_kg: f64,
@@ -298,6 +300,7 @@ impl Model {
             polar,
             settings,
             phase_table,
+            columns: StripColumns::new(&strips),
             strips,
             first_hand_strip,
             wing_mass_kg,
@@ -511,19 +514,19 @@ impl Model {
                 } else {
                     self.strips.len()
                 };
-                let (arm_strips, hand_strips) = self.strips.split_at(split);
-                let segment_force = |segment: &Segment<T>, strips: &[Strip]| {
+                let segment_force = |segment: &Segment<T>, strips: std::ops::Range<usize>| {
                     T::segment_forces(
                         &self.polar,
+                        &self.columns,
                         strips,
                         [segment.air_x, segment.air_z],
                         segment.omega,
                         e,
                     )
                 };
-                let arm_force = segment_force(&arm, arm_strips);
+                let arm_force = segment_force(&arm, 0..split);
                 let hand_force = match &hand {
-                    Some(h) => segment_force(h, hand_strips),
+                    Some(h) => segment_force(h, split..self.strips.len()),
                     None => [T::zero(), T::zero()],
                 };
                 (arm_force, hand_force)

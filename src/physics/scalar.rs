@@ -2,9 +2,10 @@
 //! number (num-dual's `DualSVec64<5>`) for exact gradients with respect to the five variables.
 
 use crate::physics::polar::Polar;
-use crate::physics::strips::{StepInputs, Strip, input, strip_sums};
+use crate::physics::strips::{StepInputs, StripColumns, input, strip_sums};
 use num_dual::{DualNum, DualSVec64};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use std::ops::Range;
 
 /// A real number or a dual number over `f64`. Branches in the model are taken on the real part,
 /// so the derivative is that of the branch taken (exact wherever the model is smooth).
@@ -19,13 +20,14 @@ pub trait Real: DualNum<Primitive = f64> + Copy + Send + Sync {
     }
     /// `atan2(y, x)` for the angle of attack (see [`fast_atan2`]).
     fn attack_angle(y: Self, x: Self) -> Self;
-    /// The summed forces `[x, z]` (wing frame) of `strips` at one time step, from the air
+    /// The summed forces `[x, z]` (wing frame) of strips `range` at one time step, from the air
     /// velocity `(air_x, air_z)` and the angular velocity `omega` in the wing frame and the
     /// extension `e` (the model's hot loop; see `physics/strips.rs`).
     #[doc(hidden)]
     fn segment_forces(
         polar: &Polar,
-        strips: &[Strip],
+        strips: &StripColumns,
+        range: Range<usize>,
         air: [Self; 2],
         omega: [Self; 3],
         extension: Self,
@@ -41,7 +43,8 @@ impl Real for f64 {
     #[inline(always)]
     fn segment_forces(
         polar: &Polar,
-        strips: &[Strip],
+        strips: &StripColumns,
+        range: Range<usize>,
         air: [f64; 2],
         omega: [f64; 3],
         extension: f64,
@@ -52,7 +55,7 @@ impl Real for f64 {
             omega,
             extension,
         };
-        strip_sums::<false>(polar, strips, &step).force
+        strip_sums::<false>(polar, strips, range, &step).force
     }
 }
 
@@ -71,7 +74,8 @@ impl<const N: usize> Real for DualSVec64<N> {
     #[inline(always)]
     fn segment_forces(
         polar: &Polar,
-        strips: &[Strip],
+        strips: &StripColumns,
+        range: Range<usize>,
         air: [Self; 2],
         omega: [Self; 3],
         extension: Self,
@@ -82,7 +86,7 @@ impl<const N: usize> Real for DualSVec64<N> {
             omega: [omega[0].re, omega[1].re, omega[2].re],
             extension: extension.re,
         };
-        let sums = strip_sums::<true>(polar, strips, &step);
+        let sums = strip_sums::<true>(polar, strips, range, &step);
         // Chain rule: each force is its value plus Σ_i ∂F/∂input_i · d(input_i).
         let mut inputs = [Self::from_re(0.0); 6];
         inputs[input::AIR_X] = air[0];
@@ -130,28 +134,51 @@ pub fn partials(x: &Gradient5) -> [f64; 5] {
 
 /// `atan2(y, x)` for angles of attack: [`atan`]'s reduction applied to `|y|/|x|` without
 /// forming the ratio first (one division fewer), then the quadrant restored. Agrees with
-/// `libm`'s `atan2` to a few ulp (tested) and is about twice as fast.
+/// `libm`'s `atan2` to a few ulp for finite arguments (tested) and is about twice as fast.
 #[inline(always)]
 pub fn fast_atan2(y: f64, x: f64) -> f64 {
-    if x == 0.0 || !(x.is_finite() && y.is_finite()) {
-        return y.atan2(x);
-    }
+    // Branch-free (selects only), so that it vectorises in the strip kernel.
     let (ay, ax) = (y.abs(), x.abs());
-    let (base, tail, t) = if ay > TAN_3PI_8 * ax {
-        (FRAC_PI_2, MORE_BITS, -ax / ay)
-    } else if ay > 0.66 * ax {
-        (FRAC_PI_4, 0.5 * MORE_BITS, (ay - ax) / (ay + ax))
+    let big = ay > TAN_3PI_8 * ax;
+    let mid = ay > 0.66 * ax;
+    let numerator = if big {
+        -ax
+    } else if mid {
+        ay - ax
     } else {
-        (0.0, 0.0, ay / ax)
+        ay
     };
-    // atan(|y/x|), then the quadrant: x < 0 mirrors about pi/2.
+    let denominator = if big {
+        ay
+    } else if mid {
+        ay + ax
+    } else {
+        ax
+    };
+    // Both zero (no relative air speed): angle 0, as libm's atan2(+0, +0).
+    let t = if denominator == 0.0 {
+        0.0
+    } else {
+        numerator / denominator
+    };
+    let base = if big {
+        FRAC_PI_2
+    } else if mid {
+        FRAC_PI_4
+    } else {
+        0.0
+    };
+    let tail = if big {
+        MORE_BITS
+    } else if mid {
+        0.5 * MORE_BITS
+    } else {
+        0.0
+    };
+    // atan(|y/x|), then the quadrant: x < 0 mirrors about pi/2, y < 0 about 0.
     let r = base + atan_reduced(t, tail);
     let r = if x < 0.0 { PI - r } else { r };
-    if y < 0.0 || (y == 0.0 && y.is_sign_negative()) {
-        -r
-    } else {
-        r
-    }
+    if y.is_sign_negative() { -r } else { r }
 }
 
 /// `tan(3·pi/8)`: above it `atan` reduces by `pi/2 - atan(1/x)`.

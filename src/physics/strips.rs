@@ -63,12 +63,72 @@ pub struct StripSums {
     pub partials: [[f64; 6]; 2],
 }
 
-/// Sums the forces of `strips` at one time step (MODEL.md section 4):
+/// The strips as columns (structure of arrays), so that the per-strip arithmetic that has no
+/// branches (velocities, `sqrt`, the angle of attack) vectorises.
+#[derive(Debug, Clone, Default)]
+pub struct StripColumns {
+    span_m: Vec<f64>,
+    control_x_m: Vec<f64>,
+    force_factor: Vec<f64>,
+    chord_per_viscosity: Vec<f64>,
+}
+
+impl StripColumns {
+    /// The columns of `strips`.
+    pub fn new(strips: &[Strip]) -> Self {
+        Self {
+            span_m: strips.iter().map(|s| s.span_m).collect(),
+            control_x_m: strips.iter().map(|s| s.control_x_m).collect(),
+            force_factor: strips.iter().map(|s| s.force_factor).collect(),
+            chord_per_viscosity: strips.iter().map(|s| s.chord_per_viscosity).collect(),
+        }
+    }
+}
+
+/// Strips per block of the kernel: its per-strip scratch arrays live on the stack.
+const BLOCK: usize = 16;
+
+/// Sums the forces of strips `range` at one time step (MODEL.md section 4):
 /// `u = air - omega × q`, `F = ½·rho·q²·s·(cl·l̂ + cd·d̂)` with `d̂ = u/q`, `l̂ = (d_z, 0, -d_x)`.
-#[inline(always)]
+///
+/// Per block of strips: a branch-free pass (vectorisable) forms the relative velocity, its
+/// magnitude, the angle of attack and the double-angle terms; a scalar pass looks up the polar;
+/// the sums are then taken strip by strip in order, so the result is bit for bit that of a plain
+/// loop. On x86-64 with AVX2 the same code is compiled a second time for 4-wide vectors and
+/// chosen at run time.
+#[inline]
 pub fn strip_sums<const PARTIALS: bool>(
     polar: &Polar,
-    strips: &[Strip],
+    strips: &StripColumns,
+    range: std::ops::Range<usize>,
+    step: &StepInputs,
+) -> StripSums {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { strip_sums_avx2::<PARTIALS>(polar, strips, range, step) };
+        }
+    }
+    strip_sums_body::<PARTIALS>(polar, strips, range, step)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn strip_sums_avx2<const PARTIALS: bool>(
+    polar: &Polar,
+    strips: &StripColumns,
+    range: std::ops::Range<usize>,
+    step: &StepInputs,
+) -> StripSums {
+    strip_sums_body::<PARTIALS>(polar, strips, range, step)
+}
+
+#[inline(always)]
+fn strip_sums_body<const PARTIALS: bool>(
+    polar: &Polar,
+    strips: &StripColumns,
+    range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
     let StepInputs {
@@ -78,60 +138,87 @@ pub fn strip_sums<const PARTIALS: bool>(
         extension: e,
     } = *step;
     let mut out = StripSums::default();
-    for strip in strips {
-        let span = e * strip.span_m;
-        let u_x = air_x + wz * span;
-        let u_z = air_z - wx * span + wy * strip.control_x_m;
-        let q2 = u_x * u_x + u_z * u_z;
-        let q = q2.sqrt();
-        let alpha = fast_atan2(u_z, -u_x);
-        let reynolds = q * strip.chord_per_viscosity;
-        // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
-        let inv_q2 = q2.recip();
-        let sin_2a = -(u_x * u_z * 2.0) * inv_q2;
-        let cos_2a = (u_x * u_x - u_z * u_z) * inv_q2;
-        let k = q * e * strip.force_factor;
-        if !PARTIALS {
-            let (cl, cd) = polar.coefficients_with(alpha, reynolds, || (sin_2a, cos_2a));
-            out.force[0] += k * (cl * u_z + cd * u_x);
-            out.force[1] += k * (cd * u_z - cl * u_x);
-            continue;
+    let mut begin = range.start;
+    while begin < range.end {
+        let n = (range.end - begin).min(BLOCK);
+        let span_m = &strips.span_m[begin..begin + n];
+        let control_x = &strips.control_x_m[begin..begin + n];
+        let force_factor = &strips.force_factor[begin..begin + n];
+        let cpv = &strips.chord_per_viscosity[begin..begin + n];
+        let mut u_x = [0.0; BLOCK];
+        let mut u_z = [0.0; BLOCK];
+        let mut q = [0.0; BLOCK];
+        let mut inv_q2 = [0.0; BLOCK];
+        let mut alpha = [0.0; BLOCK];
+        let mut reynolds = [0.0; BLOCK];
+        let mut sin_2a = [0.0; BLOCK];
+        let mut cos_2a = [0.0; BLOCK];
+        let mut k = [0.0; BLOCK];
+        for i in 0..n {
+            let span = e * span_m[i];
+            let ux = air_x + wz * span;
+            let uz = air_z - wx * span + wy * control_x[i];
+            let q2 = ux * ux + uz * uz;
+            let qi = q2.sqrt();
+            let inv = q2.recip();
+            u_x[i] = ux;
+            u_z[i] = uz;
+            q[i] = qi;
+            inv_q2[i] = inv;
+            alpha[i] = fast_atan2(uz, -ux);
+            reynolds[i] = qi * cpv[i];
+            // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
+            sin_2a[i] = -(ux * uz * 2.0) * inv;
+            cos_2a[i] = (ux * ux - uz * uz) * inv;
+            k[i] = qi * e * force_factor[i];
         }
-        // The coefficients with their exact partials in alpha and Re.
-        let c = polar.coefficients_and_partials(alpha, reynolds, sin_2a, cos_2a);
-        let [cl, cd] = c.value;
-        let [cl_a, cd_a] = c.d_alpha;
-        let [cl_r, cd_r] = c.d_reynolds;
-        let g_x = cl * u_z + cd * u_x;
-        let g_z = cd * u_z - cl * u_x;
-        out.force[0] += k * g_x;
-        out.force[1] += k * g_z;
-        // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
-        let inv_q = q.recip();
-        let (dq_x, dq_z) = (u_x * inv_q, u_z * inv_q);
-        let (da_x, da_z) = (u_z * inv_q2, -u_x * inv_q2);
-        let cpv = strip.chord_per_viscosity;
-        let dcl_x = cl_a * da_x + cl_r * cpv * dq_x;
-        let dcl_z = cl_a * da_z + cl_r * cpv * dq_z;
-        let dcd_x = cd_a * da_x + cd_r * cpv * dq_x;
-        let dcd_z = cd_a * da_z + cd_r * cpv * dq_z;
-        let dk_x = strip.force_factor * e * dq_x;
-        let dk_z = strip.force_factor * e * dq_z;
-        let dfx_x = dk_x * g_x + k * (dcl_x * u_z + dcd_x * u_x + cd);
-        let dfx_z = dk_z * g_x + k * (dcl_z * u_z + cl + dcd_z * u_x);
-        let dfz_x = dk_x * g_z + k * (dcd_x * u_z - dcl_x * u_x - cl);
-        let dfz_z = dk_z * g_z + k * (dcd_z * u_z + cd - dcl_z * u_x);
-        // u_x = air_x + (wz·e)·span_m and u_z = air_z - (wx·e)·span_m + wy·x_c.
-        let (s, xc) = (strip.span_m, strip.control_x_m);
-        let [px, pz] = &mut out.partials;
-        for (sums, d_x, d_z, g) in [(px, dfx_x, dfx_z, g_x), (pz, dfz_x, dfz_z, g_z)] {
-            sums[input::AIR_X] += d_x;
-            sums[input::AIR_Z] += d_z;
-            sums[input::OMEGA_Z_E] += d_x * s;
-            sums[input::OMEGA_X_E] -= d_z * s;
-            sums[input::OMEGA_Y] += d_z * xc;
-            sums[input::EXTENSION] += q * strip.force_factor * g;
+        for i in 0..n {
+            let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
+            if !PARTIALS {
+                let (cl, cd) =
+                    polar.coefficients_with(alpha[i], reynolds[i], || (sin_2a[i], cos_2a[i]));
+                out.force[0] += k * (cl * uz + cd * ux);
+                out.force[1] += k * (cd * uz - cl * ux);
+                continue;
+            }
+            // The coefficients with their exact partials in alpha and Re.
+            let c = polar.coefficients_and_partials(alpha[i], reynolds[i], sin_2a[i], cos_2a[i]);
+            let [cl, cd] = c.value;
+            let [cl_a, cd_a] = c.d_alpha;
+            let [cl_r, cd_r] = c.d_reynolds;
+            let g_x = cl * uz + cd * ux;
+            let g_z = cd * uz - cl * ux;
+            out.force[0] += k * g_x;
+            out.force[1] += k * g_z;
+            // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
+            let inv_q = q[i].recip();
+            let (dq_x, dq_z) = (ux * inv_q, uz * inv_q);
+            let (da_x, da_z) = (uz * inv_q2[i], -ux * inv_q2[i]);
+            let c_nu = cpv[i];
+            let dcl_x = cl_a * da_x + cl_r * c_nu * dq_x;
+            let dcl_z = cl_a * da_z + cl_r * c_nu * dq_z;
+            let dcd_x = cd_a * da_x + cd_r * c_nu * dq_x;
+            let dcd_z = cd_a * da_z + cd_r * c_nu * dq_z;
+            let dk_x = force_factor[i] * e * dq_x;
+            let dk_z = force_factor[i] * e * dq_z;
+            let dfx_x = dk_x * g_x + k * (dcl_x * uz + dcd_x * ux + cd);
+            let dfx_z = dk_z * g_x + k * (dcl_z * uz + cl + dcd_z * ux);
+            let dfz_x = dk_x * g_z + k * (dcd_x * uz - dcl_x * ux - cl);
+            let dfz_z = dk_z * g_z + k * (dcd_z * uz + cd - dcl_z * ux);
+            // u_x = air_x + (wz·e)·span_m and u_z = air_z - (wx·e)·span_m + wy·x_c.
+            let (s, xc) = (span_m[i], control_x[i]);
+            let area_speed = q[i] * force_factor[i];
+            let [px, pz] = &mut out.partials;
+            for (sums, d_x, d_z, g) in [(px, dfx_x, dfx_z, g_x), (pz, dfz_x, dfz_z, g_z)] {
+                sums[input::AIR_X] += d_x;
+                sums[input::AIR_Z] += d_z;
+                sums[input::OMEGA_Z_E] += d_x * s;
+                sums[input::OMEGA_X_E] -= d_z * s;
+                sums[input::OMEGA_Y] += d_z * xc;
+                sums[input::EXTENSION] += area_speed * g;
+            }
         }
+        begin += n;
     }
     out
 }
