@@ -538,6 +538,65 @@ fn retry_without_options_starts_each_failed_job_from_a_new_perturbed_point() {
     assert_complete_and_unique(&db);
 }
 
+#[test]
+fn a_panicking_solve_fails_its_job_and_the_sweep_finishes() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    let db = dir.path().join("panic.db");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wingbeat"))
+        .args([
+            "sweep",
+            "run",
+            sweep.to_str().unwrap(),
+            "--db",
+            db.to_str().unwrap(),
+        ])
+        .env("WINGBEAT_TEST_PANIC", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("run wingbeat");
+    // Before the fix the coordinator waited forever for the panicked worker's result.
+    let begin = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if begin.elapsed() > Duration::from_secs(300) {
+            child.kill().unwrap();
+            panic!("the runner hung after a panic");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "{status:?}");
+    // Start 1 of each of the two conditions panicked; everything else ran as usual.
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM jobs WHERE state = 'failed' AND start_index = 1 \
+             AND last_error = 'panic: test panic in the solve of start 1'"
+        ),
+        2
+    );
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'"),
+        62
+    );
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')"
+        ),
+        0
+    );
+    // A retry without the fault solves them.
+    wingbeat_ok(&["sweep", "retry", "fast", "--db", db.to_str().unwrap()]);
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'done'"),
+        64
+    );
+}
+
 /// Row counts and a checksum of every table: equal fingerprints mean an unchanged database.
 fn fingerprint(db: &Path) -> Vec<String> {
     let mut out = results(db);

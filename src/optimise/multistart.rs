@@ -30,6 +30,8 @@ pub enum RunReason {
     SolverError,
     /// The final point is outside the bounds.
     OutOfBounds,
+    /// The computation panicked (a bug); the detail holds the panic message.
+    Panic,
 }
 
 impl RunReason {
@@ -42,6 +44,7 @@ impl RunReason {
             Self::NonFinite => "non_finite",
             Self::SolverError => "solver_error",
             Self::OutOfBounds => "out_of_bounds",
+            Self::Panic => "panic",
         }
     }
 }
@@ -166,6 +169,27 @@ pub fn solve_start(
         evaluations += phase_one.evaluations;
         iterations += phase_one.iterations;
         x = phase_one.x;
+    }
+}
+
+impl RunResult {
+    /// The record of a start whose computation panicked: not converged, no optimum, the panic
+    /// message as its detail (so that a sweep goes on and the job can be retried).
+    pub fn panicked(spec: &ProblemSpec, start_index: usize, message: String) -> Self {
+        Self {
+            start_index,
+            start: spec.start_point(start_index),
+            converged: false,
+            reason: RunReason::Panic,
+            detail: message,
+            variables: [f64::NAN; 5],
+            power_w: f64::NAN,
+            residual_n: [f64::NAN; 2],
+            min_hand_clearance_m: f64::NAN,
+            iterations: 0,
+            evaluations: 0,
+            restarts: 0,
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 //! (Ctrl-C) stops the claiming, lets running solves finish, hands unstarted jobs back and
 //! commits everything before returning.
 
-use crate::optimise::{ProblemSpec, SolverSettings, solve_start};
+use crate::optimise::{ProblemSpec, RunResult, SolverSettings, solve_start};
 use crate::physics::{FlightCondition, Model};
 use crate::store::{ClaimedJob, JobOutcome, Store, StoreResult};
 use crate::sweep::SweepDefinition;
@@ -109,6 +109,9 @@ async fn coordinate(
     stop: Arc<AtomicBool>,
     runner_id: &str,
 ) -> StoreResult<RunSummary> {
+    if std::env::var_os("WINGBEAT_TEST_PANIC").is_some() {
+        PANIC_FOR_TESTS.store(true, Ordering::Relaxed);
+    }
     let conditions: HashMap<i64, FlightCondition> =
         store.conditions(sweep_id).await?.into_iter().collect();
     let conditions = Arc::new(conditions);
@@ -241,6 +244,10 @@ async fn commit(
     Ok(())
 }
 
+/// Set by the environment variable `WINGBEAT_TEST_PANIC=1` (tests only): the solve of start 1
+/// panics, to show that a panic fails its job and nothing else.
+static PANIC_FOR_TESTS: AtomicBool = AtomicBool::new(false);
+
 fn worker(
     jobs: &Mutex<mpsc::Receiver<ClaimedJob>>,
     results: &tokio::sync::mpsc::UnboundedSender<WorkerMessage>,
@@ -264,13 +271,29 @@ fn worker(
         }
         let condition = conditions[&job.condition_id];
         let begin = Instant::now();
-        let run = solve_start(
-            model,
-            condition,
-            spec,
-            job.solver.as_ref().unwrap_or(settings),
-            job.start_index,
-        );
+        // A panic in one solve must not stop the worker: the coordinator would wait for its
+        // result forever while the heartbeat kept the job from being reclaimed. It becomes a
+        // failed job with reason `panic`, committed like any other.
+        let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            if PANIC_FOR_TESTS.load(Ordering::Relaxed) && job.start_index == 1 {
+                panic!("test panic in the solve of start 1");
+            }
+            solve_start(
+                model,
+                condition,
+                spec,
+                job.solver.as_ref().unwrap_or(settings),
+                job.start_index,
+            )
+        }));
+        let run = solved.unwrap_or_else(|payload| {
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_string());
+            RunResult::panicked(spec, job.start_index, message)
+        });
         let outcome = JobOutcome {
             job_id: job.job_id,
             condition_id: job.condition_id,
