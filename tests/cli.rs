@@ -58,6 +58,11 @@ fn eval_json_has_the_eval_vector_keys_and_values() {
     close("disc_area_m2", None, 0.12867963509103794);
     close("power_w", None, 7.665556238947473);
     let distributed = wingbeat(&eval_args(&["--json", "--power", "distributed"]));
+    assert!(
+        distributed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&distributed.stderr)
+    );
     let json: serde_json::Value = serde_json::from_slice(&distributed.stdout).unwrap();
     assert!((json["power_w"].as_f64().unwrap() - 13.97947610987087).abs() < 1e-5);
 }

@@ -736,6 +736,7 @@ fn bad_input_is_refused_and_changes_nothing() {
         "--workers",
         "0",
     ]);
+    assert_eq!(out.status.code(), Some(2), "--workers 0 must be refused");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--workers"));
     assert_eq!(fingerprint(&db), before);
     // --replace discards the old sweep and expands the new one.

@@ -394,9 +394,8 @@ pub fn export(args: ExportArgs) -> CliResult {
         if store.find_sweep(&args.name).await.map_err(|e| e.to_string())?.is_none() {
             return Err(UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())).into());
         }
-        let name = args.name.replace('\'', "''");
         let (columns, rows) = store
-            .query_rows(&format!("SELECT * FROM solutions_view WHERE sweep = '{name}' ORDER BY condition_index, start_index"))
+            .query_rows_bound("SELECT * FROM solutions_view WHERE sweep = ? ORDER BY condition_index, start_index", &[&args.name])
             .await
             .map_err(|e| e.to_string())?;
         let mut file = std::io::BufWriter::new(std::fs::File::create(&args.csv).map_err(|e| format!("--csv {}: {e}", args.csv.display()))?);

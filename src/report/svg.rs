@@ -1,6 +1,6 @@
-//! A small SVG chart writer: axes with ticks and units, points and lines, a legend. Written
-//! here rather than with plotters because plotters needs a font backend (system fontconfig and
-//! freetype, or a bundled font file) to lay out text; SVG text is laid out by the viewer.
+//! A small SVG chart writer: axes with ticks and units, points and lines, a legend. (plotters'
+//! SVG backend would need no font either; README "Figures and the paper" says why this one is
+//! kept: one `data-name` group per series, which the tests count against the database.)
 
 use std::fmt::Write;
 
@@ -99,10 +99,12 @@ fn format_tick(t: f64) -> String {
     }
 }
 
+/// Text for XML character data and for attribute values in double quotes.
 fn escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -260,18 +262,21 @@ impl Chart {
                     width,
                     dashed,
                 } => {
-                    let path: Vec<String> = series
-                        .points
-                        .iter()
-                        .filter(|&&p| inside(p))
-                        .map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y)))
-                        .collect();
-                    if path.len() > 1 {
-                        let dash = if *dashed {
-                            r#" stroke-dasharray="6,4""#
-                        } else {
-                            ""
-                        };
+                    // One polyline per run of drawable points: a missing (non-finite or
+                    // out-of-range) point breaks the line instead of being bridged.
+                    let dash = if *dashed {
+                        r#" stroke-dasharray="6,4""#
+                    } else {
+                        ""
+                    };
+                    for run in series.points.split(|&p| !inside(p)) {
+                        if run.len() < 2 {
+                            continue;
+                        }
+                        let path: Vec<String> = run
+                            .iter()
+                            .map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y)))
+                            .collect();
                         let _ = writeln!(
                             svg,
                             r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="{width}"{dash}/>"#,
@@ -342,5 +347,40 @@ mod tests {
         assert_eq!(ticks(-0.9, 0.9, 4), vec![-0.5, 0.0, 0.5]);
         assert_eq!(format_tick(2.5), "2.5");
         assert_eq!(format_tick(-0.0), "0");
+    }
+
+    #[test]
+    fn names_are_escaped_for_attributes_and_lines_break_at_missing_points() {
+        let chart = Chart {
+            title: "a < b & \"c\"".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![Series {
+                name: r#"E = 0.25 "control""#.into(),
+                points: vec![
+                    (0.0, 1.0),
+                    (1.0, 2.0),
+                    (2.0, f64::NAN),
+                    (3.0, 2.0),
+                    (4.0, 1.0),
+                ],
+                style: Style::Line {
+                    colour: "black",
+                    width: 1.0,
+                    dashed: false,
+                },
+            }],
+            x_range: None,
+            y_range: None,
+            equal_aspect: false,
+        };
+        let svg = chart.to_svg();
+        assert!(
+            svg.contains(r#"data-name="E = 0.25 &quot;control&quot;""#),
+            "{svg}"
+        );
+        assert!(svg.contains("a &lt; b &amp; &quot;c&quot;"), "{svg}");
+        // Two runs of two points each, not one line bridging the gap at x = 2.
+        assert_eq!(svg.matches("<polyline").count(), 2, "{svg}");
     }
 }

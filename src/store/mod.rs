@@ -567,10 +567,24 @@ impl Store {
         &self,
         sql: &str,
     ) -> StoreResult<(Vec<String>, Vec<Vec<serde_json::Value>>)> {
+        self.query_rows_bound(sql, &[]).await
+    }
+
+    /// As [`Store::query_rows`], with text values bound to the statement's `?` placeholders in
+    /// order (never spliced into the SQL).
+    pub async fn query_rows_bound(
+        &self,
+        sql: &str,
+        params: &[&str],
+    ) -> StoreResult<(Vec<String>, Vec<Vec<serde_json::Value>>)> {
         use sqlx::{Column, SqlSafeStr};
         // The user's own SQL, run (for `query`) on a read-only connection.
         let text = || sqlx::AssertSqlSafe(sql.to_string());
-        let rows = sqlx::query(text()).fetch_all(&self.pool).await?;
+        let mut query = sqlx::query(text());
+        for p in params {
+            query = query.bind(*p);
+        }
+        let rows = query.fetch_all(&self.pool).await?;
         let columns: Vec<String> = match rows.first() {
             Some(r) => r.columns().iter().map(|c| c.name().to_string()).collect(),
             None => {
