@@ -367,11 +367,10 @@ pub fn query(args: QueryArgs) -> CliResult {
     runtime()?.block_on(async {
         let store = Store::open_read_only(&args.db.db).await.map_err(|e| e.to_string())?;
         let (columns, rows) = store.query_rows(&args.sql).await.map_err(|e| {
-            let text = e.to_string();
-            if text.contains("readonly") || text.contains("read-only") {
-                format!("query refused: the database is opened read-only and this statement writes ({text})")
+            if wingbeat::store::is_read_only_refusal(e.as_ref()) {
+                format!("query refused: the database is opened read-only and this statement writes ({e})")
             } else {
-                format!("query failed: {text}")
+                format!("query failed: {e}")
             }
         })?;
         let mut out = std::io::stdout().lock();

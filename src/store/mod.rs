@@ -17,6 +17,18 @@ use std::time::Duration;
 /// Errors of the store, as text with context.
 pub type StoreResult<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
+/// Whether `error` is SQLite's refusal to write through a read-only connection (primary result
+/// code `SQLITE_READONLY`, 8, in any of its extended forms), told by its code, not its message.
+pub fn is_read_only_refusal(error: &(dyn std::error::Error + Send + Sync + 'static)) -> bool {
+    const SQLITE_READONLY: i64 = 8;
+    error
+        .downcast_ref::<sqlx::Error>()
+        .and_then(|e| e.as_database_error())
+        .and_then(|e| e.code())
+        .and_then(|code| code.parse::<i64>().ok())
+        .is_some_and(|code| code & 0xff == SQLITE_READONLY)
+}
+
 /// The program version recorded with each sweep.
 pub const PROGRAM_VERSION: &str = env!("CARGO_PKG_VERSION");
 

@@ -3,7 +3,7 @@
 use wingbeat::physics::{Bird, Polar};
 use wingbeat::physics::{FlightCondition, InducedMode, Model, ModelSettings, PowerMode, Wingbeat};
 
-const VECTORS: &str = include_str!("data/eval-vectors.json");
+const VECTORS: &str = include_str!("../data/eval-vectors.json");
 const TOLERANCE: f64 = 1e-6;
 
 struct Case {

@@ -2,20 +2,8 @@
 //! report that fills every row it can and marks the rest as not run.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn wingbeat(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_wingbeat"))
-        .args(args)
-        .output()
-        .expect("run wingbeat");
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use crate::util::wingbeat_ok as wingbeat;
 
 /// A tiny stand-in for a paper sweep: coarse numerics, 32 starts per condition.
 fn sweep_file(dir: &Path, name: &str, speeds: &str, climbs: &str) -> String {

@@ -1,13 +1,6 @@
 //! The `wingbeat` command: output, errors that name the flag, file and key, determinism.
 
-use std::process::{Command, Output};
-
-fn wingbeat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wingbeat"))
-        .args(args)
-        .output()
-        .expect("run wingbeat")
-}
+use crate::util::wingbeat;
 
 const STIFF_WING: [&str; 14] = [
     "eval",

@@ -21,28 +21,12 @@ time_steps = 200
 strips = 16
 "#;
 
-fn wingbeat(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wingbeat"))
-        .args(args)
-        .output()
-        .expect("run wingbeat")
-}
-
-/// Runs the command and asserts that it succeeded, showing its stderr if not.
-fn wingbeat_ok(args: &[&str]) -> Output {
-    let out = wingbeat(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use crate::util::{wingbeat, wingbeat_ok};
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_wingbeat"))
         .args(args)
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn wingbeat")
@@ -420,6 +404,27 @@ fn two_runners_on_one_database_cooperate() {
     let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
     assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
     assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    // Both runners did part of the work (a runner that started after the other had finished
+    // would commit nothing), and together they did all of it.
+    let committed = |out: &Output| -> i64 {
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let at = text
+            .find("this run committed ")
+            .unwrap_or_else(|| panic!("no summary line in: {text}"));
+        let words: Vec<&str> = text[at..].split_whitespace().collect();
+        // "this run committed N converged and M failed jobs"
+        words[3].parse::<i64>().unwrap() + words[6].parse::<i64>().unwrap()
+    };
+    let (by_a, by_b) = (committed(&a), committed(&b));
+    assert!(
+        by_a > 0 && by_b > 0,
+        "runner a committed {by_a}, runner b {by_b}"
+    );
+    assert_eq!(by_a + by_b, 64);
     assert_complete_and_unique(&db);
     assert_eq!(&results(&db), reference());
     // Every job was attempted exactly twice over the test (once per phase): none ran twice at once.

@@ -1,0 +1,10 @@
+//! The integration tests, as one test binary: the crate is linked once instead of once per file.
+
+mod cli;
+mod eval_vectors;
+mod model_invariants;
+mod optimiser;
+mod report;
+mod sweep_definitions;
+mod sweep_runner;
+mod util;
