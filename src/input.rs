@@ -54,14 +54,16 @@ impl std::error::Error for InputError {}
 /// searched for), so that range errors, which the parser does not see, still point at a line.
 pub fn line_of_key(text: &str, key: &str) -> Option<usize> {
     let leaf = key.rsplit('.').next().unwrap_or(key);
-    text.lines()
-        .position(|line| {
-            let line = line.trim_start();
-            line.strip_prefix(leaf)
-                .map(|rest| rest.trim_start().starts_with('='))
-                .unwrap_or(false)
+    // `leaf =` at the start of a line or inside an inline table (after `{` or `,`).
+    let defines = |line: &str| {
+        line.match_indices(leaf).any(|(at, _)| {
+            let before = line[..at].trim_end();
+            let after = line[at + leaf.len()..].trim_start();
+            (before.is_empty() || before.ends_with('{') || before.ends_with(','))
+                && after.starts_with('=')
         })
-        .map(|index| index + 1)
+    };
+    text.lines().position(defines).map(|index| index + 1)
 }
 
 /// Reads typed, range-checked values out of one TOML table, remembering which keys were used
@@ -246,18 +248,28 @@ pub fn describe_range(range: &RangeInclusive<f64>, unit: &str) -> String {
     } else {
         format!(" {unit}")
     };
+    let (start, end) = (number(*range.start()), number(*range.end()));
     if *range.start() == POSITIVE {
         return if range.end().is_finite() {
-            format!("greater than 0 and at most {}{unit}", range.end())
+            format!("greater than 0 and at most {end}{unit}")
         } else {
             format!("greater than 0{unit}")
         };
     }
     match (range.start().is_finite(), range.end().is_finite()) {
-        (true, true) => format!("{} to {}{unit}", range.start(), range.end()),
-        (true, false) => format!("at least {}{unit}", range.start()),
-        (false, true) => format!("at most {}{unit}", range.end()),
+        (true, true) => format!("{start} to {end}{unit}"),
+        (true, false) => format!("at least {start}{unit}"),
+        (false, true) => format!("at most {end}{unit}"),
         (false, false) => format!("any finite value{unit}"),
+    }
+}
+
+/// A range limit as a person writes it: `1e-14`, not `0.00000000000001`.
+fn number(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-3 {
+        format!("{x:e}")
+    } else {
+        x.to_string()
     }
 }
 
@@ -273,7 +285,12 @@ mod tests {
         let text = "a = 1\n\n  speed_mps = 3\n";
         assert_eq!(line_of_key(text, "sweep.speed_mps"), Some(3));
         assert_eq!(line_of_key(text, "b"), None);
+        // Inside an inline table, and not where the name is only a value or a longer key.
+        let inline =
+            "x = \"frequency_hz\"\nfrequency_hz_max = 1\nb = { e = 1, frequency_hz = [3, 9] }\n";
+        assert_eq!(line_of_key(inline, "bounds.frequency_hz"), Some(3));
         assert_eq!(describe_range(&(0.0..=75.0), "deg"), "0 to 75 deg");
+        assert_eq!(describe_range(&(1e-14..=1e-2), ""), "1e-14 to 0.01");
         assert_eq!(
             describe_range(&(0.0..=f64::INFINITY), "kg"),
             "at least 0 kg"

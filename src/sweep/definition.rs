@@ -332,9 +332,10 @@ fn parse_problem(source: &str, text: &str, table: &toml::Table) -> Result<Proble
                     format!("unknown variable `{name}`; allowed: {}", names.join(", ")),
                 )
             })?;
-            let pair: Option<Vec<f64>> = value.as_array().map(|a| {
+            // Every element must be a number: `[3, "x", 9]` is refused, not read as [3, 9].
+            let pair: Option<Vec<f64>> = value.as_array().and_then(|a| {
                 a.iter()
-                    .filter_map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+                    .map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
                     .collect()
             });
             match pair {
@@ -346,7 +347,7 @@ fn parse_problem(source: &str, text: &str, table: &toml::Table) -> Result<Proble
                     return Err(InputError::new(
                         source,
                         &format!("problem.{key}"),
-                        "expected [lower, upper]",
+                        "expected [lower, upper], two numbers",
                     )
                     .at_line(crate::input::line_of_key(text, name)));
                 }

@@ -121,6 +121,35 @@ fn bad_eval_values_name_the_flag_and_range() {
 }
 
 #[test]
+fn bad_solver_settings_are_refused_with_the_same_ranges_as_sweep_files() {
+    // One definition of each range (src/optimise/slsqp.rs) serves solve, sweep retry and sweep
+    // files; `--max-evaluations 0` used to be accepted here and read as "no limit".
+    let solve = |flag: &str, value: &str| {
+        vec!["solve", "--speed", "5", "--levels", "2", flag, value]
+            .into_iter()
+            .map(str::to_string)
+            .collect::<Vec<String>>()
+    };
+    for (flag, value, range) in [
+        ("--max-evaluations", "0", "1 to 100000"),
+        ("--restarts", "11", "0 to 10"),
+        ("--accuracy", "0", "1e-14 to 0.01"),
+    ] {
+        let args = solve(flag, value);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let out = wingbeat(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{}",
+            crate::util::describe(&args, &out)
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(flag) && err.contains(range), "{err}");
+    }
+}
+
+#[test]
 fn bad_bird_and_polar_files_name_the_file_and_key() {
     let dir = tempfile::tempdir().unwrap();
     let bird = dir.path().join("heavy.toml");

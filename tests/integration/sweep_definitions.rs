@@ -107,6 +107,23 @@ fn bad_sweep_files_are_refused_with_file_key_and_line() {
         &format!("{GOOD}[problem]\nbounds = {{ frequency_hz = [3, 200] }}\n"),
         &["problem.frequency_hz", "physical range 0.1 to 100 Hz"],
     );
+    // A non-number inside a bounds pair is refused, not dropped.
+    refused(
+        &format!("{GOOD}[problem]\nbounds = {{ frequency_hz = [3, \"x\", 9] }}\n"),
+        &[
+            "bad.toml:6",
+            "problem.bounds.frequency_hz",
+            "[lower, upper], two numbers",
+        ],
+    );
+    refused(
+        &format!("{GOOD}[solver]\nrestarts = 11\n"),
+        &["solver.restarts", "11 is out of range", "0 to 10"],
+    );
+    refused(
+        &format!("{GOOD}[solver]\nmax_evaluations = 0\n"),
+        &["solver.max_evaluations", "0 is out of range", "1 to 100000"],
+    );
     refused(
         &format!("{GOOD}[problem]\nfix = {{ wingspan = 3 }}\n"),
         &["problem.fix", "unknown variable `wingspan`"],
