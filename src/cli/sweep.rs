@@ -197,6 +197,34 @@ async fn run_expanded(
             s.failed, definition.name
         );
     }
+    print_answer(store, &definition.name, s.conditions).await
+}
+
+/// The answer after a run: the global solution of each finished condition (for a small sweep;
+/// for a large one, the query that lists them).
+async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
+    const SHOWN: i64 = 25;
+    let query = "SELECT speed_mps, climb_deg, ROUND(power_w, 4) AS power_w, \
+                 ROUND(frequency_hz, 3) AS frequency_hz, \
+                 ROUND(elevation_amplitude_deg, 2) AS elevation_deg, \
+                 ROUND(pronation_amplitude_deg, 2) AS pronation_deg, \
+                 ROUND(stroke_plane_deg, 2) AS stroke_plane_deg, \
+                 ROUND(extension_amplitude, 4) AS extension \
+                 FROM global_solutions WHERE sweep = ? ORDER BY condition_index";
+    if conditions > SHOWN {
+        println!(
+            "global solutions: wingbeat query \"SELECT * FROM global_solutions WHERE sweep = '{name}'\""
+        );
+        return Ok(());
+    }
+    let (columns, rows) = store
+        .query_rows_bound(query, &[name])
+        .await
+        .map_err(|e| e.to_string())?;
+    if !rows.is_empty() {
+        println!("\nGlobal solution of each condition (W, Hz, degrees):");
+        print_table(&columns, &rows, &mut std::io::stdout().lock())?;
+    }
     Ok(())
 }
 

@@ -181,7 +181,7 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("smoke.db");
     let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.toml");
-    wingbeat_ok(&[
+    let out = wingbeat_ok(&[
         "sweep",
         "run",
         smoke.to_str().unwrap(),
@@ -190,6 +190,28 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
     ]);
     assert_complete_and_unique(&db);
     assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs"), 96);
+    // The first run shows the answer: every start converged, and one global row per condition
+    // (hover at 45.56 W, 16 m/s at 3.69 W).
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("96 converged and 0 failed"), "{text}");
+    let answer = text
+        .split("Global solution of each condition")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no answer in: {text}"));
+    let rows: Vec<&str> = answer
+        .lines()
+        .skip(2)
+        .filter(|l| !l.trim().is_empty())
+        .collect();
+    assert_eq!(rows.len(), 3, "{answer}");
+    assert!(
+        rows[0].starts_with("0.0 ") && rows[0].contains("45.561"),
+        "{answer}"
+    );
+    assert!(
+        rows[2].starts_with("16.0 ") && rows[2].contains("3.689"),
+        "{answer}"
+    );
     assert_eq!(count(&db, "SELECT COUNT(*) FROM global_solutions"), 3);
     assert_eq!(
         count(
