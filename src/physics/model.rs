@@ -235,6 +235,8 @@ struct Segment<T> {
     air_z: T,
     /// The wing's angular velocity in the wing frame.
     omega: [T; 3],
+    /// `sin` of the segment's pitch angle (for the hand clearance).
+    sin_pitch: T,
 }
 
 /// Everything the blade-element pass yields.
@@ -576,11 +578,8 @@ impl Model {
 
             // Hand clearance from the mid-plane: y = e·eta·R·cos phi + x·sin phi·sin theta'.
             if self.first_hand_strip < self.strips.len() {
-                let sin_theta_hand = if has_circumduction {
-                    (theta - sigma).sin()
-                } else {
-                    theta.sin()
-                };
+                // The hand's pitch is theta - sigma (theta without circumduction).
+                let sin_theta_hand = hand.as_ref().unwrap_or(&arm).sin_pitch;
                 let lateral = sin_phi * sin_theta_hand;
                 let (lat, cphi, ev) = (lateral.re(), cos_phi.re(), e.re());
                 let mut best = (f64::INFINITY, 0.0, 0.0);
@@ -724,6 +723,7 @@ impl Model {
             air_x,
             air_z,
             omega: [phi_dot * cos_theta, theta_dot, phi_dot * sin_theta],
+            sin_pitch: sin_theta,
         }
     }
 
