@@ -172,24 +172,38 @@ fn strip_sums_body<const PARTIALS: bool>(
             cos_2a[i] = (ux * ux - uz * uz) * inv;
             k[i] = qi * e * force_factor[i];
         }
-        for i in 0..n {
-            let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
-            if !PARTIALS {
+        if !PARTIALS {
+            for i in 0..n {
+                let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
                 let (cl, cd) =
                     polar.coefficients_with(alpha[i], reynolds[i], || (sin_2a[i], cos_2a[i]));
                 out.force[0] += k * (cl * uz + cd * ux);
                 out.force[1] += k * (cd * uz - cl * ux);
-                continue;
             }
-            // The coefficients with their exact partials in alpha and Re.
+            begin += n;
+            continue;
+        }
+        // The coefficients with their exact partials in alpha and Re (branches: strip by strip).
+        let mut coefficients = [[0.0; 6]; BLOCK];
+        for i in 0..n {
             let c = polar.coefficients_and_partials(alpha[i], reynolds[i], sin_2a[i], cos_2a[i]);
-            let [cl, cd] = c.value;
-            let [cl_a, cd_a] = c.d_alpha;
-            let [cl_r, cd_r] = c.d_reynolds;
+            coefficients[i] = [
+                c.value[0],
+                c.value[1],
+                c.d_alpha[0],
+                c.d_alpha[1],
+                c.d_reynolds[0],
+                c.d_reynolds[1],
+            ];
+        }
+        // Each strip's force and its partials: arithmetic only, so this pass vectorises.
+        // Per strip: [f_x, f_z, df_x/du_x, df_x/du_z, df_z/du_x, df_z/du_z, df_x/de, df_z/de].
+        let mut strip = [[0.0; 8]; BLOCK];
+        for i in 0..n {
+            let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
+            let [cl, cd, cl_a, cd_a, cl_r, cd_r] = coefficients[i];
             let g_x = cl * uz + cd * ux;
             let g_z = cd * uz - cl * ux;
-            out.force[0] += k * g_x;
-            out.force[1] += k * g_z;
             // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
             let inv_q = q[i].recip();
             let (dq_x, dq_z) = (ux * inv_q, uz * inv_q);
@@ -201,21 +215,33 @@ fn strip_sums_body<const PARTIALS: bool>(
             let dcd_z = cd_a * da_z + cd_r * c_nu * dq_z;
             let dk_x = force_factor[i] * e * dq_x;
             let dk_z = force_factor[i] * e * dq_z;
-            let dfx_x = dk_x * g_x + k * (dcl_x * uz + dcd_x * ux + cd);
-            let dfx_z = dk_z * g_x + k * (dcl_z * uz + cl + dcd_z * ux);
-            let dfz_x = dk_x * g_z + k * (dcd_x * uz - dcl_x * ux - cl);
-            let dfz_z = dk_z * g_z + k * (dcd_z * uz + cd - dcl_z * ux);
-            // u_x = air_x + (wz·e)·span_m and u_z = air_z - (wx·e)·span_m + wy·x_c.
-            let (s, xc) = (span_m[i], control_x[i]);
             let area_speed = q[i] * force_factor[i];
+            strip[i] = [
+                k * g_x,
+                k * g_z,
+                dk_x * g_x + k * (dcl_x * uz + dcd_x * ux + cd),
+                dk_z * g_x + k * (dcl_z * uz + cl + dcd_z * ux),
+                dk_x * g_z + k * (dcd_x * uz - dcl_x * ux - cl),
+                dk_z * g_z + k * (dcd_z * uz + cd - dcl_z * ux),
+                area_speed * g_x,
+                area_speed * g_z,
+            ];
+        }
+        // The sums, in strip order. u_x = air_x + (wz·e)·span_m and
+        // u_z = air_z - (wx·e)·span_m + wy·x_c.
+        for i in 0..n {
+            let [f_x, f_z, dfx_x, dfx_z, dfz_x, dfz_z, dfx_e, dfz_e] = strip[i];
+            out.force[0] += f_x;
+            out.force[1] += f_z;
+            let (s, xc) = (span_m[i], control_x[i]);
             let [px, pz] = &mut out.partials;
-            for (sums, d_x, d_z, g) in [(px, dfx_x, dfx_z, g_x), (pz, dfz_x, dfz_z, g_z)] {
+            for (sums, d_x, d_z, d_e) in [(px, dfx_x, dfx_z, dfx_e), (pz, dfz_x, dfz_z, dfz_e)] {
                 sums[input::AIR_X] += d_x;
                 sums[input::AIR_Z] += d_z;
                 sums[input::OMEGA_Z_E] += d_x * s;
                 sums[input::OMEGA_X_E] -= d_z * s;
                 sums[input::OMEGA_Y] += d_z * xc;
-                sums[input::EXTENSION] += area_speed * g;
+                sums[input::EXTENSION] += d_e;
             }
         }
         begin += n;
