@@ -93,7 +93,7 @@ pub struct RunResult {
     pub residual_n: [f64; 2],
     /// Smallest hand clearance from the mid-plane, m.
     pub min_hand_clearance_m: f64,
-    /// Objective calls by the solver.
+    /// SQP iterations, over every run of this start (phase-one runs included).
     pub iterations: usize,
     /// Model evaluations with gradients, over every run of this start.
     pub evaluations: usize,
@@ -134,14 +134,13 @@ pub fn solve_start(
         evaluations += outcome.evaluations + 1;
         let run = judge(model, condition, spec, &problem, &outcome);
         if run.reason == RunReason::Converged || restarts >= settings.restarts as usize {
-            let internal = problem.physical(&outcome.x);
             return RunResult {
                 start_index,
                 start: start_user,
                 converged: run.reason == RunReason::Converged,
                 reason: run.reason,
                 detail: run.detail,
-                variables: Variable::ALL.map(|v| v.to_user(internal[v.index()])),
+                variables: run.variables,
                 power_w: run.power_w,
                 residual_n: run.residual_n,
                 min_hand_clearance_m: run.min_hand_clearance_m,
@@ -197,6 +196,8 @@ impl RunResult {
 struct Verdict {
     reason: RunReason,
     detail: String,
+    /// The final point, user units.
+    variables: [f64; 5],
     power_w: f64,
     residual_n: [f64; 2],
     min_hand_clearance_m: f64,
@@ -231,6 +232,7 @@ fn judge(
     Verdict {
         reason,
         detail,
+        variables: Variable::ALL.map(|v| v.to_user(internal[v.index()])),
         power_w: ev.power_w,
         residual_n: residual,
         min_hand_clearance_m: ev.min_hand_clearance_m,

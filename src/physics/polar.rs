@@ -453,40 +453,20 @@ impl Polar {
     /// Value and alpha-slope of one section's low-angle model (see `low_angle_section`).
     #[inline(always)]
     fn section_partials(&self, section: &Section, alpha: f64, place: Place) -> [(f64, f64); 2] {
+        [&section.lift, &section.drag].map(|spline| self.spline_with_slope(spline, alpha, place))
+    }
+
+    /// Value and alpha-slope of one coefficient's spline at `place`: on its knot interval, or
+    /// its linear extension beyond the table's ends.
+    #[inline(always)]
+    fn spline_with_slope(&self, spline: &Spline, alpha: f64, place: Place) -> (f64, f64) {
         match place {
-            Place::Above(hi) => {
-                let dx = alpha - hi;
-                [
-                    (
-                        dx * section.lift.end.1 + section.lift.end.0,
-                        section.lift.end.1,
-                    ),
-                    (
-                        dx * section.drag.end.1 + section.drag.end.0,
-                        section.drag.end.1,
-                    ),
-                ]
-            }
-            Place::Below(lo) => {
-                let dx = alpha - lo;
-                [
-                    (
-                        dx * section.lift.start.1 + section.lift.start.0,
-                        section.lift.start.1,
-                    ),
-                    (
-                        dx * section.drag.start.1 + section.drag.start.0,
-                        section.drag.start.1,
-                    ),
-                ]
-            }
-            Place::Inside(i) => {
-                let dx = alpha - self.alpha_rad[i];
-                [
-                    section.lift.eval_with_slope(i, dx),
-                    section.drag.eval_with_slope(i, dx),
-                ]
-            }
+            Place::Above(hi) => ((alpha - hi) * spline.end.1 + spline.end.0, spline.end.1),
+            Place::Below(lo) => (
+                (alpha - lo) * spline.start.1 + spline.start.0,
+                spline.start.1,
+            ),
+            Place::Inside(i) => spline.eval_with_slope(i, alpha - self.alpha_rad[i]),
         }
     }
 

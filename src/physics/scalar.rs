@@ -209,22 +209,13 @@ fn atan_reduced(t: f64, tail: f64) -> f64 {
     t * (z * p / q) + t + tail
 }
 
-/// `atan(x)`: Cody and Waite's reduction to `|x| ≤ 0.66` (with `atan(x) = pi/4 + atan((x-1)/(x+1))`
-/// and `pi/2 - atan(1/x)` above) and a (4, 5) rational minimax approximation in `x²` there, as in
-/// Moshier's Cephes library. Branch-light and inlined: `libm`'s correctly rounded `atan` was a
-/// third of the evaluation time. Accurate to about 2 ulp (tested against `libm`).
+/// `atan(x)`: [`fast_atan2`] with `x = 1`, whose reduction is Cody and Waite's (to `|t| ≤ 0.66`,
+/// with `atan(x) = pi/4 + atan((x-1)/(x+1))` and `pi/2 - atan(1/x)` above) and whose
+/// approximation there is Cephes' (4, 5) rational one in `t²`. Accurate to about 2 ulp (tested
+/// against `libm`, which also tests `fast_atan2`'s reductions in relative terms).
 #[inline(always)]
 pub fn atan(x: f64) -> f64 {
-    let a = x.abs();
-    let (base, tail, t) = if a > TAN_3PI_8 {
-        (FRAC_PI_2, MORE_BITS, -1.0 / a)
-    } else if a > 0.66 {
-        (FRAC_PI_4, 0.5 * MORE_BITS, (a - 1.0) / (a + 1.0))
-    } else {
-        (0.0, 0.0, a)
-    };
-    let r = base + atan_reduced(t, tail);
-    if x < 0.0 { -r } else { r }
+    fast_atan2(x, 1.0)
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::util::wingbeat_ok as wingbeat;
+use crate::util::wingbeat_ok;
 
 /// A tiny stand-in for a paper sweep: coarse numerics, 32 starts per condition.
 fn sweep_file(dir: &Path, name: &str, speeds: &str, climbs: &str) -> String {
@@ -58,7 +58,7 @@ fn count_in_series(svg: &str, series: &str, element: &str) -> usize {
 }
 
 fn query_count(db: &str, sql: &str) -> usize {
-    let out = wingbeat(&["query", sql, "--db", db, "--csv"]);
+    let out = wingbeat_ok(&["query", sql, "--db", db, "--csv"]);
     String::from_utf8(out.stdout)
         .unwrap()
         .lines()
@@ -76,14 +76,14 @@ fn figures_and_report_from_small_sweeps() {
     let db = db.to_str().unwrap();
     let figures = dir.path().join("figures");
     let figures_dir = figures.to_str().unwrap();
-    wingbeat(&[
+    wingbeat_ok(&[
         "sweep",
         "run",
         &sweep_file(dir.path(), "cruise", "[0, 6, 14]", "0"),
         "--db",
         db,
     ]);
-    wingbeat(&[
+    wingbeat_ok(&[
         "sweep",
         "run",
         &sweep_file(dir.path(), "climb-cost", "[4, 8]", "[0, 30]"),
@@ -92,7 +92,7 @@ fn figures_and_report_from_small_sweeps() {
     ]);
 
     // Figure 5: six figures, each with the local and the global/near-global series.
-    wingbeat(&["plot", "cruise", "--db", db, "--out", figures_dir]);
+    wingbeat_ok(&["plot", "cruise", "--db", db, "--out", figures_dir]);
     let near_global = query_count(
         db,
         "SELECT COUNT(*) FROM near_global_solutions WHERE sweep = 'cruise'",
@@ -121,7 +121,7 @@ fn figures_and_report_from_small_sweeps() {
         assert_eq!(count_in_series(&svg, "local", "<circle"), local, "{file}");
     }
     // Figure 8: the least cost of vertical transport at the one climb angle above zero.
-    wingbeat(&["plot", "climb-cost", "--db", db, "--out", figures_dir]);
+    wingbeat_ok(&["plot", "climb-cost", "--db", db, "--out", figures_dir]);
     let svg =
         std::fs::read_to_string(figures.join("climb-cost-least_cost_of_vertical_transport.svg"))
             .unwrap();
@@ -130,7 +130,7 @@ fn figures_and_report_from_small_sweeps() {
         svg.contains("least cost of vertical transport (J/m)") && svg.contains("climb angle (deg)")
     );
     // One wingbeat.
-    let out = wingbeat(&[
+    let out = wingbeat_ok(&[
         "query",
         "SELECT solution_id FROM global_solutions WHERE sweep = 'cruise' AND speed_mps = 6",
         "--db",
@@ -144,7 +144,7 @@ fn figures_and_report_from_small_sweeps() {
         .unwrap()
         .trim()
         .to_string();
-    wingbeat(&["plot", "--solution", &id, "--db", db, "--out", figures_dir]);
+    wingbeat_ok(&["plot", "--solution", &id, "--db", db, "--out", figures_dir]);
     for part in [
         "tip-path-side",
         "tip-path-front",
@@ -159,7 +159,7 @@ fn figures_and_report_from_small_sweeps() {
 
     // The report fills the rows these sweeps allow and marks the rest as not run.
     let report = dir.path().join("paper-comparison.md");
-    wingbeat(&["report", "--db", db, "--out", report.to_str().unwrap()]);
+    wingbeat_ok(&["report", "--db", db, "--out", report.to_str().unwrap()]);
     let text = std::fs::read_to_string(&report).unwrap();
     let row = |quantity: &str| {
         text.lines()
