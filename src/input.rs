@@ -1,8 +1,15 @@
-//! Validation of user input files (TOML and CSV): every error names the file, the key and what
-//! is allowed, so that a bad input can be fixed without reading the code.
+//! Input files: bird files (TOML) and polar files (CSV) read from disk, and the TOML document
+//! type that sweep files use too. Files are parsed by serde (`deny_unknown_fields`), then
+//! checked by each settings type's own `validate()`; this module only says where a refused
+//! value is written: the file, the line (from `toml`'s spans) and the key.
 
+use crate::physics::limits::Invalid;
+use crate::physics::{Bird, Polar};
+use serde::de::DeserializeOwned;
 use std::fmt;
-use std::ops::RangeInclusive;
+use std::path::Path;
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
 
 /// An input file (or flag) that was refused, with where and why.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +40,12 @@ impl InputError {
         self.line = line;
         self
     }
+
+    /// A refusal from a `validate()` of an input read from `source` (a flag or a file without
+    /// lines), keeping the refusal's own line if it has one (a polar row).
+    pub fn from_invalid(source: &str, invalid: Invalid) -> Self {
+        Self::new(source, &invalid.key, invalid.message).at_line(invalid.line)
+    }
 }
 
 impl fmt::Display for InputError {
@@ -50,251 +63,269 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
-/// The 1-based line on which `key = ...` is written in a TOML text (the last path element is
-/// searched for), so that range errors, which the parser does not see, still point at a line.
-pub fn line_of_key(text: &str, key: &str) -> Option<usize> {
-    let leaf = key.rsplit('.').next().unwrap_or(key);
-    // `leaf =` at the start of a line or inside an inline table (after `{` or `,`).
-    let defines = |line: &str| {
-        line.match_indices(leaf).any(|(at, _)| {
-            let before = line[..at].trim_end();
-            let after = line[at + leaf.len()..].trim_start();
-            (before.is_empty() || before.ends_with('{') || before.ends_with(','))
-                && after.starts_with('=')
-        })
-    };
-    text.lines().position(defines).map(|index| index + 1)
-}
-
-/// Reads typed, range-checked values out of one TOML table, remembering which keys were used
-/// so that unknown keys can be refused.
-pub struct TomlFields<'a> {
+/// A parsed TOML file that remembers where every key is written, so that errors found after
+/// deserialising (by `validate()`) still point at their line.
+pub struct Document<'a> {
     source: &'a str,
     text: &'a str,
-    prefix: String,
-    table: &'a toml::Table,
-    used: Vec<&'a str>,
+    root: Spanned<DeTable<'a>>,
 }
 
-impl<'a> TomlFields<'a> {
-    /// Wraps `table`, found at key path `prefix` (empty for the top level) of `text` read from
-    /// `source`.
-    pub fn new(source: &'a str, text: &'a str, prefix: &str, table: &'a toml::Table) -> Self {
-        Self {
-            source,
-            text,
-            prefix: prefix.to_string(),
-            table,
-            used: Vec::new(),
-        }
+impl<'a> Document<'a> {
+    /// Parses `text`, read from `source` (named in every error).
+    pub fn parse(text: &'a str, source: &'a str) -> Result<Self, InputError> {
+        let root = DeTable::parse(text).map_err(|e| {
+            InputError::new(source, "", e.message().trim()).at_line(e.span().map(|s| {
+                // The line of the error's start (1-based).
+                text[..s.start.min(text.len())].matches('\n').count() + 1
+            }))
+        })?;
+        Ok(Self { source, text, root })
     }
 
-    /// The full key path of `key`.
-    pub fn path(&self, key: &str) -> String {
-        if self.prefix.is_empty() {
-            key.to_string()
+    /// The file's name, as errors print it.
+    pub fn source(&self) -> &str {
+        self.source
+    }
+
+    /// Deserialises the whole document; an error names the key path and line serde stopped at.
+    pub fn deserialize<T: DeserializeOwned>(&self) -> Result<T, InputError> {
+        toml::from_str(self.text).map_err(|e| {
+            let message = e.message().trim().to_string();
+            let span = e.span();
+            let mut key = span
+                .as_ref()
+                .map(|s| self.key_at(s.start))
+                .unwrap_or_default();
+            // "missing field `x`": serde points at the table; name the missing key itself.
+            if let Some(missing) = message
+                .strip_prefix("missing field `")
+                .and_then(|rest| rest.strip_suffix('`'))
+            {
+                // The table's own key, where serde points at a sub-table; else the top level.
+                let whole_file = span.as_ref() == Some(&self.root.span());
+                let in_table = !whole_file
+                    && matches!(
+                        self.value(&key).map(|v| v.get_ref()),
+                        Some(DeValue::Table(_))
+                    );
+                key = join(if in_table { &key } else { "" }, missing);
+                return InputError::new(self.source, &key, "missing");
+            }
+            // "unknown field `x`, expected one of `a`, `b`": said as before serde read the files.
+            let message = match message.split_once(", expected ") {
+                Some((head, allowed)) if head.starts_with("unknown field") => format!(
+                    "unknown key; allowed keys here: {}",
+                    allowed
+                        .trim_start_matches("one of ")
+                        .replace(" or ", ", ")
+                        .replace('`', "")
+                ),
+                // Rust's type names, said as a person would.
+                _ => message
+                    .replace("expected usize", "expected a whole number")
+                    .replace("expected u32", "expected a whole number")
+                    .replace("expected f64", "expected a number"),
+            };
+            InputError::new(self.source, &key, message).at_line(span.map(|s| self.line_at(s.start)))
+        })
+    }
+
+    /// The 1-based line of byte offset `at`.
+    fn line_at(&self, at: usize) -> usize {
+        self.text[..at.min(self.text.len())].matches('\n').count() + 1
+    }
+
+    /// The deepest key path whose key or value contains byte offset `at` (empty for none).
+    fn key_at(&self, at: usize) -> String {
+        // A `[table]`'s span may cover only its header, so every table is searched inside.
+        fn walk(table: &DeTable<'_>, at: usize, prefix: &str) -> Option<String> {
+            for (key, value) in table.iter() {
+                let path = join(prefix, key.get_ref());
+                if key.span().contains(&at) {
+                    return Some(path);
+                }
+                if let DeValue::Table(inner) = value.get_ref()
+                    && let Some(found) = walk(inner, at, &path)
+                {
+                    return Some(found);
+                }
+                if value.span().contains(&at) {
+                    return Some(path);
+                }
+            }
+            None
+        }
+        walk(self.root.get_ref(), at, "").unwrap_or_default()
+    }
+
+    /// The raw value at key path `path` (`model.time_steps`), with its span.
+    pub fn value(&self, path: &str) -> Option<&Spanned<DeValue<'a>>> {
+        let mut table = self.root.get_ref();
+        let mut parts = path.split('.').peekable();
+        while let Some(part) = parts.next() {
+            let (_, value) = table.iter().find(|(k, _)| k.get_ref() == part)?;
+            if parts.peek().is_none() {
+                return Some(value);
+            }
+            match value.get_ref() {
+                DeValue::Table(inner) => table = inner,
+                _ => return None,
+            }
+        }
+        None
+    }
+
+    /// The line on which key path `path` is written (its key, or for an array element its
+    /// value), where the path exists.
+    pub fn line_of(&self, path: &str) -> Option<usize> {
+        let (parent, leaf) = path.rsplit_once('.').unwrap_or(("", path));
+        let table = if parent.is_empty() {
+            Some(self.root.get_ref())
         } else {
-            format!("{}.{key}", self.prefix)
-        }
+            match self.value(parent).map(|v| v.get_ref()) {
+                Some(DeValue::Table(t)) => Some(t),
+                _ => None,
+            }
+        };
+        let (key, _) = table?.iter().find(|(k, _)| k.get_ref() == leaf)?;
+        Some(self.line_at(key.span().start))
     }
 
-    /// An error about `key`, located at its line.
+    /// An error about key path `key`, at its line.
     pub fn error(&self, key: &str, message: impl Into<String>) -> InputError {
-        let path = self.path(key);
-        InputError::new(self.source, &path, message).at_line(line_of_key(self.text, key))
+        InputError::new(self.source, key, message).at_line(self.line_of(key))
     }
 
-    /// The raw value of `key`, if present.
-    pub fn get(&mut self, key: &'a str) -> Option<&'a toml::Value> {
-        let value = self.table.get(key);
-        if value.is_some() {
-            self.used.push(key);
-        }
-        value
-    }
-
-    /// A number (integer or float) for `key`, if present, checked against `range`.
-    pub fn optional_number(
-        &mut self,
-        key: &'a str,
-        range: RangeInclusive<f64>,
-        unit: &str,
-    ) -> Result<Option<f64>, InputError> {
-        let Some(value) = self.get(key) else {
-            return Ok(None);
-        };
-        let number = match value {
-            toml::Value::Float(x) => *x,
-            toml::Value::Integer(i) => *i as f64,
-            other => {
-                return Err(self.error(
-                    key,
-                    format!("expected a number, found {}", other.type_str()),
-                ));
-            }
-        };
-        check_range(number, &range, unit).map_err(|m| self.error(key, m))?;
-        Ok(Some(number))
-    }
-
-    /// A required number for `key`, checked against `range`.
-    pub fn number(
-        &mut self,
-        key: &'a str,
-        range: RangeInclusive<f64>,
-        unit: &str,
-    ) -> Result<f64, InputError> {
-        self.optional_number(key, range.clone(), unit)?
-            .ok_or_else(|| {
-                self.error(
-                    key,
-                    format!("missing; allowed {}", describe_range(&range, unit)),
-                )
-                .at_line(None)
-            })
-    }
-
-    /// A list of numbers for `key` (required).
-    pub fn number_list(&mut self, key: &'a str) -> Result<Vec<f64>, InputError> {
-        let Some(value) = self.get(key) else {
-            return Err(self
-                .error(key, "missing; expected a list of numbers")
-                .at_line(None));
-        };
-        let toml::Value::Array(items) = value else {
-            return Err(self.error(
-                key,
-                format!("expected a list of numbers, found {}", value.type_str()),
-            ));
-        };
-        items
-            .iter()
-            .map(|item| match item {
-                toml::Value::Float(x) if x.is_finite() => Ok(*x),
-                toml::Value::Integer(i) => Ok(*i as f64),
-                other => Err(self.error(
-                    key,
-                    format!("expected finite numbers only, found {}", other.type_str()),
-                )),
-            })
-            .collect()
-    }
-
-    /// A string for `key`, if present.
-    pub fn optional_string(&mut self, key: &'a str) -> Result<Option<&'a str>, InputError> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(toml::Value::String(s)) => Ok(Some(s.as_str())),
-            Some(other) => Err(self.error(
-                key,
-                format!("expected a string, found {}", other.type_str()),
-            )),
-        }
-    }
-
-    /// A boolean for `key`, if present.
-    pub fn optional_bool(&mut self, key: &'a str) -> Result<Option<bool>, InputError> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
-            Some(other) => Err(self.error(
-                key,
-                format!("expected true or false, found {}", other.type_str()),
-            )),
-        }
-    }
-
-    /// A sub-table for `key`, if present.
-    pub fn optional_table(&mut self, key: &'a str) -> Result<Option<&'a toml::Table>, InputError> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(toml::Value::Table(t)) => Ok(Some(t)),
-            Some(other) => {
-                Err(self.error(key, format!("expected a table, found {}", other.type_str())))
+    /// A refusal from a `validate()` of the table at `prefix`, at the line of its key (or, when
+    /// the key is not written in the file, of the table's nearest written ancestor).
+    pub fn refuse(&self, prefix: &str, invalid: Invalid) -> InputError {
+        let key = join(prefix, &invalid.key);
+        let mut line = self.line_of(&key);
+        let mut path = key.as_str();
+        while line.is_none() {
+            match path.rsplit_once('.') {
+                Some((parent, _)) => {
+                    path = parent;
+                    line = self.line_of(path);
+                }
+                None => break,
             }
         }
-    }
-
-    /// Refuses any key of the table that was not read, listing the allowed ones.
-    pub fn finish(self, allowed: &[&str]) -> Result<(), InputError> {
-        for key in self.table.keys() {
-            if !self.used.contains(&key.as_str()) {
-                return Err(self.error(
-                    key,
-                    format!("unknown key; allowed keys here: {}", allowed.join(", ")),
-                ));
-            }
-        }
-        Ok(())
+        InputError::new(self.source, &key, invalid.message).at_line(line)
     }
 }
 
-/// Checks that `value` is finite and inside `range`, with a message naming the range.
-pub fn check_range(value: f64, range: &RangeInclusive<f64>, unit: &str) -> Result<(), String> {
-    if value.is_finite() && range.contains(&value) {
-        Ok(())
+/// `prefix.key`, or `key` at the top level.
+fn join(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() {
+        key.to_string()
     } else {
-        Err(format!(
-            "{value} is out of range; allowed {}",
-            describe_range(range, unit)
-        ))
+        format!("{prefix}.{key}")
     }
 }
 
-/// "0 to 75 deg", "at least 0 kg", "any finite m/s".
-pub fn describe_range(range: &RangeInclusive<f64>, unit: &str) -> String {
-    let unit = if unit.is_empty() {
-        String::new()
-    } else {
-        format!(" {unit}")
-    };
-    let (start, end) = (number(*range.start()), number(*range.end()));
-    if *range.start() == POSITIVE {
-        return if range.end().is_finite() {
-            format!("greater than 0 and at most {end}{unit}")
-        } else {
-            format!("greater than 0{unit}")
-        };
-    }
-    match (range.start().is_finite(), range.end().is_finite()) {
-        (true, true) => format!("{start} to {end}{unit}"),
-        (true, false) => format!("at least {start}{unit}"),
-        (false, true) => format!("at most {end}{unit}"),
-        (false, false) => format!("any finite value{unit}"),
-    }
+/// Reads a file, with an error naming it.
+pub fn read_text(path: &Path) -> Result<String, InputError> {
+    std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(
+            &path.display().to_string(),
+            "",
+            format!("cannot read the file: {e}"),
+        )
+    })
 }
 
-/// A range limit as a person writes it: `1e-14`, not `0.00000000000001`.
-fn number(x: f64) -> String {
-    if x != 0.0 && x.abs() < 1e-3 {
-        format!("{x:e}")
-    } else {
-        x.to_string()
-    }
+/// A bird from the text of a bird file named `source`: every key of the pigeon is required
+/// except `name`; unknown keys and out-of-range values are refused (docs/bird-file.md).
+pub fn parse_bird(text: &str, source: &str) -> Result<Bird, InputError> {
+    let document = Document::parse(text, source)?;
+    let bird: Bird = document.deserialize()?;
+    bird.validate().map_err(|e| document.refuse("", e))?;
+    Ok(bird)
 }
 
-/// The smallest positive double: ranges "greater than zero" are written `POSITIVE..=INF`.
-pub const POSITIVE: f64 = f64::MIN_POSITIVE;
+/// Reads and validates the bird file at `path`.
+pub fn load_bird(path: &Path) -> Result<Bird, InputError> {
+    parse_bird(&read_text(path)?, &path.display().to_string())
+}
+
+/// Reads and validates the polar file at `path` (CSV `reynolds,alpha_deg,cl,cd`).
+pub fn load_polar(path: &Path) -> Result<Polar, InputError> {
+    let source = path.display().to_string();
+    Polar::from_csv_str(&read_text(path)?).map_err(|e| InputError::from_invalid(&source, e))
+}
+
+/// The bird written as a bird file (what [`parse_bird`] reads back).
+pub fn bird_to_toml(bird: &Bird) -> String {
+    toml::to_string(bird).expect("a bird is plain numbers and strings")
+}
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn finds_key_lines_and_describes_ranges() {
-        let text = "a = 1\n\n  speed_mps = 3\n";
-        assert_eq!(line_of_key(text, "sweep.speed_mps"), Some(3));
-        assert_eq!(line_of_key(text, "b"), None);
-        // Inside an inline table, and not where the name is only a value or a longer key.
-        let inline =
-            "x = \"frequency_hz\"\nfrequency_hz_max = 1\nb = { e = 1, frequency_hz = [3, 9] }\n";
-        assert_eq!(line_of_key(inline, "bounds.frequency_hz"), Some(3));
-        assert_eq!(describe_range(&(0.0..=75.0), "deg"), "0 to 75 deg");
-        assert_eq!(describe_range(&(1e-14..=1e-2), ""), "1e-14 to 0.01");
-        assert_eq!(
-            describe_range(&(0.0..=f64::INFINITY), "kg"),
-            "at least 0 kg"
+    fn bird_file_round_trips_and_errors_name_the_key_and_line() {
+        let pigeon = Bird::pigeon();
+        let text = bird_to_toml(&pigeon);
+        assert_eq!(parse_bird(&text, "p.toml").unwrap(), pigeon);
+        let line = |key: &str| {
+            text.lines()
+                .position(|l| l.starts_with(&format!("{key} =")))
+                .unwrap()
+                + 1
+        };
+
+        let bad = text.replace("wing_length_m = 0.32", "wing_length_m = -1");
+        let err = parse_bird(&bad, "p.toml").unwrap_err();
+        assert_eq!(err.key, "wing_length_m");
+        assert_eq!(err.line, Some(line("wing_length_m")), "{err}");
+        assert!(
+            err.message.contains("greater than 0 and at most 10 m"),
+            "{err}"
         );
-        assert!(check_range(f64::NAN, &(0.0..=1.0), "").is_err());
+
+        let missing = text.replace("gravity_mps2 = 9.81\n", "");
+        let err = parse_bird(&missing, "p.toml").unwrap_err();
+        assert!(err.to_string().contains("`gravity_mps2`: missing"), "{err}");
+
+        let no_chords: String = text
+            .lines()
+            .filter(|l| !l.starts_with("chord_m"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let err = parse_bird(&no_chords, "p.toml").unwrap_err();
+        assert_eq!(err.key, "planform.chord_m", "{err}");
+
+        let unknown = format!("colour = 1\n{text}");
+        let err = parse_bird(&unknown, "p.toml").unwrap_err();
+        assert_eq!((err.key.as_str(), err.line), ("colour", Some(1)), "{err}");
+        assert!(
+            err.message
+                .starts_with("unknown key; allowed keys here: name, body_mass_kg"),
+            "{err}"
+        );
+
+        let typed = text.replace("body_mass_kg = 0.4", "body_mass_kg = \"heavy\"");
+        let err = parse_bird(&typed, "p.toml").unwrap_err();
+        assert_eq!(err.key, "body_mass_kg", "{err}");
+        assert_eq!(err.line, Some(line("body_mass_kg")), "{err}");
+
+        // A planform key inside its table, by its exact line.
+        let chord = text.replace("chord_m = [", "chord_m = [11, ");
+        let err = parse_bird(&chord, "p.toml").unwrap_err();
+        assert_eq!(err.key, "planform.chord_m", "{err}");
+        assert_eq!(err.line, Some(line("chord_m")), "{err}");
+    }
+
+    #[test]
+    fn keys_are_found_by_their_spans_not_by_their_text() {
+        let text = "x = \"frequency_hz\"\nfrequency_hz_max = 1\n\n[b]\ne = 1\nfrequency_hz = [3, 9]\nc = { frequency_hz = 2 }\n";
+        let document = Document::parse(text, "t.toml").unwrap();
+        assert_eq!(document.line_of("b.frequency_hz"), Some(6));
+        assert_eq!(document.line_of("b.c.frequency_hz"), Some(7));
+        assert_eq!(document.line_of("frequency_hz"), None);
+        assert_eq!(document.key_at(text.find("[3").unwrap()), "b.frequency_hz");
     }
 }

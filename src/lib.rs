@@ -9,8 +9,15 @@
 
 #![warn(missing_docs)]
 
-pub mod input;
 pub mod physics;
+
+#[cfg(feature = "solver")]
+pub mod error;
+#[cfg(feature = "solver")]
+pub mod input;
+
+#[cfg(feature = "solver")]
+pub use error::{Error, Result};
 
 #[cfg(feature = "solver")]
 pub mod optimise;

@@ -16,7 +16,7 @@ fn main() {
         cli::Command::Report(args) => cli::plot::report(args),
     };
     if let Err(error) = result {
-        eprintln!("error: {error}");
+        eprintln!("error: {error:#}");
         std::process::exit(2);
     }
 }

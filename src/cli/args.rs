@@ -1,9 +1,11 @@
 //! Command-line arguments shared by several commands, and their validation (every message names
 //! the flag and the allowed range).
 
+use anyhow::Context;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-use wingbeat::input::{POSITIVE, check_range};
+use wingbeat::input::{load_bird, load_polar};
+use wingbeat::physics::limits::Invalid;
 use wingbeat::physics::{Bird, InducedMode, Model, ModelSettings, Polar, PowerMode};
 
 /// A command-line error: printed as `error: ...` with exit status 2.
@@ -18,33 +20,21 @@ impl std::fmt::Display for UsageError {
 
 impl std::error::Error for UsageError {}
 
-/// Checks a flag's value against a range.
-pub fn check_flag(
-    flag: &str,
-    value: f64,
-    range: std::ops::RangeInclusive<f64>,
-    unit: &str,
-) -> Result<(), UsageError> {
-    check_range(value, &range, unit)
-        .map_err(|m| UsageError(format!("invalid value for {flag}: {m}")))
+/// A refusal from a settings type's `validate()`, said of the flag that gave the value.
+pub fn flag_error(invalid: Invalid) -> UsageError {
+    let flag = match invalid.key.as_str() {
+        "wing_mass_kg" => "--wing-mass".to_string(),
+        "sigma_max_deg" => "--sigma-max".to_string(),
+        "speed_mps" => "--speed".to_string(),
+        "climb_deg" => "--climb".to_string(),
+        key => format!("--{}", key.replace('_', "-")),
+    };
+    UsageError(format!("invalid value for {flag}: {}", invalid.message))
 }
 
-/// `--accuracy`, `--restarts` and `--max-evaluations`, against the solver's own ranges.
+/// `--accuracy`, `--restarts` and `--max-evaluations`, by the solver settings' own check.
 pub fn check_solver_flags(settings: &wingbeat::optimise::SolverSettings) -> Result<(), UsageError> {
-    use wingbeat::optimise::slsqp::{ACCURACY_RANGE, MAX_EVALUATIONS_RANGE, RESTARTS_RANGE};
-    check_flag("--accuracy", settings.accuracy, ACCURACY_RANGE, "")?;
-    check_flag(
-        "--restarts",
-        f64::from(settings.restarts),
-        RESTARTS_RANGE,
-        "",
-    )?;
-    check_flag(
-        "--max-evaluations",
-        f64::from(settings.max_evaluations),
-        MAX_EVALUATIONS_RANGE,
-        "",
-    )
+    settings.validate().map_err(flag_error)
 }
 
 /// `--power`.
@@ -97,42 +87,10 @@ pub struct ModelArgs {
     pub sigma_max: f64,
 }
 
-/// Reads a file for a flag, with a message naming both.
-pub fn read_file(flag: &str, path: &PathBuf) -> Result<String, UsageError> {
-    std::fs::read_to_string(path).map_err(|e| {
-        UsageError(format!(
-            "{flag} {}: cannot read the file: {e}",
-            path.display()
-        ))
-    })
-}
-
 impl ModelArgs {
     /// The model settings, validated.
     pub fn settings(&self) -> Result<ModelSettings, UsageError> {
-        if !(4..=100_000).contains(&self.time_steps) {
-            return Err(UsageError(format!(
-                "invalid value for --time-steps: {}; allowed 4 to 100000",
-                self.time_steps
-            )));
-        }
-        if !(1..=10_000).contains(&self.strips) {
-            return Err(UsageError(format!(
-                "invalid value for --strips: {}; allowed 1 to 10000",
-                self.strips
-            )));
-        }
-        check_flag(
-            "--negative-work-factor",
-            self.negative_work_factor,
-            0.0..=1.0,
-            "",
-        )?;
-        check_flag("--sigma-max", self.sigma_max, -90.0..=90.0, "deg")?;
-        if let Some(m) = self.wing_mass {
-            check_flag("--wing-mass", m, 0.0..=100.0, "kg")?;
-        }
-        Ok(ModelSettings {
+        let settings = ModelSettings {
             time_steps: self.time_steps,
             strips: self.strips,
             power: match self.power {
@@ -146,22 +104,20 @@ impl ModelArgs {
             negative_work_factor: self.negative_work_factor,
             wing_mass_kg: self.wing_mass,
             sigma_max_rad: self.sigma_max.to_radians(),
-        })
+        };
+        settings.validate().map_err(flag_error)?;
+        Ok(settings)
     }
 
     /// The bird, the polar and the model.
-    pub fn model(&self) -> Result<Model, Box<dyn std::error::Error>> {
+    pub fn model(&self) -> anyhow::Result<Model> {
         let settings = self.settings()?;
         let bird = match &self.bird {
-            Some(path) => {
-                Bird::from_toml_str(&read_file("--bird", path)?, &path.display().to_string())?
-            }
+            Some(path) => load_bird(path).context("--bird")?,
             None => Bird::pigeon(),
         };
         let polar = match &self.polar {
-            Some(path) => {
-                Polar::from_csv_str(&read_file("--polar", path)?, &path.display().to_string())?
-            }
+            Some(path) => load_polar(path).context("--polar")?,
             None => Polar::default_naca6409(),
         };
         Ok(Model::new(bird, polar, settings))
@@ -187,13 +143,8 @@ pub struct ConditionArgs {
 impl ConditionArgs {
     /// The condition, validated.
     pub fn condition(&self) -> Result<wingbeat::physics::FlightCondition, UsageError> {
-        check_flag("--speed", self.speed, 0.0..=100.0, "m/s")?;
-        check_flag("--climb", self.climb, -90.0..=90.0, "deg")?;
-        Ok(wingbeat::physics::FlightCondition::new(
-            self.speed, self.climb,
-        ))
+        let condition = wingbeat::physics::FlightCondition::new(self.speed, self.climb);
+        condition.validate().map_err(flag_error)?;
+        Ok(condition)
     }
 }
-
-/// `POSITIVE` re-exported for flag ranges.
-pub const GREATER_THAN_ZERO: f64 = POSITIVE;

@@ -1,9 +1,10 @@
 //! `wingbeat eval`: one wingbeat at one flight condition.
 
-use crate::cli::args::{ConditionArgs, GREATER_THAN_ZERO, ModelArgs, UsageError, check_flag};
+use crate::cli::args::{ConditionArgs, ModelArgs, UsageError, flag_error};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
+use wingbeat::optimise::Variable;
 use wingbeat::physics::Wingbeat;
 
 /// Evaluate one wingbeat: forces, induced velocity and power.
@@ -36,33 +37,21 @@ pub struct EvalArgs {
     trace: Option<PathBuf>,
 }
 
-pub fn run(args: EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
+pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let condition = args.condition.condition()?;
-    check_flag(
-        "--frequency",
+    let values = [
         args.frequency,
-        GREATER_THAN_ZERO..=100.0,
-        "Hz",
-    )?;
-    check_flag(
-        "--elevation-amplitude",
         args.elevation_amplitude,
-        0.0..=90.0,
-        "deg",
-    )?;
-    check_flag(
-        "--pronation-amplitude",
         args.pronation_amplitude,
-        0.0..=180.0,
-        "deg",
-    )?;
-    check_flag("--stroke-plane", args.stroke_plane, -180.0..=90.0, "deg")?;
-    check_flag(
-        "--extension-amplitude",
+        args.stroke_plane,
         args.extension_amplitude,
-        0.0..=1.0,
-        "",
-    )?;
+    ];
+    for (variable, value) in Variable::ALL.into_iter().zip(values) {
+        variable
+            .physical_limit()
+            .check(variable.name(), value)
+            .map_err(flag_error)?;
+    }
     let model = args.model.model()?;
     let wingbeat = Wingbeat::from_degrees(
         args.frequency,

@@ -2,6 +2,7 @@
 
 use crate::cli::args::UsageError;
 use crate::cli::sweep::DbArgs;
+use anyhow::Context;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use wingbeat::physics::FlightCondition;
@@ -13,7 +14,7 @@ use wingbeat::report::svg::Chart;
 use wingbeat::store::Store;
 use wingbeat::sweep::SweepDefinition;
 
-type CliResult = Result<(), Box<dyn std::error::Error>>;
+type CliResult = anyhow::Result<()>;
 
 /// Draw a sweep's figures (or one solution's wingbeat) as SVG.
 #[derive(Debug, Args)]
@@ -46,10 +47,10 @@ pub struct ReportArgs {
 }
 
 fn write_charts(dir: &Path, charts: &[(String, Chart)]) -> CliResult {
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).with_context(|| format!("--out {}", dir.display()))?;
     for (file, chart) in charts {
         let path = dir.join(file);
-        std::fs::write(&path, chart.to_svg()).map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::write(&path, chart.to_svg()).with_context(|| format!("{}", path.display()))?;
         println!("wrote {}", path.display());
     }
     Ok(())
@@ -64,7 +65,7 @@ fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
 /// `wingbeat plot`.
 pub fn plot(args: PlotArgs) -> CliResult {
     runtime()?.block_on(async {
-        let store = Store::open_read_only(&args.db.db).await.map_err(|e| e.to_string())?;
+        let store = Store::open_read_only(&args.db.db).await?;
         if let Some(id) = args.solution {
             use sqlx::Row;
             let row = sqlx::query(
@@ -75,7 +76,7 @@ pub fn plot(args: PlotArgs) -> CliResult {
             .bind(id)
             .fetch_optional(store.pool())
             .await
-            .map_err(|e| e.to_string())?
+            ?
             .ok_or_else(|| UsageError(format!("invalid value for --solution: no solution {id} in {}", args.db.db.display())))?;
             let definition = SweepDefinition::from_canonical_json(&row.get::<String, _>(8))?;
             let variables = [row.get(3), row.get(4), row.get(5), row.get(6), row.get(7)];
@@ -85,9 +86,9 @@ pub fn plot(args: PlotArgs) -> CliResult {
             return write_charts(&args.out, &charts);
         }
         let name = args.name.expect("clap requires a name without --solution");
-        let stored = store.find_sweep(&name).await.map_err(|e| e.to_string())?.ok_or_else(|| UsageError(format!("no sweep `{name}` in {}", args.db.db.display())))?;
+        let stored = store.find_sweep(&name).await?.ok_or_else(|| UsageError(format!("no sweep `{name}` in {}", args.db.db.display())))?;
         let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
-        let points = load_solutions(&store, &name).await.map_err(|e| e.to_string())?;
+        let points = load_solutions(&store, &name).await?;
         if points.is_empty() {
             return Err(UsageError(format!("sweep `{name}` has no converged solution yet; run it first")).into());
         }
@@ -99,10 +100,10 @@ pub fn plot(args: PlotArgs) -> CliResult {
                     if other == name || !other.starts_with("cruise-") {
                         continue;
                     }
-                    if let Some(s) = store.find_sweep(other).await.map_err(|e| e.to_string())? {
+                    if let Some(s) = store.find_sweep(other).await? {
                         let d = SweepDefinition::from_canonical_json(&s.definition_json)?;
                         if let Some(e) = d.problem.fixed[4] {
-                            controls.push((format!("E fixed at {e}"), load_solutions(&store, other).await.map_err(|e| e.to_string())?));
+                            controls.push((format!("E fixed at {e}"), load_solutions(&store, other).await?));
                         }
                     }
                 }
@@ -123,28 +124,20 @@ pub fn plot(args: PlotArgs) -> CliResult {
 /// `wingbeat report`.
 pub fn report(args: ReportArgs) -> CliResult {
     runtime()?.block_on(async {
-        let store = Store::open_read_only(&args.db.db)
-            .await
-            .map_err(|e| e.to_string())?;
-        let sweeps = paper::load_paper_sweeps(&store)
-            .await
-            .map_err(|e| e.to_string())?;
-        let bird = match store
-            .find_sweep("cruise")
-            .await
-            .map_err(|e| e.to_string())?
-        {
+        let store = Store::open_read_only(&args.db.db).await?;
+        let sweeps = paper::load_paper_sweeps(&store).await?;
+        let bird = match store.find_sweep("cruise").await? {
             Some(s) => SweepDefinition::from_canonical_json(&s.definition_json)?.bird,
             None => wingbeat::physics::Bird::pigeon(),
         };
-        let coverage = store.status(None).await.map_err(|e| e.to_string())?;
+        let coverage = store.status(None).await?;
         let text = paper::markdown(&sweeps, &coverage, &bird);
         if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent)
-                .map_err(|e| format!("--out {}: {e}", parent.display()))?;
+                .with_context(|| format!("--out {}", parent.display()))?;
         }
         std::fs::write(&args.out, &text)
-            .map_err(|e| format!("--out {}: {e}", args.out.display()))?;
+            .with_context(|| format!("--out {}", args.out.display()))?;
         let rows = paper::rows(&sweeps);
         println!(
             "wrote {} ({} of {} rows filled)",

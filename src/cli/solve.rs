@@ -99,7 +99,7 @@ impl ProblemArgs {
             })?);
         }
         spec.validate()
-            .map_err(|(key, message)| UsageError(format!("invalid problem: {key}: {message}")))?;
+            .map_err(|e| UsageError(format!("invalid problem: {e}")))?;
         if let Some(starts) = &self.starts {
             let count = spec.start_count();
             if let Some(bad) = starts.iter().find(|&&i| i >= count) {
@@ -220,7 +220,7 @@ fn print_human(result: &ConditionResult, out: &mut impl Write) -> std::io::Resul
     )
 }
 
-pub fn run(args: SolveArgs) -> Result<(), Box<dyn std::error::Error>> {
+pub fn run(args: SolveArgs) -> anyhow::Result<()> {
     let condition = args.condition.condition()?;
     let (spec, settings) = args.problem.spec()?;
     if !(1..=256).contains(&args.threads) {

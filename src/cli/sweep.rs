@@ -1,6 +1,7 @@
 //! `wingbeat sweep run|status|retry|list`, `wingbeat query` and `wingbeat export`.
 
 use crate::cli::args::UsageError;
+use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -11,7 +12,7 @@ use wingbeat::store::Store;
 use wingbeat::sweep::SweepDefinition;
 use wingbeat::sweep::runner::{Progress, RunOptions, run_sweep};
 
-type CliResult = Result<(), Box<dyn std::error::Error>>;
+type CliResult = anyhow::Result<()>;
 
 /// The database flag.
 #[derive(Debug, Clone, Args)]
@@ -165,13 +166,8 @@ async fn run_expanded(
         progress: progress_mode(),
         ..Default::default()
     };
-    let summary = run_sweep(store, definition, sweep_id, &options, stop)
-        .await
-        .map_err(|e| e.to_string())?;
-    let status = store
-        .status(Some(&definition.name))
-        .await
-        .map_err(|e| e.to_string())?;
+    let summary = run_sweep(store, definition, sweep_id, &options, stop).await?;
+    let status = store.status(Some(&definition.name)).await?;
     let s = status.first().cloned().unwrap_or_default();
     println!(
         "sweep `{}`: this run committed {} converged and {} failed jobs in {:.1} s; in the database: {} done, {} failed, {} pending, {}/{} conditions finished",
@@ -217,10 +213,7 @@ async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
         );
         return Ok(());
     }
-    let (columns, rows) = store
-        .query_rows_bound(query, &[name])
-        .await
-        .map_err(|e| e.to_string())?;
+    let (columns, rows) = store.query_rows_bound(query, &[name]).await?;
     if !rows.is_empty() {
         println!("\nGlobal solution of each condition (W, Hz, degrees):");
         print_table(&columns, &rows, &mut std::io::stdout().lock())?;
@@ -239,8 +232,8 @@ pub fn run(command: SweepCommand) -> CliResult {
             // Everything is validated before the database is touched.
             let definition = SweepDefinition::load(&args.file)?;
             runtime()?.block_on(async {
-                let store = Store::open(&args.db.db).await.map_err(|e| e.to_string())?;
-                let expansion = store.expand(&definition, args.replace).await.map_err(|e| format!("{}: {e}", args.db.db.display()))?;
+                let store = Store::open(&args.db.db).await?;
+                let expansion = store.expand(&definition, args.replace).await.with_context(|| format!("{}", args.db.db.display()))?;
                 if expansion.created {
                     println!("expanded sweep `{}`: {} conditions, {} jobs into {}", definition.name, definition.conditions().len(), definition.job_count(), args.db.db.display());
                 }
@@ -251,10 +244,10 @@ pub fn run(command: SweepCommand) -> CliResult {
         SweepCommand::Retry(args) => {
             check_workers(args.workers)?;
             runtime()?.block_on(async {
-                let store = Store::open(&args.db.db).await.map_err(|e| e.to_string())?;
-                let sweep = store.find_sweep(&args.name).await.map_err(|e| e.to_string())?.ok_or_else(|| UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())))?;
+                let store = Store::open(&args.db.db).await?;
+                let sweep = store.find_sweep(&args.name).await?.ok_or_else(|| UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())))?;
                 let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
-                let conditions = store.conditions(sweep.id).await.map_err(|e| e.to_string())?;
+                let conditions = store.conditions(sweep.id).await?;
                 let mut ids: Vec<i64> = Vec::new();
                 for text in &args.condition {
                     let (speed, climb) = match text.split_once(':') {
@@ -284,15 +277,15 @@ pub fn run(command: SweepCommand) -> CliResult {
                 };
                 crate::cli::args::check_solver_flags(&next(None, 1))?;
                 let filter = (!ids.is_empty()).then_some(ids.as_slice());
-                let count = store.retry(sweep.id, filter, next).await.map_err(|e| e.to_string())?;
+                let count = store.retry(sweep.id, filter, next).await?;
                 println!("{count} failed jobs of `{}` back to pending, each from its start moved by a new perturbation (recorded in jobs.solver_json)", args.name);
                 let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db.display());
                 run_expanded(&store, &definition, sweep.id, args.workers, RunOptions::default().batch, &hint).await
             })
         }
         SweepCommand::Status { name, db } => runtime()?.block_on(async {
-            let store = Store::open_read_only(&db.db).await.map_err(|e| e.to_string())?;
-            let statuses = store.status(name.as_deref()).await.map_err(|e| e.to_string())?;
+            let store = Store::open_read_only(&db.db).await?;
+            let statuses = store.status(name.as_deref()).await?;
             if statuses.is_empty() {
                 return Err(UsageError(match name {
                     Some(n) => format!("no sweep `{n}` in {}", db.db.display()),
@@ -311,11 +304,11 @@ pub fn run(command: SweepCommand) -> CliResult {
             Ok(())
         }),
         SweepCommand::List { db } => runtime()?.block_on(async {
-            let store = Store::open_read_only(&db.db).await.map_err(|e| e.to_string())?;
+            let store = Store::open_read_only(&db.db).await?;
             let (columns, rows) = store
                 .query_rows("SELECT s.name, s.program_version, (SELECT COUNT(*) FROM conditions c WHERE c.sweep_id = s.id) AS conditions, (SELECT COUNT(*) FROM jobs j WHERE j.sweep_id = s.id) AS jobs, substr(s.definition_hash, 1, 12) AS hash FROM sweeps s ORDER BY s.name")
                 .await
-                .map_err(|e| e.to_string())?;
+                ?;
             print_table(&columns, &rows, &mut std::io::stdout().lock())?;
             Ok(())
         }),
@@ -393,12 +386,14 @@ fn write_csv(
 /// `wingbeat query`.
 pub fn query(args: QueryArgs) -> CliResult {
     runtime()?.block_on(async {
-        let store = Store::open_read_only(&args.db.db).await.map_err(|e| e.to_string())?;
+        let store = Store::open_read_only(&args.db.db).await?;
         let (columns, rows) = store.query_rows(&args.sql).await.map_err(|e| {
-            if wingbeat::store::is_read_only_refusal(e.as_ref()) {
-                format!("query refused: the database is opened read-only and this statement writes ({e})")
+            if e.is_read_only_refusal() {
+                anyhow::anyhow!(
+                    "query refused: the database is opened read-only and this statement writes ({e})"
+                )
             } else {
-                format!("query failed: {e}")
+                anyhow::anyhow!("query failed: {e}")
             }
         })?;
         let mut out = std::io::stdout().lock();
@@ -417,15 +412,15 @@ pub fn query(args: QueryArgs) -> CliResult {
 /// `wingbeat export`.
 pub fn export(args: ExportArgs) -> CliResult {
     runtime()?.block_on(async {
-        let store = Store::open_read_only(&args.db.db).await.map_err(|e| e.to_string())?;
-        if store.find_sweep(&args.name).await.map_err(|e| e.to_string())?.is_none() {
+        let store = Store::open_read_only(&args.db.db).await?;
+        if store.find_sweep(&args.name).await?.is_none() {
             return Err(UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())).into());
         }
         let (columns, rows) = store
             .query_rows_bound("SELECT * FROM solutions_view WHERE sweep = ? ORDER BY condition_index, start_index", &[&args.name])
             .await
-            .map_err(|e| e.to_string())?;
-        let mut file = std::io::BufWriter::new(std::fs::File::create(&args.csv).map_err(|e| format!("--csv {}: {e}", args.csv.display()))?);
+            ?;
+        let mut file = std::io::BufWriter::new(std::fs::File::create(&args.csv).with_context(|| format!("--csv {}", args.csv.display()))?);
         write_csv(&columns, &rows, &mut file)?;
         file.flush()?;
         println!("{} solutions of `{}` written to {}", rows.len(), args.name, args.csv.display());

@@ -2,6 +2,7 @@
 //! section 8). Internal units are Hz, radians and fractions; user units are Hz, degrees and
 //! fractions, converted only here and at the edges.
 
+use crate::physics::limits::{Invalid, Limit};
 use serde::{Deserialize, Serialize};
 
 /// One of the five wingbeat variables, in the paper's order.
@@ -98,14 +99,15 @@ impl Variable {
         }
     }
 
-    /// The widest bounds that make physical sense, user units: a bound outside is refused.
-    pub fn physical_range(self) -> (f64, f64) {
+    /// The widest values that make physical sense, user units: a bound, a fixed value or an
+    /// `eval` flag outside is refused.
+    pub fn physical_limit(self) -> Limit {
         match self {
-            Self::Frequency => (0.1, 100.0),
-            Self::ElevationAmplitude => (0.0, 90.0),
-            Self::PronationAmplitude => (0.0, 180.0),
-            Self::StrokePlane => (-180.0, 90.0),
-            Self::ExtensionAmplitude => (0.0, 1.0),
+            Self::Frequency => Limit::new(0.1, 100.0, "Hz"),
+            Self::ElevationAmplitude => Limit::new(0.0, 90.0, "deg"),
+            Self::PronationAmplitude => Limit::new(0.0, 180.0, "deg"),
+            Self::StrokePlane => Limit::new(-180.0, 90.0, "deg"),
+            Self::ExtensionAmplitude => Limit::new(0.0, 1.0, ""),
         }
     }
 
@@ -158,25 +160,26 @@ impl Default for ProblemSpec {
 impl ProblemSpec {
     /// Checks every bound, fixed value and the level count; the message names the variable and
     /// the allowed range.
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    /// Keys are as in a sweep file's `[problem]` table: `bounds.<variable>`, `fix.<variable>`,
+    /// `levels`, `fix`.
+    pub fn validate(&self) -> Result<(), Invalid> {
         for v in Variable::ALL {
             let i = v.index();
-            let (lo, hi) = v.physical_range();
-            let unit = v.unit();
+            let limit = v.physical_limit();
             for (what, value) in [
                 ("lower bound", self.lower[i]),
                 ("upper bound", self.upper[i]),
             ] {
-                if !(value.is_finite() && value >= lo && value <= hi) {
-                    return Err((
-                        v.key().to_string(),
-                        format!("{what} {value} is outside the physical range {lo} to {hi} {unit}"),
+                if !limit.allows(value) {
+                    return Err(Invalid::new(
+                        &format!("bounds.{}", v.key()),
+                        format!("{what} {value} is outside the physical range {limit}"),
                     ));
                 }
             }
             if self.lower[i] > self.upper[i] {
-                return Err((
-                    v.key().to_string(),
+                return Err(Invalid::new(
+                    &format!("bounds.{}", v.key()),
                     format!(
                         "lower bound {} is above upper bound {}",
                         self.lower[i], self.upper[i]
@@ -186,25 +189,27 @@ impl ProblemSpec {
             if let Some(value) = self.fixed[i]
                 && !(value.is_finite() && value >= self.lower[i] && value <= self.upper[i])
             {
-                return Err((
-                    v.key().to_string(),
+                return Err(Invalid::new(
+                    &format!("fix.{}", v.key()),
                     format!(
                         "fixed value {value} is outside the bounds {} to {} {unit}",
-                        self.lower[i], self.upper[i]
+                        self.lower[i],
+                        self.upper[i],
+                        unit = v.unit()
                     ),
                 ));
             }
         }
         if !(1..=9).contains(&self.levels) {
-            return Err((
-                "levels".to_string(),
+            return Err(Invalid::new(
+                "levels",
                 format!("{} start levels; allowed 1 to 9", self.levels),
             ));
         }
         if self.free_variables().is_empty() {
-            return Err((
-                "fixed".to_string(),
-                "every variable is fixed; at least one must be free".to_string(),
+            return Err(Invalid::new(
+                "fix",
+                "every variable is fixed; at least one must be free",
             ));
         }
         Ok(())

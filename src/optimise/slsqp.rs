@@ -6,6 +6,7 @@
 //! [`ConstrainedProblem`], [`SolverSettings`] and [`SolverOutcome`].
 
 use crate::optimise::problem::{ConstrainedProblem, PointValues};
+use crate::physics::limits::{Invalid, Limit};
 use basin::{
     BoxBounds, ConstraintDescription, ConstraintSet, ConstraintSolveError, CostFunction,
     DenseMatrix, Executor, Gradient, NoLinearConstraints, NonlinearBlock, NonlinearBlocks,
@@ -50,13 +51,22 @@ impl Default for SolverSettings {
     }
 }
 
-/// Allowed values of [`SolverSettings::accuracy`]; every entry point checks against this.
-pub const ACCURACY_RANGE: std::ops::RangeInclusive<f64> = 1e-14..=1e-2;
-/// Allowed values of [`SolverSettings::max_evaluations`]; every entry point checks against this.
-pub const MAX_EVALUATIONS_RANGE: std::ops::RangeInclusive<f64> = 1.0..=100_000.0;
-
+/// Allowed values of [`SolverSettings::accuracy`].
+pub const ACCURACY: Limit = Limit::new(1e-14, 1e-2, "");
+/// Allowed values of [`SolverSettings::max_evaluations`] (0 would mean no run at all).
+pub const MAX_EVALUATIONS: Limit = Limit::whole(1.0, 100_000.0);
 /// Allowed values of [`SolverSettings::restarts`].
-pub const RESTARTS_RANGE: std::ops::RangeInclusive<f64> = 0.0..=10.0;
+pub const RESTARTS: Limit = Limit::whole(0.0, 10.0);
+
+impl SolverSettings {
+    /// Checks each setting against its limit (keys as in a sweep file's `[solver]` table);
+    /// the command line, sweep files and `sweep retry` all refuse settings through this.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        ACCURACY.check("accuracy", self.accuracy)?;
+        MAX_EVALUATIONS.check("max_evaluations", f64::from(self.max_evaluations))?;
+        RESTARTS.check("restarts", f64::from(self.restarts))
+    }
+}
 
 /// How a solver run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,9 +1,10 @@
 //! The bird, its air and its wing planform (MODEL.md section 3): data, with the pigeon built in.
 
-use crate::input::{InputError, POSITIVE, TomlFields};
+use crate::physics::limits::{Invalid, Limit};
 
 /// Chord against span fraction, linear between points (MODEL.md section 3).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Planform {
     /// Span fractions `eta = y/R`, strictly increasing from 0 to 1.
     pub span_fraction: Vec<f64>,
@@ -39,8 +40,10 @@ impl Planform {
 
 /// Every physical parameter of the bird and the air (paper Table 1, MODEL.md section 3).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Bird {
     /// A label for reports.
+    #[serde(default = "custom_bird_name")]
     pub name: String,
     /// Body mass `m`, kg.
     pub body_mass_kg: f64,
@@ -66,21 +69,9 @@ pub struct Bird {
     pub planform: Planform,
 }
 
-/// The keys of a bird file, in the order they are documented.
-const BIRD_KEYS: [&str; 12] = [
-    "name",
-    "body_mass_kg",
-    "wing_mass_kg",
-    "body_frontal_area_m2",
-    "body_drag_coefficient",
-    "wing_length_m",
-    "wing_mass_span_m",
-    "hand_wing_ratio",
-    "air_density_kgpm3",
-    "kinematic_viscosity_m2ps",
-    "gravity_mps2",
-    "planform",
-];
+fn custom_bird_name() -> String {
+    "custom bird".to_string()
+}
 
 impl Bird {
     /// The pigeon, *Columba livia*, of the paper's Table 1 with the stand-in planform of
@@ -110,119 +101,83 @@ impl Bird {
         self.body_mass_kg * self.gravity_mps2
     }
 
-    /// The same bird written as a TOML bird file (the format `from_toml_str` reads).
-    pub fn to_toml_string(&self) -> String {
-        let list = |v: &[f64]| {
-            v.iter()
-                .map(|x| format!("{x}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        format!(
-            "name = \"{}\"\nbody_mass_kg = {}\nwing_mass_kg = {}\nbody_frontal_area_m2 = {}\n\
-             body_drag_coefficient = {}\nwing_length_m = {}\nwing_mass_span_m = {}\n\
-             hand_wing_ratio = {}\nair_density_kgpm3 = {}\nkinematic_viscosity_m2ps = {}\n\
-             gravity_mps2 = {}\n\n[planform]\nspan_fraction = [{}]\nchord_m = [{}]\n",
-            self.name,
-            self.body_mass_kg,
-            self.wing_mass_kg,
-            self.body_frontal_area_m2,
-            self.body_drag_coefficient,
-            self.wing_length_m,
-            self.wing_mass_span_m,
-            self.hand_wing_ratio,
-            self.air_density_kgpm3,
-            self.kinematic_viscosity_m2ps,
-            self.gravity_mps2,
-            list(&self.planform.span_fraction),
-            list(&self.planform.chord_m)
-        )
+    /// Checks every parameter against its limit (the limits below, and the planform's rules).
+    /// Bird files, sweep files and the command line all refuse a bird through this.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        BODY_MASS_KG.check("body_mass_kg", self.body_mass_kg)?;
+        WING_MASS_KG
+            .up_to(self.body_mass_kg)
+            .check("wing_mass_kg", self.wing_mass_kg)?;
+        BODY_FRONTAL_AREA_M2.check("body_frontal_area_m2", self.body_frontal_area_m2)?;
+        BODY_DRAG_COEFFICIENT.check("body_drag_coefficient", self.body_drag_coefficient)?;
+        WING_LENGTH_M.check("wing_length_m", self.wing_length_m)?;
+        WING_MASS_SPAN_M
+            .up_to(self.wing_length_m)
+            .check("wing_mass_span_m", self.wing_mass_span_m)?;
+        HAND_WING_RATIO.check("hand_wing_ratio", self.hand_wing_ratio)?;
+        AIR_DENSITY_KGPM3.check("air_density_kgpm3", self.air_density_kgpm3)?;
+        KINEMATIC_VISCOSITY_M2PS
+            .check("kinematic_viscosity_m2ps", self.kinematic_viscosity_m2ps)?;
+        GRAVITY_MPS2.check("gravity_mps2", self.gravity_mps2)?;
+        self.planform.validate().map_err(|e| e.within("planform"))
     }
+}
 
-    /// Reads a bird from the text of a TOML file named `source` (for messages). Every key of
-    /// the pigeon is required except `name`; unknown keys and out-of-range values are refused.
-    pub fn from_toml_str(text: &str, source: &str) -> Result<Self, InputError> {
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| InputError::new(source, "", e.to_string().trim()))?;
-        let mut fields = TomlFields::new(source, text, "", &table);
-        let inf = f64::INFINITY;
-        let name = fields
-            .optional_string("name")?
-            .unwrap_or("custom bird")
-            .to_string();
-        let body_mass_kg = fields.number("body_mass_kg", POSITIVE..=1e3, "kg")?;
-        let wing_mass_kg = fields.number("wing_mass_kg", 0.0..=body_mass_kg, "kg")?;
-        let body_frontal_area_m2 = fields.number("body_frontal_area_m2", 0.0..=inf, "m^2")?;
-        let body_drag_coefficient = fields.number("body_drag_coefficient", 0.0..=10.0, "")?;
-        let wing_length_m = fields.number("wing_length_m", POSITIVE..=10.0, "m")?;
-        let wing_mass_span_m = fields.number("wing_mass_span_m", 0.0..=wing_length_m, "m")?;
-        let hand_wing_ratio = fields.number("hand_wing_ratio", 0.0..=1.0, "")?;
-        let air_density_kgpm3 = fields.number("air_density_kgpm3", POSITIVE..=100.0, "kg/m^3")?;
-        let kinematic_viscosity_m2ps =
-            fields.number("kinematic_viscosity_m2ps", POSITIVE..=1.0, "m^2/s")?;
-        let gravity_mps2 = fields.number("gravity_mps2", POSITIVE..=100.0, "m/s^2")?;
-        let planform_table = fields.optional_table("planform")?.ok_or_else(|| {
-            fields
-                .error(
-                    "planform",
-                    "missing; expected a [planform] table with span_fraction and chord_m",
-                )
-                .at_line(None)
-        })?;
-        fields.finish(&BIRD_KEYS)?;
-
-        let mut planform_fields = TomlFields::new(source, text, "planform", planform_table);
-        let span_fraction = planform_fields.number_list("span_fraction")?;
-        let chord_m = planform_fields.number_list("chord_m")?;
-        let planform_error = |key: &str, message: &str| {
-            TomlFields::new(source, text, "planform", planform_table).error(key, message)
-        };
-        if span_fraction.len() < 2 {
-            return Err(planform_error("span_fraction", "needs at least 2 points"));
+impl Planform {
+    /// At least two points; span fractions strictly increasing from 0 to 1; chords 0 to 10 m.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let span = &self.span_fraction;
+        if span.len() < 2 {
+            return Err(Invalid::new("span_fraction", "needs at least 2 points"));
         }
-        if chord_m.len() != span_fraction.len() {
-            return Err(planform_error(
+        if self.chord_m.len() != span.len() {
+            return Err(Invalid::new(
                 "chord_m",
-                &format!(
+                format!(
                     "has {} values but span_fraction has {}; they must match",
-                    chord_m.len(),
-                    span_fraction.len()
+                    self.chord_m.len(),
+                    span.len()
                 ),
             ));
         }
-        if span_fraction[0] != 0.0
-            || *span_fraction.last().unwrap() != 1.0
-            || span_fraction.windows(2).any(|w| w[1] <= w[0])
-        {
-            return Err(planform_error(
+        if span[0] != 0.0 || span[span.len() - 1] != 1.0 || span.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(Invalid::new(
                 "span_fraction",
                 "must increase strictly from 0 to 1",
             ));
         }
-        if chord_m.iter().any(|&c| !(0.0..=10.0).contains(&c)) {
-            return Err(planform_error("chord_m", "every chord must be 0 to 10 m"));
+        if self.chord_m.iter().any(|&c| !CHORD_M.allows(c)) {
+            return Err(Invalid::new(
+                "chord_m",
+                format!("every chord must be {CHORD_M}"),
+            ));
         }
-        planform_fields.finish(&["span_fraction", "chord_m"])?;
-        Ok(Self {
-            name,
-            body_mass_kg,
-            wing_mass_kg,
-            body_frontal_area_m2,
-            body_drag_coefficient,
-            wing_length_m,
-            wing_mass_span_m,
-            hand_wing_ratio,
-            air_density_kgpm3,
-            kinematic_viscosity_m2ps,
-            gravity_mps2,
-            planform: Planform {
-                span_fraction,
-                chord_m,
-            },
-        })
+        Ok(())
     }
 }
+
+/// Body mass, kg.
+pub const BODY_MASS_KG: Limit = Limit::positive(1e3, "kg");
+/// One wing's mass, kg (at most the body mass).
+pub const WING_MASS_KG: Limit = Limit::new(0.0, 1e3, "kg");
+/// Body frontal area, m².
+pub const BODY_FRONTAL_AREA_M2: Limit = Limit::new(0.0, f64::INFINITY, "m^2");
+/// Body drag coefficient.
+pub const BODY_DRAG_COEFFICIENT: Limit = Limit::new(0.0, 10.0, "");
+/// Wing length, m.
+pub const WING_LENGTH_M: Limit = Limit::positive(10.0, "m");
+/// Span position of the wing's centre of mass, m (at most the wing length).
+pub const WING_MASS_SPAN_M: Limit = Limit::new(0.0, 10.0, "m");
+/// Hand : wing length ratio.
+pub const HAND_WING_RATIO: Limit = Limit::new(0.0, 1.0, "");
+/// Air density, kg/m³.
+pub const AIR_DENSITY_KGPM3: Limit = Limit::positive(100.0, "kg/m^3");
+/// Kinematic viscosity of air, m²/s.
+pub const KINEMATIC_VISCOSITY_M2PS: Limit = Limit::positive(1.0, "m^2/s");
+/// Gravitational acceleration, m/s².
+pub const GRAVITY_MPS2: Limit = Limit::positive(100.0, "m/s^2");
+/// Each planform chord, m.
+pub const CHORD_M: Limit = Limit::new(0.0, 10.0, "m");
 
 #[cfg(test)]
 mod tests {
@@ -238,22 +193,21 @@ mod tests {
     }
 
     #[test]
-    fn bird_file_round_trips_and_errors_name_the_key() {
-        let pigeon = Bird::pigeon();
-        let text = pigeon.to_toml_string();
-        assert_eq!(Bird::from_toml_str(&text, "p.toml").unwrap(), pigeon);
-
-        let bad = text.replace("wing_length_m = 0.32", "wing_length_m = -1");
-        let err = Bird::from_toml_str(&bad, "p.toml").unwrap_err();
+    fn validation_names_the_key_and_the_limit() {
+        assert_eq!(Bird::pigeon().validate(), Ok(()));
+        let mut bird = Bird::pigeon();
+        bird.wing_length_m = -1.0;
+        let err = bird.validate().unwrap_err();
         assert_eq!(err.key, "wing_length_m");
-        assert!(err.to_string().contains("p.toml:6"), "{err}");
-
-        let missing = text.replace("gravity_mps2 = 9.81\n", "");
-        let err = Bird::from_toml_str(&missing, "p.toml").unwrap_err();
-        assert!(err.to_string().contains("`gravity_mps2`: missing"), "{err}");
-
-        let unknown = format!("colour = 1\n{text}");
-        let err = Bird::from_toml_str(&unknown, "p.toml").unwrap_err();
-        assert!(err.to_string().contains("unknown key"), "{err}");
+        assert!(
+            err.message.contains("greater than 0 and at most 10 m"),
+            "{err}"
+        );
+        let mut bird = Bird::pigeon();
+        bird.wing_mass_kg = 0.5;
+        assert!(bird.validate().unwrap_err().message.contains("0 to 0.4 kg"));
+        let mut bird = Bird::pigeon();
+        bird.planform.chord_m.pop();
+        assert_eq!(bird.validate().unwrap_err().key, "planform.chord_m");
     }
 }

@@ -1,6 +1,12 @@
 //! The flight condition and the force the wings must supply (MODEL.md section 6).
 
 use crate::physics::bird::Bird;
+use crate::physics::limits::{Invalid, Limit};
+
+/// Flight speed, m/s.
+pub const SPEED_MPS: Limit = Limit::new(0.0, 100.0, "m/s");
+/// Climb angle, degrees.
+pub const CLIMB_DEG: Limit = Limit::new(-90.0, 90.0, "deg");
 
 /// Steady rectilinear flight: speed along the path and climb angle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +24,12 @@ impl FlightCondition {
             speed_mps,
             climb_rad: climb_deg.to_radians(),
         }
+    }
+
+    /// Checks speed and climb against [`SPEED_MPS`] and [`CLIMB_DEG`].
+    pub fn validate(&self) -> Result<(), Invalid> {
+        SPEED_MPS.check("speed_mps", self.speed_mps)?;
+        CLIMB_DEG.check("climb_deg", self.climb_deg())
     }
 
     /// The climb angle in degrees (rounded to 1e-9 degree, so that 30 comes back as 30 and not

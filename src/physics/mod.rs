@@ -4,7 +4,9 @@
 pub mod bird;
 pub mod condition;
 pub mod induced;
+pub mod limits;
 pub mod model;
+pub mod number;
 pub mod polar;
 pub mod scalar;
 pub(crate) mod strips;

@@ -15,6 +15,7 @@
 use crate::physics::bird::Bird;
 use crate::physics::condition::FlightCondition;
 use crate::physics::induced::{disc_area_m2, induced_velocity};
+use crate::physics::limits::{Invalid, Limit};
 use crate::physics::polar::Polar;
 use crate::physics::scalar::Real;
 use crate::physics::strips::{Strip, StripColumns};
@@ -77,6 +78,33 @@ pub struct ModelSettings {
     pub wing_mass_kg: Option<f64>,
     /// Hand-wing circumduction at full flexion, `sigma_max`, radians (default 0).
     pub sigma_max_rad: f64,
+}
+
+/// Time points per wingbeat `N`.
+pub const TIME_STEPS: Limit = Limit::whole(4.0, 100_000.0);
+/// Strips per wing `J`.
+pub const STRIPS: Limit = Limit::whole(1.0, 10_000.0);
+/// Cost of negative work relative to positive, `k_neg`.
+pub const NEGATIVE_WORK_FACTOR: Limit = Limit::new(0.0, 1.0, "");
+/// The wing-mass override, kg.
+pub const WING_MASS_OVERRIDE_KG: Limit = Limit::new(0.0, 100.0, "kg");
+/// Hand-wing circumduction at full flexion `sigma_max`, degrees.
+pub const SIGMA_MAX_DEG: Limit = Limit::new(-90.0, 90.0, "deg");
+
+impl ModelSettings {
+    /// Checks every setting against its limit (keys as in a sweep file's `[model]` table).
+    pub fn validate(&self) -> Result<(), Invalid> {
+        TIME_STEPS.check("time_steps", self.time_steps as f64)?;
+        STRIPS.check("strips", self.strips as f64)?;
+        NEGATIVE_WORK_FACTOR.check("negative_work_factor", self.negative_work_factor)?;
+        if let Some(mass) = self.wing_mass_kg {
+            WING_MASS_OVERRIDE_KG.check("wing_mass_kg", mass)?;
+        }
+        // Degrees at the edge: the setting is read in degrees, so it is checked in degrees
+        // (rounded to 1e-9 so that 90 deg is not refused after its trip through radians).
+        let sigma_deg = (self.sigma_max_rad.to_degrees() * 1e9).round() / 1e9;
+        SIGMA_MAX_DEG.check("sigma_max_deg", sigma_deg)
+    }
 }
 
 impl Default for ModelSettings {

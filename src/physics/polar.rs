@@ -2,8 +2,8 @@
 //! spline in alpha per Reynolds number, linear in Reynolds number), the trigonometric high-angle
 //! model, and a smoothstep blend between them so that the optimiser sees continuous values.
 
-use crate::input::InputError;
-use crate::physics::scalar::Real;
+use crate::physics::limits::Invalid;
+use crate::physics::number::Number;
 use std::f64::consts::PI;
 
 /// The default polar (NACA 6409 stand-in), embedded at build time.
@@ -61,7 +61,7 @@ impl Spline {
     }
 
     #[inline(always)]
-    fn eval<T: Real>(&self, interval: usize, dx: T) -> T {
+    fn eval<T: Number>(&self, interval: usize, dx: T) -> T {
         let [a, b, c, d] = self.coefficients[interval];
         ((dx * d + c) * dx + b) * dx + a
     }
@@ -107,17 +107,15 @@ impl Polar {
 
     /// The default polar of `data/polar-naca6409.csv`.
     pub fn default_naca6409() -> Self {
-        Self::from_csv_str(DEFAULT_POLAR_CSV, "data/polar-naca6409.csv")
-            .expect("the embedded polar is valid")
+        Self::from_csv_str(DEFAULT_POLAR_CSV).expect("the embedded polar is valid")
     }
 
     /// Reads a polar from CSV text with the header `reynolds,alpha_deg,cl,cd` (lines starting
     /// with `#` are comments). The table must be rectangular (the same alpha grid at every
     /// Reynolds number), sorted, finite, with at least 4 alpha points per Reynolds number.
-    pub fn from_csv_str(text: &str, source: &str) -> Result<Self, InputError> {
-        let err = |line: usize, key: &str, msg: String| {
-            InputError::new(source, key, msg).at_line(Some(line))
-        };
+    /// A refusal names the column (`key`) and the line.
+    pub fn from_csv_str(text: &str) -> Result<Self, Invalid> {
+        let err = |line: usize, key: &str, msg: String| Invalid::new(key, msg).at_line(line);
         let mut rows: Vec<(usize, [f64; 4])> = Vec::new();
         let mut header_seen = false;
         for (index, raw) in text.lines().enumerate() {
@@ -180,8 +178,7 @@ impl Polar {
             rows.push((line_no, values));
         }
         if !header_seen || rows.is_empty() {
-            return Err(InputError::new(
-                source,
+            return Err(Invalid::new(
                 "",
                 "no data rows (expected a header `reynolds,alpha_deg,cl,cd` and rows)",
             ));
@@ -274,7 +271,7 @@ impl Polar {
     }
 
     /// The high-angle trigonometric model: `(cl, cd)`.
-    pub fn trig_model<T: Real>(alpha: T) -> (T, T) {
+    pub fn trig_model<T: Number>(alpha: T) -> (T, T) {
         let (s, c) = (alpha * 2.0).sin_cos();
         (s * 1.64, T::constant(1.135) - c * 1.05)
     }
@@ -292,7 +289,7 @@ impl Polar {
     /// The tabulated model of one section at `alpha`: the spline on knot interval `interval`,
     /// or, outside the table (`interval` is `None`), its linear extension with the end slope.
     #[inline(always)]
-    fn low_angle_section<T: Real>(&self, section: &Section, alpha: T, place: Place) -> (T, T) {
+    fn low_angle_section<T: Number>(&self, section: &Section, alpha: T, place: Place) -> (T, T) {
         match place {
             Place::Above(hi) => {
                 let dx = alpha - hi;
@@ -318,7 +315,7 @@ impl Polar {
     /// The low-angle model at `alpha`, interpolated linearly in Reynolds number (clamped to the
     /// table's range).
     #[inline(always)]
-    fn low_angle<T: Real>(&self, alpha: T, reynolds: T, place: Place) -> (T, T) {
+    fn low_angle<T: Number>(&self, alpha: T, reynolds: T, place: Place) -> (T, T) {
         let re = reynolds.re();
         let sections = &self.sections;
         let last = sections.len() - 1;
@@ -339,7 +336,7 @@ impl Polar {
 
     /// Lift and drag coefficients `(cl, cd)` at angle of attack `alpha` (radians, any value:
     /// it is wrapped to (-pi, pi]) and Reynolds number `reynolds`.
-    pub fn coefficients<T: Real>(&self, alpha: T, reynolds: T) -> (T, T) {
+    pub fn coefficients<T: Number>(&self, alpha: T, reynolds: T) -> (T, T) {
         let mut alpha = alpha;
         let a = alpha.re();
         if !(a > -PI && a <= PI) {
@@ -356,7 +353,7 @@ impl Polar {
     /// supplied by `double_angle` (called only where the trigonometric model is needed; the
     /// blade-element pass forms them from the velocity without trigonometry).
     #[inline(always)]
-    pub fn coefficients_with<T: Real>(
+    pub fn coefficients_with<T: Number>(
         &self,
         alpha: T,
         reynolds: T,
@@ -527,7 +524,7 @@ mod tests {
         let x = [0.0, 1.0, 2.5, 3.0, 4.0];
         let y: Vec<f64> = x.iter().map(|v| 2.0 * v - 1.0).collect();
         let s = Spline::natural(&x, &y);
-        assert!((s.eval(2, 0.25) - (2.0 * 2.75 - 1.0)).abs() < 1e-12);
+        assert!((s.eval(2, 0.25_f64) - (2.0 * 2.75 - 1.0)).abs() < 1e-12);
         assert!((s.end.0 - 7.0).abs() < 1e-12 && (s.end.1 - 2.0).abs() < 1e-12);
     }
 

@@ -9,8 +9,8 @@
 //! numbers through every operation, and the result is still exact (checked against the all-dual
 //! reference pass to 1e-10 in `tests/model_invariants.rs`).
 
+use crate::physics::number::fast_atan2;
 use crate::physics::polar::Polar;
-use crate::physics::scalar::fast_atan2;
 
 /// One blade-element strip, with everything that does not change between evaluations.
 #[derive(Debug, Clone, Copy)]

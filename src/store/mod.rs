@@ -3,6 +3,7 @@
 //! transaction, so an interrupted run loses nothing that was committed; unique keys make
 //! expanding a sweep twice, or committing a job twice, a no-op.
 
+use crate::Error;
 use crate::optimise::{RunResult, SolverSettings, Variable};
 use crate::physics::FlightCondition;
 use crate::sweep::SweepDefinition;
@@ -14,20 +15,8 @@ use sqlx::{Row, ValueRef};
 use std::path::Path;
 use std::time::Duration;
 
-/// Errors of the store, as text with context.
-pub type StoreResult<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
-
-/// Whether `error` is SQLite's refusal to write through a read-only connection (primary result
-/// code `SQLITE_READONLY`, 8, in any of its extended forms), told by its code, not its message.
-pub fn is_read_only_refusal(error: &(dyn std::error::Error + Send + Sync + 'static)) -> bool {
-    const SQLITE_READONLY: i64 = 8;
-    error
-        .downcast_ref::<sqlx::Error>()
-        .and_then(|e| e.as_database_error())
-        .and_then(|e| e.code())
-        .and_then(|code| code.parse::<i64>().ok())
-        .is_some_and(|code| code & 0xff == SQLITE_READONLY)
-}
+/// Results of the store.
+pub type StoreResult<T> = crate::Result<T>;
 
 /// The program version recorded with each sweep.
 pub const PROGRAM_VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -139,22 +128,27 @@ impl Store {
             .max_connections(2)
             .connect_with(options)
             .await
-            .map_err(|e| format!("{}: cannot open the database: {e}", path.display()))?;
+            .map_err(|e| Error::Open {
+                what: path.display().to_string(),
+                message: format!("cannot open the database: {e}"),
+            })?;
         sqlx::migrate!("./migrations")
             .run(&pool)
             .await
-            .map_err(|e| format!("{}: migrations: {e}", path.display()))?;
+            .map_err(|e| Error::Open {
+                what: path.display().to_string(),
+                message: format!("migrations: {e}"),
+            })?;
         Ok(Self { pool })
     }
 
     /// Opens an existing database read-only (for `query`): any statement that writes fails.
     pub async fn open_read_only(path: &Path) -> StoreResult<Self> {
         if !path.exists() {
-            return Err(format!(
-                "{}: no such database (run a sweep first, or pass --db)",
-                path.display()
-            )
-            .into());
+            return Err(Error::Open {
+                what: path.display().to_string(),
+                message: "no such database (run a sweep first, or pass --db)".to_string(),
+            });
         }
         let options = SqliteConnectOptions::new()
             .filename(path)
@@ -164,7 +158,10 @@ impl Store {
             .max_connections(1)
             .connect_with(options)
             .await
-            .map_err(|e| format!("{}: cannot open the database: {e}", path.display()))?;
+            .map_err(|e| Error::Open {
+                what: path.display().to_string(),
+                message: format!("cannot open the database: {e}"),
+            })?;
         Ok(Self { pool })
     }
 
@@ -207,14 +204,13 @@ impl Store {
                 });
             }
             if !replace {
-                return Err(format!(
+                return Err(Error::Store(format!(
                     "sweep `{}` in this database was expanded from a different definition (stored hash {}, file hash {}); \
                      give the changed sweep a new `name`, or run again with --replace to discard the stored sweep and its results",
                     definition.name,
                     &existing.definition_hash[..12],
                     &hash[..12]
-                )
-                .into());
+                )));
             }
             sqlx::query("DELETE FROM sweeps WHERE id = ?")
                 .bind(existing.id)
@@ -283,7 +279,7 @@ impl Store {
         let sweep = self
             .find_sweep(&definition.name)
             .await?
-            .ok_or("sweep vanished after expansion")?;
+            .ok_or_else(|| Error::Store("sweep vanished after expansion".to_string()))?;
         Ok(Expansion {
             sweep,
             created: true,

@@ -106,7 +106,7 @@ fn bad_eval_values_name_the_flag_and_range() {
     assert_refused(&negative, &["--speed", "0 to 100 m/s"]);
     let mut zero_frequency = eval_args(&[]);
     zero_frequency[6] = "0";
-    assert_refused(&zero_frequency, &["--frequency", "greater than 0"]);
+    assert_refused(&zero_frequency, &["--frequency", "0.1 to 100 Hz"]);
     let mut nan = eval_args(&[]);
     nan[8] = "NaN";
     assert_refused(&nan, &["--elevation-amplitude", "0 to 90 deg"]);
@@ -153,8 +153,7 @@ fn bad_solver_settings_are_refused_with_the_same_ranges_as_sweep_files() {
 fn bad_bird_and_polar_files_name_the_file_and_key() {
     let dir = tempfile::tempdir().unwrap();
     let bird = dir.path().join("heavy.toml");
-    let text = wingbeat::physics::Bird::pigeon()
-        .to_toml_string()
+    let text = wingbeat::input::bird_to_toml(&wingbeat::physics::Bird::pigeon())
         .replace("hand_wing_ratio = 0.74", "hand_wing_ratio = 1.7");
     std::fs::write(&bird, text).unwrap();
     assert_refused(

@@ -62,7 +62,7 @@ fn symmetric_polar() -> Polar {
             );
         }
     }
-    Polar::from_csv_str(&csv, "symmetric").unwrap()
+    Polar::from_csv_str(&csv).unwrap()
 }
 
 #[test]

@@ -404,7 +404,9 @@ fn fixed_variables_and_start_numbering() {
         upper: [9.0, 75.0, 90.0, 0.0, 1.5],
         ..Default::default()
     };
-    assert!(bad.validate().unwrap_err().1.contains("physical range"));
+    let err = bad.validate().unwrap_err();
+    assert_eq!(err.key, "bounds.extension_amplitude");
+    assert!(err.message.contains("physical range 0 to 1"), "{err}");
 }
 
 #[test]

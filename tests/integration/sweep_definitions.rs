@@ -105,7 +105,10 @@ fn bad_sweep_files_are_refused_with_file_key_and_line() {
     );
     refused(
         &format!("{GOOD}[problem]\nbounds = {{ frequency_hz = [3, 200] }}\n"),
-        &["problem.frequency_hz", "physical range 0.1 to 100 Hz"],
+        &[
+            "problem.bounds.frequency_hz",
+            "physical range 0.1 to 100 Hz",
+        ],
     );
     // A non-number inside a bounds pair is refused, not dropped.
     refused(
@@ -139,7 +142,7 @@ fn bad_sweep_files_are_refused_with_file_key_and_line() {
     );
     refused(
         &format!("{GOOD}[model]\npower = \"muscle\"\n"),
-        &["model.power", "\"point\" or \"distributed\""],
+        &["model.power", "`point` or `distributed`"],
     );
     refused(
         &format!("{GOOD}[problem]\nlevels = 2.5\n"),

@@ -689,7 +689,7 @@ fn bad_input_is_refused_and_changes_nothing() {
                 "levels = 1\nbounds = { elevation_amplitude_deg = [0, 120] }",
             ),
             &[
-                "problem.elevation_amplitude_deg",
+                "problem.bounds.elevation_amplitude_deg",
                 "physical range 0 to 90 deg",
             ],
         ),

@@ -1,0 +1,142 @@
+//! The numbers the physics is written over, and the fast `atan2` of the angle of attack. The
+//! lowest layer of the physics: everything else may use it, it uses nothing of theirs.
+
+use num_dual::DualNum;
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+/// A real number or a dual number over `f64` (what the polar and the kinematics need).
+pub trait Number: DualNum<Primitive = f64> + Copy + Send + Sync {
+    /// The real part.
+    fn value(&self) -> f64 {
+        self.re()
+    }
+    /// A constant.
+    fn constant(x: f64) -> Self {
+        Self::from(x)
+    }
+}
+
+impl<T: DualNum<Primitive = f64> + Copy + Send + Sync> Number for T {}
+
+/// `atan2(y, x)` for angles of attack: [`atan`]'s reduction applied to `|y|/|x|` without
+/// forming the ratio first (one division fewer), then the quadrant restored. Agrees with
+/// `libm`'s `atan2` to a few ulp for finite arguments (tested) and is about twice as fast.
+#[inline(always)]
+pub fn fast_atan2(y: f64, x: f64) -> f64 {
+    // Branch-free (selects only), so that it vectorises in the strip kernel.
+    let (ay, ax) = (y.abs(), x.abs());
+    let big = ay > TAN_3PI_8 * ax;
+    let mid = ay > 0.66 * ax;
+    let numerator = if big {
+        -ax
+    } else if mid {
+        ay - ax
+    } else {
+        ay
+    };
+    let denominator = if big {
+        ay
+    } else if mid {
+        ay + ax
+    } else {
+        ax
+    };
+    // Both zero (no relative air speed): angle 0, as libm's atan2(+0, +0).
+    let t = if denominator == 0.0 {
+        0.0
+    } else {
+        numerator / denominator
+    };
+    let base = if big {
+        FRAC_PI_2
+    } else if mid {
+        FRAC_PI_4
+    } else {
+        0.0
+    };
+    let tail = if big {
+        MORE_BITS
+    } else if mid {
+        0.5 * MORE_BITS
+    } else {
+        0.0
+    };
+    // atan(|y/x|), then the quadrant: x < 0 mirrors about pi/2, y < 0 about 0.
+    let r = base + atan_reduced(t, tail);
+    let r = if x < 0.0 { PI - r } else { r };
+    if y.is_sign_negative() { -r } else { r }
+}
+
+/// `tan(3·pi/8)`: above it `atan` reduces by `pi/2 - atan(1/x)`.
+const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+/// The low part of pi/2 (pi/2 = FRAC_PI_2 + MORE_BITS).
+const MORE_BITS: f64 = 6.123_233_995_736_766e-17;
+
+/// `atan(t) + tail` for a reduced `|t| ≤ 0.66`: a (4, 5) rational minimax approximation in `t²`.
+#[inline(always)]
+fn atan_reduced(t: f64, tail: f64) -> f64 {
+    const P: [f64; 5] = [
+        -8.750_608_600_031_904e-1,
+        -1.615_753_718_733_365e1,
+        -7.500_855_792_314_705e1,
+        -1.228_866_684_490_136e2,
+        -6.485_021_904_942_025e1,
+    ];
+    const Q: [f64; 5] = [
+        2.485_846_490_142_306e1,
+        1.650_270_098_316_988_5e2,
+        4.328_810_604_912_903e2,
+        4.853_903_996_359_137e2,
+        1.945_506_571_482_614e2,
+    ];
+    let z = t * t;
+    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
+    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
+    t * (z * p / q) + t + tail
+}
+
+/// `atan(x)`: [`fast_atan2`] with `x = 1`, whose reduction is Cody and Waite's (to `|t| ≤ 0.66`,
+/// with `atan(x) = pi/4 + atan((x-1)/(x+1))` and `pi/2 - atan(1/x)` above) and whose
+/// approximation there is Cephes' (4, 5) rational one in `t²`. Accurate to about 2 ulp (tested
+/// against `libm`, which also tests `fast_atan2`'s reductions in relative terms).
+#[inline(always)]
+pub fn atan(x: f64) -> f64 {
+    fast_atan2(x, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::Real;
+    use crate::physics::scalar::{Gradient5, partials, seed};
+
+    #[test]
+    fn fast_atan2_agrees_with_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..20001 {
+            let angle = -3.2 + 6.4 * i as f64 / 20000.0;
+            let (y, x) = (angle.sin() * 7.3, angle.cos() * 7.3);
+            worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
+        }
+        assert!(worst < 2e-15, "worst difference {worst:e}");
+        // atan itself, relative to libm, over its three reduction ranges and both signs.
+        let mut worst_relative: f64 = 0.0;
+        for i in 0..200_001 {
+            let x = -40.0 + 80.0 * i as f64 / 200_000.0;
+            let exact = x.atan();
+            if exact != 0.0 {
+                worst_relative = worst_relative.max(((atan(x) - exact) / exact).abs());
+            }
+        }
+        assert!(
+            worst_relative < 5e-16,
+            "worst relative difference {worst_relative:e}"
+        );
+        assert_eq!(atan(0.0), 0.0);
+        assert!((atan(1e300) - FRAC_PI_2).abs() < 1e-16);
+        let d = Gradient5::attack_angle(seed(0.3, 0), seed(2.0, 1));
+        let p = partials(&d);
+        assert!((d.re - 0.3f64.atan2(2.0)).abs() < 1e-16);
+        assert!((p[0] - 2.0 / 4.09).abs() < 1e-15 && (p[1] + 0.3 / 4.09).abs() < 1e-15);
+    }
+}
