@@ -2,10 +2,14 @@
 //! sweep runner that solves whole families of flight conditions.
 //!
 //! Layers, each depending only on those above it in this list:
-//! - [`physics`]: the wingbeat model (pure, generic over `f64` and dual numbers);
+//! - [`physics`]: the wingbeat model (pure, generic over `f64` and dual numbers; no I/O);
 //! - `optimise` (feature `solver`): SLSQP from many starts, classification of optima;
-//! - `sweep` and `store` (feature `runner`): sweep files, jobs, SQLite;
-//! - the `wingbeat` binary: the command line and the figures.
+//! - `input` and `sweep` (feature `solver`): bird, polar and sweep files, validated;
+//! - `store` (feature `runner`): all SQL, on SQLite or PostgreSQL; it takes expansion plans
+//!   and knows nothing of sweep files;
+//! - `runner`: claims jobs from the store and solves them on a pool of threads;
+//! - `report`: figures and the paper comparison;
+//! - the `wingbeat` binary: the command line.
 
 #![warn(missing_docs)]
 
@@ -27,6 +31,9 @@ pub mod sweep;
 
 #[cfg(feature = "runner")]
 pub mod store;
+
+#[cfg(feature = "runner")]
+pub mod runner;
 
 #[cfg(feature = "runner")]
 pub mod report;

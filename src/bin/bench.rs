@@ -38,9 +38,9 @@ fn store_throughput() {
         .build()
         .expect("runtime");
     runtime.block_on(async {
-        let store = Store::open(&db).await.expect("open");
+        let store = Store::open(&(&db).into()).await.expect("open");
         let begin = Instant::now();
-        let expansion = store.expand(&definition, false).await.expect("expand");
+        let expansion = store.expand(&definition.plan(), false).await.expect("expand");
         let expand_s = begin.elapsed().as_secs_f64();
         store.register_runner("bench", "bench", 0).await.expect("runner");
         let begin = Instant::now();

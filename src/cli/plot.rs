@@ -67,30 +67,38 @@ pub fn plot(args: PlotArgs) -> CliResult {
     runtime()?.block_on(async {
         let store = Store::open_read_only(&args.db.db).await?;
         if let Some(id) = args.solution {
-            use sqlx::Row;
-            let row = sqlx::query(
-                "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \
-                 v.stroke_plane_deg, v.extension_amplitude, sw.definition_json FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
-                 WHERE v.solution_id = ?",
-            )
-            .bind(id)
-            .fetch_optional(store.pool())
-            .await
-            ?
-            .ok_or_else(|| UsageError(format!("invalid value for --solution: no solution {id} in {}", args.db.db.display())))?;
-            let definition = SweepDefinition::from_canonical_json(&row.get::<String, _>(8))?;
-            let variables = [row.get(3), row.get(4), row.get(5), row.get(6), row.get(7)];
-            let condition = FlightCondition::new(row.get(1), row.get(2));
+            let found = store.solution(id).await?.ok_or_else(|| {
+                UsageError(format!(
+                    "invalid value for --solution: no solution {id} in {}",
+                    args.db.db
+                ))
+            })?;
+            let definition = SweepDefinition::from_canonical_json(&found.definition_json)?;
+            let s = &found.solution;
+            let variables = [
+                s.frequency_hz,
+                s.elevation_amplitude_deg,
+                s.pronation_amplitude_deg,
+                s.stroke_plane_deg,
+                s.extension_amplitude,
+            ];
+            let condition = FlightCondition::new(s.speed_mps, s.climb_deg);
             let label = format!("solution-{id}");
             let charts = solution_figures(&label, &definition.build_model(), &condition, variables);
             return write_charts(&args.out, &charts);
         }
         let name = args.name.expect("clap requires a name without --solution");
-        let stored = store.find_sweep(&name).await?.ok_or_else(|| UsageError(format!("no sweep `{name}` in {}", args.db.db.display())))?;
+        let stored = store
+            .find_sweep(&name)
+            .await?
+            .ok_or_else(|| UsageError(format!("no sweep `{name}` in {}", args.db.db)))?;
         let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
         let points = load_solutions(&store, &name).await?;
         if points.is_empty() {
-            return Err(UsageError(format!("sweep `{name}` has no converged solution yet; run it first")).into());
+            return Err(UsageError(format!(
+                "sweep `{name}` has no converged solution yet; run it first"
+            ))
+            .into());
         }
         let charts = match SweepKind::of(&definition) {
             SweepKind::Cruise => {
@@ -103,7 +111,10 @@ pub fn plot(args: PlotArgs) -> CliResult {
                     if let Some(s) = store.find_sweep(other).await? {
                         let d = SweepDefinition::from_canonical_json(&s.definition_json)?;
                         if let Some(e) = d.problem.fixed[4] {
-                            controls.push((format!("E fixed at {e}"), load_solutions(&store, other).await?));
+                            controls.push((
+                                format!("E fixed at {e}"),
+                                load_solutions(&store, other).await?,
+                            ));
                         }
                     }
                 }
@@ -113,8 +124,16 @@ pub fn plot(args: PlotArgs) -> CliResult {
             SweepKind::ClimbCost => climb_cost_figures(&name, &points),
             SweepKind::Single => {
                 // One condition: draw its global wingbeat.
-                let global = points.iter().find(|p| p.class == "global").expect("a converged condition has a global run");
-                solution_figures(&format!("{name}-global"), &definition.build_model(), &FlightCondition::new(global.speed_mps, global.climb_deg), global.variables)
+                let global = points
+                    .iter()
+                    .find(|p| p.class == "global")
+                    .expect("a converged condition has a global run");
+                solution_figures(
+                    &format!("{name}-global"),
+                    &definition.build_model(),
+                    &FlightCondition::new(global.speed_mps, global.climb_deg),
+                    global.variables,
+                )
             }
         };
         write_charts(&args.out, &charts)

@@ -8,18 +8,19 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use wingbeat::optimise::SolverSettings;
-use wingbeat::store::Store;
+use wingbeat::runner::{Progress, RunOptions, run_sweep};
+use wingbeat::store::{Location, Store};
 use wingbeat::sweep::SweepDefinition;
-use wingbeat::sweep::runner::{Progress, RunOptions, run_sweep};
 
 type CliResult = anyhow::Result<()>;
 
 /// The database flag.
 #[derive(Debug, Clone, Args)]
 pub struct DbArgs {
-    /// The SQLite database file.
-    #[arg(long, default_value = "wingbeat.db", value_name = "PATH")]
-    pub db: PathBuf,
+    /// The database: a SQLite file (PATH or sqlite://PATH) or postgres://USER@HOST/DB (the
+    /// password from ~/.pgpass or PGPASSWORD, never on the command line).
+    #[arg(long, default_value = "wingbeat.db", value_name = "PATH|URL")]
+    pub db: Location,
 }
 
 /// Sweeps: expand into jobs, run, inspect, retry.
@@ -233,11 +234,11 @@ pub fn run(command: SweepCommand) -> CliResult {
             let definition = SweepDefinition::load(&args.file)?;
             runtime()?.block_on(async {
                 let store = Store::open(&args.db.db).await?;
-                let expansion = store.expand(&definition, args.replace).await.with_context(|| format!("{}", args.db.db.display()))?;
+                let expansion = store.expand(&definition.plan(), args.replace).await.with_context(|| format!("{}", args.db.db))?;
                 if expansion.created {
-                    println!("expanded sweep `{}`: {} conditions, {} jobs into {}", definition.name, definition.conditions().len(), definition.job_count(), args.db.db.display());
+                    println!("expanded sweep `{}`: {} conditions, {} jobs into {}", definition.name, definition.conditions().len(), definition.job_count(), args.db.db);
                 }
-                let hint = format!("wingbeat sweep run {} --db {}", args.file.display(), args.db.db.display());
+                let hint = format!("wingbeat sweep run {} --db {}", args.file.display(), args.db.db);
                 run_expanded(&store, &definition, expansion.sweep.id, args.workers, args.batch, &hint).await
             })
         }
@@ -245,7 +246,7 @@ pub fn run(command: SweepCommand) -> CliResult {
             check_workers(args.workers)?;
             runtime()?.block_on(async {
                 let store = Store::open(&args.db.db).await?;
-                let sweep = store.find_sweep(&args.name).await?.ok_or_else(|| UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())))?;
+                let sweep = store.find_sweep(&args.name).await?.ok_or_else(|| UsageError(format!("no sweep `{}` in {}", args.name, args.db.db)))?;
                 let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
                 let conditions = store.conditions(sweep.id).await?;
                 let mut ids: Vec<i64> = Vec::new();
@@ -279,7 +280,7 @@ pub fn run(command: SweepCommand) -> CliResult {
                 let filter = (!ids.is_empty()).then_some(ids.as_slice());
                 let count = store.retry(sweep.id, filter, next).await?;
                 println!("{count} failed jobs of `{}` back to pending, each from its start moved by a new perturbation (recorded in jobs.solver_json)", args.name);
-                let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db.display());
+                let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db);
                 run_expanded(&store, &definition, sweep.id, args.workers, RunOptions::default().batch, &hint).await
             })
         }
@@ -288,8 +289,8 @@ pub fn run(command: SweepCommand) -> CliResult {
             let statuses = store.status(name.as_deref()).await?;
             if statuses.is_empty() {
                 return Err(UsageError(match name {
-                    Some(n) => format!("no sweep `{n}` in {}", db.db.display()),
-                    None => format!("no sweeps in {}", db.db.display()),
+                    Some(n) => format!("no sweep `{n}` in {}", db.db),
+                    None => format!("no sweeps in {}", db.db),
                 })
                 .into());
             }
@@ -414,7 +415,7 @@ pub fn export(args: ExportArgs) -> CliResult {
     runtime()?.block_on(async {
         let store = Store::open_read_only(&args.db.db).await?;
         if store.find_sweep(&args.name).await?.is_none() {
-            return Err(UsageError(format!("no sweep `{}` in {}", args.name, args.db.db.display())).into());
+            return Err(UsageError(format!("no sweep `{}` in {}", args.name, args.db.db)).into());
         }
         let (columns, rows) = store
             .query_rows_bound("SELECT * FROM solutions_view WHERE sweep = ? ORDER BY condition_index, start_index", &[&args.name])

@@ -59,22 +59,16 @@ impl SweepKind {
 
 /// Every converged run of a sweep, with its class.
 pub async fn load_solutions(store: &Store, sweep: &str) -> StoreResult<Vec<SolutionPoint>> {
-    use sqlx::Row;
-    let rows = sqlx::query(
-        "SELECT speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, \
-         extension_amplitude, power_w, class FROM solutions_view WHERE sweep = ? ORDER BY condition_index, start_index",
-    )
-    .bind(sweep)
-    .fetch_all(store.pool())
-    .await?;
-    Ok(rows
-        .iter()
+    Ok(store
+        .solutions(sweep)
+        .await?
+        .into_iter()
         .map(|r| SolutionPoint {
-            speed_mps: r.get(0),
-            climb_deg: r.get(1),
-            variables: [r.get(2), r.get(3), r.get(4), r.get(5), r.get(6)],
-            power_w: r.get(7),
-            class: r.get(8),
+            speed_mps: r.speed_mps,
+            climb_deg: r.climb_deg,
+            variables: r.variables(),
+            power_w: r.power_w,
+            class: r.class,
         })
         .collect())
 }

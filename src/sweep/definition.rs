@@ -106,6 +106,27 @@ impl SweepDefinition {
         })
     }
 
+    /// What the store needs to expand the sweep: its name, canonical JSON, conditions (as
+    /// written in the file, so that SQL can match them) and start points.
+    #[cfg(feature = "runner")]
+    pub fn plan(&self) -> crate::store::ExpansionPlan {
+        crate::store::ExpansionPlan {
+            name: self.name.clone(),
+            definition_json: self.canonical_json(),
+            conditions: self
+                .grid()
+                .into_iter()
+                .map(|(speed_mps, climb_deg)| crate::store::PlannedCondition {
+                    speed_mps,
+                    climb_deg,
+                })
+                .collect(),
+            starts: (0..self.problem.start_count())
+                .map(|i| self.problem.start_point(i))
+                .collect(),
+        }
+    }
+
     /// The model every job of the sweep uses.
     pub fn build_model(&self) -> crate::physics::Model {
         crate::physics::Model::new(self.bird.clone(), self.polar.clone(), self.model.clone())

@@ -49,7 +49,7 @@ fn write_sweep(dir: &Path, text: &str) -> PathBuf {
 /// with their reason. Equal fingerprints mean equal results.
 fn results(db: &Path) -> Vec<String> {
     runtime().block_on(async {
-        let store = Store::open_read_only(db).await.unwrap();
+        let store = Store::open_read_only(&db.into()).await.unwrap();
         let (_, rows) = store
             .query_rows(
                 "SELECT c.speed_mps, j.start_index, j.state, COALESCE(j.last_error, ''), \
@@ -65,7 +65,7 @@ fn results(db: &Path) -> Vec<String> {
 
 fn count(db: &Path, sql: &'static str) -> i64 {
     runtime().block_on(async {
-        let store = Store::open_read_only(db).await.unwrap();
+        let store = Store::open_read_only(&db.into()).await.unwrap();
         let (_, rows) = store.query_rows(sql).await.unwrap();
         rows[0][0].as_i64().unwrap()
     })
@@ -125,7 +125,7 @@ fn wait_for_commits(db: &Path, n: i64, child: &mut Child) {
         );
         if db.exists() {
             let committed = runtime().block_on(async {
-                let Ok(store) = Store::open_read_only(db).await else {
+                let Ok(store) = Store::open_read_only(&db.into()).await else {
                     return 0;
                 };
                 match store
@@ -154,11 +154,11 @@ fn expansion_is_idempotent_and_counts_match_the_definition() {
     let db = dir.path().join("w.db");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps");
     runtime().block_on(async {
-        let store = Store::open(&db).await.unwrap();
+        let store = Store::open(&(&db).into()).await.unwrap();
         for file in ["smoke.toml", "climb.toml", "cruise-control-e025.toml"] {
             let definition = SweepDefinition::load(&root.join(file)).unwrap();
-            let first = store.expand(&definition, false).await.unwrap();
-            let again = store.expand(&definition, false).await.unwrap();
+            let first = store.expand(&definition.plan(), false).await.unwrap();
+            let again = store.expand(&definition.plan(), false).await.unwrap();
             assert!(first.created && !again.created);
             assert_eq!(first.sweep.id, again.sweep.id);
             let status = store.status(Some(&definition.name)).await.unwrap();
@@ -400,13 +400,16 @@ fn two_runners_on_one_database_cooperate() {
     assert!(expand.status.success());
     // Reset to pending and run two runners at once.
     runtime().block_on(async {
-        let store = Store::open(&db).await.unwrap();
+        // Straight to the file, as a user's SQL would: the store offers no such reset.
+        let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}", db.display()))
+            .await
+            .unwrap();
         sqlx::query("DELETE FROM solutions")
-            .execute(store.pool())
+            .execute(&pool)
             .await
             .unwrap();
         sqlx::query("UPDATE jobs SET state = 'pending', last_error = NULL")
-            .execute(store.pool())
+            .execute(&pool)
             .await
             .unwrap();
     });

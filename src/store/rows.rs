@@ -1,0 +1,339 @@
+//! Rows as the store reads them (`FromRow`, by column name), and what it hands out.
+
+use crate::optimise::{RunResult, SolverSettings};
+use crate::store::StoreResult;
+use sqlx::postgres::PgPool;
+use sqlx::sqlite::SqlitePool;
+use sqlx::{Column, Row, TypeInfo, ValueRef};
+
+/// A sweep as stored.
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct StoredSweep {
+    /// Row id.
+    pub id: i64,
+    /// Name.
+    pub name: String,
+    /// Canonical JSON of the definition.
+    pub definition_json: String,
+    /// Its SHA-256.
+    pub definition_hash: String,
+}
+
+/// A job handed to a runner.
+#[derive(Debug, Clone)]
+pub struct ClaimedJob {
+    /// Job row id.
+    pub job_id: i64,
+    /// Condition row id.
+    pub condition_id: i64,
+    /// Start index within the condition.
+    pub start_index: usize,
+    /// Solver settings recorded by a retry, if any.
+    pub solver: Option<SolverSettings>,
+}
+
+#[derive(sqlx::FromRow)]
+pub(super) struct ClaimRow {
+    id: i64,
+    condition_id: i64,
+    start_index: i64,
+    solver_json: Option<String>,
+}
+
+impl From<ClaimRow> for ClaimedJob {
+    fn from(r: ClaimRow) -> Self {
+        Self {
+            job_id: r.id,
+            condition_id: r.condition_id,
+            start_index: r.start_index as usize,
+            solver: r.solver_json.and_then(|s| serde_json::from_str(&s).ok()),
+        }
+    }
+}
+
+#[derive(sqlx::FromRow)]
+pub(super) struct RetryRow {
+    pub id: i64,
+    pub attempts: i64,
+    pub solver_json: Option<String>,
+}
+
+#[derive(sqlx::FromRow)]
+pub(super) struct RunnerRow {
+    pub id: String,
+    pub host: String,
+    pub pid: i64,
+    pub age_ms: i64,
+}
+
+/// The end of one job, to be committed.
+#[derive(Debug, Clone)]
+pub struct JobOutcome {
+    /// Job row id.
+    pub job_id: i64,
+    /// Condition row id.
+    pub condition_id: i64,
+    /// The run (its `converged` flag decides done or failed).
+    pub run: RunResult,
+    /// Wall time of the solve, s.
+    pub wall_time_s: f64,
+}
+
+impl JobOutcome {
+    /// The job's new state and, for a failure, its reason.
+    pub(super) fn state_and_error(&self) -> (&'static str, Option<String>) {
+        let run = &self.run;
+        if run.converged {
+            ("done", None)
+        } else if run.detail.is_empty() {
+            ("failed", Some(run.reason.name().to_string()))
+        } else {
+            (
+                "failed",
+                Some(format!("{}: {}", run.reason.name(), run.detail)),
+            )
+        }
+    }
+}
+
+/// Jobs of one sweep by state, with timing.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct SweepStatus {
+    /// Sweep name.
+    pub name: String,
+    /// Pending jobs.
+    pub pending: i64,
+    /// Running jobs.
+    pub running: i64,
+    /// Converged jobs.
+    pub done: i64,
+    /// Jobs that did not converge.
+    pub failed: i64,
+    /// Conditions.
+    pub conditions: i64,
+    /// Conditions whose every job is done or failed.
+    pub conditions_finished: i64,
+    /// From the first start to the last finish, s.
+    pub wall_time_s: f64,
+    /// Sum of solve times, s.
+    pub solve_time_s: f64,
+}
+
+#[derive(sqlx::FromRow)]
+pub(super) struct StatusRow {
+    name: String,
+    pending: Option<i64>,
+    running: Option<i64>,
+    done: Option<i64>,
+    failed: Option<i64>,
+    first_start_ms: Option<i64>,
+    last_finish_ms: Option<i64>,
+    solve_time_s: f64,
+    conditions: i64,
+    conditions_finished: i64,
+}
+
+impl From<StatusRow> for SweepStatus {
+    fn from(r: StatusRow) -> Self {
+        Self {
+            name: r.name,
+            pending: r.pending.unwrap_or(0),
+            running: r.running.unwrap_or(0),
+            done: r.done.unwrap_or(0),
+            failed: r.failed.unwrap_or(0),
+            conditions: r.conditions,
+            conditions_finished: r.conditions_finished,
+            wall_time_s: match (r.first_start_ms, r.last_finish_ms) {
+                (Some(a), Some(b)) if b > a => (b - a) as f64 / 1000.0,
+                _ => 0.0,
+            },
+            solve_time_s: r.solve_time_s,
+        }
+    }
+}
+
+/// Work left in some sweeps (what a worker waits for before it exits).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Work {
+    /// Jobs waiting for a runner.
+    pub pending: i64,
+    /// Jobs held by runners whose heartbeat is fresh.
+    pub running_live: i64,
+    /// Jobs held by runners whose heartbeat is stale (they will be reclaimed).
+    pub running_stale: i64,
+}
+
+impl Work {
+    /// Whether nothing is pending and nothing runs under a live runner or waits to be reclaimed.
+    pub fn is_finished(&self) -> bool {
+        self.pending == 0 && self.running_live == 0 && self.running_stale == 0
+    }
+}
+
+/// One converged run of a sweep, with its class (`solutions_view`).
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+pub struct SolutionRow {
+    /// Flight speed, m/s.
+    pub speed_mps: f64,
+    /// Climb angle, degrees.
+    pub climb_deg: f64,
+    /// Wingbeat frequency, Hz.
+    pub frequency_hz: f64,
+    /// Elevation amplitude, degrees.
+    pub elevation_amplitude_deg: f64,
+    /// Pronation amplitude, degrees.
+    pub pronation_amplitude_deg: f64,
+    /// Stroke-plane angle, degrees.
+    pub stroke_plane_deg: f64,
+    /// Upstroke extension amplitude.
+    pub extension_amplitude: f64,
+    /// Mean mechanical power, W.
+    pub power_w: f64,
+    /// `global`, `near_global` or `local`.
+    pub class: String,
+}
+
+impl SolutionRow {
+    /// The five variables in user units, in the order of `Variable::ALL`.
+    pub fn variables(&self) -> [f64; 5] {
+        [
+            self.frequency_hz,
+            self.elevation_amplitude_deg,
+            self.pronation_amplitude_deg,
+            self.stroke_plane_deg,
+            self.extension_amplitude,
+        ]
+    }
+}
+
+/// One converged run with its sweep's definition (for `plot --solution`).
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct SolutionDetail {
+    /// The sweep's name.
+    pub sweep: String,
+    /// The run.
+    #[sqlx(flatten)]
+    pub solution: SolutionFields,
+    /// Canonical JSON of the sweep's definition.
+    pub definition_json: String,
+}
+
+/// The condition and variables of a run.
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct SolutionFields {
+    /// Flight speed, m/s.
+    pub speed_mps: f64,
+    /// Climb angle, degrees.
+    pub climb_deg: f64,
+    /// Wingbeat frequency, Hz.
+    pub frequency_hz: f64,
+    /// Elevation amplitude, degrees.
+    pub elevation_amplitude_deg: f64,
+    /// Pronation amplitude, degrees.
+    pub pronation_amplitude_deg: f64,
+    /// Stroke-plane angle, degrees.
+    pub stroke_plane_deg: f64,
+    /// Upstroke extension amplitude.
+    pub extension_amplitude: f64,
+}
+
+/// Column names and rows as JSON.
+type Table = (Vec<String>, Vec<Vec<serde_json::Value>>);
+
+/// The user's own SQL on SQLite (for `query`, on a read-only connection): values by their
+/// storage class.
+pub(super) async fn user_query_sqlite(
+    pool: &SqlitePool,
+    sql: &str,
+    params: &[&str],
+) -> StoreResult<Table> {
+    use sqlx::{Executor, SqlSafeStr, Statement};
+    let text = || sqlx::AssertSqlSafe(sql.to_string());
+    let mut query = sqlx::query(text());
+    for p in params {
+        query = query.bind(*p);
+    }
+    let rows = query.fetch_all(pool).await?;
+    let columns: Vec<String> = match rows.first() {
+        Some(r) => r.columns().iter().map(|c| c.name().to_string()).collect(),
+        // No rows: ask the statement for its columns.
+        None => pool
+            .prepare(text().into_sql_str())
+            .await?
+            .columns()
+            .iter()
+            .map(|c| c.name().to_string())
+            .collect(),
+    };
+    let mut out = Vec::with_capacity(rows.len());
+    for row in &rows {
+        let mut values = Vec::with_capacity(columns.len());
+        for i in 0..columns.len() {
+            let value = if row.try_get_raw(i)?.is_null() {
+                serde_json::Value::Null
+            } else if let Ok(v) = row.try_get::<i64, _>(i) {
+                serde_json::json!(v)
+            } else if let Ok(v) = row.try_get::<f64, _>(i) {
+                serde_json::json!(v)
+            } else if let Ok(v) = row.try_get::<String, _>(i) {
+                serde_json::json!(v)
+            } else {
+                serde_json::Value::String("<blob>".to_string())
+            };
+            values.push(value);
+        }
+        out.push(values);
+    }
+    Ok((columns, out))
+}
+
+/// The user's own SQL on PostgreSQL: values by their column type. `numeric` (for example
+/// `AVG` of an integer) is not decoded: cast it (`CAST(AVG(x) AS DOUBLE PRECISION)`).
+pub(super) async fn user_query_postgres(
+    pool: &PgPool,
+    sql: &str,
+    params: &[&str],
+) -> StoreResult<Table> {
+    use sqlx::{Executor, SqlSafeStr, Statement};
+    let text = || sqlx::AssertSqlSafe(sql.to_string());
+    let mut query = sqlx::query(text());
+    for p in params {
+        query = query.bind(*p);
+    }
+    let rows = query.fetch_all(pool).await?;
+    let columns: Vec<String> = match rows.first() {
+        Some(r) => r.columns().iter().map(|c| c.name().to_string()).collect(),
+        None => pool
+            .prepare(text().into_sql_str())
+            .await?
+            .columns()
+            .iter()
+            .map(|c| c.name().to_string())
+            .collect(),
+    };
+    let mut out = Vec::with_capacity(rows.len());
+    for row in &rows {
+        let mut values = Vec::with_capacity(columns.len());
+        for (i, column) in row.columns().iter().enumerate() {
+            let value = if row.try_get_raw(i)?.is_null() {
+                serde_json::Value::Null
+            } else {
+                match column.type_info().name() {
+                    "INT2" => serde_json::json!(row.try_get::<i16, _>(i)?),
+                    "INT4" => serde_json::json!(row.try_get::<i32, _>(i)?),
+                    "INT8" => serde_json::json!(row.try_get::<i64, _>(i)?),
+                    "FLOAT4" => serde_json::json!(row.try_get::<f32, _>(i)?),
+                    "FLOAT8" => serde_json::json!(row.try_get::<f64, _>(i)?),
+                    "BOOL" => serde_json::json!(row.try_get::<bool, _>(i)?),
+                    "TEXT" | "VARCHAR" | "NAME" | "BPCHAR" => {
+                        serde_json::json!(row.try_get::<String, _>(i)?)
+                    }
+                    other => serde_json::Value::String(format!("<{}>", other.to_lowercase())),
+                }
+            };
+            values.push(value);
+        }
+        out.push(values);
+    }
+    Ok((columns, out))
+}
