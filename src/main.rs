@@ -14,6 +14,9 @@ fn main() {
         cli::Command::Export(args) => cli::sweep::export(args),
         cli::Command::Plot(args) => cli::plot::plot(args),
         cli::Command::Report(args) => cli::plot::report(args),
+        cli::Command::Worker(args) => cli::cluster::worker(args),
+        cli::Command::Db(command) => cli::cluster::db(command),
+        cli::Command::Slurm(command) => cli::cluster::slurm(command),
     };
     if let Err(error) = result {
         eprintln!("error: {error:#}");

@@ -34,6 +34,11 @@ pub struct RunOptions {
     pub commit_every: Duration,
     /// Progress display.
     pub progress: Progress,
+    /// A runner whose heartbeat is older than this has its jobs taken back.
+    pub stale_after: Duration,
+    /// About how much work to claim at a time (at least two jobs per thread): with many
+    /// workers on one PostgreSQL queue, fewer and larger claims.
+    pub claim_work: Duration,
 }
 
 impl Default for RunOptions {
@@ -43,6 +48,8 @@ impl Default for RunOptions {
             batch: 64,
             commit_every: Duration::from_secs(2),
             progress: Progress::Quiet,
+            stale_after: Duration::from_secs(120),
+            claim_work: Duration::from_secs(1),
         }
     }
 }
@@ -91,7 +98,7 @@ pub async fn run_sweep(
 ) -> StoreResult<RunSummary> {
     let begin = Instant::now();
     let (runner_id, host, pid) = runner_identity();
-    store.reclaim_stale(&host, Duration::from_secs(120)).await?;
+    store.reclaim_stale(&host, options.stale_after).await?;
     store.register_runner(&runner_id, &host, pid).await?;
     let result = coordinate(store, definition, sweep_id, options, stop, &runner_id).await;
     let cleanup = store.unregister_runner(&runner_id).await;
@@ -164,13 +171,21 @@ async fn coordinate(
     let mut last_heartbeat = Instant::now();
     let mut ticker = tokio::time::interval(Duration::from_millis(200));
     let mut job_tx = Some(job_tx);
+    // Mean solve time so far, to size the claims to about `claim_work` of work.
+    let (mut solved, mut solve_time_s) = (0usize, 0.0f64);
     loop {
         let stopping = stop.load(Ordering::SeqCst);
-        // Keep every worker busy with one job queued behind it.
-        if !stopping && !exhausted && in_flight < 2 * workers {
-            let jobs = store
-                .claim(sweep_id, runner_id, 2 * workers - in_flight)
-                .await?;
+        let per_job_s = if solved == 0 {
+            f64::INFINITY
+        } else {
+            solve_time_s / solved as f64
+        };
+        let target = (2 * workers)
+            .max((options.claim_work.as_secs_f64() / per_job_s * workers as f64) as usize)
+            .min(1024);
+        // Keep every worker busy with at least one job queued behind it; refill at half.
+        if !stopping && !exhausted && in_flight <= target / 2 {
+            let jobs = store.claim(sweep_id, runner_id, target - in_flight).await?;
             if jobs.is_empty() {
                 exhausted = true;
             }
@@ -188,6 +203,8 @@ async fn coordinate(
             message = result_rx.recv() => match message {
                 Some(WorkerMessage::Finished(outcome)) => {
                     in_flight -= 1;
+                    solved += 1;
+                    solve_time_s += outcome.wall_time_s;
                     display.record(outcome.run.converged);
                     buffer.push(outcome);
                 }

@@ -1,6 +1,7 @@
 //! The command line: a thin layer over the library.
 
 pub mod args;
+pub mod cluster;
 pub mod eval;
 pub mod plot;
 pub mod solve;
@@ -34,4 +35,13 @@ pub enum Command {
     Plot(plot::PlotArgs),
     /// Write report/paper-comparison.md: the paper's numbers beside the program's.
     Report(plot::ReportArgs),
+    /// Drain the job queue of a shared database (cluster mode): claim, solve, commit, until
+    /// nothing is pending and nothing runs under a live worker.
+    Worker(cluster::WorkerArgs),
+    /// Database maintenance: pull a shared database's results into a local SQLite file.
+    #[command(subcommand)]
+    Db(cluster::DbCommand),
+    /// SLURM: submit one job array of workers for a sweep.
+    #[command(subcommand)]
+    Slurm(cluster::SlurmCommand),
 }

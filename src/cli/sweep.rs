@@ -37,6 +37,17 @@ pub enum SweepCommand {
     },
     /// Put failed jobs back to pending (optionally with other solver settings), then run them.
     Retry(RetryArgs),
+    /// Expand a sweep file into jobs without solving (for `worker`s on other machines).
+    Expand {
+        /// The sweep file (TOML).
+        file: PathBuf,
+        #[command(flatten)]
+        db: DbArgs,
+        /// If the stored sweep of this name came from a different definition, delete it and
+        /// its results first.
+        #[arg(long)]
+        replace: bool,
+    },
     /// The sweeps in the database.
     List {
         #[command(flatten)]
@@ -111,13 +122,13 @@ pub struct ExportArgs {
     csv: PathBuf,
 }
 
-fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
 }
 
-fn check_workers(workers: usize) -> Result<(), UsageError> {
+pub fn check_workers(workers: usize) -> Result<(), UsageError> {
     if (1..=256).contains(&workers) {
         Ok(())
     } else {
@@ -127,8 +138,19 @@ fn check_workers(workers: usize) -> Result<(), UsageError> {
     }
 }
 
-/// First Ctrl-C: stop taking jobs. Second: exit at once (committed work is safe in the WAL).
-fn install_stop_handler(stop: Arc<AtomicBool>) {
+/// First Ctrl-C (or SIGTERM, which SLURM sends before a time limit): stop taking jobs, finish
+/// the running ones and commit. Second Ctrl-C: exit at once (committed work is safe).
+pub fn install_stop_handler(stop: Arc<AtomicBool>) {
+    let on_term = Arc::clone(&stop);
+    tokio::spawn(async move {
+        use tokio::signal::unix::{SignalKind, signal};
+        if let Ok(mut term) = signal(SignalKind::terminate())
+            && term.recv().await.is_some()
+        {
+            on_term.store(true, Ordering::SeqCst);
+            eprintln!("SIGTERM: finishing the running jobs and committing");
+        }
+    });
     tokio::spawn(async move {
         if tokio::signal::ctrl_c().await.is_ok() {
             stop.store(true, Ordering::SeqCst);
@@ -143,12 +165,34 @@ fn install_stop_handler(stop: Arc<AtomicBool>) {
     });
 }
 
-fn progress_mode() -> Progress {
+pub fn progress_mode() -> Progress {
     if std::io::stderr().is_terminal() {
         Progress::Bar
     } else {
         Progress::Lines
     }
+}
+
+/// Expands a validated sweep, saying so when it is new.
+pub async fn expand(
+    store: &Store,
+    definition: &SweepDefinition,
+    replace: bool,
+) -> anyhow::Result<wingbeat::store::Expansion> {
+    let expansion = store
+        .expand(&definition.plan(), replace)
+        .await
+        .with_context(|| store.location().to_string())?;
+    if expansion.created {
+        println!(
+            "expanded sweep `{}`: {} conditions, {} jobs into {}",
+            definition.name,
+            definition.conditions().len(),
+            definition.job_count(),
+            store.location()
+        );
+    }
+    Ok(expansion)
 }
 
 async fn run_expanded(
@@ -201,20 +245,27 @@ async fn run_expanded(
 /// for a large one, the query that lists them).
 async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
     const SHOWN: i64 = 25;
-    let query = "SELECT speed_mps, climb_deg, ROUND(power_w, 4) AS power_w, \
-                 ROUND(frequency_hz, 3) AS frequency_hz, \
-                 ROUND(elevation_amplitude_deg, 2) AS elevation_deg, \
-                 ROUND(pronation_amplitude_deg, 2) AS pronation_deg, \
-                 ROUND(stroke_plane_deg, 2) AS stroke_plane_deg, \
-                 ROUND(extension_amplitude, 4) AS extension \
-                 FROM global_solutions WHERE sweep = ? ORDER BY condition_index";
+    // Rounded here, not in SQL: PostgreSQL has no ROUND of a double precision to n places.
+    let query = "SELECT speed_mps, climb_deg, power_w, frequency_hz, \
+                 elevation_amplitude_deg AS elevation_deg, pronation_amplitude_deg AS pronation_deg, \
+                 stroke_plane_deg, extension_amplitude AS extension \
+                 FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
+    let places = [1, 1, 4, 3, 2, 2, 2, 4];
     if conditions > SHOWN {
         println!(
             "global solutions: wingbeat query \"SELECT * FROM global_solutions WHERE sweep = '{name}'\""
         );
         return Ok(());
     }
-    let (columns, rows) = store.query_rows_bound(query, &[name]).await?;
+    let (columns, mut rows) = store.query_rows_bound(query, &[name]).await?;
+    for row in &mut rows {
+        for (value, &n) in row.iter_mut().zip(&places) {
+            if let Some(x) = value.as_f64() {
+                let scale = 10f64.powi(n);
+                *value = serde_json::json!((x * scale).round() / scale);
+            }
+        }
+    }
     if !rows.is_empty() {
         println!("\nGlobal solution of each condition (W, Hz, degrees):");
         print_table(&columns, &rows, &mut std::io::stdout().lock())?;
@@ -234,12 +285,20 @@ pub fn run(command: SweepCommand) -> CliResult {
             let definition = SweepDefinition::load(&args.file)?;
             runtime()?.block_on(async {
                 let store = Store::open(&args.db.db).await?;
-                let expansion = store.expand(&definition.plan(), args.replace).await.with_context(|| format!("{}", args.db.db))?;
-                if expansion.created {
-                    println!("expanded sweep `{}`: {} conditions, {} jobs into {}", definition.name, definition.conditions().len(), definition.job_count(), args.db.db);
-                }
+                let expansion = expand(&store, &definition, args.replace).await?;
                 let hint = format!("wingbeat sweep run {} --db {}", args.file.display(), args.db.db);
                 run_expanded(&store, &definition, expansion.sweep.id, args.workers, args.batch, &hint).await
+            })
+        }
+        SweepCommand::Expand { file, db, replace } => {
+            let definition = SweepDefinition::load(&file)?;
+            runtime()?.block_on(async {
+                let store = Store::open(&db.db).await?;
+                let expansion = expand(&store, &definition, replace).await?;
+                if !expansion.created {
+                    println!("sweep `{}` is already expanded in {}", definition.name, db.db);
+                }
+                Ok(())
             })
         }
         SweepCommand::Retry(args) => {
@@ -418,7 +477,7 @@ pub fn export(args: ExportArgs) -> CliResult {
             return Err(UsageError(format!("no sweep `{}` in {}", args.name, args.db.db)).into());
         }
         let (columns, rows) = store
-            .query_rows_bound("SELECT * FROM solutions_view WHERE sweep = ? ORDER BY condition_index, start_index", &[&args.name])
+            .query_rows_bound("SELECT * FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index", &[&args.name])
             .await
             ?;
         let mut file = std::io::BufWriter::new(std::fs::File::create(&args.csv).with_context(|| format!("--csv {}", args.csv.display()))?);

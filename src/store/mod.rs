@@ -23,7 +23,7 @@ mod location;
 mod pull;
 mod rows;
 
-pub use location::Location;
+pub use location::{Location, redact};
 pub use pull::PullSummary;
 pub use rows::{
     ClaimedJob, JobOutcome, SolutionDetail, SolutionRow, StoredSweep, SweepStatus, Work,

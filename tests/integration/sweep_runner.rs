@@ -9,7 +9,7 @@ use wingbeat::store::Store;
 use wingbeat::sweep::SweepDefinition;
 
 /// A quick sweep (coarse numerics) with 2 conditions × 32 starts.
-const FAST_SWEEP: &str = r#"name = "fast"
+pub const FAST_SWEEP: &str = r#"name = "fast"
 description = "test sweep"
 [grid]
 speed_mps = [6, 14]
@@ -39,7 +39,7 @@ fn runtime() -> tokio::runtime::Runtime {
         .unwrap()
 }
 
-fn write_sweep(dir: &Path, text: &str) -> PathBuf {
+pub fn write_sweep(dir: &Path, text: &str) -> PathBuf {
     let path = dir.join("fast.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -48,8 +48,13 @@ fn write_sweep(dir: &Path, text: &str) -> PathBuf {
 /// Every job's end as text, sorted: converged runs with their numbers to the bit, failed ones
 /// with their reason. Equal fingerprints mean equal results.
 fn results(db: &Path) -> Vec<String> {
+    results_at(&db.into())
+}
+
+/// [`results`] of any database.
+pub fn results_at(db: &wingbeat::store::Location) -> Vec<String> {
     runtime().block_on(async {
-        let store = Store::open_read_only(&db.into()).await.unwrap();
+        let store = Store::open_read_only(db).await.unwrap();
         let (_, rows) = store
             .query_rows(
                 "SELECT c.speed_mps, j.start_index, j.state, COALESCE(j.last_error, ''), \
@@ -72,7 +77,7 @@ fn count(db: &Path, sql: &'static str) -> i64 {
 }
 
 /// The results of one uninterrupted run of the fast sweep (computed once per test binary).
-fn reference() -> &'static Vec<String> {
+pub fn reference() -> &'static Vec<String> {
     static REFERENCE: OnceLock<Vec<String>> = OnceLock::new();
     REFERENCE.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();

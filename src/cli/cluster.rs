@@ -1,0 +1,357 @@
+//! Cluster mode: `wingbeat worker` (drains a shared job queue), `wingbeat db pull` (copies a
+//! queue's results into a local SQLite file) and `wingbeat slurm submit` (one job array of
+//! long-lived workers).
+
+use crate::cli::args::UsageError;
+use crate::cli::sweep::{DbArgs, check_workers, expand, install_stop_handler, runtime};
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use wingbeat::runner::{Progress, RunOptions, run_sweep, runner_identity};
+use wingbeat::store::{Location, Store};
+use wingbeat::sweep::SweepDefinition;
+
+/// `worker`.
+#[derive(Debug, Args)]
+pub struct WorkerArgs {
+    #[command(flatten)]
+    db: DbArgs,
+    /// Only these sweeps (repeatable); default: every sweep in the database.
+    #[arg(long = "sweep", value_name = "NAME")]
+    sweeps: Vec<String>,
+    /// Solver threads.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Stop taking jobs after this long (then finish, commit and exit), e.g. 3h55m.
+    #[arg(long, value_name = "DURATION", value_parser = parse_duration)]
+    max_time: Option<Duration>,
+    /// Exit after this long without a job to claim while others still run, e.g. 5m.
+    #[arg(long, value_name = "DURATION", value_parser = parse_duration, default_value = "5m")]
+    idle_exit: Duration,
+    /// A runner whose heartbeat is older than this loses its jobs to the others.
+    #[arg(long, value_name = "DURATION", value_parser = parse_duration, default_value = "2m")]
+    stale_after: Duration,
+}
+
+/// `db`.
+#[derive(Debug, Subcommand)]
+pub enum DbCommand {
+    /// Copy sweeps, conditions, jobs and solutions into a local SQLite file (incremental,
+    /// idempotent; running jobs arrive pending, so the copy can be resumed with `sweep run`).
+    Pull {
+        /// The database to copy from.
+        #[arg(long, value_name = "URL|PATH")]
+        from: Location,
+        /// The SQLite file to copy into (created if missing).
+        #[arg(long, value_name = "PATH")]
+        into: PathBuf,
+        /// Only these sweeps (repeatable).
+        #[arg(long = "sweep", value_name = "NAME")]
+        sweeps: Vec<String>,
+    },
+}
+
+/// `slurm`.
+#[derive(Debug, Subcommand)]
+pub enum SlurmCommand {
+    /// Expand a sweep and submit one job array of workers that drain it.
+    Submit(SubmitArgs),
+}
+
+/// `slurm submit`.
+#[derive(Debug, Args)]
+pub struct SubmitArgs {
+    /// The sweep file (TOML).
+    file: PathBuf,
+    #[command(flatten)]
+    db: DbArgs,
+    /// Array tasks: one long-lived worker each.
+    #[arg(long)]
+    workers: usize,
+    /// Cores per worker (its solver threads).
+    #[arg(long, default_value_t = 2)]
+    cpus_per_task: usize,
+    /// Time limit per worker, HH:MM:SS (workers stop taking jobs 5 minutes before it).
+    #[arg(long, default_value = "04:00:00", value_parser = parse_slurm_time)]
+    time: String,
+    /// SLURM partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// SLURM account.
+    #[arg(long)]
+    account: Option<String>,
+    /// Print the script instead of submitting it (nothing is expanded).
+    #[arg(long)]
+    dry_run: bool,
+}
+
+/// `3h55m`, `5m`, `90s`, `2h`, or plain seconds.
+pub fn parse_duration(text: &str) -> Result<Duration, String> {
+    let mut total = 0u64;
+    let mut number = String::new();
+    for c in text.trim().chars() {
+        if c.is_ascii_digit() {
+            number.push(c);
+            continue;
+        }
+        let unit = match c {
+            'h' => 3600,
+            'm' => 60,
+            's' => 1,
+            _ => {
+                return Err(format!(
+                    "`{text}`: expected a duration like 3h55m, 5m or 90s"
+                ));
+            }
+        };
+        let n: u64 = number
+            .parse()
+            .map_err(|_| format!("`{text}`: a number must come before `{c}`"))?;
+        total += n * unit;
+        number.clear();
+    }
+    if !number.is_empty() {
+        total += number.parse::<u64>().map_err(|e| e.to_string())?;
+    }
+    if total == 0 {
+        return Err(format!("`{text}`: must be longer than 0 s"));
+    }
+    Ok(Duration::from_secs(total))
+}
+
+/// `HH:MM:SS` (SLURM's `--time`), returned as given.
+fn parse_slurm_time(text: &str) -> Result<String, String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let ok = parts.len() == 3
+        && parts
+            .iter()
+            .all(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_digit()))
+        && parts[1].parse::<u32>().is_ok_and(|m| m < 60)
+        && parts[2].parse::<u32>().is_ok_and(|s| s < 60);
+    if ok {
+        Ok(text.to_string())
+    } else {
+        Err(format!("`{text}`: expected HH:MM:SS"))
+    }
+}
+
+fn seconds_of(hms: &str) -> u64 {
+    hms.split(':')
+        .fold(0, |acc, p| acc * 60 + p.parse::<u64>().unwrap_or(0))
+}
+
+/// `wingbeat worker`.
+pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
+    check_workers(args.threads)?;
+    runtime()?.block_on(async {
+        let store = Store::open(&args.db.db).await?;
+        let stop = Arc::new(AtomicBool::new(false));
+        install_stop_handler(Arc::clone(&stop));
+        if let Some(limit) = args.max_time {
+            let stop = Arc::clone(&stop);
+            tokio::spawn(async move {
+                tokio::time::sleep(limit).await;
+                eprintln!("--max-time reached: finishing the running jobs and committing");
+                stop.store(true, Ordering::SeqCst);
+            });
+        }
+        let options = RunOptions {
+            workers: args.threads,
+            progress: Progress::Quiet,
+            stale_after: args.stale_after,
+            ..Default::default()
+        };
+        let (_, host, _) = runner_identity();
+        let (mut done, mut failed) = (0usize, 0usize);
+        let mut idle_since = Instant::now();
+        loop {
+            let sweeps = match args.sweeps.as_slice() {
+                [] => store.sweeps().await?,
+                names => {
+                    let mut found = Vec::new();
+                    for name in names {
+                        found.push(store.find_sweep(name).await?.ok_or_else(|| {
+                            UsageError(format!("no sweep `{name}` in {}", store.location()))
+                        })?);
+                    }
+                    found
+                }
+            };
+            let mut claimed_any = false;
+            for sweep in &sweeps {
+                if stop.load(Ordering::SeqCst) {
+                    break;
+                }
+                // Each definition comes from the database: a node needs only the binary.
+                let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
+                let summary =
+                    run_sweep(&store, &definition, sweep.id, &options, Arc::clone(&stop)).await?;
+                if summary.done + summary.failed > 0 {
+                    claimed_any = true;
+                    done += summary.done;
+                    failed += summary.failed;
+                }
+            }
+            if stop.load(Ordering::SeqCst) {
+                break;
+            }
+            if claimed_any {
+                idle_since = Instant::now();
+                continue;
+            }
+            store.reclaim_stale(&host, args.stale_after).await?;
+            let ids: Vec<i64> = sweeps.iter().map(|s| s.id).collect();
+            let work = store.work_left(&ids, args.stale_after).await?;
+            if work.is_finished() {
+                break;
+            }
+            if work.pending == 0 && idle_since.elapsed() >= args.idle_exit {
+                eprintln!(
+                    "idle for {} s with {} jobs still running under other workers: exiting (--idle-exit)",
+                    idle_since.elapsed().as_secs(),
+                    work.running_live
+                );
+                break;
+            }
+            // Others still hold jobs: one may die and hand them back.
+            tokio::time::sleep(Duration::from_secs(2)).await;
+        }
+        println!(
+            "worker {}: committed {done} converged and {failed} failed jobs",
+            runner_identity().0
+        );
+        if stop.load(Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        Ok(())
+    })
+}
+
+/// `wingbeat db ...`.
+pub fn db(command: DbCommand) -> anyhow::Result<()> {
+    let DbCommand::Pull { from, into, sweeps } = command;
+    runtime()?.block_on(async {
+        let source = Store::open_read_only(&from).await?;
+        let target = Store::open(&Location::Sqlite(into.clone())).await?;
+        let summary = source.pull_into(&target, &sweeps).await?;
+        println!(
+            "pulled {} sweeps from {from} into {}: {} job rows changed, {} solutions added",
+            summary.sweeps,
+            into.display(),
+            summary.jobs_changed,
+            summary.solutions_added
+        );
+        Ok(())
+    })
+}
+
+/// The job-array script: one long-lived worker per array task. `exec` makes the worker the
+/// batch shell's process, so SLURM's `--signal=B:TERM@120` reaches it and it stops taking
+/// jobs, finishes and commits before the time limit. No password appears: the workers read
+/// `~/.pgpass` or `PGPASSWORD` from the environment SLURM passes on.
+pub fn sbatch_script(args: &SubmitArgs, sweep: &str, program: &str) -> String {
+    let mut lines = vec![
+        "#!/bin/bash".to_string(),
+        format!("#SBATCH --job-name=wingbeat-{sweep}"),
+        format!("#SBATCH --array=0-{}", args.workers.saturating_sub(1)),
+        "#SBATCH --ntasks=1".to_string(),
+        format!("#SBATCH --cpus-per-task={}", args.cpus_per_task),
+        format!("#SBATCH --time={}", args.time),
+        "#SBATCH --signal=B:TERM@120".to_string(),
+        format!("#SBATCH --output=wingbeat-{sweep}-%A_%a.log"),
+    ];
+    if let Some(p) = &args.partition {
+        lines.push(format!("#SBATCH --partition={p}"));
+    }
+    if let Some(a) = &args.account {
+        lines.push(format!("#SBATCH --account={a}"));
+    }
+    // Stop claiming 5 minutes before the limit (the signal at 2 minutes is the backstop).
+    let max_time = seconds_of(&args.time).saturating_sub(300).max(60);
+    lines.push(String::new());
+    lines.push("# Progress is in the database: wingbeat sweep status --db URL".to_string());
+    lines.push(format!(
+        "exec {program} worker --db {} --sweep {sweep} --threads {} --max-time {max_time}s",
+        shell_quote(&args.db.db.to_string()),
+        args.cpus_per_task
+    ));
+    lines.join("\n") + "\n"
+}
+
+/// Single quotes for the shell.
+fn shell_quote(text: &str) -> String {
+    format!("'{}'", text.replace('\'', r"'\''"))
+}
+
+/// `wingbeat slurm submit`.
+pub fn slurm(command: SlurmCommand) -> anyhow::Result<()> {
+    let SlurmCommand::Submit(args) = command;
+    if !(1..=10_000).contains(&args.workers) {
+        return Err(UsageError(format!(
+            "invalid value for --workers: {}; allowed 1 to 10000",
+            args.workers
+        ))
+        .into());
+    }
+    check_workers(args.cpus_per_task)
+        .map_err(|e| UsageError(e.0.replace("--workers", "--cpus-per-task")))?;
+    if let Location::Postgres(url) = &args.db.db
+        && wingbeat::store::redact(url) != *url
+    {
+        return Err(UsageError(
+            "--db: the URL holds a password, which would be written into the job script; \
+             put it in ~/.pgpass or PGPASSWORD instead"
+                .to_string(),
+        )
+        .into());
+    }
+    let definition = SweepDefinition::load(&args.file)?;
+    let program = std::env::current_exe()
+        .context("the path of this program")?
+        .display()
+        .to_string();
+    let script = sbatch_script(&args, &definition.name, &program);
+    if args.dry_run {
+        print!("{script}");
+        return Ok(());
+    }
+    if !args.db.db.is_postgres() {
+        eprintln!(
+            "warning: {} is a SQLite file; workers on other nodes need a shared PostgreSQL database",
+            args.db.db
+        );
+    }
+    runtime()?.block_on(async {
+        let store = Store::open(&args.db.db).await?;
+        expand(&store, &definition, false).await?;
+        anyhow::Ok(())
+    })?;
+    let script_path = std::env::temp_dir().join(format!(
+        "wingbeat-{}-{}.sbatch",
+        definition.name,
+        std::process::id()
+    ));
+    std::fs::write(&script_path, &script)
+        .with_context(|| format!("writing {}", script_path.display()))?;
+    let output = std::process::Command::new("sbatch")
+        .arg("--parsable")
+        .arg(&script_path)
+        .output()
+        .context("running sbatch (is SLURM installed and on PATH?)")?;
+    if !output.status.success() {
+        anyhow::bail!(
+            "sbatch failed ({}): {}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr).trim()
+        );
+    }
+    let job = String::from_utf8_lossy(&output.stdout).trim().to_string();
+    println!(
+        "submitted job array {job}: {} workers on sweep `{}`; progress: wingbeat sweep status {} --db {}",
+        args.workers, definition.name, definition.name, args.db.db
+    );
+    Ok(())
+}

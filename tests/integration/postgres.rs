@@ -1,0 +1,480 @@
+//! Cluster mode against a real PostgreSQL: a throwaway cluster started here (as the `postgres`
+//! user, on a Unix socket in a temporary directory), one database per test. Where `initdb` is
+//! missing these tests say so and pass, except under `CI=true`, where they fail.
+
+use crate::sweep_runner::{FAST_SWEEP, reference, results_at, write_sweep};
+use crate::util::{describe, wingbeat, wingbeat_ok};
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+use wingbeat::store::{ExpansionPlan, Location, PlannedCondition, Store};
+
+/// The running test cluster: its socket directory (`None`: PostgreSQL is not installed).
+fn cluster() -> Option<&'static PathBuf> {
+    static CLUSTER: OnceLock<Option<PathBuf>> = OnceLock::new();
+    CLUSTER
+        .get_or_init(|| {
+            let found = Command::new("sh")
+                .args(["-c", "command -v initdb && command -v pg_ctl"])
+                .output()
+                .is_ok_and(|o| o.status.success());
+            if !found {
+                assert!(
+                    std::env::var("CI").as_deref() != Ok("true"),
+                    "CI=true but PostgreSQL (initdb, pg_ctl) is not on PATH"
+                );
+                eprintln!("PostgreSQL is not installed: skipping the cluster-mode tests");
+                return None;
+            }
+            let dir = std::env::temp_dir().join(format!("wingbeat-pg-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir_all(&dir).unwrap();
+            // initdb and postgres refuse to run as root: as root, run them as `postgres`.
+            let as_root = unsafe { libc::geteuid() } == 0;
+            let run = |program: &str, args: &[&str]| {
+                let mut command = if as_root {
+                    let mut c = Command::new("runuser");
+                    c.args(["-u", "postgres", "--", program]);
+                    c
+                } else {
+                    Command::new(program)
+                };
+                let out = command.args(args).output().expect(program);
+                assert!(
+                    out.status.success(),
+                    "{program} {args:?}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            };
+            if as_root {
+                let ok = Command::new("chown")
+                    .args(["postgres", dir.to_str().unwrap()])
+                    .status()
+                    .unwrap();
+                assert!(ok.success());
+            }
+            let data = dir.join("data");
+            let socket_option = format!("-c listen_addresses='' -k {}", dir.display());
+            run(
+                "initdb",
+                &[
+                    "-D",
+                    data.to_str().unwrap(),
+                    "-U",
+                    "wingbeat",
+                    "--auth=trust",
+                ],
+            );
+            run(
+                "pg_ctl",
+                &[
+                    "-D",
+                    data.to_str().unwrap(),
+                    "-l",
+                    dir.join("log").to_str().unwrap(),
+                    "-o",
+                    &socket_option,
+                    "-w",
+                    "start",
+                ],
+            );
+            STOP.set((data, as_root)).unwrap();
+            unsafe { libc::atexit(stop_cluster) };
+            Some(dir)
+        })
+        .as_ref()
+}
+
+static STOP: OnceLock<(PathBuf, bool)> = OnceLock::new();
+
+/// Stops the test cluster when the test binary exits.
+extern "C" fn stop_cluster() {
+    if let Some((data, as_root)) = STOP.get() {
+        let data = data.to_str().unwrap();
+        let args = ["-D", data, "-m", "immediate", "stop"];
+        let _ = if *as_root {
+            Command::new("runuser")
+                .args(["-u", "postgres", "--", "pg_ctl"])
+                .args(args)
+                .stdout(Stdio::null())
+                .status()
+        } else {
+            Command::new("pg_ctl")
+                .args(args)
+                .stdout(Stdio::null())
+                .status()
+        };
+    }
+}
+
+/// A fresh database in the test cluster, as a URL (`None` where PostgreSQL is missing).
+fn fresh_database() -> Option<String> {
+    static NEXT: AtomicUsize = AtomicUsize::new(0);
+    let dir = cluster()?;
+    let name = format!("test{}", NEXT.fetch_add(1, Ordering::SeqCst));
+    let admin = format!(
+        "postgres://wingbeat@localhost/postgres?host={}",
+        dir.display()
+    );
+    runtime().block_on(async {
+        let pool = sqlx::PgPool::connect(&admin).await.unwrap();
+        sqlx::query(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+            .execute(&pool)
+            .await
+            .unwrap();
+    });
+    Some(format!(
+        "postgres://wingbeat@localhost/{name}?host={}",
+        dir.display()
+    ))
+}
+
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(4)
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+fn spawn_worker(url: &str, extra: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_wingbeat"))
+        .args(["worker", "--db", url, "--threads", "1"])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn worker")
+}
+
+fn wait_ok(child: std::process::Child, what: &str) {
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", describe(&[what], &out));
+}
+
+fn scalar(url: &str, sql: &str) -> i64 {
+    let out = wingbeat_ok(&["query", sql, "--db", url, "--csv"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines().nth(1).unwrap().trim().parse().unwrap()
+}
+
+#[test]
+fn concurrent_claims_never_hand_out_a_job_twice() {
+    let Some(url) = fresh_database() else { return };
+    let location: Location = url.parse().unwrap();
+    let rt = runtime();
+    let claimed: Vec<i64> = rt.block_on(async {
+        let store = Store::open(&location).await.unwrap();
+        let plan = ExpansionPlan {
+            name: "claims".to_string(),
+            definition_json: "{}".to_string(),
+            conditions: (0..8)
+                .map(|i| PlannedCondition {
+                    speed_mps: f64::from(i),
+                    climb_deg: 0.0,
+                })
+                .collect(),
+            starts: vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400],
+        };
+        let sweep = store.expand(&plan, false).await.unwrap().sweep;
+        let mut tasks = Vec::new();
+        for claimer in 0..16 {
+            // Each claimer has its own pool, as separate worker processes would.
+            let store = Store::open(&location).await.unwrap();
+            tasks.push(tokio::spawn(async move {
+                let mut mine = Vec::new();
+                loop {
+                    let jobs = store
+                        .claim(sweep.id, &format!("claimer-{claimer}"), 8)
+                        .await
+                        .unwrap();
+                    if jobs.is_empty() {
+                        return mine;
+                    }
+                    mine.extend(jobs.iter().map(|j| j.job_id));
+                }
+            }));
+        }
+        let mut all = Vec::new();
+        for task in tasks {
+            all.extend(task.await.unwrap());
+        }
+        all
+    });
+    let distinct: HashSet<i64> = claimed.iter().copied().collect();
+    assert_eq!(claimed.len(), 3200, "every job claimed");
+    assert_eq!(distinct.len(), claimed.len(), "a job was claimed twice");
+}
+
+#[test]
+fn three_workers_one_killed_do_every_job_once_with_the_sqlite_results() {
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let mut victim = spawn_worker(&url, &[]);
+    let others = [spawn_worker(&url, &[]), spawn_worker(&url, &[])];
+    // Kill one as soon as it has committed work, in mid-run.
+    let begin = Instant::now();
+    while scalar(&url, "SELECT COUNT(*) FROM solutions") < 8 {
+        assert!(begin.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    victim.kill().unwrap();
+    victim.wait().unwrap();
+    for worker in others {
+        wait_ok(worker, "worker");
+    }
+    assert_eq!(
+        scalar(
+            &url,
+            "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')"
+        ),
+        0
+    );
+    assert_eq!(
+        scalar(
+            &url,
+            "SELECT COUNT(*) FROM jobs j LEFT JOIN solutions s ON s.job_id = j.id \
+             WHERE (j.state = 'done') <> (s.id IS NOT NULL)"
+        ),
+        0,
+        "a done job without its solution, or a solution of a job not done"
+    );
+    assert_eq!(&results_at(&url.parse().unwrap()), reference());
+}
+
+#[test]
+fn a_stale_runner_loses_its_jobs_and_its_late_commit_changes_nothing() {
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let location: Location = url.parse().unwrap();
+    let rt = runtime();
+    // A runner on another host claims 10 jobs, then its heartbeat stops (10 minutes ago).
+    let (store, held) = rt.block_on(async {
+        let store = Store::open(&location).await.unwrap();
+        let sweep = store.find_sweep("fast").await.unwrap().unwrap();
+        store
+            .register_runner("ghost", "another-node", 1)
+            .await
+            .unwrap();
+        let held = store.claim(sweep.id, "ghost", 10).await.unwrap();
+        (store, held)
+    });
+    assert_eq!(held.len(), 10);
+    rt.block_on(async {
+        let pool = sqlx::PgPool::connect(&url).await.unwrap();
+        sqlx::query("UPDATE runners SET heartbeat_ms = heartbeat_ms - 600000 WHERE id = 'ghost'")
+            .execute(&pool)
+            .await
+            .unwrap();
+    });
+    let worker = spawn_worker(&url, &["--stale-after", "30s"]);
+    wait_ok(worker, "worker --stale-after 30s");
+    assert_eq!(&results_at(&location), reference());
+    // The ghost wakes and commits a made-up result for a job it held: nothing changes.
+    let before = results_at(&location);
+    let written = rt.block_on(async {
+        let sweep = store.find_sweep("fast").await.unwrap().unwrap();
+        let definition =
+            wingbeat::sweep::SweepDefinition::from_canonical_json(&sweep.definition_json).unwrap();
+        let mut run = wingbeat::optimise::solve_start(
+            &definition.build_model(),
+            wingbeat::physics::FlightCondition::new(6.0, 0.0),
+            &definition.problem,
+            &definition.solver,
+            held[0].start_index,
+        );
+        run.power_w = 1.0;
+        let outcome = wingbeat::store::JobOutcome {
+            job_id: held[0].job_id,
+            condition_id: held[0].condition_id,
+            run,
+            wall_time_s: 0.1,
+        };
+        store.commit("ghost", &[outcome]).await.unwrap()
+    });
+    assert_eq!(written, 0);
+    assert_eq!(results_at(&location), before);
+}
+
+#[test]
+fn pulled_sqlite_copy_has_the_same_solutions_and_a_second_pull_changes_nothing() {
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    wingbeat_ok(&["sweep", "run", sweep.to_str().unwrap(), "--db", &url]);
+    let local = dir.path().join("local.db");
+    let pull = |expect: &str| {
+        let out = wingbeat_ok(&[
+            "db",
+            "pull",
+            "--from",
+            &url,
+            "--into",
+            local.to_str().unwrap(),
+        ]);
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(text.contains(expect), "{text}");
+    };
+    pull("64 job rows changed, 64 solutions added");
+    let view = "SELECT * FROM solutions_view ORDER BY sweep, condition_index, start_index";
+    let source = wingbeat_ok(&["query", view, "--db", &url, "--csv"]).stdout;
+    let copy = wingbeat_ok(&["query", view, "--db", local.to_str().unwrap(), "--csv"]).stdout;
+    // Equal but for the row ids, which each database gives its own.
+    let without_ids = |csv: &[u8]| -> Vec<String> {
+        String::from_utf8_lossy(csv)
+            .lines()
+            .map(|l| l.split_once(',').unwrap().1.to_string())
+            .collect()
+    };
+    assert_eq!(without_ids(&source), without_ids(&copy));
+    assert_eq!(without_ids(&source).len(), 65);
+    pull("0 job rows changed, 0 solutions added");
+    // The copy is a sweep like any other: plot and report read it.
+    let figures = dir.path().join("figures");
+    wingbeat_ok(&[
+        "plot",
+        "fast",
+        "--db",
+        local.to_str().unwrap(),
+        "--out",
+        figures.to_str().unwrap(),
+    ]);
+}
+
+#[test]
+fn a_running_job_at_the_source_arrives_pending_and_resumes() {
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let location: Location = url.parse().unwrap();
+    runtime().block_on(async {
+        let store = Store::open(&location).await.unwrap();
+        let sweep = store.find_sweep("fast").await.unwrap().unwrap();
+        store
+            .register_runner("away", "another-node", 1)
+            .await
+            .unwrap();
+        assert_eq!(store.claim(sweep.id, "away", 5).await.unwrap().len(), 5);
+    });
+    let local = dir.path().join("local.db");
+    let local = local.to_str().unwrap();
+    wingbeat_ok(&["db", "pull", "--from", &url, "--into", local]);
+    assert_eq!(
+        scalar(local, "SELECT COUNT(*) FROM jobs WHERE state = 'pending'"),
+        64
+    );
+    wingbeat_ok(&["sweep", "run", sweep.to_str().unwrap(), "--db", local]);
+    assert_eq!(&results_at(&local.parse().unwrap()), reference());
+}
+
+/// The golden job script, with this machine's program path put back.
+fn golden_script() -> String {
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/smoke.sbatch");
+    std::fs::read_to_string(golden)
+        .unwrap()
+        .replace("@PROGRAM@", env!("CARGO_BIN_EXE_wingbeat"))
+}
+
+#[test]
+fn the_sbatch_script_matches_its_golden_copy_and_refuses_passwords() {
+    let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.toml");
+    let out = wingbeat_ok(&[
+        "slurm",
+        "submit",
+        smoke.to_str().unwrap(),
+        "--db",
+        "postgres://wingbeat@db.example/sweeps",
+        "--workers",
+        "4",
+        "--cpus-per-task",
+        "8",
+        "--time",
+        "03:00:00",
+        "--partition",
+        "compute",
+        "--account",
+        "flight",
+        "--dry-run",
+    ]);
+    assert_eq!(String::from_utf8_lossy(&out.stdout), golden_script());
+    let refused = wingbeat(&[
+        "slurm",
+        "submit",
+        smoke.to_str().unwrap(),
+        "--db",
+        "postgres://wingbeat:s3cret@db.example/sweeps",
+        "--workers",
+        "2",
+        "--dry-run",
+    ]);
+    assert_eq!(
+        refused.status.code(),
+        Some(2),
+        "{}",
+        describe(&["slurm"], &refused)
+    );
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("~/.pgpass") && !stderr.contains("s3cret"),
+        "{stderr}"
+    );
+    let bad_time = wingbeat(&["worker", "--db", "x.db", "--max-time", "5x"]);
+    assert_eq!(bad_time.status.code(), Some(2));
+}
+
+#[test]
+fn slurm_submit_runs_the_array_through_a_fake_sbatch() {
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    // A stand-in for sbatch: runs every array task here, with SLURM_ARRAY_TASK_ID set, and
+    // prints a job id as `sbatch --parsable` does.
+    let bin = dir.path().join("bin");
+    std::fs::create_dir(&bin).unwrap();
+    let fake = bin.join("sbatch");
+    std::fs::write(
+        &fake,
+        "#!/bin/sh\n[ \"$1\" = --parsable ] || exit 9\nscript=\"$2\"\n\
+         last=$(sed -n 's/^#SBATCH --array=0-//p' \"$script\")\n\
+         for i in $(seq 0 \"$last\"); do SLURM_ARRAY_TASK_ID=$i bash \"$script\" > \"$script.$i.log\" 2>&1 & done\n\
+         wait\necho 4242\n",
+    )
+    .unwrap();
+    Command::new("chmod")
+        .args(["+x", fake.to_str().unwrap()])
+        .status()
+        .unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let out = Command::new(env!("CARGO_BIN_EXE_wingbeat"))
+        .args([
+            "slurm",
+            "submit",
+            sweep.to_str().unwrap(),
+            "--db",
+            &url,
+            "--workers",
+            "2",
+            "--cpus-per-task",
+            "1",
+            "--time",
+            "00:20:00",
+        ])
+        .env("PATH", path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        describe(&["slurm", "submit"], &out)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("submitted job array 4242"));
+    assert_eq!(&results_at(&url.parse().unwrap()), reference());
+}
