@@ -23,14 +23,18 @@ fn time_per_call(rounds: usize, reps: usize, mut f: impl FnMut()) -> f64 {
     samples[rounds / 2]
 }
 
-/// Expands the cruise sweep into a fresh database and commits a synthetic result for every job
-/// in batches of 64, as the runner does: jobs written per second by the store alone.
-fn store_throughput() {
+/// Expands the cruise sweep into a fresh database (a temporary SQLite file, or the PostgreSQL
+/// database `postgres`) and commits a synthetic result for every job in batches of 64, as the
+/// runner does: jobs written per second by the store alone.
+fn store_throughput(postgres: Option<&str>) {
     use wingbeat::optimise::{RunReason, RunResult};
-    use wingbeat::store::{JobOutcome, Store};
+    use wingbeat::store::{JobOutcome, Location, Store};
     let dir = std::env::temp_dir().join(format!("wingbeat-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let db = dir.join("bench.db");
+    let db = match postgres {
+        Some(url) => url.parse::<Location>().expect("--postgres URL"),
+        None => Location::Sqlite(dir.join("bench.db")),
+    };
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/cruise.toml");
     let definition = wingbeat::sweep::SweepDefinition::load(&root).expect("cruise.toml");
     let runtime = tokio::runtime::Builder::new_current_thread()
@@ -38,7 +42,7 @@ fn store_throughput() {
         .build()
         .expect("runtime");
     runtime.block_on(async {
-        let store = Store::open(&(&db).into()).await.expect("open");
+        let store = Store::open(&db).await.expect("open");
         let begin = Instant::now();
         let expansion = store.expand(&definition.plan(), false).await.expect("expand");
         let expand_s = begin.elapsed().as_secs_f64();
@@ -75,15 +79,75 @@ fn store_throughput() {
             written += store.commit("bench", &outcomes).await.expect("commit");
         }
         let commit_s = begin.elapsed().as_secs_f64();
-        println!("store (SQLite, WAL), the cruise sweep's {} jobs:", definition.job_count());
+        let kind = if db.is_postgres() { "PostgreSQL" } else { "SQLite, WAL" };
+        println!("store ({kind}), the cruise sweep's {} jobs:", definition.job_count());
         println!("  expansion {expand_s:.2} s; claiming and committing in batches of 64: {:.0} jobs written/s", written as f64 / commit_s);
     });
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Claims per second on a PostgreSQL queue: `clients` connections at once, each claiming one
+/// job at a time until none is left (the claim alone: no solve, no commit).
+fn claims_per_second(url: &str, clients: usize) {
+    use wingbeat::store::{ExpansionPlan, PlannedCondition, Store};
+    let location: wingbeat::store::Location = url.parse().expect("--postgres URL");
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(4)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    runtime.block_on(async {
+        let store = Store::open(&location).await.expect("open");
+        let plan = ExpansionPlan {
+            name: format!("claims-{}", std::process::id()),
+            definition_json: "{}".to_string(),
+            conditions: (0..32)
+                .map(|i| PlannedCondition { speed_mps: f64::from(i), climb_deg: 0.0 })
+                .collect(),
+            starts: vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400],
+        };
+        let sweep = store.expand(&plan, false).await.expect("expand").sweep;
+        let begin = Instant::now();
+        let mut tasks = Vec::new();
+        for client in 0..clients {
+            let store = Store::open(&location).await.expect("open");
+            tasks.push(tokio::spawn(async move {
+                let mut claimed = Vec::new();
+                loop {
+                    let jobs = store.claim(sweep.id, &format!("c{client}"), 1).await.expect("claim");
+                    if jobs.is_empty() {
+                        return claimed;
+                    }
+                    claimed.extend(jobs.into_iter().map(|j| j.job_id));
+                }
+            }));
+        }
+        let mut all = Vec::new();
+        for task in tasks {
+            all.extend(task.await.expect("claimer"));
+        }
+        let seconds = begin.elapsed().as_secs_f64();
+        let distinct: std::collections::HashSet<i64> = all.iter().copied().collect();
+        println!(
+            "PostgreSQL queue: {} single-job claims by {clients} clients in {seconds:.2} s: {:.0} claims/s ({} distinct)",
+            all.len(),
+            all.len() as f64 / seconds,
+            distinct.len()
+        );
+    });
+}
+
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
-    store_throughput();
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    // `--postgres URL`: the store and queue measurements on that database, and nothing else.
+    if let Some(i) = args.iter().position(|a| a == "--postgres") {
+        let url = args.get(i + 1).expect("--postgres URL");
+        claims_per_second(url, 16);
+        store_throughput(Some(url));
+        return;
+    }
+    store_throughput(None);
     let model = Model::pigeon();
     let condition = FlightCondition::new(13.6, 0.0);
     let wingbeat = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);

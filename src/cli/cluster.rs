@@ -217,11 +217,11 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
                 break;
             }
             // Others still hold jobs: one may die and hand them back.
-            tokio::time::sleep(Duration::from_secs(2)).await;
+            tokio::time::sleep(Duration::from_millis(500)).await;
         }
         println!(
-            "worker {}: committed {done} converged and {failed} failed jobs",
-            runner_identity().0
+            "worker {host}:{}: committed {done} converged and {failed} failed jobs",
+            std::process::id()
         );
         if stop.load(Ordering::SeqCst) {
             std::process::exit(130);
