@@ -5,6 +5,8 @@ mod cli;
 use clap::Parser;
 
 fn main() {
+    // Piped into `head`, end quietly as other Unix tools do instead of panicking on EPIPE.
+    unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
     let cli = cli::Cli::parse();
     let result = match cli.command {
         cli::Command::Eval(args) => cli::eval::run(args),

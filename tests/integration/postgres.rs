@@ -478,3 +478,104 @@ fn slurm_submit_runs_the_array_through_a_fake_sbatch() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("submitted job array 4242"));
     assert_eq!(&results_at(&url.parse().unwrap()), reference());
 }
+
+#[test]
+fn a_job_abandoned_five_times_fails_as_abandoned() {
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let location: Location = url.parse().unwrap();
+    let rt = runtime();
+    let stale = |round: usize| {
+        rt.block_on(async {
+            let store = Store::open(&location).await.unwrap();
+            let sweep = store.find_sweep("fast").await.unwrap().unwrap();
+            let id = format!("doomed-{round}");
+            store.register_runner(&id, "another-node", 1).await.unwrap();
+            let held = store.claim(sweep.id, &id, 1000).await.unwrap().len();
+            let pool = sqlx::PgPool::connect(&url).await.unwrap();
+            sqlx::query("UPDATE runners SET heartbeat_ms = heartbeat_ms - 600000")
+                .execute(&pool)
+                .await
+                .unwrap();
+            let reclaimed = store
+                .reclaim_stale("this-node", Duration::from_secs(30))
+                .await
+                .unwrap();
+            (held, reclaimed)
+        })
+    };
+    for round in 1..=4 {
+        assert_eq!(stale(round), (64, 64));
+        assert_eq!(
+            scalar(&url, "SELECT COUNT(*) FROM jobs WHERE state = 'pending'"),
+            64
+        );
+    }
+    assert_eq!(stale(5), (64, 64));
+    assert_eq!(
+        scalar(
+            &url,
+            "SELECT COUNT(*) FROM jobs WHERE state = 'failed' AND last_error LIKE 'abandoned: claimed 5 times%'"
+        ),
+        64
+    );
+    // `sweep retry` gives them another chance, and they converge as in one clean run.
+    wingbeat_ok(&["sweep", "retry", "fast", "--db", &url]);
+    assert_eq!(scalar(&url, "SELECT COUNT(*) FROM solutions"), 64);
+}
+
+#[test]
+fn sigterm_stops_a_worker_gracefully_and_another_finishes_the_sweep() {
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough (256 jobs, several seconds on one thread) to be stopped in mid-run.
+    let long = FAST_SWEEP.replace(
+        "speed_mps = [6, 14]",
+        "speed_mps = { from = 6, to = 20, step = 2 }",
+    );
+    let sweep = write_sweep(dir.path(), &long);
+    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let worker = spawn_worker(&url, &[]);
+    let begin = Instant::now();
+    while scalar(&url, "SELECT COUNT(*) FROM solutions") < 1 {
+        assert!(begin.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    unsafe { libc::kill(worker.id() as i32, libc::SIGTERM) };
+    let out = worker.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        describe(&["worker"], &out)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("SIGTERM"));
+    // Nothing left running, nothing lost: every done job has its solution.
+    assert_eq!(
+        scalar(&url, "SELECT COUNT(*) FROM jobs WHERE state = 'running'"),
+        0
+    );
+    let done = scalar(&url, "SELECT COUNT(*) FROM jobs WHERE state = 'done'");
+    assert_eq!(scalar(&url, "SELECT COUNT(*) FROM solutions"), done);
+    assert!(
+        done < 256,
+        "the worker was stopped before the end ({done} done)"
+    );
+    wait_ok(spawn_worker(&url, &[]), "worker");
+    assert_eq!(
+        scalar(
+            &url,
+            "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')"
+        ),
+        0
+    );
+    assert_eq!(
+        scalar(
+            &url,
+            "SELECT COUNT(*) FROM jobs j JOIN solutions s ON s.job_id = j.id"
+        ),
+        scalar(&url, "SELECT COUNT(*) FROM jobs WHERE state = 'done'")
+    );
+}
