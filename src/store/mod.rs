@@ -6,7 +6,8 @@
 //! or committing a job twice, a no-op.
 //!
 //! The store knows nothing of sweep files: it takes an [`ExpansionPlan`] (name, canonical JSON,
-//! conditions, starts), and the runner that solves jobs sits above it.
+//! conditions, starts: plain data, made by the sweep layer below it), and the runner that solves
+//! jobs sits above it.
 
 /// Runs `$body` with `$pool` bound to the store's pool, whichever backend it is: the body is
 /// compiled once per backend, so shared SQL is written once.
@@ -32,6 +33,7 @@ pub use rows::{
 use crate::Error;
 use crate::optimise::{SolverSettings, Variable};
 use crate::physics::FlightCondition;
+pub use crate::sweep::{ExpansionPlan, PlannedCondition};
 use rows::{ClaimRow, RetryRow, RunnerRow, StatusRow};
 use sha2::{Digest, Sha256};
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
@@ -65,40 +67,6 @@ pub fn sha256_hex(text: &str) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
-}
-
-/// Everything the store needs to expand a sweep: no sweep file, no model.
-#[derive(Debug, Clone)]
-pub struct ExpansionPlan {
-    /// The sweep's unique name.
-    pub name: String,
-    /// Canonical JSON of the definition (stored, so that any node can rebuild it).
-    pub definition_json: String,
-    /// The conditions, in grid order.
-    pub conditions: Vec<PlannedCondition>,
-    /// The start points of every condition, user units `(f Hz, Phi deg, Theta deg, gamma deg, E)`.
-    pub starts: Vec<[f64; 5]>,
-}
-
-/// One condition of a plan, in user units as written in the sweep file.
-#[derive(Debug, Clone, Copy)]
-pub struct PlannedCondition {
-    /// Flight speed, m/s.
-    pub speed_mps: f64,
-    /// Climb angle, degrees.
-    pub climb_deg: f64,
-}
-
-impl ExpansionPlan {
-    /// SHA-256 of the definition: equal definitions, equal hashes.
-    pub fn hash(&self) -> String {
-        sha256_hex(&self.definition_json)
-    }
-
-    /// Number of jobs.
-    pub fn job_count(&self) -> usize {
-        self.conditions.len() * self.starts.len()
-    }
 }
 
 /// What expanding a sweep did.
@@ -244,7 +212,7 @@ impl Store {
     /// same name expanded from a different definition is refused unless `replace`, which
     /// deletes it (and its results) first.
     pub async fn expand(&self, plan: &ExpansionPlan, replace: bool) -> StoreResult<Expansion> {
-        let hash = plan.hash();
+        let hash = sha256_hex(&plan.definition_json);
         if let Some(existing) = self.find_sweep(&plan.name).await? {
             if existing.definition_hash == hash {
                 return Ok(Expansion {

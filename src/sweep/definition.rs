@@ -8,6 +8,7 @@ use crate::optimise::{ProblemSpec, SolverSettings, Variable};
 use crate::physics::condition::{CLIMB_DEG, SPEED_MPS};
 use crate::physics::limits::Limit;
 use crate::physics::{Bird, FlightCondition, InducedMode, ModelSettings, Polar, PowerMode};
+use crate::sweep::plan::{ExpansionPlan, PlannedCondition};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -108,15 +109,14 @@ impl SweepDefinition {
 
     /// What the store needs to expand the sweep: its name, canonical JSON, conditions (as
     /// written in the file, so that SQL can match them) and start points.
-    #[cfg(feature = "runner")]
-    pub fn plan(&self) -> crate::store::ExpansionPlan {
-        crate::store::ExpansionPlan {
+    pub fn plan(&self) -> ExpansionPlan {
+        ExpansionPlan {
             name: self.name.clone(),
             definition_json: self.canonical_json(),
             conditions: self
                 .grid()
                 .into_iter()
-                .map(|(speed_mps, climb_deg)| crate::store::PlannedCondition {
+                .map(|(speed_mps, climb_deg)| PlannedCondition {
                     speed_mps,
                     climb_deg,
                 })
