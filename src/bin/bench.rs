@@ -147,7 +147,11 @@ fn main() {
         store_throughput(Some(url));
         return;
     }
-    store_throughput(None);
+    // `--model-only`: just the evaluation timings (for profilers and instruction counts).
+    let model_only = args.iter().any(|a| a == "--model-only");
+    if !model_only {
+        store_throughput(None);
+    }
     let model = Model::pigeon();
     let condition = FlightCondition::new(13.6, 0.0);
     let wingbeat = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);
@@ -182,6 +186,9 @@ fn main() {
         1.0 / reference_time
     );
 
+    if model_only {
+        return;
+    }
     let spec = ProblemSpec::default();
     let settings = SolverSettings::default();
     println!("full conditions, level flight, 243 starts, 2 threads:");

@@ -267,6 +267,74 @@ struct Segment<T> {
     sin_pitch: T,
 }
 
+/// What stays fixed over one beat: the wingbeat's amplitudes and rates, the stroke plane's
+/// sine and cosine, the air's velocity in wind axes.
+struct Beat<T> {
+    omega_beat: T,
+    omega_beat2: T,
+    big_phi: T,
+    big_theta: T,
+    half_sum_e: T,
+    half_diff_e: T,
+    sin_gamma: T,
+    cos_gamma: T,
+    air_wind_x: T,
+    air_wind_z: T,
+}
+
+/// The kinematics at one time step (MODEL.md section 2) with their analytic time derivatives.
+struct Step<T> {
+    phi: T,
+    phi_dot: T,
+    phi_ddot: T,
+    theta: T,
+    theta_dot: T,
+    e: T,
+    e_dot: T,
+    e_ddot: T,
+    sin_phi: T,
+    cos_phi: T,
+}
+
+impl<T: Real> Beat<T> {
+    #[inline(always)]
+    fn new(wingbeat: &Wingbeat<T>, induced: [T; 2], condition: &FlightCondition) -> Self {
+        let omega_beat = wingbeat.frequency_hz * (2.0 * PI);
+        let (sin_gamma, cos_gamma) = wingbeat.stroke_plane.sin_cos();
+        Self {
+            omega_beat,
+            omega_beat2: omega_beat * omega_beat,
+            big_phi: wingbeat.elevation_amplitude,
+            big_theta: wingbeat.pronation_amplitude,
+            half_sum_e: (wingbeat.extension_amplitude + 1.0) * 0.5,
+            half_diff_e: (T::constant(1.0) - wingbeat.extension_amplitude) * 0.5,
+            sin_gamma,
+            cos_gamma,
+            air_wind_x: induced[0] - condition.speed_mps,
+            air_wind_z: induced[1],
+        }
+    }
+
+    /// The kinematics at phase `p` from the phase table's `(cos p, sin p)`.
+    #[inline(always)]
+    fn at(&self, cos_p: f64, sin_p: f64) -> Step<T> {
+        let phi = self.big_phi * cos_p;
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        Step {
+            phi,
+            phi_dot: -(self.big_phi * self.omega_beat * sin_p),
+            phi_ddot: -(self.big_phi * self.omega_beat2 * cos_p),
+            theta: self.big_theta * sin_p,
+            theta_dot: self.big_theta * self.omega_beat * cos_p,
+            e: self.half_sum_e + self.half_diff_e * sin_p,
+            e_dot: self.half_diff_e * self.omega_beat * cos_p,
+            e_ddot: -(self.half_diff_e * self.omega_beat2 * sin_p),
+            sin_phi,
+            cos_phi,
+        }
+    }
+}
+
 /// Everything the blade-element pass yields.
 struct Pass<T> {
     mean_force: [T; 2],
@@ -464,7 +532,9 @@ impl Model {
         (induced, 500)
     }
 
-    /// The blade-element pass over one beat for a given induced velocity.
+    /// The blade-element pass over one beat for a given induced velocity: per time step, the
+    /// kinematics, the segments' frames, the strip forces, the power and the hand clearance,
+    /// each a named step below (all inlined: the split costs nothing, measured).
     fn blade_pass<T: Real>(
         &self,
         condition: &FlightCondition,
@@ -472,24 +542,9 @@ impl Model {
         induced: [T; 2],
         on_step: &mut impl FnMut(usize, TraceRow),
     ) -> Pass<T> {
-        let bird = &self.bird;
-        let settings = &self.settings;
-        let omega_beat = wingbeat.frequency_hz * (2.0 * PI);
-        let omega_beat2 = omega_beat * omega_beat;
-        let big_phi = wingbeat.elevation_amplitude;
-        let big_theta = wingbeat.pronation_amplitude;
-        let half_sum_e = (wingbeat.extension_amplitude + 1.0) * 0.5;
-        let half_diff_e = (T::constant(1.0) - wingbeat.extension_amplitude) * 0.5;
-        let (sin_gamma, cos_gamma) = wingbeat.stroke_plane.sin_cos();
-        let air_wind_x = induced[0] - condition.speed_mps;
-        let air_wind_z = induced[1];
-        let wing_mass = self.wing_mass_kg;
-        let k_neg = settings.negative_work_factor;
-        let distributed = settings.power == PowerMode::Distributed;
-        let sigma_max = settings.sigma_max_rad;
-        let has_circumduction = sigma_max != 0.0;
-        let mass_span = bird.wing_mass_span_m;
+        let beat = Beat::new(wingbeat, induced, condition);
         let tracing = std::mem::size_of_val(on_step) > 0;
+        let k_neg = self.settings.negative_work_factor;
         let cost = |p: T| if p.re() >= 0.0 { p } else { -p * k_neg };
 
         let mut force_sum = [T::zero(), T::zero()];
@@ -498,150 +553,34 @@ impl Model {
         let mut min_clearance = T::constant(f64::INFINITY);
 
         for (k, &(cos_p, sin_p)) in self.phase_table.iter().enumerate() {
-            // Kinematics (MODEL.md section 2) and their analytic time derivatives.
-            let phi = big_phi * cos_p;
-            let phi_dot = -(big_phi * omega_beat * sin_p);
-            let phi_ddot = -(big_phi * omega_beat2 * cos_p);
-            let theta = big_theta * sin_p;
-            let theta_dot = big_theta * omega_beat * cos_p;
-            let e = half_sum_e + half_diff_e * sin_p;
-            let e_dot = half_diff_e * omega_beat * cos_p;
-            let e_ddot = -(half_diff_e * omega_beat2 * sin_p);
-            let (sin_phi, cos_phi) = phi.sin_cos();
-
-            let arm = self.segment(
-                sin_gamma, cos_gamma, sin_phi, cos_phi, theta, phi_dot, theta_dot, air_wind_x,
-                air_wind_z,
-            );
-            let (hand, sigma) = if has_circumduction {
-                // sigma = sigma_max·(1 - e): the hand supinates as the wing flexes.
-                let sigma = (T::constant(1.0) - e) * sigma_max;
-                let sigma_dot = -(e_dot * sigma_max);
-                let hand = self.segment(
-                    sin_gamma,
-                    cos_gamma,
-                    sin_phi,
-                    cos_phi,
-                    theta - sigma,
-                    phi_dot,
-                    theta_dot - sigma_dot,
-                    air_wind_x,
-                    air_wind_z,
-                );
-                (Some(hand), sigma)
-            } else {
-                (None, T::zero())
-            };
-
-            // Strip forces (MODEL.md section 4), summed per segment in the wing frame.
-            let mut strip_work = T::zero();
-            let mut alpha_probe = 0.0;
-            let (arm_force, hand_force) = if self.reference || distributed || tracing {
-                self.strip_loop(&arm, hand.as_ref(), e, &mut strip_work, &mut alpha_probe)
-            } else {
-                let split = if hand.is_some() {
-                    self.first_hand_strip
-                } else {
-                    self.strips.len()
-                };
-                let segment_force = |segment: &Segment<T>, strips: std::ops::Range<usize>| {
-                    T::segment_forces(
-                        &self.polar,
-                        &self.columns,
-                        strips,
-                        [segment.air_x, segment.air_z],
-                        segment.omega,
-                        e,
-                    )
-                };
-                let arm_force = segment_force(&arm, 0..split);
-                let hand_force = match &hand {
-                    Some(h) => segment_force(h, split..self.strips.len()),
-                    None => [T::zero(), T::zero()],
-                };
-                (arm_force, hand_force)
-            };
-
-            // Back to wind axes: F = R·(f_x, 0, f_z).
-            let rotate = |segment: &Segment<T>, f: [T; 2]| -> [T; 3] {
-                let r = &segment.rotation;
-                [
-                    r[0][0] * f[0] + r[0][2] * f[1],
-                    r[1][0] * f[0] + r[1][2] * f[1],
-                    r[2][0] * f[0] + r[2][2] * f[1],
-                ]
-            };
-            let mut force = rotate(&arm, arm_force);
-            if let Some(h) = &hand {
-                let f = rotate(h, hand_force);
-                force = [force[0] + f[0], force[1] + f[1], force[2] + f[2]];
-            }
+            let step = beat.at(cos_p, sin_p);
+            let (arm, hand, sigma) = self.segments(&beat, &step);
+            let (force, strip_work, alpha_probe) =
+                self.wing_force(&arm, hand.as_ref(), step.e, tracing);
             force_sum[0] += force[0];
             force_sum[1] += force[2];
-
-            // The wing's point mass at r_m·e on the span axis (MODEL.md section 7):
-            // r = Ry(gamma)·(0, y·cos phi, y·sin phi) with y = r_m·e.
-            let y = e * mass_span;
-            let y_dot = e_dot * mass_span;
-            let y_ddot = e_ddot * mass_span;
-            let s_dot = y_dot * sin_phi + y * cos_phi * phi_dot;
-            let s_ddot = y_ddot * sin_phi
-                + y_dot * cos_phi * phi_dot * 2.0
-                + y * (cos_phi * phi_ddot - sin_phi * phi_dot * phi_dot);
-            let c_dot = y_dot * cos_phi - y * sin_phi * phi_dot;
-            let c_ddot = y_ddot * cos_phi
-                - y_dot * sin_phi * phi_dot * 2.0
-                - y * (sin_phi * phi_ddot + cos_phi * phi_dot * phi_dot);
-            let velocity = [sin_gamma * s_dot, c_dot, cos_gamma * s_dot];
-            // |a·v| over the stroke plane: the in-plane parts are (s, c) rotated by gamma.
-            let inertial_power = (s_ddot * s_dot + c_ddot * c_dot) * wing_mass;
-            let aerodynamic_power = if distributed {
-                -strip_work
-            } else {
-                -(force[0] * velocity[0] + force[1] * velocity[1] + force[2] * velocity[2])
-            };
-            let power = inertial_power + aerodynamic_power;
+            let (power, aerodynamic_power) = self.step_power(&beat, &step, force, strip_work);
             power_sum += cost(power);
             aero_power_sum += cost(aerodynamic_power);
-
-            // Hand clearance from the mid-plane: y = e·eta·R·cos phi + x·sin phi·sin theta'.
             if self.first_hand_strip < self.strips.len() {
                 // The hand's pitch is theta - sigma (theta without circumduction).
                 let sin_theta_hand = hand.as_ref().unwrap_or(&arm).sin_pitch;
-                let lateral = sin_phi * sin_theta_hand;
-                let (lat, cphi, ev) = (lateral.re(), cos_phi.re(), e.re());
-                let mut best = (f64::INFINITY, 0.0, 0.0);
-                for strip in &self.strips[self.first_hand_strip..] {
-                    for x in [0.25 * strip.chord_m, -0.75 * strip.chord_m] {
-                        let clearance = ev * strip.span_m * cphi + x * lat;
-                        if clearance < best.0 {
-                            best = (clearance, strip.span_m, x);
-                        }
-                    }
-                }
-                if best.0 < min_clearance.re() {
-                    min_clearance = e * cos_phi * best.1 + lateral * best.2;
-                }
+                self.hand_clearance(&step, sin_theta_hand, &mut min_clearance);
             }
-
             if tracing {
-                let r = &arm.rotation;
-                let tip = bird.wing_length_m * e.re();
-                on_step(
-                    k,
-                    TraceRow {
-                        phase: k as f64 / self.phase_table.len() as f64,
-                        elevation_deg: phi.re().to_degrees(),
-                        pronation_deg: theta.re().to_degrees(),
-                        stroke_plane_deg: wingbeat.stroke_plane.re().to_degrees(),
-                        extension: e.re(),
-                        circumduction_deg: sigma.re().to_degrees(),
-                        power_w: power.re(),
-                        force_n: [force[0].re(), force[1].re(), force[2].re()],
-                        tip_m: [r[0][1].re() * tip, r[1][1].re() * tip, r[2][1].re() * tip],
-                        alpha_three_quarter_span_deg: alpha_probe,
-                    },
-                );
+                let row = TraceRow {
+                    phase: k as f64 / self.phase_table.len() as f64,
+                    elevation_deg: step.phi.re().to_degrees(),
+                    pronation_deg: step.theta.re().to_degrees(),
+                    stroke_plane_deg: wingbeat.stroke_plane.re().to_degrees(),
+                    extension: step.e.re(),
+                    circumduction_deg: sigma.re().to_degrees(),
+                    power_w: power.re(),
+                    force_n: [force[0].re(), force[1].re(), force[2].re()],
+                    tip_m: self.tip_position(&arm, step.e),
+                    alpha_three_quarter_span_deg: alpha_probe,
+                };
+                on_step(k, row);
             }
         }
 
@@ -652,6 +591,158 @@ impl Model {
             aerodynamic_power: aero_power_sum * scale,
             min_clearance,
         }
+    }
+
+    /// The arm's frame, and the hand's where it circumducts (then also `sigma`).
+    #[inline(always)]
+    fn segments<T: Real>(
+        &self,
+        beat: &Beat<T>,
+        step: &Step<T>,
+    ) -> (Segment<T>, Option<Segment<T>>, T) {
+        let sigma_max = self.settings.sigma_max_rad;
+        let frame = |theta: T, theta_dot: T| {
+            self.segment(
+                beat.sin_gamma,
+                beat.cos_gamma,
+                step.sin_phi,
+                step.cos_phi,
+                theta,
+                step.phi_dot,
+                theta_dot,
+                beat.air_wind_x,
+                beat.air_wind_z,
+            )
+        };
+        let arm = frame(step.theta, step.theta_dot);
+        if sigma_max != 0.0 {
+            // sigma = sigma_max·(1 - e): the hand supinates as the wing flexes.
+            let sigma = (T::constant(1.0) - step.e) * sigma_max;
+            let sigma_dot = -(step.e_dot * sigma_max);
+            let hand = frame(step.theta - sigma, step.theta_dot - sigma_dot);
+            (arm, Some(hand), sigma)
+        } else {
+            (arm, None, T::zero())
+        }
+    }
+
+    /// The wing's aerodynamic force in wind axes (MODEL.md section 4), with the work of the
+    /// strips (for distributed power) and the angle of attack at 3/4 span (for traces).
+    #[inline(always)]
+    fn wing_force<T: Real>(
+        &self,
+        arm: &Segment<T>,
+        hand: Option<&Segment<T>>,
+        e: T,
+        tracing: bool,
+    ) -> ([T; 3], T, f64) {
+        let mut strip_work = T::zero();
+        let mut alpha_probe = 0.0;
+        let distributed = self.settings.power == PowerMode::Distributed;
+        // Summed per segment in the wing frame.
+        let (arm_force, hand_force) = if self.reference || distributed || tracing {
+            self.strip_loop(arm, hand, e, &mut strip_work, &mut alpha_probe)
+        } else {
+            let split = if hand.is_some() {
+                self.first_hand_strip
+            } else {
+                self.strips.len()
+            };
+            let segment_force = |segment: &Segment<T>, strips: std::ops::Range<usize>| {
+                T::segment_forces(
+                    &self.polar,
+                    &self.columns,
+                    strips,
+                    [segment.air_x, segment.air_z],
+                    segment.omega,
+                    e,
+                )
+            };
+            let arm_force = segment_force(arm, 0..split);
+            let hand_force = match hand {
+                Some(h) => segment_force(h, split..self.strips.len()),
+                None => [T::zero(), T::zero()],
+            };
+            (arm_force, hand_force)
+        };
+        // Back to wind axes: F = R·(f_x, 0, f_z).
+        let rotate = |segment: &Segment<T>, f: [T; 2]| -> [T; 3] {
+            let r = &segment.rotation;
+            [
+                r[0][0] * f[0] + r[0][2] * f[1],
+                r[1][0] * f[0] + r[1][2] * f[1],
+                r[2][0] * f[0] + r[2][2] * f[1],
+            ]
+        };
+        let mut force = rotate(arm, arm_force);
+        if let Some(h) = hand {
+            let f = rotate(h, hand_force);
+            force = [force[0] + f[0], force[1] + f[1], force[2] + f[2]];
+        }
+        (force, strip_work, alpha_probe)
+    }
+
+    /// The step's power and its aerodynamic part (MODEL.md section 7): the wing's point mass at
+    /// `r_m·e` on the span axis, `r = Ry(gamma)·(0, y·cos phi, y·sin phi)` with `y = r_m·e`.
+    #[inline(always)]
+    fn step_power<T: Real>(
+        &self,
+        beat: &Beat<T>,
+        step: &Step<T>,
+        force: [T; 3],
+        strip_work: T,
+    ) -> (T, T) {
+        let mass_span = self.bird.wing_mass_span_m;
+        let (sin_phi, cos_phi, phi_dot, phi_ddot) =
+            (step.sin_phi, step.cos_phi, step.phi_dot, step.phi_ddot);
+        let y = step.e * mass_span;
+        let y_dot = step.e_dot * mass_span;
+        let y_ddot = step.e_ddot * mass_span;
+        let s_dot = y_dot * sin_phi + y * cos_phi * phi_dot;
+        let s_ddot = y_ddot * sin_phi
+            + y_dot * cos_phi * phi_dot * 2.0
+            + y * (cos_phi * phi_ddot - sin_phi * phi_dot * phi_dot);
+        let c_dot = y_dot * cos_phi - y * sin_phi * phi_dot;
+        let c_ddot = y_ddot * cos_phi
+            - y_dot * sin_phi * phi_dot * 2.0
+            - y * (sin_phi * phi_ddot + cos_phi * phi_dot * phi_dot);
+        let velocity = [beat.sin_gamma * s_dot, c_dot, beat.cos_gamma * s_dot];
+        // |a·v| over the stroke plane: the in-plane parts are (s, c) rotated by gamma.
+        let inertial_power = (s_ddot * s_dot + c_ddot * c_dot) * self.wing_mass_kg;
+        let aerodynamic_power = if self.settings.power == PowerMode::Distributed {
+            -strip_work
+        } else {
+            -(force[0] * velocity[0] + force[1] * velocity[1] + force[2] * velocity[2])
+        };
+        (inertial_power + aerodynamic_power, aerodynamic_power)
+    }
+
+    /// Lowers `min_clearance` to this step's least hand clearance from the mid-plane, where
+    /// lower: `y = e·eta·R·cos phi + x·sin phi·sin theta'` over the hand strips' quarter- and
+    /// trailing-edge points (the point is chosen on real parts; its value carries derivatives).
+    #[inline(always)]
+    fn hand_clearance<T: Real>(&self, step: &Step<T>, sin_theta_hand: T, min_clearance: &mut T) {
+        let lateral = step.sin_phi * sin_theta_hand;
+        let (lat, cphi, ev) = (lateral.re(), step.cos_phi.re(), step.e.re());
+        let mut best = (f64::INFINITY, 0.0, 0.0);
+        for strip in &self.strips[self.first_hand_strip..] {
+            for x in [0.25 * strip.chord_m, -0.75 * strip.chord_m] {
+                let clearance = ev * strip.span_m * cphi + x * lat;
+                if clearance < best.0 {
+                    best = (clearance, strip.span_m, x);
+                }
+            }
+        }
+        if best.0 < min_clearance.re() {
+            *min_clearance = step.e * step.cos_phi * best.1 + lateral * best.2;
+        }
+    }
+
+    /// The wing tip in wind axes, m (for traces).
+    fn tip_position<T: Real>(&self, arm: &Segment<T>, e: T) -> [f64; 3] {
+        let r = &arm.rotation;
+        let tip = self.bird.wing_length_m * e.re();
+        [r[0][1].re() * tip, r[1][1].re() * tip, r[2][1].re() * tip]
     }
 
     /// The strip loop in `T` throughout: the reference for [`crate::physics::strips`]'s fast
