@@ -36,8 +36,10 @@ pub struct RunOptions {
     pub progress: Progress,
     /// A runner whose heartbeat is older than this has its jobs taken back.
     pub stale_after: Duration,
-    /// About how much work to claim at a time (at least two jobs per thread): with many
-    /// workers on one PostgreSQL queue, fewer and larger claims.
+    /// About how much work to claim at a time (at least two jobs per thread). Zero for one
+    /// machine (two jobs per thread, so that runners sharing a file share the work finely);
+    /// `worker` claims a second's worth, so that many workers on one PostgreSQL queue make
+    /// fewer, larger claims.
     pub claim_work: Duration,
 }
 
@@ -49,7 +51,7 @@ impl Default for RunOptions {
             commit_every: Duration::from_secs(2),
             progress: Progress::Quiet,
             stale_after: Duration::from_secs(120),
-            claim_work: Duration::from_secs(1),
+            claim_work: Duration::ZERO,
         }
     }
 }

@@ -162,6 +162,7 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
             workers: args.threads,
             progress: Progress::Quiet,
             stale_after: args.stale_after,
+            claim_work: Duration::from_secs(1),
             ..Default::default()
         };
         let (_, host, _) = runner_identity();

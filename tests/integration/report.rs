@@ -17,44 +17,25 @@ fn sweep_file(dir: &Path, name: &str, speeds: &str, climbs: &str) -> String {
 
 /// Checks that every tag is closed in order (a small well-formedness test) and returns the
 /// number of elements.
+/// Parses the SVG with a real XML parser (and fails the test where it is not XML); returns
+/// its element count.
 fn check_well_formed(svg: &str) -> usize {
-    let mut stack: Vec<String> = Vec::new();
-    let mut elements = 0;
-    let mut rest = svg;
-    while let Some(start) = rest.find('<') {
-        let end = rest[start..].find('>').expect("unclosed tag") + start;
-        let tag = &rest[start + 1..end];
-        if let Some(name) = tag.strip_prefix('/') {
-            assert_eq!(
-                stack.pop().as_deref(),
-                Some(name.trim()),
-                "mismatched </{name}>"
-            );
-        } else {
-            elements += 1;
-            let name = tag
-                .split_whitespace()
-                .next()
-                .unwrap()
-                .trim_end_matches('/')
-                .to_string();
-            if !tag.ends_with('/') {
-                stack.push(name);
-            }
-        }
-        rest = &rest[end + 1..];
-    }
-    assert!(stack.is_empty(), "unclosed: {stack:?}");
-    elements
+    let document = roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("not XML: {e}"));
+    assert_eq!(document.root_element().tag_name().name(), "svg");
+    document.descendants().filter(|n| n.is_element()).count()
 }
 
+/// The `element`s (for example `circle`) inside the group of series `series`.
 fn count_in_series(svg: &str, series: &str, element: &str) -> usize {
-    let marker = format!("data-name=\"{series}\"");
-    let start = svg
-        .find(&marker)
+    let document = roxmltree::Document::parse(svg).expect("XML");
+    let group = document
+        .descendants()
+        .find(|n| n.has_tag_name("g") && n.attribute("data-name") == Some(series))
         .unwrap_or_else(|| panic!("no series {series}"));
-    let end = svg[start..].find("</g>").unwrap() + start;
-    svg[start..end].matches(element).count()
+    group
+        .descendants()
+        .filter(|n| n.has_tag_name(element))
+        .count()
 }
 
 fn query_count(db: &str, sql: &str) -> usize {
@@ -114,11 +95,11 @@ fn figures_and_report_from_small_sweeps() {
         assert!(check_well_formed(&svg) > 20);
         assert!(svg.contains("flight speed (m/s)"), "x axis with units");
         assert_eq!(
-            count_in_series(&svg, "global and near-global", "<circle"),
+            count_in_series(&svg, "global and near-global", "circle"),
             near_global,
             "{file}"
         );
-        assert_eq!(count_in_series(&svg, "local", "<circle"), local, "{file}");
+        assert_eq!(count_in_series(&svg, "local", "circle"), local, "{file}");
     }
     // Figure 8: the least cost of vertical transport at the one climb angle above zero.
     wingbeat_ok(&["plot", "climb-cost", "--db", db, "--out", figures_dir]);

@@ -390,34 +390,14 @@ fn two_runners_on_one_database_cooperate() {
     let dir = tempfile::tempdir().unwrap();
     let sweep = write_sweep(dir.path(), FAST_SWEEP);
     let db = dir.path().join("shared.db");
-    // Expand first, so that both runners meet an expanded sweep.
-    let expand = wingbeat(&[
+    // Expand first (without solving), so that both runners meet an expanded sweep.
+    wingbeat_ok(&[
         "sweep",
-        "run",
+        "expand",
         sweep.to_str().unwrap(),
         "--db",
         db.to_str().unwrap(),
-        "--workers",
-        "1",
-        "--batch",
-        "1",
     ]);
-    assert!(expand.status.success());
-    // Reset to pending and run two runners at once.
-    runtime().block_on(async {
-        // Straight to the file, as a user's SQL would: the store offers no such reset.
-        let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}", db.display()))
-            .await
-            .unwrap();
-        sqlx::query("DELETE FROM solutions")
-            .execute(&pool)
-            .await
-            .unwrap();
-        sqlx::query("UPDATE jobs SET state = 'pending', last_error = NULL")
-            .execute(&pool)
-            .await
-            .unwrap();
-    });
     let args = [
         "sweep",
         "run",
@@ -431,7 +411,25 @@ fn two_runners_on_one_database_cooperate() {
     ];
     let a = spawn(&args);
     let b = spawn(&args);
+    // Watch the database while they run: at some moment both must hold claimed jobs at once.
+    let mut most_runners_at_once = 0;
+    let watch_begin = Instant::now();
+    while count(
+        &db,
+        "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')",
+    ) > 0
+        && watch_begin.elapsed() < Duration::from_secs(120)
+    {
+        most_runners_at_once = most_runners_at_once.max(count(
+            &db,
+            "SELECT COUNT(DISTINCT runner_id) FROM jobs WHERE state = 'running'",
+        ));
+    }
     let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    assert_eq!(
+        most_runners_at_once, 2,
+        "the two runners never held jobs at the same time"
+    );
     assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
     assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
     // Both runners did part of the work (a runner that started after the other had finished
@@ -457,9 +455,9 @@ fn two_runners_on_one_database_cooperate() {
     assert_eq!(by_a + by_b, 64);
     assert_complete_and_unique(&db);
     assert_eq!(&results(&db), reference());
-    // Every job was attempted exactly twice over the test (once per phase): none ran twice at once.
+    // Every job was attempted exactly once: none ran twice at once.
     assert_eq!(
-        count(&db, "SELECT COUNT(*) FROM jobs WHERE attempts <> 2"),
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE attempts <> 1"),
         0
     );
 }
