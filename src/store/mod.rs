@@ -85,6 +85,13 @@ enum Backend {
     Postgres(PgPool),
 }
 
+/// A sweep, unless one of its name is there (expansion and pull).
+const INSERT_SWEEP: &str = "INSERT INTO sweeps (name, definition_json, definition_hash, program_version, created_ms) \
+     VALUES ($1, $2, $3, $4, $5) ON CONFLICT (name) DO NOTHING";
+/// A condition, unless its sweep has one of its index (expansion and pull).
+const INSERT_CONDITION: &str = "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps) \
+     VALUES ($1, $2, $3, $4, $5) ON CONFLICT (sweep_id, condition_index) DO NOTHING";
+
 /// The database's clock, Unix milliseconds, as SQL (liveness never depends on node clocks).
 const SQLITE_NOW_MS: &str = "CAST(unixepoch('subsec') * 1000 AS INTEGER)";
 const POSTGRES_NOW_MS: &str = "CAST(EXTRACT(EPOCH FROM clock_timestamp()) * 1000 AS BIGINT)";
@@ -238,10 +245,7 @@ impl Store {
         }
         on_pool!(self, pool => {
             let mut tx = pool.begin().await?;
-            sqlx::query(
-                "INSERT INTO sweeps (name, definition_json, definition_hash, program_version, created_ms) \
-                 VALUES ($1, $2, $3, $4, $5) ON CONFLICT (name) DO NOTHING",
-            )
+            sqlx::query(INSERT_SWEEP)
             .bind(&plan.name)
             .bind(&plan.definition_json)
             .bind(&hash)
@@ -258,10 +262,7 @@ impl Store {
                     * FlightCondition::new(condition.speed_mps, condition.climb_deg)
                         .climb_rad
                         .sin();
-                sqlx::query(
-                    "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps) \
-                     VALUES ($1, $2, $3, $4, $5) ON CONFLICT (sweep_id, condition_index) DO NOTHING",
-                )
+                sqlx::query(INSERT_CONDITION)
                 .bind(sweep_id)
                 .bind(index as i64)
                 .bind(condition.speed_mps)

@@ -3,7 +3,7 @@
 //! incremental and idempotent; `running` jobs arrive as `pending`, so the copy is a resumable
 //! sweep.
 
-use super::{Backend, Store, StoreResult};
+use super::{Backend, INSERT_CONDITION, INSERT_SWEEP, Store, StoreResult};
 use crate::Error;
 
 #[derive(sqlx::FromRow)]
@@ -130,10 +130,7 @@ impl Store {
         }
         on_pool!(self, pool => {
             let mut tx = pool.begin().await?;
-            sqlx::query(
-                "INSERT INTO sweeps (name, definition_json, definition_hash, program_version, created_ms) \
-                 VALUES ($1, $2, $3, $4, $5) ON CONFLICT (name) DO NOTHING",
-            )
+            sqlx::query(INSERT_SWEEP)
             .bind(&sweep.name)
             .bind(&sweep.definition_json)
             .bind(&sweep.definition_hash)
@@ -146,10 +143,7 @@ impl Store {
                 .fetch_one(&mut *tx)
                 .await?;
             for c in conditions {
-                sqlx::query(
-                    "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps) \
-                     VALUES ($1, $2, $3, $4, $5) ON CONFLICT (sweep_id, condition_index) DO NOTHING",
-                )
+                sqlx::query(INSERT_CONDITION)
                 .bind(sweep_id)
                 .bind(c.condition_index)
                 .bind(c.speed_mps)

@@ -240,100 +240,76 @@ pub struct SolutionFields {
 /// Column names and rows as JSON.
 type Table = (Vec<String>, Vec<Vec<serde_json::Value>>);
 
-/// The user's own SQL on SQLite (for `query`, on a read-only connection): values by their
-/// storage class.
+/// The user's own SQL (for `query`, on a read-only connection), on either backend: one body,
+/// compiled per pool type. Values are read as the first of integer, real, boolean and text that
+/// the column's type decodes to; PostgreSQL's `numeric` (for example `AVG` of an integer) is not
+/// decoded: cast it (`CAST(AVG(x) AS DOUBLE PRECISION)`).
+macro_rules! user_query {
+    ($pool:expr, $sql:expr, $params:expr) => {{
+        use sqlx::{Executor, SqlSafeStr, Statement};
+        let text = || sqlx::AssertSqlSafe($sql.to_string());
+        let mut query = sqlx::query(text());
+        for p in $params {
+            query = query.bind(*p);
+        }
+        let rows = query.fetch_all($pool).await?;
+        let columns: Vec<String> = match rows.first() {
+            Some(r) => r.columns().iter().map(|c| c.name().to_string()).collect(),
+            // No rows: ask the statement for its columns.
+            None => $pool
+                .prepare(text().into_sql_str())
+                .await?
+                .columns()
+                .iter()
+                .map(|c| c.name().to_string())
+                .collect(),
+        };
+        let mut out = Vec::with_capacity(rows.len());
+        for row in &rows {
+            let mut values = Vec::with_capacity(columns.len());
+            for (i, column) in row.columns().iter().enumerate() {
+                let value = if row.try_get_raw(i)?.is_null() {
+                    serde_json::Value::Null
+                } else if let Ok(v) = row.try_get::<i64, _>(i) {
+                    serde_json::json!(v)
+                } else if let Ok(v) = row.try_get::<i32, _>(i) {
+                    serde_json::json!(v)
+                } else if let Ok(v) = row.try_get::<f64, _>(i) {
+                    serde_json::json!(v)
+                } else if let Ok(v) = row.try_get::<f32, _>(i) {
+                    serde_json::json!(v)
+                } else if let Ok(v) = row.try_get::<bool, _>(i) {
+                    serde_json::json!(v)
+                } else if let Ok(v) = row.try_get::<String, _>(i) {
+                    serde_json::json!(v)
+                } else {
+                    serde_json::Value::String(format!(
+                        "<{}>",
+                        column.type_info().name().to_lowercase()
+                    ))
+                };
+                values.push(value);
+            }
+            out.push(values);
+        }
+        Ok((columns, out))
+    }};
+}
+
+/// [`user_query!`] on SQLite.
 pub(super) async fn user_query_sqlite(
     pool: &SqlitePool,
     sql: &str,
     params: &[&str],
 ) -> StoreResult<Table> {
-    use sqlx::{Executor, SqlSafeStr, Statement};
-    let text = || sqlx::AssertSqlSafe(sql.to_string());
-    let mut query = sqlx::query(text());
-    for p in params {
-        query = query.bind(*p);
-    }
-    let rows = query.fetch_all(pool).await?;
-    let columns: Vec<String> = match rows.first() {
-        Some(r) => r.columns().iter().map(|c| c.name().to_string()).collect(),
-        // No rows: ask the statement for its columns.
-        None => pool
-            .prepare(text().into_sql_str())
-            .await?
-            .columns()
-            .iter()
-            .map(|c| c.name().to_string())
-            .collect(),
-    };
-    let mut out = Vec::with_capacity(rows.len());
-    for row in &rows {
-        let mut values = Vec::with_capacity(columns.len());
-        for i in 0..columns.len() {
-            let value = if row.try_get_raw(i)?.is_null() {
-                serde_json::Value::Null
-            } else if let Ok(v) = row.try_get::<i64, _>(i) {
-                serde_json::json!(v)
-            } else if let Ok(v) = row.try_get::<f64, _>(i) {
-                serde_json::json!(v)
-            } else if let Ok(v) = row.try_get::<String, _>(i) {
-                serde_json::json!(v)
-            } else {
-                serde_json::Value::String("<blob>".to_string())
-            };
-            values.push(value);
-        }
-        out.push(values);
-    }
-    Ok((columns, out))
+    user_query!(pool, sql, params)
 }
 
-/// The user's own SQL on PostgreSQL: values by their column type. `numeric` (for example
-/// `AVG` of an integer) is not decoded: cast it (`CAST(AVG(x) AS DOUBLE PRECISION)`).
+/// [`user_query!`] on PostgreSQL.
 pub(super) async fn user_query_postgres(
     pool: &PgPool,
     sql: &str,
     params: &[&str],
 ) -> StoreResult<Table> {
-    use sqlx::{Executor, SqlSafeStr, Statement};
-    let text = || sqlx::AssertSqlSafe(sql.to_string());
-    let mut query = sqlx::query(text());
-    for p in params {
-        query = query.bind(*p);
-    }
-    let rows = query.fetch_all(pool).await?;
-    let columns: Vec<String> = match rows.first() {
-        Some(r) => r.columns().iter().map(|c| c.name().to_string()).collect(),
-        None => pool
-            .prepare(text().into_sql_str())
-            .await?
-            .columns()
-            .iter()
-            .map(|c| c.name().to_string())
-            .collect(),
-    };
-    let mut out = Vec::with_capacity(rows.len());
-    for row in &rows {
-        let mut values = Vec::with_capacity(columns.len());
-        for (i, column) in row.columns().iter().enumerate() {
-            let value = if row.try_get_raw(i)?.is_null() {
-                serde_json::Value::Null
-            } else {
-                match column.type_info().name() {
-                    "INT2" => serde_json::json!(row.try_get::<i16, _>(i)?),
-                    "INT4" => serde_json::json!(row.try_get::<i32, _>(i)?),
-                    "INT8" => serde_json::json!(row.try_get::<i64, _>(i)?),
-                    "FLOAT4" => serde_json::json!(row.try_get::<f32, _>(i)?),
-                    "FLOAT8" => serde_json::json!(row.try_get::<f64, _>(i)?),
-                    "BOOL" => serde_json::json!(row.try_get::<bool, _>(i)?),
-                    "TEXT" | "VARCHAR" | "NAME" | "BPCHAR" => {
-                        serde_json::json!(row.try_get::<String, _>(i)?)
-                    }
-                    other => serde_json::Value::String(format!("<{}>", other.to_lowercase())),
-                }
-            };
-            values.push(value);
-        }
-        out.push(values);
-    }
-    Ok((columns, out))
+    user_query!(pool, sql, params)
 }

@@ -132,6 +132,16 @@ fn fresh_database() -> Option<String> {
     ))
 }
 
+/// A fresh database with the fast sweep expanded into it, the directory of its sweep file, and
+/// the file.
+fn expanded_fast_sweep() -> Option<(String, tempfile::TempDir, PathBuf)> {
+    let url = fresh_database()?;
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    Some((url, dir, sweep))
+}
+
 fn runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(4)
@@ -211,10 +221,9 @@ fn concurrent_claims_never_hand_out_a_job_twice() {
 
 #[test]
 fn three_workers_one_killed_do_every_job_once_with_the_sqlite_results() {
-    let Some(url) = fresh_database() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let sweep = write_sweep(dir.path(), FAST_SWEEP);
-    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let Some((url, _dir, _sweep)) = expanded_fast_sweep() else {
+        return;
+    };
     let mut victim = spawn_worker(&url, &[]);
     let others = [spawn_worker(&url, &[]), spawn_worker(&url, &[])];
     // Kill one as soon as it has committed work, in mid-run.
@@ -249,10 +258,9 @@ fn three_workers_one_killed_do_every_job_once_with_the_sqlite_results() {
 
 #[test]
 fn a_stale_runner_loses_its_jobs_and_its_late_commit_changes_nothing() {
-    let Some(url) = fresh_database() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let sweep = write_sweep(dir.path(), FAST_SWEEP);
-    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let Some((url, _dir, _sweep)) = expanded_fast_sweep() else {
+        return;
+    };
     let location: Location = url.parse().unwrap();
     let rt = runtime();
     // A runner on another host claims 10 jobs, then its heartbeat stops (10 minutes ago).
@@ -350,10 +358,9 @@ fn pulled_sqlite_copy_has_the_same_solutions_and_a_second_pull_changes_nothing()
 
 #[test]
 fn a_running_job_at_the_source_arrives_pending_and_resumes() {
-    let Some(url) = fresh_database() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let sweep = write_sweep(dir.path(), FAST_SWEEP);
-    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let Some((url, dir, sweep)) = expanded_fast_sweep() else {
+        return;
+    };
     let location: Location = url.parse().unwrap();
     runtime().block_on(async {
         let store = Store::open(&location).await.unwrap();
@@ -481,10 +488,9 @@ fn slurm_submit_runs_the_array_through_a_fake_sbatch() {
 
 #[test]
 fn a_job_abandoned_five_times_fails_as_abandoned() {
-    let Some(url) = fresh_database() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let sweep = write_sweep(dir.path(), FAST_SWEEP);
-    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    let Some((url, _dir, _sweep)) = expanded_fast_sweep() else {
+        return;
+    };
     let location: Location = url.parse().unwrap();
     let rt = runtime();
     let stale = |round: usize| {
