@@ -192,6 +192,16 @@ impl<'a> Document<'a> {
         Some(self.line_at(key.span().start))
     }
 
+    /// The line on which `key` (taken whole, dots and all: a quoted key) is written inside
+    /// the table at `table`.
+    pub fn line_of_in(&self, table: &str, key: &str) -> Option<usize> {
+        let DeValue::Table(inner) = self.value(table)?.get_ref() else {
+            return None;
+        };
+        let (found, _) = inner.iter().find(|(k, _)| k.get_ref() == key)?;
+        Some(self.line_at(found.span().start))
+    }
+
     /// An error about key path `key`, at its line.
     pub fn error(&self, key: &str, message: impl Into<String>) -> InputError {
         InputError::new(self.source, key, message).at_line(self.line_of(key))

@@ -7,6 +7,7 @@ use crate::optimise::{ProblemSpec, RunResult, SolverSettings, solve_start};
 use crate::physics::{FlightCondition, Model};
 use crate::store::{ClaimedJob, JobOutcome, Store, StoreResult};
 use crate::sweep::SweepDefinition;
+use crate::sweep::definition::parse_parameters_json;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
@@ -121,11 +122,34 @@ async fn coordinate(
     if std::env::var_os("WINGBEAT_TEST_PANIC").is_some() {
         PANIC_FOR_TESTS.store(true, Ordering::Relaxed);
     }
-    let conditions: HashMap<i64, FlightCondition> =
-        store.conditions(sweep_id).await?.into_iter().collect();
+    // One model and problem per distinct parameter set, shared by its conditions.
+    let mut variants: HashMap<String, Arc<(Model, ProblemSpec)>> = HashMap::new();
+    let mut conditions: HashMap<i64, Solvable> = HashMap::new();
+    for stored in store.conditions(sweep_id).await? {
+        let variant = match variants.get(&stored.parameters_json) {
+            Some(v) => Arc::clone(v),
+            None => {
+                let parameters = parse_parameters_json(&stored.parameters_json)?;
+                let variant = definition.variant(&parameters).map_err(|e| {
+                    crate::Error::Store(format!(
+                        "stored condition {} of sweep `{}`: {e}",
+                        stored.id, definition.name
+                    ))
+                })?;
+                let built = Arc::new((definition.build_variant_model(&variant), variant.problem));
+                variants.insert(stored.parameters_json.clone(), Arc::clone(&built));
+                built
+            }
+        };
+        conditions.insert(
+            stored.id,
+            Solvable {
+                condition: stored.flight(),
+                variant,
+            },
+        );
+    }
     let conditions = Arc::new(conditions);
-    let model = Arc::new(definition.build_model());
-    let spec = Arc::new(definition.problem.clone());
     let settings = definition.solver;
     let workers = options.workers.max(1);
 
@@ -136,22 +160,8 @@ async fn coordinate(
         .map(|_| {
             let (job_rx, result_tx, stop) =
                 (Arc::clone(&job_rx), result_tx.clone(), Arc::clone(&stop));
-            let (model, spec, conditions) = (
-                Arc::clone(&model),
-                Arc::clone(&spec),
-                Arc::clone(&conditions),
-            );
-            std::thread::spawn(move || {
-                worker(
-                    &job_rx,
-                    &result_tx,
-                    &stop,
-                    &model,
-                    &spec,
-                    &settings,
-                    &conditions,
-                )
-            })
+            let conditions = Arc::clone(&conditions);
+            std::thread::spawn(move || worker(&job_rx, &result_tx, &stop, &settings, &conditions))
         })
         .collect();
     drop(result_tx);
@@ -267,14 +277,18 @@ async fn commit(
 /// panics, to show that a panic fails its job and nothing else.
 static PANIC_FOR_TESTS: AtomicBool = AtomicBool::new(false);
 
+/// A condition with the model and problem it is solved with.
+struct Solvable {
+    condition: FlightCondition,
+    variant: Arc<(Model, ProblemSpec)>,
+}
+
 fn worker(
     jobs: &Mutex<mpsc::Receiver<ClaimedJob>>,
     results: &tokio::sync::mpsc::UnboundedSender<WorkerMessage>,
     stop: &AtomicBool,
-    model: &Model,
-    spec: &ProblemSpec,
     settings: &SolverSettings,
-    conditions: &HashMap<i64, FlightCondition>,
+    conditions: &HashMap<i64, Solvable>,
 ) {
     loop {
         let job = match jobs.lock() {
@@ -288,7 +302,9 @@ fn worker(
             let _ = results.send(WorkerMessage::Abandoned(job.job_id));
             continue;
         }
-        let condition = conditions[&job.condition_id];
+        let solvable = &conditions[&job.condition_id];
+        let condition = solvable.condition;
+        let (model, spec) = (&solvable.variant.0, &solvable.variant.1);
         let begin = Instant::now();
         // A panic in one solve must not stop the worker: the coordinator would wait for its
         // result forever while the heartbeat kept the job from being reclaimed. It becomes a

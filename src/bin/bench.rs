@@ -102,9 +102,13 @@ fn claims_per_second(url: &str, clients: usize) {
             name: format!("claims-{}", std::process::id()),
             definition_json: "{}".to_string(),
             conditions: (0..32)
-                .map(|i| PlannedCondition { speed_mps: f64::from(i), climb_deg: 0.0 })
+                .map(|i| PlannedCondition {
+                    speed_mps: f64::from(i),
+                    climb_deg: 0.0,
+                    parameters_json: "{}".to_string(),
+                    starts: vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400],
+                })
                 .collect(),
-            starts: vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400],
         };
         let sweep = store.expand(&plan, false).await.expect("expand").sweep;
         let begin = Instant::now();

@@ -85,6 +85,18 @@ pub struct ModelArgs {
     /// Hand-wing circumduction at full flexion, degrees.
     #[arg(long, default_value_t = 0.0, value_name = "DEG")]
     pub sigma_max: f64,
+    /// Multiply the polar's tabulated lift coefficients (MODEL.md section 10).
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub lift_scale: f64,
+    /// Multiply the polar's tabulated drag coefficients.
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub drag_scale: f64,
+    /// Multiply every chord of the planform.
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub chord_scale: f64,
+    /// Multiply the actuator-disc area.
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub disc_area_scale: f64,
 }
 
 impl ModelArgs {
@@ -104,6 +116,10 @@ impl ModelArgs {
             negative_work_factor: self.negative_work_factor,
             wing_mass_kg: self.wing_mass,
             sigma_max_rad: self.sigma_max.to_radians(),
+            lift_scale: self.lift_scale,
+            drag_scale: self.drag_scale,
+            chord_scale: self.chord_scale,
+            disc_area_scale: self.disc_area_scale,
         };
         settings.validate().map_err(flag_error)?;
         Ok(settings)

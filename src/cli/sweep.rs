@@ -317,7 +317,7 @@ pub fn run(command: SweepCommand) -> CliResult {
                     let (Ok(speed), Ok(climb)) = (speed, climb) else {
                         return Err(UsageError(format!("invalid value for --condition: `{text}`; expected SPEED or SPEED:CLIMB")).into());
                     };
-                    let matching: Vec<i64> = conditions.iter().filter(|(_, c)| (c.speed_mps - speed).abs() < 1e-9 && (c.climb_deg() - climb).abs() < 1e-9).map(|(id, _)| *id).collect();
+                    let matching: Vec<i64> = conditions.iter().filter(|c| (c.speed_mps - speed).abs() < 1e-9 && (c.climb_deg - climb).abs() < 1e-9).map(|c| c.id).collect();
                     if matching.is_empty() {
                         return Err(UsageError(format!("invalid value for --condition: sweep `{}` has no condition at {speed} m/s, {climb} deg", args.name)).into());
                     }

@@ -101,7 +101,7 @@ impl Variable {
 
     /// The widest values that make physical sense, user units: a bound, a fixed value or an
     /// `eval` flag outside is refused.
-    pub fn physical_limit(self) -> Limit {
+    pub const fn physical_limit(self) -> Limit {
         match self {
             Self::Frequency => Limit::new(0.1, 100.0, "Hz"),
             Self::ElevationAmplitude => Limit::new(0.0, 90.0, "deg"),

@@ -78,6 +78,28 @@ pub struct ModelSettings {
     pub wing_mass_kg: Option<f64>,
     /// Hand-wing circumduction at full flexion, `sigma_max`, radians (default 0).
     pub sigma_max_rad: f64,
+    /// `polar.lift_scale`: multiplies the tabulated lift coefficients (MODEL.md section 10).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub lift_scale: f64,
+    /// `polar.drag_scale`: multiplies the tabulated drag coefficients.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub drag_scale: f64,
+    /// `planform.chord_scale`: multiplies every chord (the wing length is unchanged).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub chord_scale: f64,
+    /// `model.disc_area_scale`: multiplies the actuator-disc area.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub disc_area_scale: f64,
+}
+
+// The scale factors are left out of stored JSON at 1, so that a definition without them keeps
+// its hash (and a database expanded before they existed still matches its sweep file).
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
 }
 
 /// Time points per wingbeat `N`.
@@ -90,6 +112,8 @@ pub const NEGATIVE_WORK_FACTOR: Limit = Limit::new(0.0, 1.0, "");
 pub const WING_MASS_OVERRIDE_KG: Limit = Limit::new(0.0, 100.0, "kg");
 /// Hand-wing circumduction at full flexion `sigma_max`, degrees.
 pub const SIGMA_MAX_DEG: Limit = Limit::new(-90.0, 90.0, "deg");
+/// Each of the sensitivity scale factors (MODEL.md section 10).
+pub const SCALE: Limit = Limit::new(0.1, 10.0, "");
 
 impl ModelSettings {
     /// Checks every setting against its limit (keys as in a sweep file's `[model]` table).
@@ -103,7 +127,11 @@ impl ModelSettings {
         // Degrees at the edge: the setting is read in degrees, so it is checked in degrees
         // (rounded to 1e-9 so that 90 deg is not refused after its trip through radians).
         let sigma_deg = (self.sigma_max_rad.to_degrees() * 1e9).round() / 1e9;
-        SIGMA_MAX_DEG.check("sigma_max_deg", sigma_deg)
+        SIGMA_MAX_DEG.check("sigma_max_deg", sigma_deg)?;
+        SCALE.check("lift_scale", self.lift_scale)?;
+        SCALE.check("drag_scale", self.drag_scale)?;
+        SCALE.check("chord_scale", self.chord_scale)?;
+        SCALE.check("disc_area_scale", self.disc_area_scale)
     }
 }
 
@@ -117,6 +145,10 @@ impl Default for ModelSettings {
             negative_work_factor: 1.0,
             wing_mass_kg: None,
             sigma_max_rad: 0.0,
+            lift_scale: 1.0,
+            drag_scale: 1.0,
+            chord_scale: 1.0,
+            disc_area_scale: 1.0,
         }
     }
 }
@@ -379,7 +411,7 @@ impl Model {
         let strips: Vec<Strip> = (0..settings.strips)
             .map(|j| {
                 let eta = (j as f64 + 0.5) / j_count;
-                let chord = bird.planform.chord_at(eta);
+                let chord = bird.planform.chord_at(eta) * settings.chord_scale;
                 Strip {
                     chord_m: chord,
                     control_x_m: -0.5 * chord,
@@ -393,6 +425,11 @@ impl Model {
             .find(|&j| (j as f64 + 0.5) / j_count > 1.0 - bird.hand_wing_ratio)
             .unwrap_or(settings.strips);
         let wing_mass_kg = settings.wing_mass_kg.unwrap_or(bird.wing_mass_kg);
+        let polar = if settings.lift_scale == 1.0 && settings.drag_scale == 1.0 {
+            polar
+        } else {
+            polar.scaled(settings.lift_scale, settings.drag_scale)
+        };
         Self {
             bird,
             polar,
@@ -470,7 +507,8 @@ impl Model {
         mut on_step: impl FnMut(usize, TraceRow),
     ) -> Evaluation<T> {
         let required = condition.required_force_n(&self.bird);
-        let area = disc_area_m2(wingbeat.elevation_amplitude, self.bird.wing_length_m);
+        let area = disc_area_m2(wingbeat.elevation_amplitude, self.bird.wing_length_m)
+            * self.settings.disc_area_scale;
         let rho = self.bird.air_density_kgpm3;
         let speed = condition.speed_mps;
         let required_t = [T::constant(required[0]), T::constant(required[1])];

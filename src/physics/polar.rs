@@ -23,6 +23,19 @@ struct Spline {
 }
 
 impl Spline {
+    /// The spline of the values times `factor` (a spline is linear in its data).
+    fn scaled(&self, factor: f64) -> Self {
+        Self {
+            coefficients: self
+                .coefficients
+                .iter()
+                .map(|c| c.map(|x| x * factor))
+                .collect(),
+            start: (self.start.0 * factor, self.start.1 * factor),
+            end: (self.end.0 * factor, self.end.1 * factor),
+        }
+    }
+
     /// Natural cubic spline (zero second derivative at both ends) through `(x, y)`.
     fn natural(x: &[f64], y: &[f64]) -> Self {
         let n = x.len();
@@ -100,6 +113,24 @@ pub struct Polar {
 }
 
 impl Polar {
+    /// The same polar with the tabulated lift and drag coefficients multiplied by `lift` and
+    /// `drag` (MODEL.md section 10): the low-angle region scales and fades through the blend
+    /// bands; the trigonometric high-angle model is unchanged.
+    pub fn scaled(&self, lift: f64, drag: f64) -> Self {
+        Self {
+            sections: self
+                .sections
+                .iter()
+                .map(|section| Section {
+                    reynolds: section.reynolds,
+                    lift: section.lift.scaled(lift),
+                    drag: section.drag.scaled(drag),
+                })
+                .collect(),
+            ..self.clone()
+        }
+    }
+
     /// The CSV text the polar was read from.
     pub fn source_csv(&self) -> &str {
         &self.csv

@@ -27,7 +27,8 @@ mod rows;
 pub use location::{Location, redact};
 pub use pull::PullSummary;
 pub use rows::{
-    ClaimedJob, JobOutcome, SolutionDetail, SolutionRow, StoredSweep, SweepStatus, Work,
+    ClaimedJob, JobOutcome, SolutionDetail, SolutionRow, StoredCondition, StoredSweep, SweepStatus,
+    Work,
 };
 
 use crate::Error;
@@ -89,8 +90,8 @@ enum Backend {
 const INSERT_SWEEP: &str = "INSERT INTO sweeps (name, definition_json, definition_hash, program_version, created_ms) \
      VALUES ($1, $2, $3, $4, $5) ON CONFLICT (name) DO NOTHING";
 /// A condition, unless its sweep has one of its index (expansion and pull).
-const INSERT_CONDITION: &str = "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps) \
-     VALUES ($1, $2, $3, $4, $5) ON CONFLICT (sweep_id, condition_index) DO NOTHING";
+const INSERT_CONDITION: &str = "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps, parameters_json) \
+     VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (sweep_id, condition_index) DO NOTHING";
 
 /// The database's clock, Unix milliseconds, as SQL (liveness never depends on node clocks).
 const SQLITE_NOW_MS: &str = "CAST(unixepoch('subsec') * 1000 AS INTEGER)";
@@ -268,6 +269,7 @@ impl Store {
                 .bind(condition.speed_mps)
                 .bind(condition.climb_deg)
                 .bind(vertical)
+                .bind(&condition.parameters_json)
                 .execute(&mut *tx)
                 .await?;
                 let condition_id: i64 = sqlx::query_scalar(
@@ -277,7 +279,7 @@ impl Store {
                 .bind(index as i64)
                 .fetch_one(&mut *tx)
                 .await?;
-                for (start_index, start) in plan.starts.iter().enumerate() {
+                for (start_index, start) in condition.starts.iter().enumerate() {
                     sqlx::query(
                         "INSERT INTO jobs (sweep_id, condition_id, start_index, start_frequency_hz, start_elevation_amplitude_deg, \
                          start_pronation_amplitude_deg, start_stroke_plane_deg, start_extension_amplitude) \
@@ -307,15 +309,10 @@ impl Store {
         })
     }
 
-    /// Conditions of a sweep: row id → flight condition.
-    pub async fn conditions(&self, sweep_id: i64) -> StoreResult<Vec<(i64, FlightCondition)>> {
-        let sql = "SELECT id, speed_mps, climb_deg FROM conditions WHERE sweep_id = $1 ORDER BY condition_index";
-        let rows: Vec<(i64, f64, f64)> =
-            on_pool!(self, pool => sqlx::query_as(sql).bind(sweep_id).fetch_all(pool).await?);
-        Ok(rows
-            .into_iter()
-            .map(|(id, speed, climb)| (id, FlightCondition::new(speed, climb)))
-            .collect())
+    /// Conditions of a sweep, in grid order.
+    pub async fn conditions(&self, sweep_id: i64) -> StoreResult<Vec<StoredCondition>> {
+        let sql = "SELECT id, speed_mps, climb_deg, parameters_json FROM conditions WHERE sweep_id = $1 ORDER BY condition_index";
+        Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(sweep_id).fetch_all(pool).await?))
     }
 
     /// Records a live runner, its heartbeat by the database's clock.

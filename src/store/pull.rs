@@ -12,6 +12,7 @@ struct ConditionRecord {
     speed_mps: f64,
     climb_deg: f64,
     vertical_speed_mps: f64,
+    parameters_json: String,
 }
 
 #[derive(sqlx::FromRow)]
@@ -71,7 +72,7 @@ pub struct PullSummary {
 }
 
 const SWEEP_SQL: &str = "SELECT name, definition_json, definition_hash, program_version, created_ms FROM sweeps WHERE name = $1";
-const CONDITIONS_SQL: &str = "SELECT c.condition_index, c.speed_mps, c.climb_deg, c.vertical_speed_mps FROM conditions c \
+const CONDITIONS_SQL: &str = "SELECT c.condition_index, c.speed_mps, c.climb_deg, c.vertical_speed_mps, c.parameters_json FROM conditions c \
      JOIN sweeps sw ON sw.id = c.sweep_id WHERE sw.name = $1 ORDER BY c.condition_index";
 const JOBS_SQL: &str = "SELECT c.condition_index, j.start_index, j.start_frequency_hz, j.start_elevation_amplitude_deg, \
      j.start_pronation_amplitude_deg, j.start_stroke_plane_deg, j.start_extension_amplitude, j.state, j.attempts, j.last_error, \
@@ -149,6 +150,7 @@ impl Store {
                 .bind(c.speed_mps)
                 .bind(c.climb_deg)
                 .bind(c.vertical_speed_mps)
+                .bind(&c.parameters_json)
                 .execute(&mut *tx)
                 .await?;
             }

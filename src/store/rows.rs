@@ -19,6 +19,26 @@ pub struct StoredSweep {
     pub definition_hash: String,
 }
 
+/// A condition as stored.
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct StoredCondition {
+    /// Row id.
+    pub id: i64,
+    /// Flight speed, m/s.
+    pub speed_mps: f64,
+    /// Climb angle, degrees.
+    pub climb_deg: f64,
+    /// The condition's parameter values, a JSON object (`{}`: the sweep's own).
+    pub parameters_json: String,
+}
+
+impl StoredCondition {
+    /// The flight condition.
+    pub fn flight(&self) -> crate::physics::FlightCondition {
+        crate::physics::FlightCondition::new(self.speed_mps, self.climb_deg)
+    }
+}
+
 /// A job handed to a runner.
 #[derive(Debug, Clone)]
 pub struct ClaimedJob {

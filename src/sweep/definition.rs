@@ -6,12 +6,37 @@ use crate::input::{Document, InputError, load_bird, load_polar, read_text};
 use crate::optimise::kinematics::UNBOUNDED_FREQUENCY_CEILING_HZ;
 use crate::optimise::{ProblemSpec, SolverSettings, Variable};
 use crate::physics::condition::{CLIMB_DEG, SPEED_MPS};
+use crate::physics::limits::Invalid;
 use crate::physics::limits::Limit;
 use crate::physics::{Bird, FlightCondition, InducedMode, ModelSettings, Polar, PowerMode};
+use crate::sweep::parameters::{self, Variant};
 use crate::sweep::plan::{ExpansionPlan, PlannedCondition};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// How a grid's parameter axes combine (speed and climb always form a product with them).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Vary {
+    /// Every combination of every axis.
+    #[default]
+    Product,
+    /// The defaults, then each axis's values with every other parameter at its default.
+    OneAtATime,
+}
+
+/// One condition of a sweep: speed, climb, and the parameter values that differ from the sweep's
+/// own bird, model and problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridPoint {
+    /// Flight speed, m/s.
+    pub speed_mps: f64,
+    /// Climb angle, degrees.
+    pub climb_deg: f64,
+    /// Parameter values, by name (empty: the sweep's own).
+    pub parameters: Vec<(String, f64)>,
+}
 
 /// One validated sweep.
 #[derive(Debug, Clone)]
@@ -24,6 +49,10 @@ pub struct SweepDefinition {
     pub speeds_mps: Vec<f64>,
     /// Climb angles, degrees, in order.
     pub climbs_deg: Vec<f64>,
+    /// Parameter axes besides speed and climb (`bird.body_drag_coefficient`, …), by name.
+    pub parameters: Vec<(String, Vec<f64>)>,
+    /// How the parameter axes combine.
+    pub vary: Vary,
     /// Bounds, fixed variables, constraints and start levels.
     pub problem: ProblemSpec,
     /// Solver tolerances.
@@ -37,19 +66,55 @@ pub struct SweepDefinition {
 }
 
 impl SweepDefinition {
-    /// The grid in user units `(speed m/s, climb deg)`, speed outer and climb inner.
-    pub fn grid(&self) -> Vec<(f64, f64)> {
-        self.speeds_mps
-            .iter()
-            .flat_map(|&v| self.climbs_deg.iter().map(move |&c| (v, c)))
-            .collect()
+    /// The parameter sets of the grid, in order: one empty set without parameter axes.
+    pub fn parameter_sets(&self) -> Vec<Vec<(String, f64)>> {
+        match self.vary {
+            Vary::Product => {
+                let mut sets: Vec<Vec<(String, f64)>> = vec![Vec::new()];
+                for (name, values) in &self.parameters {
+                    sets = sets
+                        .into_iter()
+                        .flat_map(|set| {
+                            values.iter().map(move |&x| {
+                                let mut next = set.clone();
+                                next.push((name.clone(), x));
+                                next
+                            })
+                        })
+                        .collect();
+                }
+                sets
+            }
+            Vary::OneAtATime => std::iter::once(Vec::new())
+                .chain(self.parameters.iter().flat_map(|(name, values)| {
+                    values.iter().map(move |&x| vec![(name.clone(), x)])
+                }))
+                .collect(),
+        }
     }
 
-    /// The flight conditions, in the order of [`SweepDefinition::grid`].
+    /// Every condition, parameter sets outer, then speed, then climb.
+    pub fn grid_points(&self) -> Vec<GridPoint> {
+        let mut points = Vec::new();
+        for parameters in self.parameter_sets() {
+            for &speed_mps in &self.speeds_mps {
+                for &climb_deg in &self.climbs_deg {
+                    points.push(GridPoint {
+                        speed_mps,
+                        climb_deg,
+                        parameters: parameters.clone(),
+                    });
+                }
+            }
+        }
+        points
+    }
+
+    /// The flight conditions, in the order of [`SweepDefinition::grid_points`].
     pub fn conditions(&self) -> Vec<FlightCondition> {
-        self.grid()
+        self.grid_points()
             .into_iter()
-            .map(|(v, c)| FlightCondition::new(v, c))
+            .map(|p| FlightCondition::new(p.speed_mps, p.climb_deg))
             .collect()
     }
 
@@ -58,11 +123,21 @@ impl SweepDefinition {
         self.conditions().len() * self.problem.start_count()
     }
 
+    /// The sweep's own bird, model and problem, with `parameters` applied and validated.
+    pub fn variant(&self, parameters: &[(String, f64)]) -> Result<Variant, Invalid> {
+        Variant {
+            bird: self.bird.clone(),
+            model: self.model.clone(),
+            problem: self.problem.clone(),
+        }
+        .with(parameters)
+    }
+
     /// Canonical JSON of everything that determines the sweep's results (bird and polar
     /// contents included, so that a changed bird file counts as a changed sweep). Keys are
     /// sorted, so equal definitions give equal text and equal hashes.
     pub fn canonical_json(&self) -> String {
-        let value = serde_json::json!({
+        let mut value = serde_json::json!({
             "name": self.name,
             "description": self.description,
             "speeds_mps": self.speeds_mps,
@@ -73,6 +148,11 @@ impl SweepDefinition {
             "bird": self.bird,
             "polar_csv": self.polar.source_csv(),
         });
+        // Only where used, so that a sweep without parameter axes keeps its hash.
+        if !self.parameters.is_empty() {
+            value["parameters"] = serde_json::json!(self.parameters);
+            value["vary"] = serde_json::json!(self.vary);
+        }
         value.to_string()
     }
 
@@ -89,6 +169,10 @@ impl SweepDefinition {
             model: ModelSettings,
             bird: Bird,
             polar_csv: String,
+            #[serde(default)]
+            parameters: Vec<(String, Vec<f64>)>,
+            #[serde(default)]
+            vary: Vary,
         }
         let s: Stored = serde_json::from_str(text)
             .map_err(|e| crate::Error::Store(format!("stored sweep definition: {e}")))?;
@@ -104,6 +188,8 @@ impl SweepDefinition {
             model: s.model,
             bird: s.bird,
             polar,
+            parameters: s.parameters,
+            vary: s.vary,
         })
     }
 
@@ -114,22 +200,39 @@ impl SweepDefinition {
             name: self.name.clone(),
             definition_json: self.canonical_json(),
             conditions: self
-                .grid()
+                .grid_points()
                 .into_iter()
-                .map(|(speed_mps, climb_deg)| PlannedCondition {
-                    speed_mps,
-                    climb_deg,
+                .map(|point| {
+                    // Validated when the file was read; a stored definition is trusted.
+                    let problem = self
+                        .variant(&point.parameters)
+                        .map(|v| v.problem)
+                        .unwrap_or_else(|_| self.problem.clone());
+                    PlannedCondition {
+                        speed_mps: point.speed_mps,
+                        climb_deg: point.climb_deg,
+                        parameters_json: parameters_json(&point.parameters),
+                        starts: (0..problem.start_count())
+                            .map(|i| problem.start_point(i))
+                            .collect(),
+                    }
                 })
-                .collect(),
-            starts: (0..self.problem.start_count())
-                .map(|i| self.problem.start_point(i))
                 .collect(),
         }
     }
 
-    /// The model every job of the sweep uses.
+    /// The model of the sweep's own bird and settings (without parameter values).
     pub fn build_model(&self) -> crate::physics::Model {
         crate::physics::Model::new(self.bird.clone(), self.polar.clone(), self.model.clone())
+    }
+
+    /// The model of one variant of the sweep.
+    pub fn build_variant_model(&self, variant: &Variant) -> crate::physics::Model {
+        crate::physics::Model::new(
+            variant.bird.clone(),
+            self.polar.clone(),
+            variant.model.clone(),
+        )
     }
 
     /// Reads and validates the sweep file at `path` (bird and polar paths are relative to it).
@@ -159,6 +262,27 @@ impl SweepDefinition {
         }
         let speeds_mps = axis(&document, "speed_mps", &file.grid.speed_mps, SPEED_MPS)?;
         let climbs_deg = axis(&document, "climb_deg", &file.grid.climb_deg, CLIMB_DEG)?;
+        let mut raw_axes = Vec::new();
+        flatten_axes("", &file.grid.parameters, &mut raw_axes);
+        let mut parameters = Vec::new();
+        for (name, value) in &raw_axes {
+            let p = parameters::parameter(name).ok_or_else(|| {
+                InputError::new(
+                    document.source(),
+                    &format!("grid.{name}"),
+                    format!(
+                        "unknown key; allowed keys here: speed_mps, climb_deg, vary and the parameters {}",
+                        parameters::names().join(", ")
+                    ),
+                )
+                .at_line(
+                    document
+                        .line_of_in("grid", name)
+                        .or_else(|| document.line_of(&format!("grid.{name}"))),
+                )
+            })?;
+            parameters.push((name.clone(), axis(&document, name, value, p.limit)?));
+        }
         let problem = file.problem.spec(&document)?;
         let model = file.model.settings();
         model.validate().map_err(|e| document.refuse("model", e))?;
@@ -187,18 +311,55 @@ impl SweepDefinition {
         solver
             .validate()
             .map_err(|e| document.refuse("solver", e))?;
-        Ok(Self {
+        let definition = Self {
             name: file.name,
             description: file.description,
             speeds_mps,
             climbs_deg,
+            parameters,
+            vary: file.grid.vary,
             problem,
             solver,
             model,
             bird,
             polar,
-        })
+        };
+        // Each combination as a whole (a wing mass above the body mass, a lower bound above
+        // its upper), before anything is written.
+        for set in definition.parameter_sets() {
+            definition.variant(&set).map_err(|e| {
+                let axis = set
+                    .iter()
+                    .map(|(name, value)| format!("{name} = {value}"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let first = set.first().map(|(n, _)| n.as_str()).unwrap_or("");
+                InputError::new(
+                    document.source(),
+                    &format!("grid.{first}"),
+                    format!("with {axis}: `{}`: {}", e.key, e.message),
+                )
+                .at_line(document.line_of_in("grid", first))
+            })?;
+        }
+        Ok(definition)
     }
+}
+
+/// A condition's parameter values as stored (`{"bird.wing_mass_kg":0.02}`; `{}` for none).
+pub fn parameters_json(parameters: &[(String, f64)]) -> String {
+    let map: serde_json::Map<String, serde_json::Value> = parameters
+        .iter()
+        .map(|(name, value)| (name.clone(), serde_json::json!(value)))
+        .collect();
+    serde_json::Value::Object(map).to_string()
+}
+
+/// The parameter values of a stored condition.
+pub fn parse_parameters_json(text: &str) -> crate::Result<Vec<(String, f64)>> {
+    let map: std::collections::BTreeMap<String, f64> = serde_json::from_str(text)
+        .map_err(|e| crate::Error::Store(format!("stored condition parameters `{text}`: {e}")))?;
+    Ok(map.into_iter().collect())
 }
 
 /// A bird or polar file named by a sweep file that could not be read or was refused: the
@@ -232,12 +393,44 @@ struct SweepFile {
     solver: SolverTable,
 }
 
-/// `[grid]`: each axis a number, a list, or `{ from, to, step }` (read by [`axis`]).
+/// `[grid]`: each axis a number, a list, or `{ from, to, step }` (read by [`axis`]); besides
+/// speed and climb, any parameter of `sweep::parameters` (unknown names are refused there).
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct GridTable {
     speed_mps: toml::Value,
     climb_deg: toml::Value,
+    #[serde(default)]
+    vary: Vary,
+    #[serde(flatten)]
+    parameters: BTreeMap<String, toml::Value>,
+}
+
+/// Parameter axes by their dotted names: `"bird.wing_mass_kg" = …` and the dotted-key form
+/// `bird.wing_mass_kg = …` (a nested table) alike.
+fn flatten_axes(
+    prefix: &str,
+    table: &BTreeMap<String, toml::Value>,
+    out: &mut Vec<(String, toml::Value)>,
+) {
+    for (key, value) in table {
+        let name = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match value {
+            toml::Value::Table(inner)
+                if !inner
+                    .keys()
+                    .any(|k| ["from", "to", "step"].contains(&k.as_str())) =>
+            {
+                let inner: BTreeMap<String, toml::Value> =
+                    inner.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+                flatten_axes(&name, &inner, out);
+            }
+            _ => out.push((name, value.clone())),
+        }
+    }
 }
 
 /// `[problem]`.
@@ -326,6 +519,10 @@ struct ModelTable {
     negative_work_factor: Option<f64>,
     wing_mass_kg: Option<f64>,
     sigma_max_deg: Option<f64>,
+    lift_scale: Option<f64>,
+    drag_scale: Option<f64>,
+    chord_scale: Option<f64>,
+    disc_area_scale: Option<f64>,
     bird: Option<String>,
     polar: Option<String>,
 }
@@ -347,6 +544,10 @@ impl ModelTable {
                 .sigma_max_deg
                 .map(f64::to_radians)
                 .unwrap_or(defaults.sigma_max_rad),
+            lift_scale: self.lift_scale.unwrap_or(defaults.lift_scale),
+            drag_scale: self.drag_scale.unwrap_or(defaults.drag_scale),
+            chord_scale: self.chord_scale.unwrap_or(defaults.chord_scale),
+            disc_area_scale: self.disc_area_scale.unwrap_or(defaults.disc_area_scale),
         }
     }
 }
@@ -370,7 +571,10 @@ fn axis(
     limit: Limit,
 ) -> Result<Vec<f64>, InputError> {
     let path = format!("grid.{key}");
-    let error = |message: String| document.error(&path, message);
+    let line = document
+        .line_of_in("grid", key)
+        .or_else(|| document.line_of(&path));
+    let error = |message: String| InputError::new(document.source(), &path, message).at_line(line);
     let number = |v: &toml::Value| match v {
         toml::Value::Float(x) => Some(*x),
         toml::Value::Integer(i) => Some(*i as f64),

@@ -4,6 +4,7 @@ mod cli;
 mod eval_vectors;
 mod model_invariants;
 mod optimiser;
+mod parameters;
 mod postgres;
 mod report;
 mod sweep_definitions;

@@ -185,9 +185,10 @@ fn concurrent_claims_never_hand_out_a_job_twice() {
                 .map(|i| PlannedCondition {
                     speed_mps: f64::from(i),
                     climb_deg: 0.0,
+                    parameters_json: "{}".to_string(),
+                    starts: vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400],
                 })
                 .collect(),
-            starts: vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400],
         };
         let sweep = store.expand(&plan, false).await.unwrap().sweep;
         let mut tasks = Vec::new();

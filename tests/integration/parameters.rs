@@ -1,0 +1,259 @@
+//! Parameter axes: sweeps over the bird and the model (issue "Sweeps over the bird and the
+//! model"), checked against MODEL.md section 10's reference values.
+
+use crate::util::{describe, wingbeat, wingbeat_ok};
+use std::path::Path;
+use wingbeat::sweep::{SweepDefinition, Vary};
+
+const BASE: &str = r#"name = "axes"
+[grid]
+speed_mps = [6, 14]
+climb_deg = 0
+"bird.body_drag_coefficient" = [0.1, 0.4]
+model.negative_work_factor = [0, 1]
+[problem]
+levels = 2
+"#;
+
+fn parse(text: &str) -> Result<SweepDefinition, wingbeat::input::InputError> {
+    SweepDefinition::parse(text, "axes.toml", Path::new("."))
+}
+
+#[test]
+fn parameter_axes_expand_into_the_product_or_one_at_a_time() {
+    let product = parse(BASE).unwrap();
+    assert_eq!(product.vary, Vary::Product);
+    let points = product.grid_points();
+    assert_eq!(points.len(), 8, "2 drag coefficients x 2 k_neg x 2 speeds");
+    // Both spellings of a dotted name are one parameter; sets are outer, speed inner.
+    assert_eq!(
+        points[0].parameters,
+        vec![
+            ("bird.body_drag_coefficient".to_string(), 0.1),
+            ("model.negative_work_factor".to_string(), 0.0)
+        ]
+    );
+    assert_eq!((points[0].speed_mps, points[1].speed_mps), (6.0, 14.0));
+    assert_eq!(points[7].parameters[0].1, 0.4);
+    assert_eq!(product.job_count(), 8 * 32);
+    let variant = product.variant(&points[2].parameters).unwrap();
+    assert_eq!(variant.bird.body_drag_coefficient, 0.1);
+    assert_eq!(variant.model.negative_work_factor, 1.0);
+
+    let one =
+        parse(&BASE.replace("climb_deg = 0", "climb_deg = 0\nvary = \"one_at_a_time\"")).unwrap();
+    let sets = one.parameter_sets();
+    assert_eq!(
+        sets.len(),
+        1 + 2 + 2,
+        "the defaults, then each value of each axis alone"
+    );
+    assert!(sets[0].is_empty());
+    assert_eq!(
+        sets[3],
+        vec![("model.negative_work_factor".to_string(), 0.0)]
+    );
+    assert_eq!(one.grid_points().len(), 10);
+    // The plan records each condition's values for SQL.
+    let plan = one.plan();
+    assert_eq!(plan.conditions[0].parameters_json, "{}");
+    assert_eq!(
+        plan.conditions[2].parameters_json,
+        r#"{"bird.body_drag_coefficient":0.1}"#
+    );
+    // A bound as an axis changes the starts of its conditions.
+    let floor = parse(
+        "name = \"f\"\n[grid]\nspeed_mps = 14\nclimb_deg = 0\n\"problem.frequency_hz.lower\" = [1.5, 4.5]\n[problem]\nlevels = 2\n",
+    )
+    .unwrap();
+    let plan = floor.plan();
+    assert_eq!(plan.conditions[0].starts[0][0], 1.5);
+    assert_eq!(plan.conditions[1].starts[0][0], 4.5);
+}
+
+#[test]
+fn sweeps_without_axes_keep_their_definitions_and_hashes() {
+    // The smoke sweep's hash as stored by the version before parameter axes existed.
+    let smoke =
+        SweepDefinition::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.toml"))
+            .unwrap();
+    let hash = wingbeat::store::sha256_hex(&smoke.canonical_json());
+    assert!(hash.starts_with("a40955987342"), "{hash}");
+    assert!(
+        smoke
+            .plan()
+            .conditions
+            .iter()
+            .all(|c| c.parameters_json == "{}")
+    );
+}
+
+#[test]
+fn bad_axes_are_refused_with_the_key_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("p.db");
+    let good = dir.path().join("good.toml");
+    std::fs::write(
+        &good,
+        "name = \"tiny\"\n[grid]\nspeed_mps = 10\nclimb_deg = 0\n[problem]\nlevels = 1\n[model]\ntime_steps = 100\nstrips = 8\n",
+    )
+    .unwrap();
+    wingbeat_ok(&[
+        "sweep",
+        "run",
+        good.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    let fingerprint = || {
+        String::from_utf8(
+            wingbeat_ok(&[
+                "query",
+                "SELECT (SELECT COUNT(*) FROM sweeps), (SELECT COUNT(*) FROM conditions), (SELECT COUNT(*) FROM jobs), (SELECT COUNT(*) FROM solutions)",
+                "--db",
+                db.to_str().unwrap(),
+                "--csv",
+            ])
+            .stdout,
+        )
+        .unwrap()
+    };
+    let before = fingerprint();
+    let cases: [(&str, &[&str]); 4] = [
+        (
+            "\"bird.wingspan_m\" = [0.6]",
+            &[
+                "bad.toml:5",
+                "grid.bird.wingspan_m",
+                "unknown key",
+                "bird.body_drag_coefficient",
+            ],
+        ),
+        (
+            "\"bird.body_drag_coefficient\" = [0.2, 20]",
+            &[
+                "bad.toml:5",
+                "grid.bird.body_drag_coefficient",
+                "20 is out of range",
+                "0 to 10",
+            ],
+        ),
+        (
+            "\"polar.drag_scale\" = { from = 0, to = 2, step = 0.5 }",
+            &["grid.polar.drag_scale", "0 is out of range", "0.1 to 10"],
+        ),
+        (
+            "\"bird.wing_mass_kg\" = [0.02, 0.5]",
+            &[
+                "grid.bird.wing_mass_kg",
+                "bird.wing_mass_kg = 0.5",
+                "0 to 0.4 kg",
+            ],
+        ),
+    ];
+    for (axis, expected) in cases {
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(
+            &bad,
+            format!("name = \"bad\"\n[grid]\nspeed_mps = 10\nclimb_deg = 0\n{axis}\n"),
+        )
+        .unwrap();
+        let args = [
+            "sweep",
+            "run",
+            bad.to_str().unwrap(),
+            "--db",
+            db.to_str().unwrap(),
+        ];
+        let out = wingbeat(&args);
+        assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        for part in expected {
+            assert!(stderr.contains(part), "`{part}` not in: {stderr}");
+        }
+        assert_eq!(fingerprint(), before, "{axis} changed the database");
+    }
+}
+
+#[test]
+fn a_changed_parameter_reaches_the_model_in_eval_and_in_a_sweep() {
+    // At a fixed wingbeat, doubling the drag coefficients raises the power.
+    let power = |extra: &[&str]| -> f64 {
+        let mut args = vec![
+            "eval",
+            "--speed",
+            "16",
+            "--frequency",
+            "3",
+            "--elevation-amplitude",
+            "47.89",
+            "--pronation-amplitude",
+            "8.98",
+            "--stroke-plane",
+            "-6.68",
+            "--extension-amplitude",
+            "0",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let out = wingbeat_ok(&args);
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        json["power_w"].as_f64().unwrap()
+    };
+    let plain = power(&[]);
+    assert!(power(&["--drag-scale", "2"]) > plain + 0.01);
+    assert_eq!(power(&["--drag-scale", "1"]), plain);
+
+    // MODEL.md section 10's references: 32 starts at 16 m/s, least power 3.689 W unscaled,
+    // 4.707 W with every drag coefficient doubled, 3.078 W with twice the disc area.
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = dir.path().join("scales.toml");
+    std::fs::write(
+        &sweep,
+        "name = \"scales\"\n[grid]\nspeed_mps = 16\nclimb_deg = 0\nvary = \"one_at_a_time\"\n\
+         \"polar.drag_scale\" = [2]\n\"model.disc_area_scale\" = [2]\n[problem]\nlevels = 2\n",
+    )
+    .unwrap();
+    let db = dir.path().join("scales.db");
+    wingbeat_ok(&[
+        "sweep",
+        "run",
+        sweep.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    let out = wingbeat_ok(&[
+        "query",
+        "SELECT parameters, power_w FROM global_solutions ORDER BY condition_index",
+        "--db",
+        db.to_str().unwrap(),
+        "--json",
+    ]);
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Axes come in the order of their names.
+    let expected = [
+        ("{}", 3.689),
+        (r#"{"model.disc_area_scale":2.0}"#, 3.078),
+        (r#"{"polar.drag_scale":2.0}"#, 4.707),
+    ];
+    for (row, (parameters, watts)) in rows.as_array().unwrap().iter().zip(expected) {
+        assert_eq!(row["parameters"], parameters);
+        let power = row["power_w"].as_f64().unwrap();
+        assert!(
+            (power - watts).abs() < 6e-4,
+            "{parameters}: {power} W, MODEL.md {watts} W"
+        );
+    }
+    // Plain SQL can filter by a parameter (the bundled SQLite's json_extract).
+    let out = wingbeat_ok(&[
+        "query",
+        "SELECT COUNT(*) AS n FROM global_solutions WHERE json_extract(parameters, '$.\"polar.drag_scale\"') = 2",
+        "--db",
+        db.to_str().unwrap(),
+        "--csv",
+    ]);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).lines().nth(1),
+        Some("1")
+    );
+}
