@@ -10,6 +10,7 @@ use wingbeat::report::figures::{
     SweepKind, climb_cost_figures, climb_figures, cruise_figures, load_solutions, solution_figures,
 };
 use wingbeat::report::paper;
+use wingbeat::report::sensitivity;
 use wingbeat::report::svg::Chart;
 use wingbeat::store::Store;
 use wingbeat::sweep::SweepDefinition;
@@ -100,6 +101,15 @@ pub fn plot(args: PlotArgs) -> CliResult {
             ))
             .into());
         }
+        // A study of parameters one at a time: one family of power curves per input.
+        if definition.vary == wingbeat::sweep::Vary::OneAtATime && !definition.parameters.is_empty()
+        {
+            let curves = wingbeat::report::sensitivity::load_curves(&store, &name).await?;
+            return write_charts(
+                &args.out,
+                &wingbeat::report::sensitivity::family_figures(&name, &curves),
+            );
+        }
         let charts = match SweepKind::of(&definition) {
             SweepKind::Cruise => {
                 // Overlay control sweeps (same grid kind, a fixed extension amplitude) found in the database.
@@ -150,7 +160,25 @@ pub fn report(args: ReportArgs) -> CliResult {
             None => wingbeat::physics::Bird::pigeon(),
         };
         let coverage = store.status(None).await?;
-        let text = paper::markdown(&sweeps, &coverage, &bird);
+        // The paper comparison where its sweeps are in the database, then the sensitivity
+        // study's section where that is.
+        let mut text = if sweeps.is_empty() && store.find_sweep("cruise").await?.is_none() {
+            String::new()
+        } else {
+            paper::markdown(&sweeps, &coverage, &bird)
+        };
+        if let Some(stored) = store.find_sweep(sensitivity::SWEEP).await? {
+            let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
+            let free = sensitivity::load_curves(&store, sensitivity::SWEEP).await?;
+            let control = match store.find_sweep(sensitivity::CONTROL_SWEEP).await? {
+                Some(_) => sensitivity::load_curves(&store, sensitivity::CONTROL_SWEEP).await?,
+                None => Vec::new(),
+            };
+            if !text.is_empty() {
+                text.push('\n');
+            }
+            text += &sensitivity::markdown(&definition, &free, &control);
+        }
         if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent)
                 .with_context(|| format!("--out {}", parent.display()))?;

@@ -3,4 +3,5 @@
 pub mod figures;
 pub mod paper;
 pub mod pennycuick;
+pub mod sensitivity;
 pub mod svg;

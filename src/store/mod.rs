@@ -616,6 +616,28 @@ impl Store {
         Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?))
     }
 
+    /// The global run of every condition of a sweep with the condition's parameter values (a
+    /// JSON object), in condition order. Needs the `parameters` column (migration 0002).
+    pub async fn globals_with_parameters(
+        &self,
+        sweep: &str,
+    ) -> StoreResult<Vec<(String, SolutionRow)>> {
+        #[derive(sqlx::FromRow)]
+        struct Row {
+            parameters: String,
+            #[sqlx(flatten)]
+            solution: SolutionRow,
+        }
+        let sql = "SELECT parameters, speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
+             stroke_plane_deg, extension_amplitude, power_w, class FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
+        let rows: Vec<Row> =
+            on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?);
+        Ok(rows
+            .into_iter()
+            .map(|r| (r.parameters, r.solution))
+            .collect())
+    }
+
     /// One converged run by its id, with the definition of its sweep.
     pub async fn solution(&self, solution_id: i64) -> StoreResult<Option<SolutionDetail>> {
         let sql = "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \

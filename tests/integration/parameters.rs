@@ -257,3 +257,61 @@ fn a_changed_parameter_reaches_the_model_in_eval_and_in_a_sweep() {
         Some("1")
     );
 }
+
+#[test]
+fn the_sensitivity_report_section_and_its_families_of_curves() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("s.db");
+    let db = db.to_str().unwrap();
+    let grid = "[grid]\nspeed_mps = [12, 13.6]\nclimb_deg = 0\nvary = \"one_at_a_time\"\n\"polar.drag_scale\" = [0.5, 2]\n";
+    let coarse = "[model]\ntime_steps = 100\nstrips = 12\n[problem]\nlevels = 2\n";
+    let free = dir.path().join("free.toml");
+    std::fs::write(&free, format!("name = \"sensitivity\"\n{grid}{coarse}")).unwrap();
+    let control = dir.path().join("control.toml");
+    std::fs::write(
+        &control,
+        format!(
+            "name = \"sensitivity-control-e025\"\n{grid}{coarse}fix = {{ extension_amplitude = 0.25 }}\n"
+        ),
+    )
+    .unwrap();
+    wingbeat_ok(&["sweep", "run", free.to_str().unwrap(), "--db", db]);
+    wingbeat_ok(&["sweep", "run", control.to_str().unwrap(), "--db", db]);
+    let report = dir.path().join("report.md");
+    wingbeat_ok(&["report", "--db", db, "--out", report.to_str().unwrap()]);
+    let text = std::fs::read_to_string(&report).unwrap();
+    assert!(text.contains("## Sensitivity to the lost inputs"), "{text}");
+    // More drag, more power: the elasticity of the least power is positive.
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("| polar.drag_scale | 0.5, 2 |"))
+        .unwrap_or_else(|| panic!("no elasticity row in:\n{text}"));
+    let elasticity: f64 = row.split('|').nth(3).unwrap().trim().parse().unwrap();
+    assert!(elasticity > 0.0, "{row}");
+    assert!(text.contains("E = 0.25 control's excess"), "{text}");
+    assert!(
+        text.contains("The single input closest to it: polar.drag_scale = "),
+        "{text}"
+    );
+    // The family of power curves: the defaults and each value.
+    let figures = dir.path().join("figures");
+    wingbeat_ok(&[
+        "plot",
+        "sensitivity",
+        "--db",
+        db,
+        "--out",
+        figures.to_str().unwrap(),
+    ]);
+    let svg = std::fs::read_to_string(figures.join("sensitivity-polar-drag_scale.svg")).unwrap();
+    let document = roxmltree::Document::parse(&svg).unwrap();
+    let names: Vec<&str> = document
+        .descendants()
+        .filter_map(|n| n.attribute("data-name"))
+        .collect();
+    assert_eq!(
+        names,
+        ["defaults", "polar.drag_scale = 0.5", "polar.drag_scale = 2"],
+        "{svg}"
+    );
+}
