@@ -147,47 +147,91 @@ impl Polar {
     /// A refusal names the column (`key`) and the line.
     pub fn from_csv_str(text: &str) -> Result<Self, Invalid> {
         let err = |line: usize, key: &str, msg: String| Invalid::new(key, msg).at_line(line);
-        let mut rows: Vec<(usize, [f64; 4])> = Vec::new();
-        let mut header_seen = false;
-        for (index, raw) in text.lines().enumerate() {
-            let line_no = index + 1;
-            let line = raw.trim();
-            if line.is_empty() || line.starts_with('#') {
-                continue;
-            }
-            if !header_seen {
-                let header: Vec<&str> = line.split(',').map(str::trim).collect();
-                if header != ["reynolds", "alpha_deg", "cl", "cd"] {
-                    return Err(err(
-                        line_no,
-                        "header",
-                        format!("expected the header `reynolds,alpha_deg,cl,cd`, found `{line}`"),
-                    ));
-                }
-                header_seen = true;
-                continue;
-            }
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            if cells.len() != 4 {
+        // The rows' shape by serde (the csv crate): named columns, numbers; then their values.
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Row {
+            reynolds: f64,
+            alpha_deg: f64,
+            cl: f64,
+            cd: f64,
+        }
+        const COLUMNS: [&str; 4] = ["reynolds", "alpha_deg", "cl", "cd"];
+        let mut reader = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        // The header is the first line that is neither blank nor a comment.
+        let header_line = text
+            .lines()
+            .position(|l| {
+                let l = l.trim();
+                !l.is_empty() && !l.starts_with('#')
+            })
+            .map_or(1, |i| i + 1);
+        let header_seen = match reader.headers() {
+            Ok(h) if h.is_empty() || (h.len() == 1 && h[0].is_empty()) => false,
+            Ok(h) if h.iter().eq(COLUMNS) => true,
+            Ok(h) => {
+                let found: Vec<&str> = h.iter().collect();
                 return Err(err(
-                    line_no,
-                    "",
-                    format!("expected 4 comma-separated values, found {}", cells.len()),
+                    header_line,
+                    "header",
+                    format!(
+                        "expected the header `reynolds,alpha_deg,cl,cd`, found `{}`",
+                        found.join(",")
+                    ),
                 ));
             }
-            let mut values = [0.0; 4];
-            for (k, (cell, name)) in cells
-                .iter()
-                .zip(["reynolds", "alpha_deg", "cl", "cd"])
-                .enumerate()
-            {
-                values[k] = cell
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        err(line_no, name, format!("`{cell}` is not a finite number"))
-                    })?;
+            Err(e) => return Err(err(header_line, "header", e.to_string())),
+        };
+        let mut rows: Vec<(usize, [f64; 4])> = Vec::new();
+        let mut record = csv::StringRecord::new();
+        loop {
+            let line_no = reader.position().line() as usize;
+            match reader.read_record(&mut record) {
+                Ok(false) => break,
+                Ok(true) => {}
+                Err(e) => {
+                    // Unequal row lengths (and malformed quoting) are the reader's refusals.
+                    let line = e.position().map(|p| p.line() as usize).unwrap_or(line_no);
+                    let message = match e.kind() {
+                        csv::ErrorKind::UnequalLengths { len, .. } => {
+                            format!("expected 4 comma-separated values, found {len}")
+                        }
+                        _ => e.to_string(),
+                    };
+                    return Err(err(line, "", message));
+                }
+            }
+            let line_no = record
+                .position()
+                .map(|p| p.line() as usize)
+                .unwrap_or(line_no);
+            if record.iter().all(str::is_empty) {
+                continue;
+            }
+            let row: Row = record.deserialize(reader.headers().ok()).map_err(|e| {
+                let field = match e.kind() {
+                    csv::ErrorKind::Deserialize { err, .. } => err.field(),
+                    _ => None,
+                };
+                let (key, cell) = match field {
+                    Some(i) => (
+                        COLUMNS.get(i as usize).copied().unwrap_or(""),
+                        record.get(i as usize).unwrap_or(""),
+                    ),
+                    None => ("", ""),
+                };
+                err(line_no, key, format!("`{cell}` is not a finite number"))
+            })?;
+            let values = [row.reynolds, row.alpha_deg, row.cl, row.cd];
+            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                return Err(err(
+                    line_no,
+                    COLUMNS[k],
+                    format!("`{}` is not a finite number", &record[k]),
+                ));
             }
             if values[0] <= 0.0 {
                 return Err(err(line_no, "reynolds", "must be positive".to_string()));
