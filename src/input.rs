@@ -75,10 +75,8 @@ impl<'a> Document<'a> {
     /// Parses `text`, read from `source` (named in every error).
     pub fn parse(text: &'a str, source: &'a str) -> Result<Self, InputError> {
         let root = DeTable::parse(text).map_err(|e| {
-            InputError::new(source, "", e.message().trim()).at_line(e.span().map(|s| {
-                // The line of the error's start (1-based).
-                text[..s.start.min(text.len())].matches('\n').count() + 1
-            }))
+            InputError::new(source, "", e.message().trim())
+                .at_line(e.span().map(|s| line_at(text, s.start)))
         })?;
         Ok(Self { source, text, root })
     }
@@ -131,9 +129,8 @@ impl<'a> Document<'a> {
         })
     }
 
-    /// The 1-based line of byte offset `at`.
     fn line_at(&self, at: usize) -> usize {
-        self.text[..at.min(self.text.len())].matches('\n').count() + 1
+        line_at(self.text, at)
     }
 
     /// The deepest key path whose key or value contains byte offset `at` (empty for none).
@@ -224,6 +221,11 @@ impl<'a> Document<'a> {
         }
         InputError::new(self.source, &key, invalid.message).at_line(line)
     }
+}
+
+/// The 1-based line of byte offset `at` in `text`.
+fn line_at(text: &str, at: usize) -> usize {
+    text[..at.min(text.len())].matches('\n').count() + 1
 }
 
 /// `prefix.key`, or `key` at the top level.

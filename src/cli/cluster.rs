@@ -3,7 +3,7 @@
 //! long-lived workers).
 
 use crate::cli::args::UsageError;
-use crate::cli::sweep::{DbArgs, check_workers, expand, install_stop_handler, runtime};
+use crate::cli::sweep::{DbArgs, check_threads, expand, install_stop_handler, runtime};
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -145,7 +145,7 @@ fn seconds_of(hms: &str) -> u64 {
 
 /// `wingbeat worker`.
 pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
-    check_workers(args.threads)?;
+    check_threads("--threads", args.threads)?;
     runtime()?.block_on(async {
         let store = Store::open(&args.db.db).await?;
         let stop = Arc::new(AtomicBool::new(false));
@@ -185,6 +185,12 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
             for sweep in &sweeps {
                 if stop.load(Ordering::SeqCst) {
                     break;
+                }
+                // A sweep with nothing pending is not opened (no runner registered, no models
+                // built): the idle poll stays one query per sweep. Stale jobs are taken back
+                // below and are pending by the next round.
+                if store.work_left(&[sweep.id], args.stale_after).await?.pending == 0 {
+                    continue;
                 }
                 // Each definition comes from the database: a node needs only the binary.
                 let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
@@ -297,8 +303,7 @@ pub fn slurm(command: SlurmCommand) -> anyhow::Result<()> {
         ))
         .into());
     }
-    check_workers(args.cpus_per_task)
-        .map_err(|e| UsageError(e.0.replace("--workers", "--cpus-per-task")))?;
+    check_threads("--cpus-per-task", args.cpus_per_task)?;
     if let Location::Postgres(url) = &args.db.db
         && wingbeat::store::redact(url) != *url
     {

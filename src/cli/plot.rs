@@ -76,13 +76,7 @@ pub fn plot(args: PlotArgs) -> CliResult {
             })?;
             let definition = SweepDefinition::from_canonical_json(&found.definition_json)?;
             let s = &found.solution;
-            let variables = [
-                s.frequency_hz,
-                s.elevation_amplitude_deg,
-                s.pronation_amplitude_deg,
-                s.stroke_plane_deg,
-                s.extension_amplitude,
-            ];
+            let variables = s.variables();
             let condition = FlightCondition::new(s.speed_mps, s.climb_deg);
             let label = format!("solution-{id}");
             let charts = solution_figures(&label, &definition.build_model(), &condition, variables);

@@ -128,12 +128,13 @@ pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
         .build()
 }
 
-pub fn check_workers(workers: usize) -> Result<(), UsageError> {
-    if (1..=256).contains(&workers) {
+/// A thread count given by `flag` (`--workers`, `--threads`, `--cpus-per-task`): 1 to 256.
+pub fn check_threads(flag: &str, threads: usize) -> Result<(), UsageError> {
+    if (1..=256).contains(&threads) {
         Ok(())
     } else {
         Err(UsageError(format!(
-            "invalid value for --workers: {workers}; allowed 1 to 256"
+            "invalid value for {flag}: {threads}; allowed 1 to 256"
         )))
     }
 }
@@ -277,7 +278,7 @@ async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
 pub fn run(command: SweepCommand) -> CliResult {
     match command {
         SweepCommand::Run(args) => {
-            check_workers(args.workers)?;
+            check_threads("--workers", args.workers)?;
             if !(1..=10_000).contains(&args.batch) {
                 return Err(UsageError(format!("invalid value for --batch: {}; allowed 1 to 10000", args.batch)).into());
             }
@@ -302,7 +303,7 @@ pub fn run(command: SweepCommand) -> CliResult {
             })
         }
         SweepCommand::Retry(args) => {
-            check_workers(args.workers)?;
+            check_threads("--workers", args.workers)?;
             runtime()?.block_on(async {
                 let store = Store::open(&args.db.db).await?;
                 let sweep = store.find_sweep(&args.name).await?.ok_or_else(|| UsageError(format!("no sweep `{}` in {}", args.name, args.db.db)))?;

@@ -62,9 +62,8 @@ pub async fn load_curves(store: &Store, sweep: &str) -> StoreResult<Vec<Curve>> 
 
 const COLOURS: [&str; 4] = ["#1f5fa8", "#c0392b", "#27ae60", "#8e44ad"];
 
-/// One figure per input: the default power curve in black and one line per value.
-pub fn family_figures(name: &str, curves: &[Curve]) -> Vec<(String, Chart)> {
-    let default = curves.iter().find(|c| c.parameter.is_none());
+/// The inputs the curves vary, in order of first appearance.
+fn inputs(curves: &[Curve]) -> Vec<&str> {
     let mut inputs: Vec<&str> = Vec::new();
     for c in curves {
         if let Some((p, _)) = &c.parameter
@@ -73,10 +72,16 @@ pub fn family_figures(name: &str, curves: &[Curve]) -> Vec<(String, Chart)> {
             inputs.push(p);
         }
     }
+    inputs
+}
+
+/// One figure per input: the default power curve in black and one line per value.
+pub fn family_figures(name: &str, curves: &[Curve]) -> Vec<(String, Chart)> {
+    let default = curves.iter().find(|c| c.parameter.is_none());
     let line = |c: &Curve| -> Vec<(f64, f64)> {
         c.points.iter().map(|p| (p.speed_mps, p.power_w)).collect()
     };
-    inputs
+    inputs(curves)
         .into_iter()
         .map(|input| {
             let mut series = Vec::new();
@@ -217,15 +222,7 @@ pub fn markdown(definition: &SweepDefinition, free: &[Curve], control: &[Curve])
         md,
         "\n| input | values | elasticity of the least power | elasticity of its speed | stiff-wing mode (E > 0.95) at the minimum |\n|---|---|---|---|---|"
     );
-    let mut inputs: Vec<&str> = Vec::new();
-    for c in free {
-        if let Some((p, _)) = &c.parameter
-            && !inputs.contains(&p.as_str())
-        {
-            inputs.push(p);
-        }
-    }
-    for input in &inputs {
+    for input in &inputs(free) {
         let curves: Vec<&Curve> = free
             .iter()
             .filter(|c| c.parameter.as_ref().is_some_and(|(p, _)| p == input))

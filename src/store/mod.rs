@@ -317,13 +317,11 @@ impl Store {
 
     /// Records a live runner, its heartbeat by the database's clock.
     pub async fn register_runner(&self, id: &str, host: &str, pid: u32) -> StoreResult<()> {
-        let insert = |now: &str| {
-            format!(
-                "INSERT INTO runners (id, host, pid, started_ms, heartbeat_ms) VALUES ($1, $2, $3, {now}, {now})"
-            )
-        };
+        let sql = format!(
+            "INSERT INTO runners (id, host, pid, started_ms, heartbeat_ms) VALUES ($1, $2, $3, {now}, {now})",
+            now = self.now_sql()
+        );
         on_pool!(self, pool => {
-            let sql = insert(self.now_sql());
             sqlx::query(sqlx::AssertSqlSafe(sql))
                 .bind(id)
                 .bind(host)
@@ -641,7 +639,7 @@ impl Store {
     /// One converged run by its id, with the definition of its sweep.
     pub async fn solution(&self, solution_id: i64) -> StoreResult<Option<SolutionDetail>> {
         let sql = "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \
-             v.stroke_plane_deg, v.extension_amplitude, sw.definition_json FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
+             v.stroke_plane_deg, v.extension_amplitude, v.power_w, v.class, sw.definition_json FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
              WHERE v.solution_id = $1";
         Ok(
             on_pool!(self, pool => sqlx::query_as(sql).bind(solution_id).fetch_optional(pool).await?),

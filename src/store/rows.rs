@@ -233,28 +233,9 @@ pub struct SolutionDetail {
     pub sweep: String,
     /// The run.
     #[sqlx(flatten)]
-    pub solution: SolutionFields,
+    pub solution: SolutionRow,
     /// Canonical JSON of the sweep's definition.
     pub definition_json: String,
-}
-
-/// The condition and variables of a run.
-#[derive(Debug, Clone, sqlx::FromRow)]
-pub struct SolutionFields {
-    /// Flight speed, m/s.
-    pub speed_mps: f64,
-    /// Climb angle, degrees.
-    pub climb_deg: f64,
-    /// Wingbeat frequency, Hz.
-    pub frequency_hz: f64,
-    /// Elevation amplitude, degrees.
-    pub elevation_amplitude_deg: f64,
-    /// Pronation amplitude, degrees.
-    pub pronation_amplitude_deg: f64,
-    /// Stroke-plane angle, degrees.
-    pub stroke_plane_deg: f64,
-    /// Upstroke extension amplitude.
-    pub extension_amplitude: f64,
 }
 
 /// Column names and rows as JSON.

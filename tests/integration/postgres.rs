@@ -171,6 +171,35 @@ fn scalar(url: &str, sql: &str) -> i64 {
     text.lines().nth(1).unwrap().trim().parse().unwrap()
 }
 
+/// Waits (at most 2 minutes) until at least `count` solutions are committed.
+fn wait_for_solutions(url: &str, count: i64) {
+    let begin = Instant::now();
+    while scalar(url, "SELECT COUNT(*) FROM solutions") < count {
+        assert!(begin.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Nothing pending or running, and a job is done exactly when it has its one solution.
+fn assert_finished_once(url: &str) {
+    assert_eq!(
+        scalar(
+            url,
+            "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')"
+        ),
+        0
+    );
+    assert_eq!(
+        scalar(
+            url,
+            "SELECT COUNT(*) FROM jobs j LEFT JOIN solutions s ON s.job_id = j.id \
+             WHERE (j.state = 'done') <> (s.id IS NOT NULL)"
+        ),
+        0,
+        "a done job without its solution, or a solution of a job not done"
+    );
+}
+
 #[test]
 fn concurrent_claims_never_hand_out_a_job_twice() {
     let Some(url) = fresh_database() else { return };
@@ -228,32 +257,13 @@ fn three_workers_one_killed_do_every_job_once_with_the_sqlite_results() {
     let mut victim = spawn_worker(&url, &[]);
     let others = [spawn_worker(&url, &[]), spawn_worker(&url, &[])];
     // Kill one as soon as it has committed work, in mid-run.
-    let begin = Instant::now();
-    while scalar(&url, "SELECT COUNT(*) FROM solutions") < 8 {
-        assert!(begin.elapsed() < Duration::from_secs(120), "no progress");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_for_solutions(&url, 8);
     victim.kill().unwrap();
     victim.wait().unwrap();
     for worker in others {
         wait_ok(worker, "worker");
     }
-    assert_eq!(
-        scalar(
-            &url,
-            "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')"
-        ),
-        0
-    );
-    assert_eq!(
-        scalar(
-            &url,
-            "SELECT COUNT(*) FROM jobs j LEFT JOIN solutions s ON s.job_id = j.id \
-             WHERE (j.state = 'done') <> (s.id IS NOT NULL)"
-        ),
-        0,
-        "a done job without its solution, or a solution of a job not done"
-    );
+    assert_finished_once(&url);
     assert_eq!(&results_at(&url.parse().unwrap()), reference());
 }
 
@@ -436,6 +446,10 @@ fn the_sbatch_script_matches_its_golden_copy_and_refuses_passwords() {
     );
     let bad_time = wingbeat(&["worker", "--db", "x.db", "--max-time", "5x"]);
     assert_eq!(bad_time.status.code(), Some(2));
+    // A refused count names the flag it came from.
+    let no_threads = wingbeat(&["worker", "--db", "x.db", "--threads", "0"]);
+    assert_eq!(no_threads.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&no_threads.stderr).contains("--threads: 0"));
 }
 
 #[test]
@@ -545,11 +559,7 @@ fn sigterm_stops_a_worker_gracefully_and_another_finishes_the_sweep() {
     let sweep = write_sweep(dir.path(), &long);
     wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
     let worker = spawn_worker(&url, &[]);
-    let begin = Instant::now();
-    while scalar(&url, "SELECT COUNT(*) FROM solutions") < 1 {
-        assert!(begin.elapsed() < Duration::from_secs(120), "no progress");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_solutions(&url, 1);
     unsafe { libc::kill(worker.id() as i32, libc::SIGTERM) };
     let out = worker.wait_with_output().unwrap();
     assert_eq!(
@@ -571,18 +581,5 @@ fn sigterm_stops_a_worker_gracefully_and_another_finishes_the_sweep() {
         "the worker was stopped before the end ({done} done)"
     );
     wait_ok(spawn_worker(&url, &[]), "worker");
-    assert_eq!(
-        scalar(
-            &url,
-            "SELECT COUNT(*) FROM jobs WHERE state IN ('pending', 'running')"
-        ),
-        0
-    );
-    assert_eq!(
-        scalar(
-            &url,
-            "SELECT COUNT(*) FROM jobs j JOIN solutions s ON s.job_id = j.id"
-        ),
-        scalar(&url, "SELECT COUNT(*) FROM jobs WHERE state = 'done'")
-    );
+    assert_finished_once(&url);
 }
