@@ -601,15 +601,17 @@ struct Lookup {
     inverse_step: f64,
     /// Knot intervals plus the two extensions.
     slots: usize,
-    /// Where each slot's offset is measured from.
-    origin: Vec<f64>,
+    /// The alpha spacing.
+    step: f64,
     /// Lowest and highest tabulated Reynolds number.
     reynolds_first: f64,
     reynolds_last: f64,
     /// `1 / ` the Reynolds spacing (0 for a single table).
     inverse_reynolds_step: f64,
-    /// The lower Reynolds number of each interval.
-    reynolds_at: Vec<f64>,
+    /// Reynolds intervals (1 for a single table).
+    intervals: usize,
+    /// The Reynolds spacing (0 for a single table).
+    reynolds_step: f64,
     /// `[lift at lower Re (4), lift change (4), drag at lower Re (4), drag change (4)]` per
     /// `interval·slots + slot`; each four are `[value, slope, curvature/2, third/6]`.
     rows: Vec<[f64; 16]>,
@@ -626,27 +628,38 @@ impl Lookup {
         } else {
             0.0
         };
+        // The kernel computes each interval's lower Reynolds number as `first + k·step`, so the
+        // table must be uniform to rounding (else the general lookup serves).
         let uniform = reynolds
-            .windows(2)
-            .all(|w| ((w[1] - w[0]) - reynolds_step).abs() <= 1e-9 * reynolds_step);
+            .iter()
+            .enumerate()
+            .all(|(k, &r)| (r - (reynolds[0] + k as f64 * reynolds_step)).abs() <= 1e-12 * r.abs());
         if !uniform {
             return None;
         }
         let knots = alpha_rad.len();
         let (lo, hi) = (alpha_rad[0], alpha_rad[knots - 1]);
         let slots = knots + 1;
-        let mut origin = vec![lo];
-        origin.extend_from_slice(&alpha_rad[..knots - 1]);
-        origin.push(hi);
-        // One coefficient's four numbers in `slot` of `spline`.
+        let step = alpha_rad[1] - alpha_rad[0];
+        // One coefficient's four numbers in `slot` of `spline`, about the knot the slot starts
+        // at, then re-expanded about the origin the kernel computes, `lo + i·step` (the grid is
+        // uniform only to 1e-9, so the two can differ).
         let cubic = |spline: &Spline, slot: usize| -> [f64; 4] {
-            if slot == 0 {
-                [spline.start.0, spline.start.1, 0.0, 0.0]
+            let (knot, c) = if slot == 0 {
+                (lo, [spline.start.0, spline.start.1, 0.0, 0.0])
             } else if slot == slots - 1 {
-                [spline.end.0, spline.end.1, 0.0, 0.0]
+                (hi, [spline.end.0, spline.end.1, 0.0, 0.0])
             } else {
-                spline.coefficients[slot - 1]
-            }
+                (alpha_rad[slot - 1], spline.coefficients[slot - 1])
+            };
+            let origin = lo + (slot.max(1) - 1).min(knots - 1) as f64 * step;
+            let h = origin - knot;
+            [
+                ((c[3] * h + c[2]) * h + c[1]) * h + c[0],
+                (3.0 * c[3] * h + 2.0 * c[2]) * h + c[1],
+                3.0 * c[3] * h + c[2],
+                c[3],
+            ]
         };
         let mut rows = Vec::with_capacity(intervals * slots);
         for k in 0..intervals {
@@ -670,9 +683,9 @@ impl Lookup {
         Some(Self {
             lo,
             hi,
-            inverse_step: 1.0 / (alpha_rad[1] - alpha_rad[0]),
+            inverse_step: 1.0 / step,
+            step,
             slots,
-            origin,
             reynolds_first: reynolds[0],
             reynolds_last: reynolds[reynolds.len() - 1],
             inverse_reynolds_step: if reynolds_step > 0.0 {
@@ -680,7 +693,8 @@ impl Lookup {
             } else {
                 0.0
             },
-            reynolds_at: reynolds[..intervals].to_vec(),
+            intervals,
+            reynolds_step,
             rows,
         })
     }
@@ -710,7 +724,7 @@ impl Lookup {
         out: &mut BlockCoefficients<B>,
     ) {
         let last_slot = (self.slots - 1) as f64;
-        let last_interval = (self.reynolds_at.len() - 1) as f64;
+        let last_interval = (self.intervals - 1) as f64;
         let inv_band = 1.0 / BLEND_BAND_RAD;
         for i in 0..B {
             let (a, re) = (alpha[i], reynolds[i]);
@@ -722,21 +736,15 @@ impl Lookup {
                 .floor()
                 .max(0.0)
                 .min(last_interval);
-            // SAFETY: both are whole numbers clamped into [0, slots) and [0, intervals).
-            let (slot, k) = unsafe {
-                (
-                    slot.to_int_unchecked::<u32>() as usize,
-                    k.to_int_unchecked::<u32>() as usize,
-                )
-            };
-            // SAFETY: in range by the clamps above (`origin` has `slots` entries, `reynolds_at`
-            // `intervals`, `rows` `intervals·slots`).
-            let (origin, reynolds_at, row) = unsafe {
-                (
-                    *self.origin.get_unchecked(slot),
-                    *self.reynolds_at.get_unchecked(k),
-                    self.rows.get_unchecked(k * self.slots + slot),
-                )
+            // The slot's origin and the interval's lower Reynolds number from the uniform grids
+            // (not loaded: each load would be one more gather). Slots 0 and 1 start at `lo`, the
+            // last slot at `hi`.
+            let origin = self.lo + (slot - 1.0).max(0.0).min(last_slot - 1.0) * self.step;
+            let reynolds_at = self.reynolds_first + k * self.reynolds_step;
+            // SAFETY: a whole number clamped into [0, intervals·slots).
+            let row = unsafe {
+                self.rows
+                    .get_unchecked((k * self.slots as f64 + slot).to_int_unchecked::<u32>() as usize)
             };
             let dx = a - origin;
             let t = ((re - reynolds_at) * self.inverse_reynolds_step).clamp(0.0, 1.0);
