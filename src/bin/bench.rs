@@ -6,7 +6,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition};
-use wingbeat::physics::{FlightCondition, Gradient5, Model, Wingbeat};
+use wingbeat::physics::{FlightCondition, Gradient5, Model, ReferenceGradient5, Wingbeat};
 
 /// Median of `rounds` timings of `reps` calls, seconds per call.
 fn time_per_call(rounds: usize, reps: usize, mut f: impl FnMut()) -> f64 {
@@ -200,8 +200,14 @@ fn main() {
     });
     // The all-dual strip loop the fast kernel replaced (kept as the tests' reference).
     let reference = model.clone().with_reference_strip_loop();
+    let reference_dual = Wingbeat::<ReferenceGradient5>::seeded(x);
     let reference_time = time_per_call(rounds, 30, || {
-        black_box(reference.evaluate(&condition, black_box(&dual)).power_w.re);
+        black_box(
+            reference
+                .evaluate(&condition, black_box(&reference_dual))
+                .power_w
+                .re,
+        );
     });
     println!("model evaluation, N=400, J=32, one core:");
     println!(

@@ -4,6 +4,7 @@
 pub mod allometry;
 pub mod bird;
 pub mod condition;
+pub mod dual;
 pub mod induced;
 pub mod limits;
 pub mod model;
@@ -16,4 +17,4 @@ pub use bird::{Bird, Planform};
 pub use condition::FlightCondition;
 pub use model::{Evaluation, InducedMode, Model, ModelSettings, PowerMode, TraceRow, Wingbeat};
 pub use polar::Polar;
-pub use scalar::{Gradient5, Real};
+pub use scalar::{Gradient5, Real, ReferenceGradient5};

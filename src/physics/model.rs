@@ -209,17 +209,16 @@ impl Wingbeat<f64> {
     }
 }
 
-impl Wingbeat<crate::physics::scalar::Gradient5> {
+impl<T: Real> Wingbeat<T> {
     /// Internal-unit variables `(f, Phi, Theta, gamma, E)` seeded as the five gradient
-    /// directions, in that order.
+    /// directions, in that order (for `f64`, the plain values).
     pub fn seeded(x: [f64; 5]) -> Self {
-        use crate::physics::scalar::seed;
         Self {
-            frequency_hz: seed(x[0], 0),
-            elevation_amplitude: seed(x[1], 1),
-            pronation_amplitude: seed(x[2], 2),
-            stroke_plane: seed(x[3], 3),
-            extension_amplitude: seed(x[4], 4),
+            frequency_hz: T::variable(x[0], 0),
+            elevation_amplitude: T::variable(x[1], 1),
+            pronation_amplitude: T::variable(x[2], 2),
+            stroke_plane: T::variable(x[3], 3),
+            extension_amplitude: T::variable(x[4], 4),
         }
     }
 }

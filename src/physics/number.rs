@@ -1,22 +1,92 @@
 //! The numbers the physics is written over, and the fast `atan2` of the angle of attack. The
 //! lowest layer of the physics: everything else may use it, it uses nothing of theirs.
 
-use num_dual::DualNum;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
-/// A real number or a dual number over `f64` (what the polar and the kinematics need).
-pub trait Number: DualNum<Primitive = f64> + Copy + Send + Sync {
+/// A real number or a dual number over `f64`: the arithmetic the polar and the kinematics
+/// need, and no more (so that a dual type of the project's own can stand beside num-dual's).
+pub trait Number:
+    Copy
+    + Send
+    + Sync
+    + std::fmt::Debug
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + AddAssign<f64>
+{
     /// The real part.
-    fn value(&self) -> f64 {
-        self.re()
-    }
+    fn re(&self) -> f64;
     /// A constant.
+    fn constant(x: f64) -> Self;
+    /// Zero.
+    fn zero() -> Self {
+        Self::constant(0.0)
+    }
+    /// `(sin x, cos x)`.
+    fn sin_cos(self) -> (Self, Self);
+    /// `sqrt x`.
+    fn sqrt(self) -> Self;
+    /// `1 / x`.
+    fn recip(self) -> Self;
+}
+
+impl Number for f64 {
+    #[inline(always)]
+    fn re(&self) -> f64 {
+        *self
+    }
+    #[inline(always)]
     fn constant(x: f64) -> Self {
-        Self::from(x)
+        x
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        f64::recip(self)
     }
 }
 
-impl<T: DualNum<Primitive = f64> + Copy + Send + Sync> Number for T {}
+/// num-dual's dual numbers: the all-dual reference the model's own gradient type is tested
+/// against, and the polar's tests.
+impl<const N: usize> Number for num_dual::DualSVec64<N> {
+    #[inline(always)]
+    fn re(&self) -> f64 {
+        self.re
+    }
+    #[inline(always)]
+    fn constant(x: f64) -> Self {
+        Self::from(x)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        num_dual::DualNum::sin_cos(&self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        num_dual::DualNum::sqrt(&self)
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        num_dual::DualNum::recip(&self)
+    }
+}
 
 /// `atan2(y, x)` for angles of attack: [`atan`]'s reduction applied to `|y|/|x|` without
 /// forming the ratio first (one division fewer), then the quadrant restored. Agrees with

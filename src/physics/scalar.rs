@@ -1,6 +1,9 @@
 //! The number type the model is written over: plain `f64` for speed, or a forward-mode dual
-//! number (num-dual's `DualSVec64<5>`) for exact gradients with respect to the five variables.
+//! number for exact gradients with respect to the five variables: the project's own
+//! [`Gradient5`] (fast), or num-dual's `DualSVec64<5>` ([`ReferenceGradient5`], the independent
+//! reference the tests check it against).
 
+use crate::physics::dual::Dual;
 use crate::physics::number::{Number, fast_atan2};
 use crate::physics::polar::Polar;
 use crate::physics::strips::{StepInputs, StripColumns, input, strip_sums};
@@ -11,6 +14,10 @@ use std::ops::Range;
 /// A real number or a dual number over `f64`. Branches in the model are taken on the real part,
 /// so the derivative is that of the branch taken (exact wherever the model is smooth).
 pub trait Real: Number {
+    /// Variable `index` of the five wingbeat variables with value `x` (for `f64`, just `x`).
+    fn variable(x: f64, index: usize) -> Self;
+    /// The derivatives along the five variables (zeros for `f64` and for constants).
+    fn partials(&self) -> [f64; 5];
     /// `atan2(y, x)` for the angle of attack (see [`fast_atan2`]).
     fn attack_angle(y: Self, x: Self) -> Self;
     /// The summed forces `[x, z]` (wing frame) of strips `range` at one time step, from the air
@@ -28,6 +35,14 @@ pub trait Real: Number {
 }
 
 impl Real for f64 {
+    fn variable(x: f64, _index: usize) -> Self {
+        x
+    }
+
+    fn partials(&self) -> [f64; 5] {
+        [0.0; 5]
+    }
+
     #[inline(always)]
     fn attack_angle(y: f64, x: f64) -> f64 {
         fast_atan2(y, x)
@@ -52,7 +67,81 @@ impl Real for f64 {
     }
 }
 
-impl<const N: usize> Real for DualSVec64<N> {
+impl Real for Gradient5 {
+    fn variable(x: f64, index: usize) -> Self {
+        Dual::variable(x, index)
+    }
+
+    fn partials(&self) -> [f64; 5] {
+        self.eps
+    }
+
+    #[inline(always)]
+    fn attack_angle(y: Self, x: Self) -> Self {
+        // Value from the fast real path; derivative d(atan2) = (x·dy - y·dx)/(x² + y²).
+        let (x0, y0) = (x.re, y.re);
+        let inv = 1.0 / (x0 * x0 + y0 * y0);
+        let (a, b) = (x0 * inv, y0 * inv);
+        Self {
+            re: fast_atan2(y0, x0),
+            eps: std::array::from_fn(|i| y.eps[i] * a - x.eps[i] * b),
+        }
+    }
+
+    #[inline(always)]
+    fn segment_forces(
+        polar: &Polar,
+        strips: &StripColumns,
+        range: Range<usize>,
+        air: [Self; 2],
+        omega: [Self; 3],
+        extension: Self,
+    ) -> [Self; 2] {
+        let step = StepInputs {
+            air_x: air[0].re,
+            air_z: air[1].re,
+            omega: [omega[0].re, omega[1].re, omega[2].re],
+            extension: extension.re,
+        };
+        let sums = strip_sums::<true>(polar, strips, range, &step);
+        // Chain rule: each force is its value plus Σ_i ∂F/∂input_i · d(input_i).
+        let mut inputs = [Self::constant(0.0); 6];
+        inputs[input::AIR_X] = air[0];
+        inputs[input::AIR_Z] = air[1];
+        inputs[input::OMEGA_Z_E] = omega[2] * extension;
+        inputs[input::OMEGA_X_E] = omega[0] * extension;
+        inputs[input::OMEGA_Y] = omega[1];
+        inputs[input::EXTENSION] = extension;
+        [0, 1].map(|f| {
+            let mut eps = [0.0; 5];
+            for (x, &c) in inputs.iter().zip(&sums.partials[f]) {
+                for (e, d) in eps.iter_mut().zip(&x.eps) {
+                    *e += d * c;
+                }
+            }
+            Self {
+                re: sums.force[f],
+                eps,
+            }
+        })
+    }
+}
+
+impl Real for ReferenceGradient5 {
+    fn variable(x: f64, index: usize) -> Self {
+        Self::from_re(x).derivative(index)
+    }
+
+    fn partials(&self) -> [f64; 5] {
+        let mut out = [0.0; 5];
+        if let Some(eps) = self.eps.0.as_ref() {
+            for (o, e) in out.iter_mut().zip(eps.iter()) {
+                *o = *e;
+            }
+        }
+        out
+    }
+
     #[inline(always)]
     fn attack_angle(y: Self, x: Self) -> Self {
         // Value from the fast real path; derivative d(atan2) = (x·dy - y·dx)/(x² + y²).
@@ -89,7 +178,7 @@ impl<const N: usize> Real for DualSVec64<N> {
         inputs[input::OMEGA_X_E] = omega[0] * extension;
         inputs[input::OMEGA_Y] = omega[1];
         inputs[input::EXTENSION] = extension;
-        let mut eps = [[0.0; N]; 2];
+        let mut eps = [[0.0; 5]; 2];
         let mut any = false;
         for (i, x) in inputs.iter().enumerate() {
             if let Some(d) = x.eps.0.as_ref() {
@@ -113,7 +202,11 @@ impl<const N: usize> Real for DualSVec64<N> {
 }
 
 /// The gradient number type: a value and its derivatives along the five wingbeat variables.
-pub type Gradient5 = DualSVec64<5>;
+pub type Gradient5 = Dual<5>;
+
+/// num-dual's five-direction dual number: the reference [`Gradient5`] is tested against (with
+/// [`crate::physics::Model::with_reference_strip_loop`], an independent gradient).
+pub type ReferenceGradient5 = DualSVec64<5>;
 
 /// The larger of two numbers by real part (the derivative is that of the one chosen).
 #[inline(always)]
@@ -123,16 +216,10 @@ pub fn max_re<T: Real>(a: T, b: T) -> T {
 
 /// Seeds variable `index` of a five-direction gradient number with value `x`.
 pub fn seed(x: f64, index: usize) -> Gradient5 {
-    Gradient5::from_re(x).derivative(index)
+    Gradient5::variable(x, index)
 }
 
 /// The five partial derivatives of a gradient number (zeros for a constant).
-pub fn partials(x: &Gradient5) -> [f64; 5] {
-    let mut out = [0.0; 5];
-    if let Some(eps) = x.eps.0.as_ref() {
-        for (o, e) in out.iter_mut().zip(eps.iter()) {
-            *o = *e;
-        }
-    }
-    out
+pub fn partials<T: Real>(x: &T) -> [f64; 5] {
+    x.partials()
 }

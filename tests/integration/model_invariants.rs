@@ -1,7 +1,9 @@
 //! Physical and numerical invariants of the wingbeat model (MODEL.md sections 2, 4, 5, 9).
 
 use wingbeat::physics::scalar::partials;
-use wingbeat::physics::{Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, Wingbeat};
+use wingbeat::physics::{
+    Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, ReferenceGradient5, Wingbeat,
+};
 
 fn pigeon_with(time_steps: usize, strips: usize) -> Model {
     Model::new(
@@ -284,7 +286,7 @@ fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
                 uniform(),
             ];
             let a = fast.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
-            let b = reference.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
+            let b = reference.evaluate(&condition, &Wingbeat::<ReferenceGradient5>::seeded(x));
             let pairs = [
                 (a.power_w, b.power_w),
                 (a.mean_force_n[0], b.mean_force_n[0]),

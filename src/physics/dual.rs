@@ -1,0 +1,258 @@
+//! The model's gradient number: a forward-mode dual number with `N` derivative directions held
+//! as a plain array.
+//!
+//! num-dual's `DualSVec64<N>` (kept as the tests' independent reference) stores its derivative
+//! as an `Option` of a vector, so every operation first matches on two options and moves the
+//! larger value; in a gradient evaluation that per-step arithmetic was about a third of the time
+//! (README "Speed"). Here every number carries all `N` directions, so each operation is
+//! straight-line arithmetic over arrays that the compiler vectorises. Only the operations the
+//! model uses ([`Number`]) are written.
+
+use crate::physics::number::Number;
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// A value and its derivatives along `N` directions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dual<const N: usize> {
+    /// The value.
+    pub re: f64,
+    /// The derivatives.
+    pub eps: [f64; N],
+}
+
+impl<const N: usize> Dual<N> {
+    /// A constant (all derivatives zero).
+    #[inline(always)]
+    pub fn constant(re: f64) -> Self {
+        Self { re, eps: [0.0; N] }
+    }
+
+    /// Variable `index` with value `re` (derivative one along direction `index`).
+    pub fn variable(re: f64, index: usize) -> Self {
+        let mut eps = [0.0; N];
+        eps[index] = 1.0;
+        Self { re, eps }
+    }
+
+    /// `f(self)` given `f(re)` and `f'(re)`: the chain rule.
+    #[inline(always)]
+    fn chain(self, value: f64, slope: f64) -> Self {
+        Self {
+            re: value,
+            eps: self.eps.map(|e| e * slope),
+        }
+    }
+}
+
+impl<const N: usize> Number for Dual<N> {
+    #[inline(always)]
+    fn re(&self) -> f64 {
+        self.re
+    }
+    #[inline(always)]
+    fn constant(x: f64) -> Self {
+        Dual::constant(x)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.re.sin_cos();
+        (self.chain(s, c), self.chain(c, -s))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        let r = self.re.sqrt();
+        self.chain(r, 0.5 / r)
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        let r = self.re.recip();
+        self.chain(r, -r * r)
+    }
+}
+
+impl<const N: usize> Add for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        Self {
+            re: self.re + b.re,
+            eps: std::array::from_fn(|i| self.eps[i] + b.eps[i]),
+        }
+    }
+}
+
+impl<const N: usize> Sub for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, b: Self) -> Self {
+        Self {
+            re: self.re - b.re,
+            eps: std::array::from_fn(|i| self.eps[i] - b.eps[i]),
+        }
+    }
+}
+
+impl<const N: usize> Mul for Dual<N> {
+    type Output = Self;
+    // The product rule: the derivative of a product is a sum.
+    #[allow(clippy::suspicious_arithmetic_impl)]
+    #[inline(always)]
+    fn mul(self, b: Self) -> Self {
+        Self {
+            re: self.re * b.re,
+            eps: std::array::from_fn(|i| self.eps[i] * b.re + self.re * b.eps[i]),
+        }
+    }
+}
+
+impl<const N: usize> Div for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, b: Self) -> Self {
+        let inv = 1.0 / b.re;
+        let re = self.re * inv;
+        Self {
+            re,
+            eps: std::array::from_fn(|i| (self.eps[i] - re * b.eps[i]) * inv),
+        }
+    }
+}
+
+impl<const N: usize> Neg for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self {
+            re: -self.re,
+            eps: self.eps.map(|e| -e),
+        }
+    }
+}
+
+impl<const N: usize> Add<f64> for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, b: f64) -> Self {
+        Self {
+            re: self.re + b,
+            eps: self.eps,
+        }
+    }
+}
+
+impl<const N: usize> Sub<f64> for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, b: f64) -> Self {
+        Self {
+            re: self.re - b,
+            eps: self.eps,
+        }
+    }
+}
+
+impl<const N: usize> Mul<f64> for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, b: f64) -> Self {
+        Self {
+            re: self.re * b,
+            eps: self.eps.map(|e| e * b),
+        }
+    }
+}
+
+impl<const N: usize> Div<f64> for Dual<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, b: f64) -> Self {
+        let inv = 1.0 / b;
+        Self {
+            re: self.re / b,
+            eps: self.eps.map(|e| e * inv),
+        }
+    }
+}
+
+impl<const N: usize> AddAssign for Dual<N> {
+    #[inline(always)]
+    fn add_assign(&mut self, b: Self) {
+        *self = *self + b;
+    }
+}
+
+impl<const N: usize> SubAssign for Dual<N> {
+    #[inline(always)]
+    fn sub_assign(&mut self, b: Self) {
+        *self = *self - b;
+    }
+}
+
+impl<const N: usize> AddAssign<f64> for Dual<N> {
+    #[inline(always)]
+    fn add_assign(&mut self, b: f64) {
+        self.re += b;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use num_dual::{DualNum, DualSVec64};
+
+    /// Each operation against num-dual's, on the same two seeded numbers.
+    #[test]
+    fn every_operation_matches_num_dual() {
+        let (x0, y0) = (0.7, -1.9);
+        let (x, y) = (Dual::<2>::variable(x0, 0), Dual::<2>::variable(y0, 1));
+        let (a, b) = (
+            DualSVec64::<2>::from_re(x0).derivative(0),
+            DualSVec64::<2>::from_re(y0).derivative(1),
+        );
+        let ours = [
+            x + y,
+            x - y,
+            x * y,
+            x / y,
+            -x,
+            x + 2.5,
+            x - 2.5,
+            x * 2.5,
+            x / 2.5,
+            Number::sin_cos(x).0,
+            Number::sin_cos(x).1,
+            Number::sqrt(x),
+            Number::recip(y),
+        ];
+        let reference = [
+            a + b,
+            a - b,
+            a * b,
+            a / b,
+            -a,
+            a + 2.5,
+            a - 2.5,
+            a * 2.5,
+            a / 2.5,
+            a.sin(),
+            a.cos(),
+            a.sqrt(),
+            b.recip(),
+        ];
+        for (k, (o, r)) in ours.iter().zip(&reference).enumerate() {
+            let eps = r.eps.0.map(|m| [m[0], m[1]]).unwrap_or([0.0; 2]);
+            assert!((o.re - r.re).abs() <= 1e-15 * r.re.abs().max(1.0), "op {k}");
+            for (i, (ours, theirs)) in o.eps.iter().zip(eps).enumerate() {
+                assert!(
+                    (ours - theirs).abs() <= 1e-15 * theirs.abs().max(1.0),
+                    "op {k}, direction {i}: {ours} against {theirs}"
+                );
+            }
+        }
+        let mut z = x;
+        z += y;
+        z -= x;
+        z += 1.0;
+        assert_eq!(z, y + 1.0);
+    }
+}
