@@ -74,13 +74,19 @@ pub struct StripColumns {
 }
 
 impl StripColumns {
-    /// The columns of `strips`.
+    /// The columns of `strips`, each followed by one block of zeros so that the kernel can
+    /// always take whole blocks.
     pub fn new(strips: &[Strip]) -> Self {
+        let column = |f: fn(&Strip) -> f64| -> Vec<f64> {
+            let mut c: Vec<f64> = strips.iter().map(f).collect();
+            c.resize(strips.len() + BLOCK, 0.0);
+            c
+        };
         Self {
-            span_m: strips.iter().map(|s| s.span_m).collect(),
-            control_x_m: strips.iter().map(|s| s.control_x_m).collect(),
-            force_factor: strips.iter().map(|s| s.force_factor).collect(),
-            chord_per_viscosity: strips.iter().map(|s| s.chord_per_viscosity).collect(),
+            span_m: column(|s| s.span_m),
+            control_x_m: column(|s| s.control_x_m),
+            force_factor: column(|s| s.force_factor),
+            chord_per_viscosity: column(|s| s.chord_per_viscosity),
         }
     }
 }
@@ -155,14 +161,23 @@ fn strip_sums_body<const PARTIALS: bool>(
         omega: [wx, wy, wz],
         extension: e,
     } = *step;
-    let mut out = StripSums::default();
+    // Per-lane running sums over the blocks, reduced once at the end in a fixed order, so that
+    // they vectorise (taken strip by strip they were 14 serial chains) and every compiled
+    // variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are
+    // the forces; lanes `2 + 6·f + input` force `f`'s partial in `input`.
+    let mut lanes = [[0.0; BLOCK]; 14];
     let mut begin = range.start;
     while begin < range.end {
         let n = (range.end - begin).min(BLOCK);
-        let span_m = &strips.span_m[begin..begin + n];
-        let control_x = &strips.control_x_m[begin..begin + n];
-        let force_factor = &strips.force_factor[begin..begin + n];
-        let cpv = &strips.chord_per_viscosity[begin..begin + n];
+        // Whole blocks of the (padded) columns; the lanes past `n` are not this segment's.
+        let column =
+            |c: &[f64]| -> [f64; BLOCK] { c[begin..begin + BLOCK].try_into().expect("a block") };
+        let span_m = column(&strips.span_m);
+        let control_x = column(&strips.control_x_m);
+        let force_factor = column(&strips.force_factor);
+        let cpv = column(&strips.chord_per_viscosity);
+        // The per-strip values of the block; past `n` they stay zero, and so does everything
+        // the lanes add to the sums below (the polar's values there are finite).
         let mut u_x = [0.0; BLOCK];
         let mut u_z = [0.0; BLOCK];
         let mut q = [0.0; BLOCK];
@@ -195,8 +210,7 @@ fn strip_sums_body<const PARTIALS: bool>(
             cos_2a[i] = (ux * ux - uz * uz) * inv;
             k[i] = qi * e * force_factor[i];
         }
-        // The coefficients (with their exact partials in alpha and Re) of the whole block; the
-        // lanes past `n` hold zeros and are not summed.
+        // The coefficients (with their exact partials in alpha and Re) of the whole block.
         let mut coefficients = BlockCoefficients::<BLOCK>::default();
         polar.kernel_block::<PARTIALS, BLOCK>(
             &alpha,
@@ -205,28 +219,20 @@ fn strip_sums_body<const PARTIALS: bool>(
             &cos_2a,
             &mut coefficients,
         );
+        let c = &coefficients;
         if !PARTIALS {
-            let mut f_x = [0.0; BLOCK];
-            let mut f_z = [0.0; BLOCK];
             for i in 0..BLOCK {
                 let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
-                let (cl, cd) = (coefficients.cl[i], coefficients.cd[i]);
-                f_x[i] = k * (cl * uz + cd * ux);
-                f_z[i] = k * (cd * uz - cl * ux);
-            }
-            for i in 0..n {
-                out.force[0] += f_x[i];
-                out.force[1] += f_z[i];
+                let (cl, cd) = (c.cl[i], c.cd[i]);
+                lanes[0][i] += k * (cl * uz + cd * ux);
+                lanes[1][i] += k * (cd * uz - cl * ux);
             }
             begin += n;
             continue;
         }
         // Each strip's force and its partials: arithmetic only, so this pass vectorises.
-        // Per strip: [f_x, f_z, df_x/du_x, df_x/du_z, df_z/du_x, df_z/du_z, df_x/de, df_z/de].
-        let mut strip = [[0.0; 8]; BLOCK];
-        for i in 0..n {
+        for i in 0..BLOCK {
             let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
-            let c = &coefficients;
             let (cl, cd, cl_a, cd_a) = (c.cl[i], c.cd[i], c.cl_alpha[i], c.cd_alpha[i]);
             let (cl_r, cd_r) = (c.cl_reynolds[i], c.cd_reynolds[i]);
             let g_x = cl * uz + cd * ux;
@@ -242,37 +248,62 @@ fn strip_sums_body<const PARTIALS: bool>(
             let dk_x = force_factor[i] * e * dq_x;
             let dk_z = force_factor[i] * e * dq_z;
             let area_speed = q[i] * force_factor[i];
-            strip[i] = [
-                k * g_x,
-                k * g_z,
-                dk_x * g_x + k * (dcl_x * uz + dcd_x * ux + cd),
-                dk_z * g_x + k * (dcl_z * uz + cl + dcd_z * ux),
-                dk_x * g_z + k * (dcd_x * uz - dcl_x * ux - cl),
-                dk_z * g_z + k * (dcd_z * uz + cd - dcl_z * ux),
-                area_speed * g_x,
-                area_speed * g_z,
+            lanes[0][i] += k * g_x;
+            lanes[1][i] += k * g_z;
+            // [df/du_x, df/du_z, df/de] of f_x and of f_z.
+            let d = [
+                [
+                    dk_x * g_x + k * (dcl_x * uz + dcd_x * ux + cd),
+                    dk_z * g_x + k * (dcl_z * uz + cl + dcd_z * ux),
+                    area_speed * g_x,
+                ],
+                [
+                    dk_x * g_z + k * (dcd_x * uz - dcl_x * ux - cl),
+                    dk_z * g_z + k * (dcd_z * uz + cd - dcl_z * ux),
+                    area_speed * g_z,
+                ],
             ];
-        }
-        // The sums, in strip order. u_x = air_x + (wz·e)·span_m and
-        // u_z = air_z - (wx·e)·span_m + wy·x_c.
-        for i in 0..n {
-            let [f_x, f_z, dfx_x, dfx_z, dfz_x, dfz_z, dfx_e, dfz_e] = strip[i];
-            out.force[0] += f_x;
-            out.force[1] += f_z;
+            // u_x = air_x + (wz·e)·span_m and u_z = air_z - (wx·e)·span_m + wy·x_c.
             let (s, xc) = (span_m[i], control_x[i]);
-            let [px, pz] = &mut out.partials;
-            for (sums, d_x, d_z, d_e) in [(px, dfx_x, dfx_z, dfx_e), (pz, dfz_x, dfz_z, dfz_e)] {
-                sums[input::AIR_X] += d_x;
-                sums[input::AIR_Z] += d_z;
-                sums[input::OMEGA_Z_E] += d_x * s;
-                sums[input::OMEGA_X_E] -= d_z * s;
-                sums[input::OMEGA_Y] += d_z * xc;
-                sums[input::EXTENSION] += d_e;
+            for (f, [d_x, d_z, d_e]) in d.into_iter().enumerate() {
+                let l = 2 + 6 * f;
+                lanes[l + input::AIR_X][i] += d_x;
+                lanes[l + input::AIR_Z][i] += d_z;
+                lanes[l + input::OMEGA_Z_E][i] += d_x * s;
+                lanes[l + input::OMEGA_X_E][i] -= d_z * s;
+                lanes[l + input::OMEGA_Y][i] += d_z * xc;
+                lanes[l + input::EXTENSION][i] += d_e;
             }
         }
         begin += n;
     }
+    let mut out = StripSums {
+        force: [lane_sum(&lanes[0]), lane_sum(&lanes[1])],
+        ..StripSums::default()
+    };
+    if PARTIALS {
+        for (f, partials) in out.partials.iter_mut().enumerate() {
+            for (input, sum) in partials.iter_mut().enumerate() {
+                *sum = lane_sum(&lanes[2 + 6 * f + input]);
+            }
+        }
+    }
     out
+}
+
+/// The sum of a block's lanes, halving pairwise (a fixed order, the same in every compiled
+/// variant).
+#[inline(always)]
+fn lane_sum(lanes: &[f64; BLOCK]) -> f64 {
+    let mut v = *lanes;
+    let mut width = BLOCK / 2;
+    while width > 0 {
+        for i in 0..width {
+            v[i] += v[i + width];
+        }
+        width /= 2;
+    }
+    v[0]
 }
 
 #[cfg(test)]
