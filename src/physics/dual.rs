@@ -39,9 +39,28 @@ impl<const N: usize> Dual<N> {
     fn chain(self, value: f64, slope: f64) -> Self {
         Self {
             re: value,
-            eps: self.eps.map(|e| e * slope),
+            eps: each(self.eps, |e| e * slope),
         }
     }
+}
+
+/// `f` of each derivative. A plain loop: `array::map` and `array::from_fn` were left as calls
+/// in the per-step code (seen in the profile).
+#[inline(always)]
+fn each<const N: usize>(mut a: [f64; N], f: impl Fn(f64) -> f64) -> [f64; N] {
+    for x in &mut a {
+        *x = f(*x);
+    }
+    a
+}
+
+/// `f` of each pair of derivatives (see [`each`]).
+#[inline(always)]
+fn pairwise<const N: usize>(mut a: [f64; N], b: [f64; N], f: impl Fn(f64, f64) -> f64) -> [f64; N] {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x = f(*x, y);
+    }
+    a
 }
 
 impl<const N: usize> Number for Dual<N> {
@@ -76,7 +95,7 @@ impl<const N: usize> Add for Dual<N> {
     fn add(self, b: Self) -> Self {
         Self {
             re: self.re + b.re,
-            eps: std::array::from_fn(|i| self.eps[i] + b.eps[i]),
+            eps: pairwise(self.eps, b.eps, |a, b| a + b),
         }
     }
 }
@@ -87,7 +106,7 @@ impl<const N: usize> Sub for Dual<N> {
     fn sub(self, b: Self) -> Self {
         Self {
             re: self.re - b.re,
-            eps: std::array::from_fn(|i| self.eps[i] - b.eps[i]),
+            eps: pairwise(self.eps, b.eps, |a, b| a - b),
         }
     }
 }
@@ -100,7 +119,7 @@ impl<const N: usize> Mul for Dual<N> {
     fn mul(self, b: Self) -> Self {
         Self {
             re: self.re * b.re,
-            eps: std::array::from_fn(|i| self.eps[i] * b.re + self.re * b.eps[i]),
+            eps: pairwise(self.eps, b.eps, |da, db| da * b.re + self.re * db),
         }
     }
 }
@@ -113,7 +132,7 @@ impl<const N: usize> Div for Dual<N> {
         let re = self.re * inv;
         Self {
             re,
-            eps: std::array::from_fn(|i| (self.eps[i] - re * b.eps[i]) * inv),
+            eps: pairwise(self.eps, b.eps, |da, db| (da - re * db) * inv),
         }
     }
 }
@@ -124,7 +143,7 @@ impl<const N: usize> Neg for Dual<N> {
     fn neg(self) -> Self {
         Self {
             re: -self.re,
-            eps: self.eps.map(|e| -e),
+            eps: each(self.eps, |e| -e),
         }
     }
 }
@@ -157,7 +176,7 @@ impl<const N: usize> Mul<f64> for Dual<N> {
     fn mul(self, b: f64) -> Self {
         Self {
             re: self.re * b,
-            eps: self.eps.map(|e| e * b),
+            eps: each(self.eps, |e| e * b),
         }
     }
 }
@@ -169,7 +188,7 @@ impl<const N: usize> Div<f64> for Dual<N> {
         let inv = 1.0 / b;
         Self {
             re: self.re / b,
-            eps: self.eps.map(|e| e * inv),
+            eps: each(self.eps, |e| e * inv),
         }
     }
 }

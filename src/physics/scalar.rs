@@ -82,9 +82,13 @@ impl Real for Gradient5 {
         let (x0, y0) = (x.re, y.re);
         let inv = 1.0 / (x0 * x0 + y0 * y0);
         let (a, b) = (x0 * inv, y0 * inv);
+        let mut eps = y.eps;
+        for (e, dx) in eps.iter_mut().zip(x.eps) {
+            *e = *e * a - dx * b;
+        }
         Self {
             re: fast_atan2(y0, x0),
-            eps: std::array::from_fn(|i| y.eps[i] * a - x.eps[i] * b),
+            eps,
         }
     }
 
@@ -112,7 +116,7 @@ impl Real for Gradient5 {
         inputs[input::OMEGA_X_E] = omega[0] * extension;
         inputs[input::OMEGA_Y] = omega[1];
         inputs[input::EXTENSION] = extension;
-        [0, 1].map(|f| {
+        let force = |f: usize| {
             let mut eps = [0.0; 5];
             for (x, &c) in inputs.iter().zip(&sums.partials[f]) {
                 for (e, d) in eps.iter_mut().zip(&x.eps) {
@@ -123,7 +127,8 @@ impl Real for Gradient5 {
                 re: sums.force[f],
                 eps,
             }
-        })
+        };
+        [force(0), force(1)]
     }
 }
 
