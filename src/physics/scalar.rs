@@ -7,8 +7,7 @@ use crate::physics::dual::Dual;
 use crate::physics::number::{Number, fast_atan2};
 use crate::physics::polar::Polar;
 use crate::physics::strips::{StepInputs, StripColumns, input, strip_sums};
-use nalgebra::SVector;
-use num_dual::{Derivative, DualSVec64};
+use num_dual::DualSVec64;
 use std::ops::Range;
 
 /// A real number or a dual number over `f64`. Branches in the model are taken on the real part,
@@ -22,8 +21,11 @@ pub trait Real: Number {
     fn attack_angle(y: Self, x: Self) -> Self;
     /// The summed forces `[x, z]` (wing frame) of strips `range` at one time step, from the air
     /// velocity `(air_x, air_z)` and the angular velocity `omega` in the wing frame and the
-    /// extension `e` (the model's hot loop; see `physics/strips.rs`).
+    /// extension `e` (the model's hot loop; see `physics/strips.rs`). For dual numbers the
+    /// kernel's partials in its six per-step inputs are chained with the inputs' derivatives:
+    /// `F = F(re) + Σ_i ∂F/∂input_i · (input_i - re(input_i))`.
     #[doc(hidden)]
+    #[inline(always)]
     fn segment_forces(
         polar: &Polar,
         strips: &StripColumns,
@@ -31,7 +33,31 @@ pub trait Real: Number {
         air: [Self; 2],
         omega: [Self; 3],
         extension: Self,
-    ) -> [Self; 2];
+    ) -> [Self; 2] {
+        let step = StepInputs {
+            air_x: air[0].re(),
+            air_z: air[1].re(),
+            omega: [omega[0].re(), omega[1].re(), omega[2].re()],
+            extension: extension.re(),
+        };
+        let sums = strip_sums::<true>(polar, strips, range, &step);
+        let mut inputs = [Self::zero(); 6];
+        inputs[input::AIR_X] = air[0];
+        inputs[input::AIR_Z] = air[1];
+        inputs[input::OMEGA_Z_E] = omega[2] * extension;
+        inputs[input::OMEGA_X_E] = omega[0] * extension;
+        inputs[input::OMEGA_Y] = omega[1];
+        inputs[input::EXTENSION] = extension;
+        let force = |f: usize| {
+            let mut out = Self::constant(sums.force[f]);
+            for (x, &c) in inputs.iter().zip(&sums.partials[f]) {
+                // The real part of `x - re(x)` is exactly zero, so the value stays the kernel's.
+                out += (*x - x.re()) * c;
+            }
+            out
+        };
+        [force(0), force(1)]
+    }
 }
 
 impl Real for f64 {
@@ -91,45 +117,6 @@ impl Real for Gradient5 {
             eps,
         }
     }
-
-    #[inline(always)]
-    fn segment_forces(
-        polar: &Polar,
-        strips: &StripColumns,
-        range: Range<usize>,
-        air: [Self; 2],
-        omega: [Self; 3],
-        extension: Self,
-    ) -> [Self; 2] {
-        let step = StepInputs {
-            air_x: air[0].re,
-            air_z: air[1].re,
-            omega: [omega[0].re, omega[1].re, omega[2].re],
-            extension: extension.re,
-        };
-        let sums = strip_sums::<true>(polar, strips, range, &step);
-        // Chain rule: each force is its value plus Σ_i ∂F/∂input_i · d(input_i).
-        let mut inputs = [Self::constant(0.0); 6];
-        inputs[input::AIR_X] = air[0];
-        inputs[input::AIR_Z] = air[1];
-        inputs[input::OMEGA_Z_E] = omega[2] * extension;
-        inputs[input::OMEGA_X_E] = omega[0] * extension;
-        inputs[input::OMEGA_Y] = omega[1];
-        inputs[input::EXTENSION] = extension;
-        let force = |f: usize| {
-            let mut eps = [0.0; 5];
-            for (x, &c) in inputs.iter().zip(&sums.partials[f]) {
-                for (e, d) in eps.iter_mut().zip(&x.eps) {
-                    *e += d * c;
-                }
-            }
-            Self {
-                re: sums.force[f],
-                eps,
-            }
-        };
-        [force(0), force(1)]
-    }
 }
 
 impl Real for ReferenceGradient5 {
@@ -156,53 +143,6 @@ impl Real for ReferenceGradient5 {
         let mut out = (y - y0) * (x0 * inv) - (x - x0) * (y0 * inv);
         out.re = value;
         out
-    }
-
-    #[inline(always)]
-    fn segment_forces(
-        polar: &Polar,
-        strips: &StripColumns,
-        range: Range<usize>,
-        air: [Self; 2],
-        omega: [Self; 3],
-        extension: Self,
-    ) -> [Self; 2] {
-        let step = StepInputs {
-            air_x: air[0].re,
-            air_z: air[1].re,
-            omega: [omega[0].re, omega[1].re, omega[2].re],
-            extension: extension.re,
-        };
-        let sums = strip_sums::<true>(polar, strips, range, &step);
-        // Chain rule: each force is its value plus Σ_i ∂F/∂input_i · d(input_i), summed on the
-        // derivative vectors directly (in input order, as dual arithmetic would).
-        let mut inputs = [Self::from_re(0.0); 6];
-        inputs[input::AIR_X] = air[0];
-        inputs[input::AIR_Z] = air[1];
-        inputs[input::OMEGA_Z_E] = omega[2] * extension;
-        inputs[input::OMEGA_X_E] = omega[0] * extension;
-        inputs[input::OMEGA_Y] = omega[1];
-        inputs[input::EXTENSION] = extension;
-        let mut eps = [[0.0; 5]; 2];
-        let mut any = false;
-        for (i, x) in inputs.iter().enumerate() {
-            if let Some(d) = x.eps.0.as_ref() {
-                any = true;
-                for (f, eps) in eps.iter_mut().enumerate() {
-                    let c = sums.partials[f][i];
-                    for (e, d) in eps.iter_mut().zip(d.iter()) {
-                        *e += d * c;
-                    }
-                }
-            }
-        }
-        [0, 1].map(|f| {
-            if any {
-                Self::new(sums.force[f], Derivative::some(SVector::from(eps[f])))
-            } else {
-                Self::from_re(sums.force[f])
-            }
-        })
     }
 }
 
