@@ -642,8 +642,8 @@ impl Lookup {
         let slots = knots + 1;
         let step = alpha_rad[1] - alpha_rad[0];
         // One coefficient's four numbers in `slot` of `spline`, about the knot the slot starts
-        // at, then re-expanded about the origin the kernel computes, `lo + i·step` (the grid is
-        // uniform only to 1e-9, so the two can differ).
+        // at, then re-expanded about the origin the kernel computes ([`slot_origin`]; the grid
+        // is uniform only to 1e-9, so the two can differ).
         let cubic = |spline: &Spline, slot: usize| -> [f64; 4] {
             let (knot, c) = if slot == 0 {
                 (lo, [spline.start.0, spline.start.1, 0.0, 0.0])
@@ -652,8 +652,7 @@ impl Lookup {
             } else {
                 (alpha_rad[slot - 1], spline.coefficients[slot - 1])
             };
-            let origin = lo + (slot.max(1) - 1).min(knots - 1) as f64 * step;
-            let h = origin - knot;
+            let h = slot_origin(lo, step, slot as f64, (slots - 1) as f64) - knot;
             [
                 ((c[3] * h + c[2]) * h + c[1]) * h + c[0],
                 (3.0 * c[3] * h + 2.0 * c[2]) * h + c[1],
@@ -737,9 +736,8 @@ impl Lookup {
                 .max(0.0)
                 .min(last_interval);
             // The slot's origin and the interval's lower Reynolds number from the uniform grids
-            // (not loaded: each load would be one more gather). Slots 0 and 1 start at `lo`, the
-            // last slot at `hi`.
-            let origin = self.lo + (slot - 1.0).max(0.0).min(last_slot - 1.0) * self.step;
+            // (not loaded: each load would be one more gather).
+            let origin = slot_origin(self.lo, self.step, slot, last_slot);
             let reynolds_at = self.reynolds_first + k * self.reynolds_step;
             // SAFETY: a whole number clamped into [0, intervals·slots).
             let row = unsafe {
@@ -791,6 +789,15 @@ impl Lookup {
             }
         }
     }
+}
+
+/// Where the kernel table's alpha slot `slot` (a whole number in `[0, last_slot]`) is measured
+/// from: `lo` for the extension below the table and the first knot interval, then one grid step
+/// per slot, the last (the extension above) starting at the last knot. The table is built about
+/// these origins and the kernel computes them, so both call this.
+#[inline(always)]
+fn slot_origin(lo: f64, step: f64, slot: f64, last_slot: f64) -> f64 {
+    lo + (slot - 1.0).max(0.0).min(last_slot - 1.0) * step
 }
 
 /// Lift and drag coefficients of a block of strips, and their partials in alpha and Reynolds
