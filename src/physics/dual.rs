@@ -21,12 +21,6 @@ pub struct Dual<const N: usize> {
 }
 
 impl<const N: usize> Dual<N> {
-    /// A constant (all derivatives zero).
-    #[inline(always)]
-    pub fn constant(re: f64) -> Self {
-        Self { re, eps: [0.0; N] }
-    }
-
     /// Variable `index` with value `re` (derivative one along direction `index`).
     pub fn variable(re: f64, index: usize) -> Self {
         let mut eps = [0.0; N];
@@ -70,7 +64,10 @@ impl<const N: usize> Number for Dual<N> {
     }
     #[inline(always)]
     fn constant(x: f64) -> Self {
-        Dual::constant(x)
+        Self {
+            re: x,
+            eps: [0.0; N],
+        }
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
