@@ -711,11 +711,12 @@ impl Lookup {
 
     /// `(cl, cd)` of a block of strips and, with `PARTIALS`, their partials in alpha and Re:
     /// the model of [`Polar::coefficients_with`], its branches taken by selects and its indices
-    /// clamped into the table, so that the loop has no branch and vectorises (the row loads
-    /// become gathers).
+    /// clamped into the table, so that the loops have no branch and vectorise. The rows are
+    /// fetched by `fetch` between the index pass and the arithmetic pass.
     #[inline(always)]
-    fn block<const PARTIALS: bool, const B: usize>(
+    fn block<const PARTIALS: bool, const B: usize, F: RowFetch>(
         &self,
+        fetch: F,
         alpha: &[f64; B],
         reynolds: &[f64; B],
         sin_2a: &[f64; B],
@@ -725,6 +726,9 @@ impl Lookup {
         let last_slot = (self.slots - 1) as f64;
         let last_interval = (self.intervals - 1) as f64;
         let inv_band = 1.0 / BLEND_BAND_RAD;
+        let mut index = [0u32; B];
+        let mut offset = [0.0; B];
+        let mut fraction = [0.0; B];
         for i in 0..B {
             let (a, re) = (alpha[i], reynolds[i]);
             // `max` then `min` also send NaN to slot 0, so the index is always in the table.
@@ -739,14 +743,22 @@ impl Lookup {
             // (not loaded: each load would be one more gather).
             let origin = slot_origin(self.lo, self.step, slot, last_slot);
             let reynolds_at = self.reynolds_first + k * self.reynolds_step;
-            // SAFETY: a whole number clamped into [0, intervals·slots).
-            let row = unsafe {
-                self.rows
-                    .get_unchecked((k * self.slots as f64 + slot).to_int_unchecked::<u32>() as usize)
+            // SAFETY: a whole number clamped into [0, intervals·slots), which fits a u32 (the
+            // table is built from a polar file of at most a few thousand rows).
+            index[i] = unsafe { (k * self.slots as f64 + slot).to_int_unchecked::<u32>() };
+            offset[i] = a - origin;
+            fraction[i] = ((re - reynolds_at) * self.inverse_reynolds_step).clamp(0.0, 1.0);
+        }
+        let mut columns = [[0.0; B]; 16];
+        // SAFETY: every index is in the table (clamped above).
+        unsafe { fetch.rows(&self.rows, &index, &mut columns) };
+        let row = &columns;
+        for i in 0..B {
+            let a = alpha[i];
+            let (dx, t, re) = (offset[i], fraction[i], reynolds[i]);
+            let cubic = |c: usize| {
+                ((row[c + 3][i] * dx + row[c + 2][i]) * dx + row[c + 1][i]) * dx + row[c][i]
             };
-            let dx = a - origin;
-            let t = ((re - reynolds_at) * self.inverse_reynolds_step).clamp(0.0, 1.0);
-            let cubic = |c: usize| ((row[c + 3] * dx + row[c + 2]) * dx + row[c + 1]) * dx + row[c];
             let (lift, lift_change) = (cubic(0), cubic(4));
             let (drag, drag_change) = (cubic(8), cubic(12));
             let low = [lift + lift_change * t, drag + drag_change * t];
@@ -764,7 +776,9 @@ impl Lookup {
             out.cl[i] = value[0];
             out.cd[i] = value[1];
             if PARTIALS {
-                let slope = |c: usize| (3.0 * row[c + 3] * dx + 2.0 * row[c + 2]) * dx + row[c + 1];
+                let slope = |c: usize| {
+                    (3.0 * row[c + 3][i] * dx + 2.0 * row[c + 2][i]) * dx + row[c + 1][i]
+                };
                 let low_slope = [slope(0) + slope(4) * t, slope(8) + slope(12) * t];
                 let trig_slope = [3.28 * cos_2a[i], 2.1 * sin_2a[i]];
                 let ds = if above > 0.0 { inv_band } else { -inv_band };
@@ -786,6 +800,151 @@ impl Lookup {
                 out.cd_alpha[i] = d_alpha[1];
                 out.cl_reynolds[i] = lift_change * per_reynolds;
                 out.cd_reynolds[i] = drag_change * per_reynolds;
+            }
+        }
+    }
+}
+
+/// How the strip kernel reads the kernel table's rows for a block of strips: into columns,
+/// `columns[c][i] = rows[index[i]][c]`. The arithmetic that follows is the same whichever
+/// fetches, so every implementation gives the same bits.
+pub trait RowFetch: Copy {
+    /// Fills `columns` from `rows`.
+    ///
+    /// # Safety
+    /// Every `index[i]` must be less than `rows.len()`.
+    unsafe fn rows<const B: usize>(
+        self,
+        rows: &[[f64; 16]],
+        index: &[u32; B],
+        columns: &mut [[f64; B]; 16],
+    );
+}
+
+/// Row by row in plain code (the compiler turns it into gathers where the target has them).
+#[derive(Debug, Clone, Copy)]
+pub struct PlainRows;
+
+impl RowFetch for PlainRows {
+    #[inline(always)]
+    unsafe fn rows<const B: usize>(
+        self,
+        rows: &[[f64; 16]],
+        index: &[u32; B],
+        columns: &mut [[f64; B]; 16],
+    ) {
+        for (c, column) in columns.iter_mut().enumerate() {
+            for (value, &at) in column.iter_mut().zip(index) {
+                // SAFETY: the caller's contract.
+                *value = unsafe { rows.get_unchecked(at as usize)[c] };
+            }
+        }
+    }
+}
+
+/// Eight strips at a time with AVX-512: each row's halves are two whole-vector loads, turned
+/// into columns by an 8×8 transpose (24 shuffles), which is cheaper than sixteen 8-lane gathers.
+#[cfg(target_arch = "x86_64")]
+#[derive(Debug, Clone, Copy)]
+pub struct Avx512Rows(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx512Rows {
+    /// # Safety
+    /// The CPU must have AVX-512F.
+    pub unsafe fn new() -> Self {
+        Self(())
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RowFetch for Avx512Rows {
+    #[inline(always)]
+    unsafe fn rows<const B: usize>(
+        self,
+        rows: &[[f64; 16]],
+        index: &[u32; B],
+        columns: &mut [[f64; B]; 16],
+    ) {
+        // SAFETY: a value of this type exists only where the CPU has AVX-512F; the indices are
+        // the caller's contract.
+        unsafe { transpose_rows_avx512(rows, index, columns) }
+    }
+}
+
+/// [`Avx512Rows`]' fetch. Not itself `#[target_feature]` (that would keep it from being inlined):
+/// it is inlined into the kernel's AVX-512 variant, whose features its intrinsics then take.
+///
+/// # Safety
+/// The CPU must have AVX-512F, and every index must be in `rows`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn transpose_rows_avx512<const B: usize>(
+    rows: &[[f64; 16]],
+    index: &[u32; B],
+    columns: &mut [[f64; B]; 16],
+) {
+    // SAFETY: the caller's contract (the features for the intrinsics, the indices for the
+    // unchecked reads); the stores stay inside `columns`.
+    unsafe {
+        use std::arch::x86_64::{
+            __m512d, _mm512_loadu_pd, _mm512_setzero_pd, _mm512_shuffle_f64x2, _mm512_storeu_pd,
+            _mm512_unpackhi_pd, _mm512_unpacklo_pd,
+        };
+        // 128-bit lanes (0, 2) of a then of b, and (1, 3) of a then of b.
+        const EVEN: i32 = 0b10_00_10_00;
+        const ODD: i32 = 0b11_01_11_01;
+        let mut first = 0;
+        while first + 8 <= B {
+            for half in 0..2 {
+                let mut r = [_mm512_setzero_pd(); 8];
+                for (j, v) in r.iter_mut().enumerate() {
+                    // The index is in the table and a row holds 16 values.
+                    let row = rows.get_unchecked(index[first + j] as usize);
+                    *v = _mm512_loadu_pd(row.as_ptr().add(8 * half));
+                }
+                // Pairs of rows interleaved: t[2m] holds rows 2m, 2m+1 at even columns, t[2m+1] at odd.
+                let t: [__m512d; 8] = [
+                    _mm512_unpacklo_pd(r[0], r[1]),
+                    _mm512_unpackhi_pd(r[0], r[1]),
+                    _mm512_unpacklo_pd(r[2], r[3]),
+                    _mm512_unpackhi_pd(r[2], r[3]),
+                    _mm512_unpacklo_pd(r[4], r[5]),
+                    _mm512_unpackhi_pd(r[4], r[5]),
+                    _mm512_unpacklo_pd(r[6], r[7]),
+                    _mm512_unpackhi_pd(r[6], r[7]),
+                ];
+                // Rows 0-3 (u[0..4]) and 4-7 (u[4..8]) at columns (0, 4), (2, 6), (1, 5), (3, 7).
+                let u: [__m512d; 8] = [
+                    _mm512_shuffle_f64x2::<EVEN>(t[0], t[2]),
+                    _mm512_shuffle_f64x2::<ODD>(t[0], t[2]),
+                    _mm512_shuffle_f64x2::<EVEN>(t[1], t[3]),
+                    _mm512_shuffle_f64x2::<ODD>(t[1], t[3]),
+                    _mm512_shuffle_f64x2::<EVEN>(t[4], t[6]),
+                    _mm512_shuffle_f64x2::<ODD>(t[4], t[6]),
+                    _mm512_shuffle_f64x2::<EVEN>(t[5], t[7]),
+                    _mm512_shuffle_f64x2::<ODD>(t[5], t[7]),
+                ];
+                let column: [__m512d; 8] = [
+                    _mm512_shuffle_f64x2::<EVEN>(u[0], u[4]),
+                    _mm512_shuffle_f64x2::<EVEN>(u[2], u[6]),
+                    _mm512_shuffle_f64x2::<EVEN>(u[1], u[5]),
+                    _mm512_shuffle_f64x2::<EVEN>(u[3], u[7]),
+                    _mm512_shuffle_f64x2::<ODD>(u[0], u[4]),
+                    _mm512_shuffle_f64x2::<ODD>(u[2], u[6]),
+                    _mm512_shuffle_f64x2::<ODD>(u[1], u[5]),
+                    _mm512_shuffle_f64x2::<ODD>(u[3], u[7]),
+                ];
+                for (c, v) in column.into_iter().enumerate() {
+                    // Lanes `first..first + 8` of a column of `B`.
+                    _mm512_storeu_pd(columns[8 * half + c].as_mut_ptr().add(first), v);
+                }
+            }
+            first += 8;
+        }
+        for i in first..B {
+            for (c, column) in columns.iter_mut().enumerate() {
+                column[i] = rows.get_unchecked(index[i] as usize)[c];
             }
         }
     }
@@ -837,8 +996,9 @@ impl Polar {
     /// for angles in (-pi, pi] with `sin 2α` and `cos 2α` given, from the branch-free table
     /// where there is one.
     #[inline(always)]
-    pub fn kernel_block<const PARTIALS: bool, const B: usize>(
+    pub fn kernel_block<const PARTIALS: bool, const B: usize, F: RowFetch>(
         &self,
+        fetch: F,
         alpha: &[f64; B],
         reynolds: &[f64; B],
         sin_2a: &[f64; B],
@@ -846,7 +1006,9 @@ impl Polar {
         out: &mut BlockCoefficients<B>,
     ) {
         match &self.lookup {
-            Some(lookup) => lookup.block::<PARTIALS, B>(alpha, reynolds, sin_2a, cos_2a, out),
+            Some(lookup) => {
+                lookup.block::<PARTIALS, B, F>(fetch, alpha, reynolds, sin_2a, cos_2a, out)
+            }
             None => {
                 for i in 0..B {
                     let c =
@@ -902,7 +1064,7 @@ mod tests {
         c: f64,
     ) -> CoefficientPartials {
         let mut out = BlockCoefficients::<1>::default();
-        polar.kernel_block::<true, 1>(&[alpha], &[reynolds], &[s], &[c], &mut out);
+        polar.kernel_block::<true, 1, _>(PlainRows, &[alpha], &[reynolds], &[s], &[c], &mut out);
         CoefficientPartials {
             value: [out.cl[0], out.cd[0]],
             d_alpha: [out.cl_alpha[0], out.cd_alpha[0]],
@@ -913,7 +1075,7 @@ mod tests {
     /// The values alone, from the kernel's value-only path.
     fn kernel_value(polar: &Polar, alpha: f64, reynolds: f64, s: f64, c: f64) -> [f64; 2] {
         let mut out = BlockCoefficients::<1>::default();
-        polar.kernel_block::<false, 1>(&[alpha], &[reynolds], &[s], &[c], &mut out);
+        polar.kernel_block::<false, 1, _>(PlainRows, &[alpha], &[reynolds], &[s], &[c], &mut out);
         [out.cl[0], out.cd[0]]
     }
 

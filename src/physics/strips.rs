@@ -10,7 +10,9 @@
 //! reference pass to 1e-10 in `tests/model_invariants.rs`).
 
 use crate::physics::number::unit_atan2;
-use crate::physics::polar::{BlockCoefficients, Polar};
+#[cfg(target_arch = "x86_64")]
+use crate::physics::polar::Avx512Rows;
+use crate::physics::polar::{BlockCoefficients, PlainRows, Polar, RowFetch};
 
 /// One blade-element strip, with everything that does not change between evaluations.
 #[derive(Debug, Clone, Copy)]
@@ -99,7 +101,7 @@ const BLOCK: usize = 16;
 ///
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
 /// magnitude, the angle of attack and the double-angle terms, then the polar's coefficients from
-/// its table (the row loads become gathers), then each strip's force; the sums are taken strip
+/// its table (its rows turned into columns: by transposes with AVX-512, gathers elsewhere), then each strip's force; the sums are taken strip
 /// by strip in order. On x86-64 the same code is compiled again for AVX2 and for AVX-512 and the
 /// widest the CPU has is chosen at run time; the three give the same bits.
 #[inline]
@@ -123,7 +125,7 @@ pub fn strip_sums<const PARTIALS: bool>(
             return unsafe { strip_sums_avx2::<PARTIALS>(polar, strips, range, step) };
         }
     }
-    strip_sums_body::<PARTIALS>(polar, strips, range, step)
+    strip_sums_body::<PARTIALS, _>(PlainRows, polar, strips, range, step)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -134,7 +136,9 @@ fn strip_sums_avx512<const PARTIALS: bool>(
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
-    strip_sums_body::<PARTIALS>(polar, strips, range, step)
+    // SAFETY: this variant runs only where the CPU has AVX-512F.
+    let fetch = unsafe { Avx512Rows::new() };
+    strip_sums_body::<PARTIALS, _>(fetch, polar, strips, range, step)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -145,11 +149,12 @@ fn strip_sums_avx2<const PARTIALS: bool>(
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
-    strip_sums_body::<PARTIALS>(polar, strips, range, step)
+    strip_sums_body::<PARTIALS, _>(PlainRows, polar, strips, range, step)
 }
 
 #[inline(always)]
-fn strip_sums_body<const PARTIALS: bool>(
+fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
+    fetch: F,
     polar: &Polar,
     strips: &StripColumns,
     range: std::ops::Range<usize>,
@@ -188,7 +193,10 @@ fn strip_sums_body<const PARTIALS: bool>(
         let mut sin_2a = [0.0; BLOCK];
         let mut cos_2a = [0.0; BLOCK];
         let mut k = [0.0; BLOCK];
-        for i in 0..n {
+        // Over the whole block, so that the loop is a whole number of vectors; the lanes past
+        // `n` are then set to zero (selects), as if never computed.
+        for i in 0..BLOCK {
+            let live = i < n;
             let span = e * span_m[i];
             let ux = air_x + wz * span;
             let uz = air_z - wx * span + wy * control_x[i];
@@ -197,22 +205,28 @@ fn strip_sums_body<const PARTIALS: bool>(
             let inv = q2.recip();
             // 1/q without a division of its own.
             let inv_qi = qi * inv;
-            u_x[i] = ux;
-            u_z[i] = uz;
-            q[i] = qi;
-            inv_q[i] = inv_qi;
-            inv_q2[i] = inv;
             // (cos α, sin α) = (-u_x, u_z)/q, on the unit circle as `unit_atan2` needs.
-            alpha[i] = unit_atan2(uz * inv_qi, -ux * inv_qi);
-            reynolds[i] = qi * cpv[i];
+            let a = unit_atan2(uz * inv_qi, -ux * inv_qi);
             // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
-            sin_2a[i] = -(ux * uz * 2.0) * inv;
-            cos_2a[i] = (ux * ux - uz * uz) * inv;
-            k[i] = qi * e * force_factor[i];
+            let s2 = -(ux * uz * 2.0) * inv;
+            let c2 = (ux * ux - uz * uz) * inv;
+            let ki = qi * e * force_factor[i];
+            let keep = |x: f64| if live { x } else { 0.0 };
+            u_x[i] = keep(ux);
+            u_z[i] = keep(uz);
+            q[i] = keep(qi);
+            inv_q[i] = keep(inv_qi);
+            inv_q2[i] = keep(inv);
+            alpha[i] = keep(a);
+            reynolds[i] = keep(qi * cpv[i]);
+            sin_2a[i] = keep(s2);
+            cos_2a[i] = keep(c2);
+            k[i] = keep(ki);
         }
         // The coefficients (with their exact partials in alpha and Re) of the whole block.
         let mut coefficients = BlockCoefficients::<BLOCK>::default();
-        polar.kernel_block::<PARTIALS, BLOCK>(
+        polar.kernel_block::<PARTIALS, BLOCK, F>(
+            fetch,
             &alpha,
             &reynolds,
             &sin_2a,
@@ -340,7 +354,8 @@ mod tests {
                 extension: 0.5 + 0.5 * (0.3 * angle).sin(),
             };
             for range in [0..32, 0..9, 9..32] {
-                let plain = strip_sums_body::<true>(&polar, &columns, range.clone(), &step);
+                let plain =
+                    strip_sums_body::<true, _>(PlainRows, &polar, &columns, range.clone(), &step);
                 let fast = strip_sums::<true>(&polar, &columns, range.clone(), &step);
                 assert_eq!(plain.force.map(f64::to_bits), fast.force.map(f64::to_bits));
                 for f in 0..2 {
