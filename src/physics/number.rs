@@ -127,8 +127,9 @@ fn restore_quadrant(r: f64, y: f64, x: f64) -> f64 {
     if y.is_sign_negative() { -r } else { r }
 }
 
-/// `atan2(y, x)` for a point `(x, y)` near the unit circle (within a factor of about 1e20 of
-/// it; the strip kernel passes `(-cos α, sin α)` from the velocity and its inverse length):
+/// `atan2(y, x)` for a point `(x, y)` whose length is between about 1e-20 and 1e20 (the
+/// strip kernel passes the relative velocity itself, `(u_z, -u_x)` in m/s; the result depends
+/// only on the direction, and the powers of up to 11 formed inside stay in range):
 /// [`fast_atan2`]'s reductions and approximation with the ratio and the rational function
 /// merged over one common denominator, so one division instead of two. Agrees with `libm` to a
 /// few ulp (tested).
@@ -227,11 +228,12 @@ mod tests {
             "worst relative difference {worst_relative:e}"
         );
         assert_eq!(atan(0.0), 0.0);
-        // The one-division form on the unit circle, and off it by the factors the kernel meets.
+        // The one-division form on the unit circle, and off it by the factors the kernel meets
+        // (relative air speeds in m/s, from a crawl to far beyond flight).
         let mut worst_unit: f64 = 0.0;
         for i in 0..200_001 {
             let angle = -3.2 + 6.4 * i as f64 / 200_000.0;
-            for radius in [1.0, 0.5, 2.0] {
+            for radius in [1.0, 0.5, 2.0, 1e-6, 3e-3, 0.7, 13.6, 250.0, 1e4] {
                 let (y, x) = (angle.sin() * radius, angle.cos() * radius);
                 worst_unit = worst_unit.max((unit_atan2(y, x) - y.atan2(x)).abs());
             }

@@ -205,8 +205,9 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             let inv = q2.recip();
             // 1/q without a division of its own.
             let inv_qi = qi * inv;
-            // (cos α, sin α) = (-u_x, u_z)/q, on the unit circle as `unit_atan2` needs.
-            let a = unit_atan2(uz * inv_qi, -ux * inv_qi);
+            // (cos α, sin α) = (-u_x, u_z)/q; `unit_atan2` needs only the direction, so it
+            // need not wait for the `sqrt` and the division.
+            let a = unit_atan2(uz, -ux);
             // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
             let s2 = -(ux * uz * 2.0) * inv;
             let c2 = (ux * ux - uz * uz) * inv;
