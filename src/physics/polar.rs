@@ -743,8 +743,8 @@ impl Lookup {
             // (not loaded: each load would be one more gather).
             let origin = slot_origin(self.lo, self.step, slot, last_slot);
             let reynolds_at = self.reynolds_first + k * self.reynolds_step;
-            // SAFETY: a whole number clamped into [0, intervals·slots), which fits a u32 (the
-            // table is built from a polar file of at most a few thousand rows).
+            // SAFETY: a whole number clamped into [0, intervals·slots), which fits a u32 (more
+            // would be 2^32 rows of 128 bytes).
             index[i] = unsafe { (k * self.slots as f64 + slot).to_int_unchecked::<u32>() };
             offset[i] = a - origin;
             fraction[i] = ((re - reynolds_at) * self.inverse_reynolds_step).clamp(0.0, 1.0);
@@ -821,7 +821,7 @@ pub trait RowFetch: Copy {
     );
 }
 
-/// Row by row in plain code (the compiler turns it into gathers where the target has them).
+/// Row by row in plain code (the kernel's AVX2 and plain variants).
 #[derive(Debug, Clone, Copy)]
 pub struct PlainRows;
 
@@ -903,38 +903,29 @@ unsafe fn transpose_rows_avx512<const B: usize>(
                     let row = rows.get_unchecked(index[first + j] as usize);
                     *v = _mm512_loadu_pd(row.as_ptr().add(8 * half));
                 }
-                // Pairs of rows interleaved: t[2m] holds rows 2m, 2m+1 at even columns, t[2m+1] at odd.
-                let t: [__m512d; 8] = [
-                    _mm512_unpacklo_pd(r[0], r[1]),
-                    _mm512_unpackhi_pd(r[0], r[1]),
-                    _mm512_unpacklo_pd(r[2], r[3]),
-                    _mm512_unpackhi_pd(r[2], r[3]),
-                    _mm512_unpacklo_pd(r[4], r[5]),
-                    _mm512_unpackhi_pd(r[4], r[5]),
-                    _mm512_unpacklo_pd(r[6], r[7]),
-                    _mm512_unpackhi_pd(r[6], r[7]),
-                ];
-                // Rows 0-3 (u[0..4]) and 4-7 (u[4..8]) at columns (0, 4), (2, 6), (1, 5), (3, 7).
-                let u: [__m512d; 8] = [
-                    _mm512_shuffle_f64x2::<EVEN>(t[0], t[2]),
-                    _mm512_shuffle_f64x2::<ODD>(t[0], t[2]),
-                    _mm512_shuffle_f64x2::<EVEN>(t[1], t[3]),
-                    _mm512_shuffle_f64x2::<ODD>(t[1], t[3]),
-                    _mm512_shuffle_f64x2::<EVEN>(t[4], t[6]),
-                    _mm512_shuffle_f64x2::<ODD>(t[4], t[6]),
-                    _mm512_shuffle_f64x2::<EVEN>(t[5], t[7]),
-                    _mm512_shuffle_f64x2::<ODD>(t[5], t[7]),
-                ];
-                let column: [__m512d; 8] = [
-                    _mm512_shuffle_f64x2::<EVEN>(u[0], u[4]),
-                    _mm512_shuffle_f64x2::<EVEN>(u[2], u[6]),
-                    _mm512_shuffle_f64x2::<EVEN>(u[1], u[5]),
-                    _mm512_shuffle_f64x2::<EVEN>(u[3], u[7]),
-                    _mm512_shuffle_f64x2::<ODD>(u[0], u[4]),
-                    _mm512_shuffle_f64x2::<ODD>(u[2], u[6]),
-                    _mm512_shuffle_f64x2::<ODD>(u[1], u[5]),
-                    _mm512_shuffle_f64x2::<ODD>(u[3], u[7]),
-                ];
+                // Both halves of a two-input step of the transpose.
+                let interleave = |a, b| (_mm512_unpacklo_pd(a, b), _mm512_unpackhi_pd(a, b));
+                let lanes = |a, b| {
+                    (
+                        _mm512_shuffle_f64x2::<EVEN>(a, b),
+                        _mm512_shuffle_f64x2::<ODD>(a, b),
+                    )
+                };
+                // Rows 2m and 2m + 1 at the even columns (e) and at the odd ones (o).
+                let (e01, o01) = interleave(r[0], r[1]);
+                let (e23, o23) = interleave(r[2], r[3]);
+                let (e45, o45) = interleave(r[4], r[5]);
+                let (e67, o67) = interleave(r[6], r[7]);
+                // Rows 0-3 (and 4-7) at columns 0 and 4, 2 and 6, 1 and 5, 3 and 7.
+                let (low04, low26) = lanes(e01, e23);
+                let (low15, low37) = lanes(o01, o23);
+                let (high04, high26) = lanes(e45, e67);
+                let (high15, high37) = lanes(o45, o67);
+                let (c0, c4) = lanes(low04, high04);
+                let (c2, c6) = lanes(low26, high26);
+                let (c1, c5) = lanes(low15, high15);
+                let (c3, c7) = lanes(low37, high37);
+                let column: [__m512d; 8] = [c0, c1, c2, c3, c4, c5, c6, c7];
                 for (c, v) in column.into_iter().enumerate() {
                     // Lanes `first..first + 8` of a column of `B`.
                     _mm512_storeu_pd(columns[8 * half + c].as_mut_ptr().add(first), v);
