@@ -235,22 +235,34 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
         &|| {
             let points = get("hover-unbounded")?;
             let global = globals(points).into_iter().next()?;
-            let flexed = points
-                .iter()
-                .filter(|p| p.variables[4] < 0.9)
-                .min_by(|a, b| a.power_w.total_cmp(&b.power_w));
-            Some(match flexed {
-                Some(f) => format!(
-                    "global {}; cheapest flexed {}: {:+.0}%",
-                    describe(global),
+            // The paper's claim is about flexed upstrokes above 12 Hz; the cheapest flexed one
+            // at any frequency is given beside it where it is another.
+            let cheapest = |above_hz: f64| {
+                points
+                    .iter()
+                    .filter(|p| p.variables[4] < 0.9 && p.variables[0] > above_hz)
+                    .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
+            };
+            let extra = |f: &SolutionPoint| 100.0 * (f.power_w / global.power_w - 1.0);
+            let mut text = format!("global {}", describe(global));
+            match cheapest(12.0) {
+                Some(f) => {
+                    text += &format!(
+                        "; cheapest flexed above 12 Hz {}: {:+.0}%",
+                        describe(f),
+                        extra(f)
+                    )
+                }
+                None => text += "; no converged flexed-upstroke solution above 12 Hz",
+            }
+            if let Some(f) = cheapest(f64::NEG_INFINITY).filter(|f| f.variables[0] <= 12.0) {
+                text += &format!(
+                    "; cheapest flexed at any frequency {}: {:+.0}%",
                     describe(f),
-                    100.0 * (f.power_w / global.power_w - 1.0)
-                ),
-                None => format!(
-                    "global {}; no converged flexed-upstroke solution",
-                    describe(global)
-                ),
-            })
+                    extra(f)
+                );
+            }
+            Some(text)
         },
     );
     row(
