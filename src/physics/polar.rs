@@ -842,7 +842,7 @@ impl RowFetch for PlainRows {
     }
 }
 
-/// Eight strips at a time with AVX-512: each row's halves are two whole-vector loads, turned
+/// Eight strips at a time with AVX-512 (for blocks of a multiple of 8): each row's halves are two whole-vector loads, turned
 /// into columns by an 8×8 transpose (24 shuffles), which is cheaper than sixteen 8-lane gathers.
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
@@ -894,8 +894,14 @@ unsafe fn transpose_rows_avx512<const B: usize>(
         // 128-bit lanes (0, 2) of a then of b, and (1, 3) of a then of b.
         const EVEN: i32 = 0b10_00_10_00;
         const ODD: i32 = 0b11_01_11_01;
-        let mut first = 0;
-        while first + 8 <= B {
+        // Whole groups of eight only (the kernel's blocks are 16 strips).
+        const {
+            assert!(
+                B.is_multiple_of(8),
+                "the AVX-512 fetch takes blocks of whole groups of 8"
+            )
+        };
+        for first in (0..B).step_by(8) {
             for half in 0..2 {
                 let mut r = [_mm512_setzero_pd(); 8];
                 for (j, v) in r.iter_mut().enumerate() {
@@ -930,12 +936,6 @@ unsafe fn transpose_rows_avx512<const B: usize>(
                     // Lanes `first..first + 8` of a column of `B`.
                     _mm512_storeu_pd(columns[8 * half + c].as_mut_ptr().add(first), v);
                 }
-            }
-            first += 8;
-        }
-        for i in first..B {
-            for (c, column) in columns.iter_mut().enumerate() {
-                column[i] = rows.get_unchecked(index[i] as usize)[c];
             }
         }
     }

@@ -101,8 +101,8 @@ const BLOCK: usize = 16;
 ///
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
 /// magnitude, the angle of attack and the double-angle terms, then the polar's coefficients from
-/// its table (its rows turned into columns: by transposes with AVX-512, gathers elsewhere), then each strip's force; the sums are taken strip
-/// by strip in order. On x86-64 the same code is compiled again for AVX2 and for AVX-512 and the
+/// its table (its rows turned into columns: by transposes with AVX-512, row by row elsewhere),
+/// then each strip's force, added to per-lane sums. On x86-64 the same code is compiled again for AVX2 and for AVX-512 and the
 /// widest the CPU has is chosen at run time; the three give the same bits.
 #[inline]
 pub fn strip_sums<const PARTIALS: bool>(
@@ -181,8 +181,8 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         let control_x = column(&strips.control_x_m);
         let force_factor = column(&strips.force_factor);
         let cpv = column(&strips.chord_per_viscosity);
-        // The per-strip values of the block; past `n` they stay zero, and so does everything
-        // the lanes add to the sums below (the polar's values there are finite).
+        // The per-strip values of the block; past `n` they are zero (set so below), and so is
+        // everything the lanes add to the sums (the polar's values there are finite).
         let mut u_x = [0.0; BLOCK];
         let mut u_z = [0.0; BLOCK];
         let mut q = [0.0; BLOCK];
