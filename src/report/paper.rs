@@ -237,6 +237,7 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
             let global = globals(points).into_iter().next()?;
             // The paper's claim is about flexed upstrokes above 12 Hz; the cheapest flexed one
             // at any frequency is given beside it where it is another.
+            const CLAIM_HZ: f64 = 12.0;
             let cheapest = |above_hz: f64| {
                 points
                     .iter()
@@ -245,17 +246,19 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
             };
             let extra = |f: &SolutionPoint| 100.0 * (f.power_w / global.power_w - 1.0);
             let mut text = format!("global {}", describe(global));
-            match cheapest(12.0) {
+            match cheapest(CLAIM_HZ) {
                 Some(f) => {
                     text += &format!(
-                        "; cheapest flexed above 12 Hz {}: {:+.0}%",
+                        "; cheapest flexed above {CLAIM_HZ} Hz {}: {:+.0}%",
                         describe(f),
                         extra(f)
                     )
                 }
-                None => text += "; no converged flexed-upstroke solution above 12 Hz",
+                None => {
+                    text += &format!("; no converged flexed-upstroke solution above {CLAIM_HZ} Hz")
+                }
             }
-            if let Some(f) = cheapest(f64::NEG_INFINITY).filter(|f| f.variables[0] <= 12.0) {
+            if let Some(f) = cheapest(f64::NEG_INFINITY).filter(|f| f.variables[0] <= CLAIM_HZ) {
                 text += &format!(
                     "; cheapest flexed at any frequency {}: {:+.0}%",
                     describe(f),
