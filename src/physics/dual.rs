@@ -126,7 +126,8 @@ impl<const N: usize> Div for Dual<N> {
     #[inline(always)]
     fn div(self, b: Self) -> Self {
         let inv = 1.0 / b.re;
-        let re = self.re * inv;
+        // The quotient itself, not `self.re * inv`: the value must be `f64`'s to the bit.
+        let re = self.re / b.re;
         Self {
             re,
             eps: pairwise(self.eps, b.eps, |da, db| (da - re * db) * inv),

@@ -331,3 +331,52 @@ fn uniform_sequence(seed: u64) -> impl FnMut() -> f64 {
         (state >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+#[test]
+fn the_value_path_gives_the_gradient_paths_values_bit_for_bit() {
+    // The solver takes line-search trials from the f64 path and the gradient at the accepted
+    // point from the dual path, so the two must agree exactly: otherwise the same point would
+    // have two values and the solver's iterates would depend on which path served it.
+    let settings = [
+        ModelSettings::default(),
+        ModelSettings {
+            sigma_max_rad: 20f64.to_radians(),
+            ..Default::default()
+        },
+        ModelSettings {
+            induced: wingbeat::physics::InducedMode::Iterated,
+            negative_work_factor: 0.3,
+            ..Default::default()
+        },
+    ];
+    let mut uniform = uniform_sequence(0x9e37_79b9_7f4a_7c15);
+    for settings in settings {
+        let model = Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
+        for k in 0..40 {
+            let condition =
+                FlightCondition::new(30.0 * uniform(), if k % 2 == 0 { 0.0 } else { -30.0 });
+            let x = [
+                3.0 + 6.0 * uniform(),
+                (75.0 * uniform()).to_radians(),
+                (90.0 * uniform()).to_radians(),
+                (-90.0 * uniform()).to_radians(),
+                uniform(),
+            ];
+            let value = model.evaluate(&condition, &Wingbeat::from_array(x));
+            let dual = model.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
+            let pairs = [
+                ("power", value.power_w, dual.power_w.re),
+                ("force x", value.mean_force_n[0], dual.mean_force_n[0].re),
+                ("force z", value.mean_force_n[1], dual.mean_force_n[1].re),
+                (
+                    "clearance",
+                    value.min_hand_clearance_m,
+                    dual.min_hand_clearance_m.re,
+                ),
+            ];
+            for (name, v, d) in pairs {
+                assert_eq!(v.to_bits(), d.to_bits(), "{name} at {x:?}: {v} against {d}");
+            }
+        }
+    }
+}
