@@ -52,8 +52,26 @@ pub trait ConstrainedProblem {
     fn equality_count(&self) -> usize;
     /// Number of inequality constraints.
     fn inequality_count(&self) -> usize;
-    /// Fills `out` (sized by [`PointValues::zeros`]) at `x`.
+    /// Fills `out` (sized by [`PointValues::zeros`]) at `x`: values and gradients.
     fn evaluate(&self, x: &[f64], out: &mut PointValues);
+    /// Fills the values of `out` (objective, equalities, inequalities) at `x`, and says whether
+    /// it filled the gradients too. The values must be [`evaluate`](Self::evaluate)'s to the
+    /// bit, since the solver may take a point's values from here and its gradients from there.
+    /// The default is `evaluate` itself; a problem whose values cost less than its gradients
+    /// overrides it.
+    fn evaluate_values(&self, x: &[f64], out: &mut PointValues) -> Filled {
+        self.evaluate(x, out);
+        Filled::ValuesAndGradients
+    }
+}
+
+/// What [`ConstrainedProblem::evaluate_values`] filled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Filled {
+    /// The values; the gradients are left as they were.
+    Values,
+    /// The values and their gradients.
+    ValuesAndGradients,
 }
 
 /// The feasibility problem of another problem: the same constraints with a zero objective, so
@@ -75,5 +93,11 @@ impl<P: ConstrainedProblem> ConstrainedProblem for Feasibility<'_, P> {
         self.0.evaluate(x, out);
         out.objective = 0.0;
         out.objective_gradient.iter_mut().for_each(|g| *g = 0.0);
+    }
+    fn evaluate_values(&self, x: &[f64], out: &mut PointValues) -> Filled {
+        let filled = self.0.evaluate_values(x, out);
+        out.objective = 0.0;
+        out.objective_gradient.iter_mut().for_each(|g| *g = 0.0);
+        filled
     }
 }

@@ -5,7 +5,7 @@
 //! This file is the only one that knows the solver crate: everything else sees
 //! [`ConstrainedProblem`], [`SolverSettings`] and [`SolverOutcome`].
 
-use crate::optimise::problem::{ConstrainedProblem, PointValues};
+use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
 use crate::physics::limits::{Invalid, Limit};
 use basin::{
     BoxBounds, ConstraintDescription, ConstraintSet, ConstraintSolveError, CostFunction,
@@ -102,12 +102,46 @@ pub struct Slsqp {
 }
 
 /// The last point evaluated. The solver asks for the objective, its gradient, the constraints
-/// and their Jacobian separately at the same point; the model computes all of them in one pass.
+/// and their Jacobian separately at the same point; the model computes all of them in one pass,
+/// or the values alone in a cheaper one where the gradients will probably not be read.
 struct Cache {
     x: Vec<f64>,
     values: PointValues,
-    valid: bool,
+    /// What `values` holds for `x`.
+    held: Held,
+    /// Points evaluated since the solver last read a gradient: the current point's place in
+    /// its line search (1 for the first trial).
+    trial: usize,
+    /// The trial at which the previous line search was accepted (1 before the first).
+    last_accepted: usize,
     evaluations: usize,
+}
+
+/// How much of a point's [`PointValues`] the cache holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Held {
+    Nothing,
+    Values,
+    Gradients,
+}
+
+/// The last trial of basin's SLSQP line search (its 11th), which it accepts whatever the
+/// merit function says, so its gradients are always read.
+const LAST_TRIAL: usize = 11;
+
+/// Whether a new point asked for by its values alone should get its gradients in the same
+/// pass, as a bet that the solver accepts it; `trial` is its place in the line search and
+/// `last_accepted` the trial the previous search accepted (1 before the first).
+///
+/// Basin's line search reads values at each trial and gradients only at the trial it accepts.
+/// A value pass costs about half a gradient pass, which also gives the values, so a point
+/// should get both at once when it is accepted more often than not. Searches repeat: one that
+/// ended at trial 1 or 2 tends to end there again, or one later, and one that ended later tends
+/// to run long. Over the 2.9 million points evaluated on a quarter of the reproduction's grid,
+/// that is where acceptance exceeds one half (README "Speed" has the table).
+fn speculate_gradients(trial: usize, last_accepted: usize) -> bool {
+    trial >= LAST_TRIAL
+        || (last_accepted <= 3 && (trial == last_accepted || trial == last_accepted + 1))
 }
 
 /// The problem as basin sees it: the model behind a last-point cache, on the unit box.
@@ -118,16 +152,41 @@ struct Adapter<'p, P> {
 }
 
 impl<P: ConstrainedProblem> Adapter<'_, P> {
-    /// Runs `read` on the values at `x`, evaluating the model only for a new point.
-    fn with_values<R>(&self, x: &[f64], read: impl FnOnce(&PointValues) -> R) -> R {
+    /// Runs `read` on the values at `x` (with `gradients`, on the values and their gradients),
+    /// evaluating the model only for a new point or for gradients not yet held.
+    fn with_values<R>(
+        &self,
+        x: &[f64],
+        gradients: bool,
+        read: impl FnOnce(&PointValues) -> R,
+    ) -> R {
         let mut cache = self.cache.borrow_mut();
         let c = &mut *cache;
-        if !c.valid || c.x != x {
+        if c.held == Held::Nothing || c.x != x {
             c.x.clear();
             c.x.extend_from_slice(x);
-            self.problem.evaluate(x, &mut c.values);
-            c.valid = true;
+            c.trial += 1;
             c.evaluations += 1;
+            if gradients || speculate_gradients(c.trial, c.last_accepted) {
+                self.problem.evaluate(x, &mut c.values);
+                c.held = Held::Gradients;
+            } else {
+                c.held = match self.problem.evaluate_values(x, &mut c.values) {
+                    Filled::Values => Held::Values,
+                    Filled::ValuesAndGradients => Held::Gradients,
+                };
+            }
+        }
+        if gradients {
+            if c.held == Held::Values {
+                // The same values again (to the bit), now with their gradients.
+                self.problem.evaluate(x, &mut c.values);
+                c.held = Held::Gradients;
+            }
+            if c.trial > 0 {
+                c.last_accepted = c.trial;
+            }
+            c.trial = 0;
         }
         read(&c.values)
     }
@@ -154,14 +213,14 @@ impl<P: ConstrainedProblem> CostFunction for Adapter<'_, P> {
     type Output = f64;
     type Error = Infallible;
     fn cost(&self, x: &Vec<f64>) -> Result<f64, Infallible> {
-        Ok(self.with_values(x, |v| v.objective))
+        Ok(self.with_values(x, false, |v| v.objective))
     }
 }
 
 impl<P: ConstrainedProblem> Gradient for Adapter<'_, P> {
     type Gradient = Vec<f64>;
     fn gradient(&self, x: &Vec<f64>) -> Result<Vec<f64>, Infallible> {
-        Ok(self.with_values(x, |v| v.objective_gradient.clone()))
+        Ok(self.with_values(x, true, |v| v.objective_gradient.clone()))
     }
 }
 
@@ -173,7 +232,7 @@ impl<P: ConstrainedProblem> basin::NonlinearEqualityValues for Adapter<'_, P> {
         &self,
         x: &Vec<f64>,
     ) -> Result<Vec<f64>, ConstraintSolveError<Infallible>> {
-        Ok(self.with_values(x, |v| v.equalities.clone()))
+        Ok(self.with_values(x, false, |v| v.equalities.clone()))
     }
 }
 
@@ -185,7 +244,7 @@ impl<P: ConstrainedProblem> basin::NonlinearInequalityValues for Adapter<'_, P> 
         &self,
         x: &Vec<f64>,
     ) -> Result<Vec<f64>, ConstraintSolveError<Infallible>> {
-        Ok(self.with_values(x, |v| v.inequalities.clone()))
+        Ok(self.with_values(x, false, |v| v.inequalities.clone()))
     }
 }
 
@@ -200,7 +259,7 @@ impl<P: ConstrainedProblem> basin::ConstraintJacobian for Adapter<'_, P> {
         let n = self.problem.dimension();
         let rows = self.problem.equality_count() + self.problem.inequality_count();
         // Equality rows first, then inequality rows (basin's stacking).
-        Ok(self.with_values(x, |v| {
+        Ok(self.with_values(x, true, |v| {
             let mut stacked = Vec::with_capacity(rows * n);
             stacked.extend_from_slice(&v.equality_jacobian);
             stacked.extend_from_slice(&v.inequality_jacobian);
@@ -248,7 +307,9 @@ impl Slsqp {
         let cache = RefCell::new(Cache {
             x: Vec::with_capacity(n),
             values: PointValues::zeros(n, m_eq, m_in),
-            valid: false,
+            held: Held::Nothing,
+            trial: 0,
+            last_accepted: 1,
             evaluations: 0,
         });
         let adapter = Adapter {

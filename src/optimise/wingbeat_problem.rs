@@ -3,9 +3,9 @@
 //! forces scaled by the weight.
 
 use crate::optimise::kinematics::{ProblemSpec, Variable};
-use crate::optimise::problem::{ConstrainedProblem, PointValues};
+use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
 use crate::physics::scalar::partials;
-use crate::physics::{FlightCondition, Gradient5, Model, Wingbeat};
+use crate::physics::{Evaluation, FlightCondition, Gradient5, Model, Real, Wingbeat};
 
 /// One flight condition's optimisation problem.
 pub struct WingbeatProblem<'m> {
@@ -78,19 +78,47 @@ impl<'m> WingbeatProblem<'m> {
             .collect()
     }
 
-    /// The model at scaled point `x`, with gradients along all five physical variables (those
-    /// of fixed variables are computed but never read).
-    fn evaluate_dual(&self, x: &[f64]) -> crate::physics::Evaluation<Gradient5> {
-        self.model
-            .evaluate(&self.condition, &Wingbeat::seeded(self.physical(x)))
-    }
-
-    /// Scaled gradient along the free variables of a value with physical partials.
-    fn scaled_gradient(&self, value: &Gradient5, scale: f64, out: &mut [f64]) {
-        let d = partials(value);
-        for (k, v) in self.free.iter().enumerate() {
-            let i = v.index();
-            out[k] = d[i] * self.span[i] * scale;
+    /// Writes the values of `ev` into `out`, scaled (power and forces by the weight, the
+    /// clearance by the wing length), and with `GRADIENTS` their gradients along the free
+    /// variables.
+    fn fill<T: Real, const GRADIENTS: bool>(&self, ev: &Evaluation<T>, out: &mut PointValues) {
+        let n = self.free.len();
+        let inv_weight = 1.0 / self.weight_n;
+        let put = |value: &T, scale: f64, slot: &mut f64, gradient: &mut [f64]| {
+            *slot = value.re() * scale;
+            if GRADIENTS {
+                let d = partials(value);
+                for (k, v) in self.free.iter().enumerate() {
+                    let i = v.index();
+                    gradient[k] = d[i] * self.span[i] * scale;
+                }
+            }
+        };
+        // Power over weight has units of m/s: order one for a bird.
+        put(
+            &ev.power_w,
+            inv_weight,
+            &mut out.objective,
+            &mut out.objective_gradient,
+        );
+        let residual = ev.residual_n();
+        for (axis, r) in residual.iter().enumerate() {
+            put(
+                r,
+                inv_weight,
+                &mut out.equalities[axis],
+                &mut out.equality_jacobian[axis * n..(axis + 1) * n],
+            );
+        }
+        if self.intersection {
+            // No hand strip may cross the mid-plane: -clearance / R ≤ 0.
+            let inv_length = 1.0 / self.model.bird().wing_length_m;
+            put(
+                &ev.min_hand_clearance_m,
+                -inv_length,
+                &mut out.inequalities[0],
+                &mut out.inequality_jacobian[..n],
+            );
         }
     }
 }
@@ -109,30 +137,16 @@ impl ConstrainedProblem for WingbeatProblem<'_> {
     }
 
     fn evaluate(&self, x: &[f64], out: &mut PointValues) {
-        let n = self.free.len();
-        let ev = self.evaluate_dual(x);
-        let inv_weight = 1.0 / self.weight_n;
-        // Power over weight has units of m/s: order one for a bird.
-        out.objective = ev.power_w.re * inv_weight;
-        self.scaled_gradient(&ev.power_w, inv_weight, &mut out.objective_gradient);
-        let residual = ev.residual_n();
-        for (axis, r) in residual.iter().enumerate() {
-            out.equalities[axis] = r.re * inv_weight;
-            self.scaled_gradient(
-                r,
-                inv_weight,
-                &mut out.equality_jacobian[axis * n..(axis + 1) * n],
-            );
-        }
-        if self.intersection {
-            // No hand strip may cross the mid-plane: -clearance / R ≤ 0.
-            let inv_length = 1.0 / self.model.bird().wing_length_m;
-            out.inequalities[0] = -ev.min_hand_clearance_m.re * inv_length;
-            self.scaled_gradient(
-                &ev.min_hand_clearance_m,
-                -inv_length,
-                &mut out.inequality_jacobian[..n],
-            );
-        }
+        let wingbeat = Wingbeat::<Gradient5>::seeded(self.physical(x));
+        let ev = self.model.evaluate(&self.condition, &wingbeat);
+        self.fill::<_, true>(&ev, out);
+    }
+
+    /// The `f64` path: the dual path's values to the bit (tested), at about half the cost.
+    fn evaluate_values(&self, x: &[f64], out: &mut PointValues) -> Filled {
+        let wingbeat = Wingbeat::from_array(self.physical(x));
+        let ev = self.model.evaluate(&self.condition, &wingbeat);
+        self.fill::<_, false>(&ev, out);
+        Filled::Values
     }
 }

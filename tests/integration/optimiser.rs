@@ -2,7 +2,7 @@
 //! (with the agreement seen, and the tolerance asserted), mode agreement and determinism.
 
 use wingbeat::optimise::multistart::perturb;
-use wingbeat::optimise::problem::Feasibility;
+use wingbeat::optimise::problem::{Feasibility, Filled};
 use wingbeat::optimise::{
     ConstrainedProblem, OptimumClass, PointValues, ProblemSpec, Slsqp, SolverSettings, Variable,
     solve_condition, solve_start,
@@ -457,4 +457,80 @@ fn classification_marks_global_near_global_and_local() {
         result.optima.iter().map(|o| o.count).sum::<usize>(),
         result.runs.iter().filter(|r| r.converged).count()
     );
+}
+
+/// Counts a problem's passes; with `VALUE_PASS` false it has none of its own (every request
+/// then gets the gradients too).
+struct Counted<'p, P, const VALUE_PASS: bool> {
+    inner: &'p P,
+    passes: std::cell::Cell<[usize; 2]>,
+}
+
+impl<P: ConstrainedProblem, const VALUE_PASS: bool> ConstrainedProblem
+    for Counted<'_, P, VALUE_PASS>
+{
+    fn dimension(&self) -> usize {
+        self.inner.dimension()
+    }
+    fn equality_count(&self) -> usize {
+        self.inner.equality_count()
+    }
+    fn inequality_count(&self) -> usize {
+        self.inner.inequality_count()
+    }
+    fn evaluate(&self, x: &[f64], out: &mut PointValues) {
+        let [full, value] = self.passes.get();
+        self.passes.set([full + 1, value]);
+        self.inner.evaluate(x, out);
+    }
+    fn evaluate_values(&self, x: &[f64], out: &mut PointValues) -> Filled {
+        if !VALUE_PASS {
+            self.evaluate(x, out);
+            return Filled::ValuesAndGradients;
+        }
+        let [full, value] = self.passes.get();
+        self.passes.set([full, value + 1]);
+        self.inner.evaluate_values(x, out)
+    }
+}
+
+#[test]
+fn value_passes_leave_every_solver_iterate_unchanged() {
+    // Line-search trials get the model's value pass and only accepted points its gradients;
+    // the solver must see exactly what it sees when every point gets both. 3 m/s with a fixed
+    // E = 0.25 cannot be flown, so its line searches run long and value passes are many.
+    let model = Model::pigeon();
+    for (speed, fix) in [(3.0, Some(0.25)), (13.6, None)] {
+        let mut spec = spec_with_levels(3);
+        spec.fixed[Variable::ExtensionAmplitude.index()] = fix;
+        let problem = wingbeat::optimise::WingbeatProblem::new(
+            &model,
+            FlightCondition::new(speed, 0.0),
+            &spec,
+        );
+        let start = problem.scaled(&[5.0, 0.6, 0.3, -0.4, 0.5]);
+        let solver = Slsqp::new(SolverSettings::default());
+        let lazy = Counted::<_, true> {
+            inner: &problem,
+            passes: Default::default(),
+        };
+        let eager = Counted::<_, false> {
+            inner: &problem,
+            passes: Default::default(),
+        };
+        let a = solver.minimise(&lazy, &start);
+        let b = solver.minimise(&eager, &start);
+        assert_eq!(a, b, "at {speed} m/s");
+        let ([full, value], [eager_full, _]) = (lazy.passes.get(), eager.passes.get());
+        assert_eq!(
+            eager_full, b.evaluations,
+            "one pass per point without value passes"
+        );
+        assert!(
+            value > 0 && full < eager_full,
+            "{full} + {value} against {eager_full}"
+        );
+        // Every point is served by one pass, or a value pass and then a gradient pass.
+        assert!(full + value >= a.evaluations && full <= a.evaluations);
+    }
 }
