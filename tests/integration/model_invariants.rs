@@ -260,31 +260,13 @@ fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
     // The fast path sums hand-derived strip partials in f64; the reference carries the dual
     // numbers through every strip operation. Both are exact, so they agree to rounding, in
     // every mode that uses the fast path (circumduction splits the wing into two segments).
-    let settings = [
-        ModelSettings::default(),
-        ModelSettings {
-            sigma_max_rad: 20f64.to_radians(),
-            ..Default::default()
-        },
-        ModelSettings {
-            induced: wingbeat::physics::InducedMode::Iterated,
-            negative_work_factor: 0.3,
-            ..Default::default()
-        },
-    ];
     let mut uniform = uniform_sequence(0x2545_f491_4f6c_dd1d);
-    for settings in settings {
+    for settings in fast_path_modes() {
         let fast = Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
         let reference = fast.clone().with_reference_strip_loop();
         for k in 0..12 {
             let condition = FlightCondition::new(30.0 * uniform(), if k < 6 { 0.0 } else { 40.0 });
-            let x = [
-                3.0 + 6.0 * uniform(),
-                (75.0 * uniform()).to_radians(),
-                (90.0 * uniform()).to_radians(),
-                (-90.0 * uniform()).to_radians(),
-                uniform(),
-            ];
+            let x = random_wingbeat(&mut uniform);
             let a = fast.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
             let b = reference.evaluate(&condition, &Wingbeat::<ReferenceGradient5>::seeded(x));
             let pairs = [
@@ -321,6 +303,34 @@ fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
     }
 }
 
+/// The model modes the fast strip path runs in: the default, circumduction (the wing split into
+/// two segments) and the iterated induced velocity with negative work counted.
+fn fast_path_modes() -> [ModelSettings; 3] {
+    [
+        ModelSettings::default(),
+        ModelSettings {
+            sigma_max_rad: 20f64.to_radians(),
+            ..Default::default()
+        },
+        ModelSettings {
+            induced: wingbeat::physics::InducedMode::Iterated,
+            negative_work_factor: 0.3,
+            ..Default::default()
+        },
+    ]
+}
+
+/// A wingbeat `(f, Phi, Theta, gamma, E)` drawn uniformly from the paper's bounds.
+fn random_wingbeat(uniform: &mut impl FnMut() -> f64) -> [f64; 5] {
+    [
+        3.0 + 6.0 * uniform(),
+        (75.0 * uniform()).to_radians(),
+        (90.0 * uniform()).to_radians(),
+        (-90.0 * uniform()).to_radians(),
+        uniform(),
+    ]
+}
+
 /// A repeatable pseudo-random sequence in [0, 1) (a fixed linear congruential generator).
 fn uniform_sequence(seed: u64) -> impl FnMut() -> f64 {
     let mut state = seed;
@@ -337,31 +347,13 @@ fn the_value_path_gives_the_gradient_paths_values_bit_for_bit() {
     // The solver takes line-search trials from the f64 path and the gradient at the accepted
     // point from the dual path, so the two must agree exactly: otherwise the same point would
     // have two values and the solver's iterates would depend on which path served it.
-    let settings = [
-        ModelSettings::default(),
-        ModelSettings {
-            sigma_max_rad: 20f64.to_radians(),
-            ..Default::default()
-        },
-        ModelSettings {
-            induced: wingbeat::physics::InducedMode::Iterated,
-            negative_work_factor: 0.3,
-            ..Default::default()
-        },
-    ];
     let mut uniform = uniform_sequence(0x9e37_79b9_7f4a_7c15);
-    for settings in settings {
+    for settings in fast_path_modes() {
         let model = Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
         for k in 0..40 {
             let condition =
                 FlightCondition::new(30.0 * uniform(), if k % 2 == 0 { 0.0 } else { -30.0 });
-            let x = [
-                3.0 + 6.0 * uniform(),
-                (75.0 * uniform()).to_radians(),
-                (90.0 * uniform()).to_radians(),
-                (-90.0 * uniform()).to_radians(),
-                uniform(),
-            ];
+            let x = random_wingbeat(&mut uniform);
             let value = model.evaluate(&condition, &Wingbeat::from_array(x));
             let dual = model.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
             let pairs = [
