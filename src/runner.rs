@@ -85,8 +85,9 @@ pub fn runner_identity() -> (String, String, u32) {
     )
 }
 
+/// What a worker sends the writer (the outcome boxed: it is far larger than a job id).
 enum WorkerMessage {
-    Finished(JobOutcome),
+    Finished(Box<JobOutcome>),
     Abandoned(i64),
 }
 
@@ -218,7 +219,7 @@ async fn coordinate(
                     solved += 1;
                     solve_time_s += outcome.wall_time_s;
                     display.record(outcome.run.converged);
-                    buffer.push(outcome);
+                    buffer.push(*outcome);
                 }
                 Some(WorkerMessage::Abandoned(job_id)) => {
                     in_flight -= 1;
@@ -335,7 +336,10 @@ fn worker(
             run,
             wall_time_s: begin.elapsed().as_secs_f64(),
         };
-        if results.send(WorkerMessage::Finished(outcome)).is_err() {
+        if results
+            .send(WorkerMessage::Finished(Box::new(outcome)))
+            .is_err()
+        {
             return;
         }
     }

@@ -71,6 +71,7 @@ fn store_throughput(postgres: Option<&str>) {
                         min_hand_clearance_m: 0.01,
                         iterations: 50,
                         evaluations: 51,
+                        passes: Default::default(),
                         restarts: 0,
                     },
                     wall_time_s: 0.1,
@@ -243,13 +244,17 @@ fn main() {
             2,
         );
         let evaluations: usize = result.runs.iter().map(|r| r.evaluations).sum();
+        let value_passes: usize = result.runs.iter().map(|r| r.passes.value).sum();
+        let gradient_passes: usize = result.runs.iter().map(|r| r.passes.gradient).sum();
         let converged = result.runs.iter().filter(|r| r.converged).count();
         let runs = result.runs.len() as f64;
         println!(
-            "  {speed:>4} m/s: wall time {:.2} s, {:.1} solves/s, {:.1} evaluations per start, {:.1}% converged, global {:.7} W",
+            "  {speed:>4} m/s: wall time {:.2} s, {:.1} solves/s, {:.1} evaluations per start ({:.1} value and {:.1} gradient passes), {:.1}% converged, global {:.7} W",
             result.wall_time_s,
             runs / result.wall_time_s,
             evaluations as f64 / runs,
+            value_passes as f64 / runs,
+            gradient_passes as f64 / runs,
             100.0 * converged as f64 / runs,
             result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
         );

@@ -147,6 +147,8 @@ pub fn run_json(run: &RunResult, class: Option<&str>) -> serde_json::Value {
         "class": class,
         "iterations": run.iterations,
         "evaluations": run.evaluations,
+        "value_passes": run.passes.value,
+        "gradient_passes": run.passes.gradient,
         "residual_x_n": run.residual_n[0],
         "residual_z_n": run.residual_n[1],
     });
@@ -213,10 +215,12 @@ fn print_human(result: &ConditionResult, out: &mut impl Write) -> std::io::Resul
         writeln!(out, "\nRuns that did not converge: {}", text.join(", "))?;
     }
     let evaluations: usize = result.runs.iter().map(|r| r.evaluations).sum();
+    let value_passes: usize = result.runs.iter().map(|r| r.passes.value).sum();
+    let gradient_passes: usize = result.runs.iter().map(|r| r.passes.gradient).sum();
     writeln!(
         out,
-        "Wall time {:.2} s ({} model evaluations with gradients)",
-        result.wall_time_s, evaluations
+        "Wall time {:.2} s ({} points evaluated: {} value passes, {} gradient passes)",
+        result.wall_time_s, evaluations, value_passes, gradient_passes
     )
 }
 

@@ -8,7 +8,7 @@ pub mod wingbeat_problem;
 
 pub use kinematics::{ProblemSpec, Variable};
 pub use multistart::{
-    ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_start,
+    ConditionResult, OptimumClass, Passes, RunReason, RunResult, solve_condition, solve_start,
 };
 pub use problem::{ConstrainedProblem, PointValues};
 pub use slsqp::{Slsqp, SolverSettings};

@@ -95,8 +95,12 @@ pub struct RunResult {
     pub min_hand_clearance_m: f64,
     /// SQP iterations, over every run of this start (phase-one runs included).
     pub iterations: usize,
-    /// Model evaluations with gradients, over every run of this start.
+    /// Points the model was evaluated at, over every run of this start (with the final check
+    /// of each run).
     pub evaluations: usize,
+    /// The model's value passes among them, and its gradient passes (a point can take one of
+    /// each; README "Speed").
+    pub passes: Passes,
     /// Runs after the first (see [`solve_start`]).
     pub restarts: usize,
 }
@@ -127,11 +131,15 @@ pub fn solve_start(
     }
     let solver = Slsqp::new(*settings);
     let (mut iterations, mut evaluations) = (0, 0);
+    let mut passes = Passes::default();
     let mut restarts = 0;
     loop {
         let outcome = solver.minimise(&problem, &x);
         iterations += outcome.iterations;
+        // The run's evaluations and the final check's value pass.
         evaluations += outcome.evaluations + 1;
+        passes.add(&outcome);
+        passes.value += 1;
         let run = judge(model, condition, spec, &problem, &outcome);
         if run.reason == RunReason::Converged || restarts >= settings.restarts as usize {
             return RunResult {
@@ -146,6 +154,7 @@ pub fn solve_start(
                 min_hand_clearance_m: run.min_hand_clearance_m,
                 iterations,
                 evaluations,
+                passes,
                 restarts,
             };
         }
@@ -166,6 +175,7 @@ pub fn solve_start(
         // infeasible corner, then minimise power from it.
         let phase_one = solver.minimise(&Feasibility(&problem), &x);
         evaluations += phase_one.evaluations;
+        passes.add(&phase_one);
         iterations += phase_one.iterations;
         x = phase_one.x;
     }
@@ -187,8 +197,26 @@ impl RunResult {
             min_hand_clearance_m: f64::NAN,
             iterations: 0,
             evaluations: 0,
+            passes: Passes::default(),
             restarts: 0,
         }
+    }
+}
+
+/// How many value passes and gradient passes of the model a computation took.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Passes {
+    /// Values alone (`f64`).
+    pub value: usize,
+    /// Values with their gradients (dual numbers).
+    pub gradient: usize,
+}
+
+impl Passes {
+    /// Adds a solver run's passes.
+    fn add(&mut self, outcome: &SolverOutcome) {
+        self.value += outcome.value_passes;
+        self.gradient += outcome.gradient_passes;
     }
 }
 

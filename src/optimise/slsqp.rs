@@ -90,8 +90,13 @@ pub struct SolverOutcome {
     pub status: SolverStatus,
     /// SQP iterations.
     pub iterations: usize,
-    /// Problem evaluations (values and gradients); repeated points are served from a cache.
+    /// Points evaluated (each by a gradient pass, a value pass, or a value pass and then a
+    /// gradient pass); repeated points are served from a cache.
     pub evaluations: usize,
+    /// Of those, the points that got a value pass (see [`ConstrainedProblem::evaluate_values`]).
+    pub value_passes: usize,
+    /// Gradient passes (values with their gradients).
+    pub gradient_passes: usize,
 }
 
 /// The SLSQP solver with its settings.
@@ -115,6 +120,8 @@ struct Cache {
     /// The trial at which the previous line search was accepted (1 before the first).
     last_accepted: usize,
     evaluations: usize,
+    value_passes: usize,
+    gradient_passes: usize,
 }
 
 /// How much of a point's [`PointValues`] the cache holds.
@@ -170,10 +177,17 @@ impl<P: ConstrainedProblem> Adapter<'_, P> {
             if gradients || speculate_gradients(c.trial, c.last_accepted) {
                 self.problem.evaluate(x, &mut c.values);
                 c.held = Held::Gradients;
+                c.gradient_passes += 1;
             } else {
                 c.held = match self.problem.evaluate_values(x, &mut c.values) {
-                    Filled::Values => Held::Values,
-                    Filled::ValuesAndGradients => Held::Gradients,
+                    Filled::Values => {
+                        c.value_passes += 1;
+                        Held::Values
+                    }
+                    Filled::ValuesAndGradients => {
+                        c.gradient_passes += 1;
+                        Held::Gradients
+                    }
                 };
             }
         }
@@ -182,6 +196,7 @@ impl<P: ConstrainedProblem> Adapter<'_, P> {
                 // The same values again (to the bit), now with their gradients.
                 self.problem.evaluate(x, &mut c.values);
                 c.held = Held::Gradients;
+                c.gradient_passes += 1;
             }
             if c.trial > 0 {
                 c.last_accepted = c.trial;
@@ -299,6 +314,8 @@ impl Slsqp {
             status: SolverStatus::Failure(why),
             iterations: 0,
             evaluations: 0,
+            value_passes: 0,
+            gradient_passes: 0,
         };
         let accuracy = self.settings.accuracy;
         if !(accuracy.is_finite() && accuracy > 0.0) || self.settings.max_evaluations == 0 {
@@ -311,6 +328,8 @@ impl Slsqp {
             trial: 0,
             last_accepted: 1,
             evaluations: 0,
+            value_passes: 0,
+            gradient_passes: 0,
         });
         let adapter = Adapter {
             problem,
@@ -324,12 +343,17 @@ impl Slsqp {
         )
         .max_cost_evals(u64::from(self.settings.max_evaluations))
         .run_with_solver();
-        let evaluations = cache.borrow().evaluations;
+        let (evaluations, value_passes, gradient_passes) = {
+            let c = cache.borrow();
+            (c.evaluations, c.value_passes, c.gradient_passes)
+        };
         let result = match run {
             Ok(result) => result,
             Err(_) => {
                 return SolverOutcome {
                     evaluations,
+                    value_passes,
+                    gradient_passes,
                     ..invalid(x0, "solver_error")
                 };
             }
@@ -351,6 +375,8 @@ impl Slsqp {
             status,
             iterations: result.state.iter() as usize,
             evaluations,
+            value_passes,
+            gradient_passes,
         }
     }
 }

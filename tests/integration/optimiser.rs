@@ -3,6 +3,7 @@
 
 use wingbeat::optimise::multistart::perturb;
 use wingbeat::optimise::problem::{Feasibility, Filled};
+use wingbeat::optimise::slsqp::SolverOutcome;
 use wingbeat::optimise::{
     ConstrainedProblem, OptimumClass, PointValues, ProblemSpec, Slsqp, SolverSettings, Variable,
     solve_condition, solve_start,
@@ -520,16 +521,19 @@ fn value_passes_leave_every_solver_iterate_unchanged() {
         };
         let a = solver.minimise(&lazy, &start);
         let b = solver.minimise(&eager, &start);
-        assert_eq!(a, b, "at {speed} m/s");
+        let path = |o: &SolverOutcome| (o.x.clone(), o.status, o.iterations, o.evaluations);
+        assert_eq!(path(&a), path(&b), "at {speed} m/s");
         let ([full, value], [eager_full, _]) = (lazy.passes.get(), eager.passes.get());
         assert_eq!(
             eager_full, b.evaluations,
             "one pass per point without value passes"
         );
+        assert_eq!((b.gradient_passes, b.value_passes), (eager_full, 0));
         assert!(
             value > 0 && full < eager_full,
             "{full} + {value} against {eager_full}"
         );
+        assert_eq!((a.gradient_passes, a.value_passes), (full, value));
         // Every point is served by one pass, or a value pass and then a gradient pass.
         assert!(full + value >= a.evaluations && full <= a.evaluations);
     }
