@@ -243,9 +243,7 @@ fn main() {
             None,
             2,
         );
-        let evaluations: usize = result.runs.iter().map(|r| r.evaluations).sum();
-        let value_passes: usize = result.runs.iter().map(|r| r.passes.value).sum();
-        let gradient_passes: usize = result.runs.iter().map(|r| r.passes.gradient).sum();
+        let (evaluations, passes) = result.work();
         let converged = result.runs.iter().filter(|r| r.converged).count();
         let runs = result.runs.len() as f64;
         println!(
@@ -253,8 +251,8 @@ fn main() {
             result.wall_time_s,
             runs / result.wall_time_s,
             evaluations as f64 / runs,
-            value_passes as f64 / runs,
-            gradient_passes as f64 / runs,
+            passes.value as f64 / runs,
+            passes.gradient as f64 / runs,
             100.0 * converged as f64 / runs,
             result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
         );

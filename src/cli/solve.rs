@@ -214,13 +214,11 @@ fn print_human(result: &ConditionResult, out: &mut impl Write) -> std::io::Resul
             .collect();
         writeln!(out, "\nRuns that did not converge: {}", text.join(", "))?;
     }
-    let evaluations: usize = result.runs.iter().map(|r| r.evaluations).sum();
-    let value_passes: usize = result.runs.iter().map(|r| r.passes.value).sum();
-    let gradient_passes: usize = result.runs.iter().map(|r| r.passes.gradient).sum();
+    let (evaluations, passes) = result.work();
     writeln!(
         out,
         "Wall time {:.2} s ({} points evaluated: {} value passes, {} gradient passes)",
-        result.wall_time_s, evaluations, value_passes, gradient_passes
+        result.wall_time_s, evaluations, passes.value, passes.gradient
     )
 }
 

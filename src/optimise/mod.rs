@@ -8,8 +8,8 @@ pub mod wingbeat_problem;
 
 pub use kinematics::{ProblemSpec, Variable};
 pub use multistart::{
-    ConditionResult, OptimumClass, Passes, RunReason, RunResult, solve_condition, solve_start,
+    ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_start,
 };
 pub use problem::{ConstrainedProblem, PointValues};
-pub use slsqp::{Slsqp, SolverSettings};
+pub use slsqp::{Passes, Slsqp, SolverSettings};
 pub use wingbeat_problem::WingbeatProblem;

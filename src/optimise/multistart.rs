@@ -3,7 +3,7 @@
 
 use crate::optimise::kinematics::{ProblemSpec, Variable};
 use crate::optimise::problem::Feasibility;
-use crate::optimise::slsqp::{Slsqp, SolverOutcome, SolverSettings, SolverStatus};
+use crate::optimise::slsqp::{Passes, Slsqp, SolverOutcome, SolverSettings, SolverStatus};
 use crate::optimise::wingbeat_problem::WingbeatProblem;
 use crate::physics::{FlightCondition, Model, Wingbeat};
 use rayon::prelude::*;
@@ -138,7 +138,7 @@ pub fn solve_start(
         iterations += outcome.iterations;
         // The run's evaluations and the final check's value pass.
         evaluations += outcome.evaluations + 1;
-        passes.add(&outcome);
+        passes += outcome.passes;
         passes.value += 1;
         let run = judge(model, condition, spec, &problem, &outcome);
         if run.reason == RunReason::Converged || restarts >= settings.restarts as usize {
@@ -175,7 +175,7 @@ pub fn solve_start(
         // infeasible corner, then minimise power from it.
         let phase_one = solver.minimise(&Feasibility(&problem), &x);
         evaluations += phase_one.evaluations;
-        passes.add(&phase_one);
+        passes += phase_one.passes;
         iterations += phase_one.iterations;
         x = phase_one.x;
     }
@@ -200,23 +200,6 @@ impl RunResult {
             passes: Passes::default(),
             restarts: 0,
         }
-    }
-}
-
-/// How many value passes and gradient passes of the model a computation took.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct Passes {
-    /// Values alone (`f64`).
-    pub value: usize,
-    /// Values with their gradients (dual numbers).
-    pub gradient: usize,
-}
-
-impl Passes {
-    /// Adds a solver run's passes.
-    fn add(&mut self, outcome: &SolverOutcome) {
-        self.value += outcome.value_passes;
-        self.gradient += outcome.gradient_passes;
     }
 }
 
@@ -358,6 +341,15 @@ pub struct ConditionResult {
 }
 
 impl ConditionResult {
+    /// The points evaluated and the model passes taken over every start.
+    pub fn work(&self) -> (usize, Passes) {
+        let mut passes = Passes::default();
+        for run in &self.runs {
+            passes += run.passes;
+        }
+        (self.runs.iter().map(|r| r.evaluations).sum(), passes)
+    }
+
     /// The global run, if any run converged.
     pub fn global(&self) -> Option<&RunResult> {
         self.classes

@@ -93,10 +93,25 @@ pub struct SolverOutcome {
     /// Points evaluated (each by a gradient pass, a value pass, or a value pass and then a
     /// gradient pass); repeated points are served from a cache.
     pub evaluations: usize,
-    /// Of those, the points that got a value pass (see [`ConstrainedProblem::evaluate_values`]).
-    pub value_passes: usize,
-    /// Gradient passes (values with their gradients).
-    pub gradient_passes: usize,
+    /// The value passes and gradient passes those points took.
+    pub passes: Passes,
+}
+
+/// How many passes of each kind a problem's evaluations took: a point is served by a gradient
+/// pass, by a value pass, or by a value pass and then a gradient pass.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Passes {
+    /// Values alone ([`ConstrainedProblem::evaluate_values`]).
+    pub value: usize,
+    /// Values with their gradients ([`ConstrainedProblem::evaluate`]).
+    pub gradient: usize,
+}
+
+impl std::ops::AddAssign for Passes {
+    fn add_assign(&mut self, other: Self) {
+        self.value += other.value;
+        self.gradient += other.gradient;
+    }
 }
 
 /// The SLSQP solver with its settings.
@@ -120,8 +135,7 @@ struct Cache {
     /// The trial at which the previous line search was accepted (1 before the first).
     last_accepted: usize,
     evaluations: usize,
-    value_passes: usize,
-    gradient_passes: usize,
+    passes: Passes,
 }
 
 /// How much of a point's [`PointValues`] the cache holds.
@@ -177,15 +191,15 @@ impl<P: ConstrainedProblem> Adapter<'_, P> {
             if gradients || speculate_gradients(c.trial, c.last_accepted) {
                 self.problem.evaluate(x, &mut c.values);
                 c.held = Held::Gradients;
-                c.gradient_passes += 1;
+                c.passes.gradient += 1;
             } else {
                 c.held = match self.problem.evaluate_values(x, &mut c.values) {
                     Filled::Values => {
-                        c.value_passes += 1;
+                        c.passes.value += 1;
                         Held::Values
                     }
                     Filled::ValuesAndGradients => {
-                        c.gradient_passes += 1;
+                        c.passes.gradient += 1;
                         Held::Gradients
                     }
                 };
@@ -196,7 +210,7 @@ impl<P: ConstrainedProblem> Adapter<'_, P> {
                 // The same values again (to the bit), now with their gradients.
                 self.problem.evaluate(x, &mut c.values);
                 c.held = Held::Gradients;
-                c.gradient_passes += 1;
+                c.passes.gradient += 1;
             }
             if c.trial > 0 {
                 c.last_accepted = c.trial;
@@ -314,8 +328,7 @@ impl Slsqp {
             status: SolverStatus::Failure(why),
             iterations: 0,
             evaluations: 0,
-            value_passes: 0,
-            gradient_passes: 0,
+            passes: Passes::default(),
         };
         let accuracy = self.settings.accuracy;
         if !(accuracy.is_finite() && accuracy > 0.0) || self.settings.max_evaluations == 0 {
@@ -328,8 +341,7 @@ impl Slsqp {
             trial: 0,
             last_accepted: 1,
             evaluations: 0,
-            value_passes: 0,
-            gradient_passes: 0,
+            passes: Passes::default(),
         });
         let adapter = Adapter {
             problem,
@@ -343,17 +355,16 @@ impl Slsqp {
         )
         .max_cost_evals(u64::from(self.settings.max_evaluations))
         .run_with_solver();
-        let (evaluations, value_passes, gradient_passes) = {
+        let (evaluations, passes) = {
             let c = cache.borrow();
-            (c.evaluations, c.value_passes, c.gradient_passes)
+            (c.evaluations, c.passes)
         };
         let result = match run {
             Ok(result) => result,
             Err(_) => {
                 return SolverOutcome {
                     evaluations,
-                    value_passes,
-                    gradient_passes,
+                    passes,
                     ..invalid(x0, "solver_error")
                 };
             }
@@ -375,8 +386,7 @@ impl Slsqp {
             status,
             iterations: result.state.iter() as usize,
             evaluations,
-            value_passes,
-            gradient_passes,
+            passes,
         }
     }
 }

@@ -842,8 +842,9 @@ impl RowFetch for PlainRows {
     }
 }
 
-/// Eight strips at a time with AVX-512 (for blocks of a multiple of 8): each row's halves are two whole-vector loads, turned
-/// into columns by an 8×8 transpose (24 shuffles), which is cheaper than sixteen 8-lane gathers.
+/// Eight strips at a time with AVX-512 (for blocks of a multiple of 8): each row's halves are
+/// two whole-vector loads, turned into columns by an 8×8 transpose (24 shuffles), which is
+/// cheaper than sixteen 8-lane gathers.
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
 pub struct Avx512Rows(());

@@ -102,8 +102,9 @@ const BLOCK: usize = 16;
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
 /// magnitude, the angle of attack and the double-angle terms, then the polar's coefficients from
 /// its table (its rows turned into columns: by transposes with AVX-512, row by row elsewhere),
-/// then each strip's force, added to per-lane sums. On x86-64 the same code is compiled again for AVX2 and for AVX-512 and the
-/// widest the CPU has is chosen at run time; the three give the same bits.
+/// then each strip's force, added to per-lane sums. On x86-64 the same code is compiled again
+/// for AVX2 and for AVX-512 and the widest the CPU has is chosen at run time; the three give the
+/// same bits.
 #[inline]
 pub fn strip_sums<const PARTIALS: bool>(
     polar: &Polar,

@@ -528,12 +528,12 @@ fn value_passes_leave_every_solver_iterate_unchanged() {
             eager_full, b.evaluations,
             "one pass per point without value passes"
         );
-        assert_eq!((b.gradient_passes, b.value_passes), (eager_full, 0));
+        assert_eq!((b.passes.gradient, b.passes.value), (eager_full, 0));
         assert!(
             value > 0 && full < eager_full,
             "{full} + {value} against {eager_full}"
         );
-        assert_eq!((a.gradient_passes, a.value_passes), (full, value));
+        assert_eq!((a.passes.gradient, a.passes.value), (full, value));
         // Every point is served by one pass, or a value pass and then a gradient pass.
         assert!(full + value >= a.evaluations && full <= a.evaluations);
     }
