@@ -141,18 +141,21 @@ pub fn unit_atan2(y: f64, x: f64) -> f64 {
     let (nn, dd) = (n * n, d * d);
     let (d2, d3) = (dd * dd, dd * dd * dd);
     let (d4, d5) = (d2 * d2, d2 * d3);
-    let p = (((ATAN_P[0] * nn + ATAN_P[1] * dd) * nn + ATAN_P[2] * d2) * nn + ATAN_P[3] * d3) * nn
-        + ATAN_P[4] * d4;
-    let q = ((((nn + ATAN_Q[0] * dd) * nn + ATAN_Q[1] * d2) * nn + ATAN_Q[2] * d3) * nn
-        + ATAN_Q[3] * d4)
-        * nn
-        + ATAN_Q[4] * d5;
+    let p = ATAN_P[0].mul_add(nn, ATAN_P[1] * dd);
+    let p = p.mul_add(nn, ATAN_P[2] * d2);
+    let p = p.mul_add(nn, ATAN_P[3] * d3);
+    let p = p.mul_add(nn, ATAN_P[4] * d4);
+    let q = ATAN_Q[0].mul_add(dd, nn);
+    let q = q.mul_add(nn, ATAN_Q[1] * d2);
+    let q = q.mul_add(nn, ATAN_Q[2] * d3);
+    let q = q.mul_add(nn, ATAN_Q[3] * d4);
+    let q = q.mul_add(nn, ATAN_Q[4] * d5);
     let denominator = d * q;
     // Both zero (no relative air speed): angle 0, as libm's atan2(+0, +0).
     let reduced = if denominator == 0.0 {
         0.0
     } else {
-        n * (q + nn * p) / denominator
+        n * nn.mul_add(p, q) / denominator
     };
     restore_quadrant(base + (reduced + tail), y, x)
 }

@@ -757,11 +757,14 @@ impl Lookup {
             let a = alpha[i];
             let (dx, t, re) = (offset[i], fraction[i], reynolds[i]);
             let cubic = |c: usize| {
-                ((row[c + 3][i] * dx + row[c + 2][i]) * dx + row[c + 1][i]) * dx + row[c][i]
+                row[c + 3][i]
+                    .mul_add(dx, row[c + 2][i])
+                    .mul_add(dx, row[c + 1][i])
+                    .mul_add(dx, row[c][i])
             };
             let (lift, lift_change) = (cubic(0), cubic(4));
             let (drag, drag_change) = (cubic(8), cubic(12));
-            let low = [lift + lift_change * t, drag + drag_change * t];
+            let low = [lift_change.mul_add(t, lift), drag_change.mul_add(t, drag)];
             // Smoothstep weight of the low-angle model: 1 in the table, 0 past the blend bands.
             let above = (a - self.hi) * inv_band;
             let below = (self.lo - a) * inv_band;
@@ -777,9 +780,14 @@ impl Lookup {
             out.cd[i] = value[1];
             if PARTIALS {
                 let slope = |c: usize| {
-                    (3.0 * row[c + 3][i] * dx + 2.0 * row[c + 2][i]) * dx + row[c + 1][i]
+                    (3.0 * row[c + 3][i])
+                        .mul_add(dx, 2.0 * row[c + 2][i])
+                        .mul_add(dx, row[c + 1][i])
                 };
-                let low_slope = [slope(0) + slope(4) * t, slope(8) + slope(12) * t];
+                let low_slope = [
+                    slope(4).mul_add(t, slope(0)),
+                    slope(12).mul_add(t, slope(8)),
+                ];
                 let trig_slope = [3.28 * cos_2a[i], 2.1 * sin_2a[i]];
                 let ds = if above > 0.0 { inv_band } else { -inv_band };
                 let d_weight = -(6.0 * s - 6.0 * s * s) * ds;

@@ -103,8 +103,10 @@ const BLOCK: usize = 16;
 /// magnitude, the angle of attack and the double-angle terms, then the polar's coefficients from
 /// its table (its rows turned into columns: by transposes with AVX-512, row by row elsewhere),
 /// then each strip's force, added to per-lane sums. On x86-64 the same code is compiled again
-/// for AVX2 and for AVX-512 and the widest the CPU has is chosen at run time; the three give the
-/// same bits.
+/// for AVX2 with FMA and for AVX-512 and the widest the CPU has is chosen at run time; the three
+/// give the same bits. Products that feed a sum are fused (`mul_add`: one rounding, one
+/// instruction, half the latency); the plain variant, for CPUs without FMA, gets the same bits
+/// from libm's correctly rounded `fma`, slowly.
 #[inline]
 pub fn strip_sums<const PARTIALS: bool>(
     polar: &Polar,
@@ -121,8 +123,9 @@ pub fn strip_sums<const PARTIALS: bool>(
             // SAFETY: the CPU has every feature the variant is compiled for (checked just above).
             return unsafe { strip_sums_avx512::<PARTIALS>(polar, strips, range, step) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { strip_sums_avx2::<PARTIALS>(polar, strips, range, step) };
         }
     }
@@ -143,7 +146,7 @@ fn strip_sums_avx512<const PARTIALS: bool>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn strip_sums_avx2<const PARTIALS: bool>(
     polar: &Polar,
     strips: &StripColumns,
@@ -199,9 +202,9 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         for i in 0..BLOCK {
             let live = i < n;
             let span = e * span_m[i];
-            let ux = air_x + wz * span;
-            let uz = air_z - wx * span + wy * control_x[i];
-            let q2 = ux * ux + uz * uz;
+            let ux = wz.mul_add(span, air_x);
+            let uz = wy.mul_add(control_x[i], (-wx).mul_add(span, air_z));
+            let q2 = ux.mul_add(ux, uz * uz);
             let qi = q2.sqrt();
             let inv = q2.recip();
             // 1/q without a division of its own.
@@ -211,7 +214,7 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             let a = unit_atan2(uz, -ux);
             // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
             let s2 = -(ux * uz * 2.0) * inv;
-            let c2 = (ux * ux - uz * uz) * inv;
+            let c2 = ux.mul_add(ux, -(uz * uz)) * inv;
             let ki = qi * e * force_factor[i];
             let keep = |x: f64| if live { x } else { 0.0 };
             u_x[i] = keep(ux);
@@ -239,9 +242,9 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         if !PARTIALS {
             for i in 0..BLOCK {
                 let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
-                let (cl, cd) = (c.cl[i], c.cd[i]);
-                lanes[0][i] += k * (cl * uz + cd * ux);
-                lanes[1][i] += k * (cd * uz - cl * ux);
+                let [g_x, g_z] = force_direction(c.cl[i], c.cd[i], ux, uz);
+                lanes[0][i] = k.mul_add(g_x, lanes[0][i]);
+                lanes[1][i] = k.mul_add(g_z, lanes[1][i]);
             }
             begin += n;
             continue;
@@ -251,31 +254,31 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
             let (cl, cd, cl_a, cd_a) = (c.cl[i], c.cd[i], c.cl_alpha[i], c.cd_alpha[i]);
             let (cl_r, cd_r) = (c.cl_reynolds[i], c.cd_reynolds[i]);
-            let g_x = cl * uz + cd * ux;
-            let g_z = cd * uz - cl * ux;
+            let [g_x, g_z] = force_direction(cl, cd, ux, uz);
             // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
             let (dq_x, dq_z) = (ux * inv_q[i], uz * inv_q[i]);
             let (da_x, da_z) = (uz * inv_q2[i], -ux * inv_q2[i]);
             let c_nu = cpv[i];
-            let dcl_x = cl_a * da_x + cl_r * c_nu * dq_x;
-            let dcl_z = cl_a * da_z + cl_r * c_nu * dq_z;
-            let dcd_x = cd_a * da_x + cd_r * c_nu * dq_x;
-            let dcd_z = cd_a * da_z + cd_r * c_nu * dq_z;
+            let (cl_q, cd_q) = (cl_r * c_nu, cd_r * c_nu);
+            let dcl_x = cl_a.mul_add(da_x, cl_q * dq_x);
+            let dcl_z = cl_a.mul_add(da_z, cl_q * dq_z);
+            let dcd_x = cd_a.mul_add(da_x, cd_q * dq_x);
+            let dcd_z = cd_a.mul_add(da_z, cd_q * dq_z);
             let dk_x = force_factor[i] * e * dq_x;
             let dk_z = force_factor[i] * e * dq_z;
             let area_speed = q[i] * force_factor[i];
-            lanes[0][i] += k * g_x;
-            lanes[1][i] += k * g_z;
+            lanes[0][i] = k.mul_add(g_x, lanes[0][i]);
+            lanes[1][i] = k.mul_add(g_z, lanes[1][i]);
             // [df/du_x, df/du_z, df/de] of f_x and of f_z.
             let d = [
                 [
-                    dk_x * g_x + k * (dcl_x * uz + dcd_x * ux + cd),
-                    dk_z * g_x + k * (dcl_z * uz + cl + dcd_z * ux),
+                    dk_x.mul_add(g_x, k * dcl_x.mul_add(uz, dcd_x.mul_add(ux, cd))),
+                    dk_z.mul_add(g_x, k * dcl_z.mul_add(uz, dcd_z.mul_add(ux, cl))),
                     area_speed * g_x,
                 ],
                 [
-                    dk_x * g_z + k * (dcd_x * uz - dcl_x * ux - cl),
-                    dk_z * g_z + k * (dcd_z * uz + cd - dcl_z * ux),
+                    dk_x.mul_add(g_z, k * dcd_x.mul_add(uz, (-dcl_x).mul_add(ux, -cl))),
+                    dk_z.mul_add(g_z, k * dcd_z.mul_add(uz, (-dcl_z).mul_add(ux, cd))),
                     area_speed * g_z,
                 ],
             ];
@@ -285,9 +288,9 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
                 let l = 2 + 6 * f;
                 lanes[l + input::AIR_X][i] += d_x;
                 lanes[l + input::AIR_Z][i] += d_z;
-                lanes[l + input::OMEGA_Z_E][i] += d_x * s;
-                lanes[l + input::OMEGA_X_E][i] -= d_z * s;
-                lanes[l + input::OMEGA_Y][i] += d_z * xc;
+                lanes[l + input::OMEGA_Z_E][i] = d_x.mul_add(s, lanes[l + input::OMEGA_Z_E][i]);
+                lanes[l + input::OMEGA_X_E][i] = (-d_z).mul_add(s, lanes[l + input::OMEGA_X_E][i]);
+                lanes[l + input::OMEGA_Y][i] = d_z.mul_add(xc, lanes[l + input::OMEGA_Y][i]);
                 lanes[l + input::EXTENSION][i] += d_e;
             }
         }
@@ -305,6 +308,13 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         }
     }
     out
+}
+
+/// `(cl·u_z + cd·u_x, cd·u_z - cl·u_x)`: the strip force per `k = q·e·force_factor` (one
+/// expression for the value and the partials passes, so that both give the same bits).
+#[inline(always)]
+fn force_direction(cl: f64, cd: f64, ux: f64, uz: f64) -> [f64; 2] {
+    [cl.mul_add(uz, cd * ux), cd.mul_add(uz, -(cl * ux))]
 }
 
 /// The sum of a block's lanes, halving pairwise (a fixed order, the same in every compiled
