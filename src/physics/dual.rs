@@ -110,13 +110,14 @@ impl<const N: usize> Sub for Dual<N> {
 
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
-    // The product rule: the derivative of a product is a sum.
+    // The product rule: the derivative of a product is a sum, fused (the model evaluates dual
+    // numbers in its FMA variant; the value is the plain product, `f64`'s to the bit).
     #[allow(clippy::suspicious_arithmetic_impl)]
     #[inline(always)]
     fn mul(self, b: Self) -> Self {
         Self {
             re: self.re * b.re,
-            eps: pairwise(self.eps, b.eps, |da, db| da * b.re + self.re * db),
+            eps: pairwise(self.eps, b.eps, |da, db| da.mul_add(b.re, self.re * db)),
         }
     }
 }

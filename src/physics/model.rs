@@ -502,6 +502,26 @@ impl Model {
         condition: &FlightCondition,
         wingbeat: &Wingbeat<T>,
     ) -> Evaluation<T> {
+        #[cfg(target_arch = "x86_64")]
+        if T::HAS_DERIVATIVES
+            && std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.evaluate_fma(condition, wingbeat) };
+        }
+        self.evaluate_with(condition, wingbeat, |_, _| {})
+    }
+
+    /// [`Model::evaluate`] compiled for AVX2 and FMA: the dual numbers' product rule is a
+    /// `mul_add`, one instruction here and a slow libm call without FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn evaluate_fma<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+    ) -> Evaluation<T> {
         self.evaluate_with(condition, wingbeat, |_, _| {})
     }
 
@@ -516,6 +536,7 @@ impl Model {
         (evaluation, rows)
     }
 
+    #[inline(always)]
     fn evaluate_with<T: Real>(
         &self,
         condition: &FlightCondition,
@@ -548,6 +569,7 @@ impl Model {
 
     /// The paper's procedure: the disc carries the wings' own mean force. Fixed-point iteration
     /// from the required-force value, damped when a step does not shrink the change.
+    #[inline(always)]
     fn iterate_induced<T: Real>(
         &self,
         condition: &FlightCondition,
@@ -589,6 +611,7 @@ impl Model {
     /// The blade-element pass over one beat for a given induced velocity: per time step, the
     /// kinematics, the segments' frames, the strip forces, the power and the hand clearance,
     /// each a named step below (all inlined: the split costs nothing, measured).
+    #[inline(always)]
     fn blade_pass<T: Real>(
         &self,
         condition: &FlightCondition,

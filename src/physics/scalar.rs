@@ -13,6 +13,10 @@ use std::ops::Range;
 /// A real number or a dual number over `f64`. Branches in the model are taken on the real part,
 /// so the derivative is that of the branch taken (exact wherever the model is smooth).
 pub trait Real: Number {
+    /// Whether the number carries derivatives. Evaluations in such numbers run in the model's
+    /// variant compiled for AVX2 and FMA where the CPU has them (their product rule is a fused
+    /// multiply-add; `f64` evaluations gain nothing there, measured).
+    const HAS_DERIVATIVES: bool;
     /// Variable `index` of the five wingbeat variables with value `x` (for `f64`, just `x`).
     fn variable(x: f64, index: usize) -> Self;
     /// The derivatives along the five variables (zeros for `f64` and for constants).
@@ -61,6 +65,8 @@ pub trait Real: Number {
 }
 
 impl Real for f64 {
+    const HAS_DERIVATIVES: bool = false;
+
     fn variable(x: f64, _index: usize) -> Self {
         x
     }
@@ -94,6 +100,8 @@ impl Real for f64 {
 }
 
 impl Real for Gradient5 {
+    const HAS_DERIVATIVES: bool = true;
+
     fn variable(x: f64, index: usize) -> Self {
         Dual::variable(x, index)
     }
@@ -120,6 +128,8 @@ impl Real for Gradient5 {
 }
 
 impl Real for ReferenceGradient5 {
+    const HAS_DERIVATIVES: bool = true;
+
     fn variable(x: f64, index: usize) -> Self {
         Self::from_re(x).derivative(index)
     }
