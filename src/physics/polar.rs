@@ -770,10 +770,10 @@ impl Lookup {
             let below = (self.lo - a) * inv_band;
             let s = above.max(below).clamp(0.0, 1.0);
             let inside = s == 0.0;
-            let weight = 1.0 - s * s * (3.0 - s * 2.0);
-            let trig = [1.64 * sin_2a[i], 1.135 - 1.05 * cos_2a[i]];
+            let weight = (-(s * s)).mul_add(s.mul_add(-2.0, 3.0), 1.0);
+            let trig = [1.64 * sin_2a[i], (-1.05_f64).mul_add(cos_2a[i], 1.135)];
             let value = [0, 1].map(|c| {
-                let blended = trig[c] + (low[c] - trig[c]) * weight;
+                let blended = (low[c] - trig[c]).mul_add(weight, trig[c]);
                 if inside { low[c] } else { blended }
             });
             out.cl[i] = value[0];
@@ -800,8 +800,10 @@ impl Lookup {
                 };
                 let d_alpha = [0, 1].map(|c| {
                     let gap = low[c] - trig[c];
-                    let blended =
-                        trig_slope[c] + (low_slope[c] - trig_slope[c]) * weight + gap * d_weight;
+                    let blended = gap.mul_add(
+                        d_weight,
+                        (low_slope[c] - trig_slope[c]).mul_add(weight, trig_slope[c]),
+                    );
                     if inside { low_slope[c] } else { blended }
                 });
                 out.cl_alpha[i] = d_alpha[0];
