@@ -132,7 +132,8 @@ fn restore_quadrant(r: f64, y: f64, x: f64) -> f64 {
 /// only on the direction, and the powers of up to 11 formed inside stay in range):
 /// [`fast_atan2`]'s reductions and approximation with the ratio and the rational function
 /// merged over one common denominator, so one division instead of two. Agrees with `libm` to a
-/// few ulp (tested).
+/// few ulp (tested). Its polynomials' steps are fused multiply-adds: one instruction each in the
+/// strip kernel's FMA variants, a libm call elsewhere.
 #[inline(always)]
 pub fn unit_atan2(y: f64, x: f64) -> f64 {
     let (n, d, base, tail) = reduce(y, x);
