@@ -1025,6 +1025,63 @@ fn clearance_candidates(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::Gradient5;
+
+    /// `Model::evaluate` runs dual numbers in its AVX2 and FMA build where the CPU has one; the
+    /// plain build (libm's `fma`) must give the same bits, so that results do not depend on the
+    /// processor.
+    #[test]
+    fn the_fma_build_and_the_plain_build_give_the_same_bits() {
+        let modes = [
+            ModelSettings::default(),
+            ModelSettings {
+                sigma_max_rad: 20f64.to_radians(),
+                ..Default::default()
+            },
+            ModelSettings {
+                induced: InducedMode::Iterated,
+                negative_work_factor: 0.3,
+                ..Default::default()
+            },
+        ];
+        let wingbeats = [
+            [5.1, 0.63, 0.35, -0.17, 1.0],
+            [8.7, 1.2, 1.1, -1.3, 0.3],
+            [3.4, 0.2, 0.05, -0.7, 0.62],
+        ];
+        let bits = |e: &Evaluation<Gradient5>| {
+            let mut out = Vec::new();
+            for d in [
+                e.mean_force_n[0],
+                e.mean_force_n[1],
+                e.induced_velocity_mps[0],
+                e.induced_velocity_mps[1],
+                e.power_w,
+                e.aerodynamic_power_w,
+                e.min_hand_clearance_m,
+            ] {
+                out.push(d.re.to_bits());
+                out.extend(d.eps.map(f64::to_bits));
+            }
+            out
+        };
+        for settings in modes {
+            let model = Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
+            for (speed, climb) in [(0.0, 0.0), (13.6, 0.0), (4.0, 40.0)] {
+                let condition = FlightCondition::new(speed, climb);
+                for x in wingbeats {
+                    let wingbeat = Wingbeat::<Gradient5>::seeded(x);
+                    let dispatched = model.evaluate(&condition, &wingbeat);
+                    let plain = model.evaluate_with(&condition, &wingbeat, |_, _| {});
+                    assert_eq!(
+                        bits(&dispatched),
+                        bits(&plain),
+                        "{speed} m/s, {climb} deg, {x:?}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_clearance_points_keep_every_point_that_can_be_least() {
