@@ -503,10 +503,7 @@ impl Model {
         wingbeat: &Wingbeat<T>,
     ) -> Evaluation<T> {
         #[cfg(target_arch = "x86_64")]
-        if T::HAS_DERIVATIVES
-            && std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
+        if T::HAS_DERIVATIVES && crate::physics::strips::has_avx2_and_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.evaluate_fma(condition, wingbeat) };
         }

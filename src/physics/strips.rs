@@ -123,13 +123,20 @@ pub fn strip_sums<const PARTIALS: bool>(
             // SAFETY: the CPU has every feature the variant is compiled for (checked just above).
             return unsafe { strip_sums_avx512::<PARTIALS>(polar, strips, range, step) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if has_avx2_and_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { strip_sums_avx2::<PARTIALS>(polar, strips, range, step) };
         }
     }
     strip_sums_body::<PARTIALS, _>(PlainRows, polar, strips, range, step)
+}
+
+/// Whether the CPU has AVX2 and FMA, the features of the kernel's AVX2 variant and of the
+/// model's dual-number build (`Model::evaluate`): one check for both.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn has_avx2_and_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 #[cfg(target_arch = "x86_64")]
