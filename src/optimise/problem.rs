@@ -91,13 +91,17 @@ impl<P: ConstrainedProblem> ConstrainedProblem for Feasibility<'_, P> {
     }
     fn evaluate(&self, x: &[f64], out: &mut PointValues) {
         self.0.evaluate(x, out);
-        out.objective = 0.0;
-        out.objective_gradient.iter_mut().for_each(|g| *g = 0.0);
+        without_objective(out);
     }
     fn evaluate_values(&self, x: &[f64], out: &mut PointValues) -> Filled {
         let filled = self.0.evaluate_values(x, out);
-        out.objective = 0.0;
-        out.objective_gradient.iter_mut().for_each(|g| *g = 0.0);
+        without_objective(out);
         filled
     }
+}
+
+/// Zeroes the objective and its gradient: [`Feasibility`]'s one change to its problem's values.
+fn without_objective(out: &mut PointValues) {
+    out.objective = 0.0;
+    out.objective_gradient.iter_mut().for_each(|g| *g = 0.0);
 }
