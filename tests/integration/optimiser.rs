@@ -3,7 +3,7 @@
 
 use wingbeat::optimise::multistart::perturb;
 use wingbeat::optimise::problem::{Feasibility, Filled};
-use wingbeat::optimise::slsqp::SolverOutcome;
+use wingbeat::optimise::slsqp::{Passes, SolverOutcome};
 use wingbeat::optimise::{
     ConstrainedProblem, OptimumClass, PointValues, ProblemSpec, Slsqp, SolverSettings, Variable,
     solve_condition, solve_start,
@@ -464,7 +464,7 @@ fn classification_marks_global_near_global_and_local() {
 /// then gets the gradients too).
 struct Counted<'p, P, const VALUE_PASS: bool> {
     inner: &'p P,
-    passes: std::cell::Cell<[usize; 2]>,
+    passes: std::cell::Cell<Passes>,
 }
 
 impl<P: ConstrainedProblem, const VALUE_PASS: bool> ConstrainedProblem
@@ -480,8 +480,9 @@ impl<P: ConstrainedProblem, const VALUE_PASS: bool> ConstrainedProblem
         self.inner.inequality_count()
     }
     fn evaluate(&self, x: &[f64], out: &mut PointValues) {
-        let [full, value] = self.passes.get();
-        self.passes.set([full + 1, value]);
+        let mut passes = self.passes.get();
+        passes.gradient += 1;
+        self.passes.set(passes);
         self.inner.evaluate(x, out);
     }
     fn evaluate_values(&self, x: &[f64], out: &mut PointValues) -> Filled {
@@ -489,8 +490,9 @@ impl<P: ConstrainedProblem, const VALUE_PASS: bool> ConstrainedProblem
             self.evaluate(x, out);
             return Filled::ValuesAndGradients;
         }
-        let [full, value] = self.passes.get();
-        self.passes.set([full, value + 1]);
+        let mut passes = self.passes.get();
+        passes.value += 1;
+        self.passes.set(passes);
         self.inner.evaluate_values(x, out)
     }
 }
@@ -523,17 +525,23 @@ fn value_passes_leave_every_solver_iterate_unchanged() {
         let b = solver.minimise(&eager, &start);
         let path = |o: &SolverOutcome| (o.x.clone(), o.status, o.iterations, o.evaluations);
         assert_eq!(path(&a), path(&b), "at {speed} m/s");
-        let ([full, value], [eager_full, _]) = (lazy.passes.get(), eager.passes.get());
+        let (lazy_passes, eager_passes) = (lazy.passes.get(), eager.passes.get());
+        let (full, value, eager_full) = (
+            lazy_passes.gradient,
+            lazy_passes.value,
+            eager_passes.gradient,
+        );
         assert_eq!(
             eager_full, b.evaluations,
             "one pass per point without value passes"
         );
-        assert_eq!((b.passes.gradient, b.passes.value), (eager_full, 0));
+        assert_eq!(b.passes, eager_passes);
+        assert_eq!(eager_passes.value, 0);
         assert!(
             value > 0 && full < eager_full,
             "{full} + {value} against {eager_full}"
         );
-        assert_eq!((a.passes.gradient, a.passes.value), (full, value));
+        assert_eq!(a.passes, lazy_passes);
         // Every point is served by one pass, or a value pass and then a gradient pass.
         assert!(full + value >= a.evaluations && full <= a.evaluations);
     }
