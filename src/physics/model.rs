@@ -16,10 +16,14 @@ use crate::physics::bird::Bird;
 use crate::physics::condition::FlightCondition;
 use crate::physics::induced::{disc_area_m2, induced_velocity};
 use crate::physics::limits::{Invalid, Limit};
+use crate::physics::number::Number;
 use crate::physics::polar::Polar;
-use crate::physics::scalar::Real;
+use crate::physics::scalar::{Gradient5, Real};
 use crate::physics::strips::{Strip, StripColumns};
+use std::any::Any;
 use std::f64::consts::PI;
+
+mod gradient;
 
 /// How the actuation power is formed from the forces (MODEL.md section 7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -294,8 +298,10 @@ struct Segment<T> {
     air_z: T,
     /// The wing's angular velocity in the wing frame.
     omega: [T; 3],
-    /// `sin` of the segment's pitch angle (for the hand clearance).
+    /// `sin` and `cos` of the segment's pitch angle (the first for the hand clearance, both
+    /// for the hand-derived gradient pass).
     sin_pitch: T,
+    cos_pitch: T,
 }
 
 /// What stays fixed over one beat: the wingbeat's amplitudes and rates, the stroke plane's
@@ -616,8 +622,24 @@ impl Model {
         induced: [T; 2],
         on_step: &mut impl FnMut(usize, TraceRow),
     ) -> Pass<T> {
-        let beat = Beat::new(wingbeat, induced, condition);
         let tracing = std::mem::size_of_val(on_step) > 0;
+        if !tracing && self.has_gradient_pass() {
+            // `T` is known at compile time: the casts are free, and for `Gradient5` the pass with
+            // hand-derived per-step derivatives is taken (model/gradient.rs).
+            let wingbeat_any: &dyn Any = wingbeat;
+            let induced_any: &dyn Any = &induced;
+            if let (Some(wingbeat), Some(&induced)) = (
+                wingbeat_any.downcast_ref::<Wingbeat<Gradient5>>(),
+                induced_any.downcast_ref::<[Gradient5; 2]>(),
+            ) {
+                let mut pass = Some(self.gradient_blade_pass(condition, wingbeat, induced));
+                let pass_any: &mut dyn Any = &mut pass;
+                if let Some(pass) = pass_any.downcast_mut::<Option<Pass<T>>>() {
+                    return pass.take().expect("set just above");
+                }
+            }
+        }
+        let beat = Beat::new(wingbeat, induced, condition);
         let k_neg = self.settings.negative_work_factor;
         let cost = |p: T| if p.re() >= 0.0 { p } else { -p * k_neg };
 
@@ -739,18 +761,9 @@ impl Model {
             };
             (arm_force, hand_force)
         };
-        // Back to wind axes: F = R·(f_x, 0, f_z).
-        let rotate = |segment: &Segment<T>, f: [T; 2]| -> [T; 3] {
-            let r = &segment.rotation;
-            [
-                r[0][0] * f[0] + r[0][2] * f[1],
-                r[1][0] * f[0] + r[1][2] * f[1],
-                r[2][0] * f[0] + r[2][2] * f[1],
-            ]
-        };
-        let mut force = rotate(arm, arm_force);
+        let mut force = to_wind_axes(arm, arm_force);
         if let Some(h) = hand {
-            let f = rotate(h, hand_force);
+            let f = to_wind_axes(h, hand_force);
             force = [force[0] + f[0], force[1] + f[1], force[2] + f[2]];
         }
         (force, strip_work, alpha_probe)
@@ -767,19 +780,17 @@ impl Model {
         strip_work: T,
     ) -> (T, T) {
         let mass_span = self.bird.wing_mass_span_m;
-        let (sin_phi, cos_phi, phi_dot, phi_ddot) =
-            (step.sin_phi, step.cos_phi, step.phi_dot, step.phi_ddot);
-        let y = step.e * mass_span;
-        let y_dot = step.e_dot * mass_span;
-        let y_ddot = step.e_ddot * mass_span;
-        let s_dot = y_dot * sin_phi + y * cos_phi * phi_dot;
-        let s_ddot = y_ddot * sin_phi
-            + y_dot * cos_phi * phi_dot * 2.0
-            + y * (cos_phi * phi_ddot - sin_phi * phi_dot * phi_dot);
-        let c_dot = y_dot * cos_phi - y * sin_phi * phi_dot;
-        let c_ddot = y_ddot * cos_phi
-            - y_dot * sin_phi * phi_dot * 2.0
-            - y * (sin_phi * phi_ddot + cos_phi * phi_dot * phi_dot);
+        let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
+            [
+                step.e * mass_span,
+                step.e_dot * mass_span,
+                step.e_ddot * mass_span,
+            ],
+            step.sin_phi,
+            step.cos_phi,
+            step.phi_dot,
+            step.phi_ddot,
+        );
         let velocity = [beat.sin_gamma * s_dot, c_dot, beat.cos_gamma * s_dot];
         // |a·v| over the stroke plane: the in-plane parts are (s, c) rotated by gamma.
         let inertial_power = (s_ddot * s_dot + c_ddot * c_dot) * self.wing_mass_kg;
@@ -795,7 +806,12 @@ impl Model {
     /// lower: `y = e·eta·R·cos phi + x·sin phi·sin theta'` over the hand strips' quarter- and
     /// trailing-edge points (the point is chosen on real parts; its value carries derivatives).
     #[inline(always)]
-    fn hand_clearance<T: Real>(&self, step: &Step<T>, sin_theta_hand: T, min_clearance: &mut T) {
+    fn hand_clearance<T: Real>(
+        &self,
+        step: &Step<T>,
+        sin_theta_hand: T,
+        min_clearance: &mut T,
+    ) -> Option<(f64, f64)> {
         let lateral = step.sin_phi * sin_theta_hand;
         let (lat, cphi, ev) = (lateral.re(), step.cos_phi.re(), step.e.re());
         // Linear in the point, so least at one of the candidates.
@@ -808,7 +824,9 @@ impl Model {
         }
         if best.0 < min_clearance.re() {
             *min_clearance = step.e * step.cos_phi * best.1 + lateral * best.2;
+            return Some((best.1, best.2));
         }
+        None
     }
 
     /// The wing tip in wind axes, m (for traces).
@@ -916,6 +934,7 @@ impl Model {
             air_z,
             omega: [phi_dot * cos_theta, theta_dot, phi_dot * sin_theta],
             sin_pitch: sin_theta,
+            cos_pitch: cos_theta,
         }
     }
 
@@ -962,6 +981,39 @@ impl Model {
         };
         (apply(q), apply(v_body))
     }
+}
+
+/// The in-plane rates `[s', s'', c', c'']` of the wing's point mass at `(s, c) = y·(sin phi,
+/// cos phi)` in the stroke plane, from `[y, y', y'']` (its span position and rates) and the
+/// elevation with its rates.
+#[inline(always)]
+fn mass_point_rates<T: Number>(
+    [y, y_dot, y_ddot]: [T; 3],
+    sin_phi: T,
+    cos_phi: T,
+    phi_dot: T,
+    phi_ddot: T,
+) -> [T; 4] {
+    let s_dot = y_dot * sin_phi + y * cos_phi * phi_dot;
+    let s_ddot = y_ddot * sin_phi
+        + y_dot * cos_phi * phi_dot * 2.0
+        + y * (cos_phi * phi_ddot - sin_phi * phi_dot * phi_dot);
+    let c_dot = y_dot * cos_phi - y * sin_phi * phi_dot;
+    let c_ddot = y_ddot * cos_phi
+        - y_dot * sin_phi * phi_dot * 2.0
+        - y * (sin_phi * phi_ddot + cos_phi * phi_dot * phi_dot);
+    [s_dot, s_ddot, c_dot, c_ddot]
+}
+
+/// A segment's wing-frame force `(f_x, 0, f_z)` in wind axes: `F = R·f`.
+#[inline(always)]
+fn to_wind_axes<T: Real>(segment: &Segment<T>, f: [T; 2]) -> [T; 3] {
+    let r = &segment.rotation;
+    [
+        r[0][0] * f[0] + r[0][2] * f[1],
+        r[1][0] * f[0] + r[1][2] * f[1],
+        r[2][0] * f[0] + r[2][2] * f[1],
+    ]
 }
 
 /// Each strip's quarter-chord and trailing-edge points `(span, chordwise x)`: where the hand

@@ -12,7 +12,7 @@ use std::ops::Range;
 
 /// A real number or a dual number over `f64`. Branches in the model are taken on the real part,
 /// so the derivative is that of the branch taken (exact wherever the model is smooth).
-pub trait Real: Number {
+pub trait Real: Number + 'static {
     /// Whether the number carries derivatives. Evaluations in such numbers run in the model's
     /// variant compiled for AVX2 and FMA where the CPU has them (their product rule is a fused
     /// multiply-add; `f64` evaluations gain nothing there, measured).

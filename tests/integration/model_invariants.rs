@@ -273,6 +273,8 @@ fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
                 (a.power_w, b.power_w),
                 (a.mean_force_n[0], b.mean_force_n[0]),
                 (a.mean_force_n[1], b.mean_force_n[1]),
+                (a.aerodynamic_power_w, b.aerodynamic_power_w),
+                (a.min_hand_clearance_m, b.min_hand_clearance_m),
             ];
             for (q, (p, r)) in pairs.iter().enumerate() {
                 let scale = r.re.abs().max(1.0);

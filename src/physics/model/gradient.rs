@@ -1,0 +1,269 @@
+//! The blade pass of a [`Gradient5`] evaluation with hand-derived per-step derivatives.
+//!
+//! The generic pass carries all five derivative directions through every per-step operation
+//! (the kinematics, the wing's frame, the chain rule of the strip kernel's partials, the forces
+//! in wind axes, the power), and that was 28% of a gradient evaluation (README "Speed"). Yet
+//! each step's quantities depend on one or two variables at a time (the elevation only on
+//! `Phi`, the pronation only on `Theta`, the extension only on `E`, the rates on those and on
+//! `f`), and the frame's derivatives are the frame itself rearranged: with
+//! `R = Ry(gamma)·Rx(phi)·Ry(theta)` the rows `R0, R1, R2` have
+//! - `dR/dgamma = (R2, 0, -R0)`,
+//! - `dR/dphi = (sin gamma·R1, -m2, cos gamma·R1)` with `m2 = sin gamma·R0 + cos gamma·R2`,
+//! - `dR/dtheta`: each row `r` becomes `(-r_z, 0, r_x)`.
+//!
+//! So here every value is computed by the generic code in `f64` (the same bits as the value
+//! pass, which the solver's value passes rely on), and the derivatives by the formulas below in
+//! seven lanes: the five variables and the two components of the air's velocity in wind axes
+//! (which carry the induced velocity's own derivatives, in either induced-velocity mode). They
+//! are chained with the variables' and the induced velocity's derivative vectors once per beat.
+//! Checked against the all-dual reference pass (num-dual) to 1e-10 in
+//! `tests/model_invariants.rs`, like every gradient.
+//!
+//! Used for the paper's model (point-mass power, no hand circumduction); distributed power and
+//! circumduction keep the generic dual-number pass.
+
+use super::{Beat, Model, Pass, Step, Wingbeat, mass_point_rates, to_wind_axes};
+use crate::physics::condition::FlightCondition;
+use crate::physics::dual::Dual;
+use crate::physics::scalar::Gradient5;
+use crate::physics::strips::{StepInputs, strip_sums};
+use std::f64::consts::PI;
+
+/// Derivative lanes: the five variables, then the air velocity in wind axes (x, z).
+const F: usize = 0;
+const PHI: usize = 1;
+const THETA: usize = 2;
+const GAMMA: usize = 3;
+const EXT: usize = 4;
+const AIR_X: usize = 5;
+const AIR_Z: usize = 6;
+
+/// One quantity's derivatives in the lanes above (the eighth lane is padding).
+type Lanes = [f64; 8];
+
+/// `y += a·x` over the lanes.
+#[inline(always)]
+fn axpy(a: f64, x: &Lanes, y: &mut Lanes) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y = a.mul_add(*x, *y);
+    }
+}
+
+impl Model {
+    /// Whether [`Model::gradient_blade_pass`] covers this model's settings.
+    pub(super) fn has_gradient_pass(&self) -> bool {
+        self.settings.sigma_max_rad == 0.0
+            && self.settings.power == super::PowerMode::Point
+            && !self.reference
+    }
+
+    /// The blade pass of [`Model::blade_pass`] for [`Gradient5`], its per-step derivatives
+    /// written out (see the module's documentation). Values are the generic pass's to the bit.
+    #[inline(always)]
+    pub(super) fn gradient_blade_pass(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<Gradient5>,
+        induced: [Gradient5; 2],
+    ) -> Pass<Gradient5> {
+        let values = Wingbeat {
+            frequency_hz: wingbeat.frequency_hz.re,
+            elevation_amplitude: wingbeat.elevation_amplitude.re,
+            pronation_amplitude: wingbeat.pronation_amplitude.re,
+            stroke_plane: wingbeat.stroke_plane.re,
+            extension_amplitude: wingbeat.extension_amplitude.re,
+        };
+        let beat = Beat::new(&values, [induced[0].re, induced[1].re], condition);
+        let k_neg = self.settings.negative_work_factor;
+        let mass_span = self.bird.wing_mass_span_m;
+        let n_strips = self.strips.len();
+        let has_hand = self.first_hand_strip < n_strips;
+
+        // Per-beat constants of the derivatives.
+        let big_phi = values.elevation_amplitude;
+        let big_theta = values.pronation_amplitude;
+        let kappa = 2.0 * PI; // dw/df
+        let w = values.frequency_hz * kappa;
+        let (sin_g, cos_g) = (beat.sin_gamma, beat.cos_gamma);
+        let (air_wx, air_wz) = (beat.air_wind_x, beat.air_wind_z);
+        let air_across = sin_g * air_wx + cos_g * air_wz;
+
+        let mut force_sum = [0.0; 2];
+        let mut power_sum = 0.0;
+        let mut aero_power_sum = 0.0;
+        let mut min_clearance = f64::INFINITY;
+        let mut d_force_sum = [[0.0; 8]; 2];
+        let mut d_power_sum = [0.0; 8];
+        let mut d_aero_power_sum = [0.0; 8];
+        let mut d_min_clearance = [0.0; 8];
+
+        for &(c, s) in &self.phase_table {
+            // Values: the generic code in `f64`.
+            let step: Step<f64> = beat.at(c, s);
+            let (arm, _, _) = self.segments(&beat, &step);
+            let inputs = StepInputs {
+                air_x: arm.air_x,
+                air_z: arm.air_z,
+                omega: arm.omega,
+                extension: step.e,
+            };
+            let sums = strip_sums::<true>(&self.polar, &self.columns, 0..n_strips, &inputs);
+            let force = to_wind_axes(&arm, sums.force);
+            force_sum[0] += force[0];
+            force_sum[1] += force[2];
+            let (power, aerodynamic_power) = self.step_power(&beat, &step, force, 0.0);
+            let power_weight = if power >= 0.0 { 1.0 } else { -k_neg };
+            let aero_weight = if aerodynamic_power >= 0.0 {
+                1.0
+            } else {
+                -k_neg
+            };
+            power_sum += power * power_weight;
+            aero_power_sum += aerodynamic_power * aero_weight;
+
+            // The step's kinematics' derivatives: phi = Phi·cos p, theta = Theta·sin p,
+            // e = (1 + E)/2 + (1 - E)/2·sin p, the rates with w = 2·pi·f.
+            let (sin_phi, cos_phi, phi_dot) = (step.sin_phi, step.cos_phi, step.phi_dot);
+            let d_sin_phi = cos_phi * c; // in Phi
+            let d_cos_phi = -sin_phi * c;
+            let d_phi_dot = [-big_phi * kappa * s, -w * s]; // in f, Phi
+            let d_phi_ddot = [-2.0 * big_phi * w * kappa * c, -w * w * c];
+            let d_theta_dot = [big_theta * kappa * c, w * c]; // in f, Theta
+            let d_e = 0.5 * (1.0 - s); // in E
+            let d_e_dot = [beat.half_diff_e * kappa * c, -0.5 * w * c]; // in f, E
+            let d_e_ddot = [-2.0 * beat.half_diff_e * w * kappa * s, 0.5 * w * w * s];
+            let (sin_t, cos_t) = (arm.sin_pitch, arm.cos_pitch);
+            let [r0, r1, r2] = arm.rotation;
+            let [o_x, _, o_z] = arm.omega;
+            let e = step.e;
+
+            // The strip forces (wing frame) through the kernel's partials in its inputs: the
+            // air in the wing frame, omega_z·e and omega_x·e, omega_y and e, where
+            // omega = (phi' cos theta, theta', phi' sin theta). Only the lanes an input moves in.
+            let d_air_x_phi = c * r1[0] * air_across;
+            let d_air_z_phi = c * r1[2] * air_across;
+            let d_air_x_gamma = r2[0].mul_add(air_wx, -(r0[0] * air_wz));
+            let d_air_z_gamma = r2[2].mul_add(air_wx, -(r0[2] * air_wz));
+            let mut d_wing = [[0.0; 8]; 2];
+            for (d, p) in d_wing.iter_mut().zip(&sums.partials) {
+                let [p_ax, p_az, p_oze, p_oxe, p_oy, p_e] = *p;
+                // d(omega_z·e, omega_x·e) along phi' and along theta.
+                let along_phi_dot = e * p_oze.mul_add(sin_t, p_oxe * cos_t);
+                let along_theta = e * s * p_oze.mul_add(o_x, -(p_oxe * o_z));
+                let d_air_theta = s * p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
+                d[F] = along_phi_dot.mul_add(d_phi_dot[0], p_oy * d_theta_dot[0]);
+                d[PHI] = along_phi_dot
+                    .mul_add(d_phi_dot[1], p_ax.mul_add(d_air_x_phi, p_az * d_air_z_phi));
+                d[THETA] = p_oy.mul_add(d_theta_dot[1], along_theta + d_air_theta);
+                d[GAMMA] = p_ax.mul_add(d_air_x_gamma, p_az * d_air_z_gamma);
+                d[EXT] = p_oze.mul_add(o_z, p_oxe.mul_add(o_x, p_e)) * d_e;
+                d[AIR_X] = p_ax.mul_add(r0[0], p_az * r0[2]);
+                d[AIR_Z] = p_ax.mul_add(r2[0], p_az * r2[2]);
+            }
+
+            // The force in wind axes, F_i = R_i·f: the kernel's part, then the frame's.
+            let [f_x, f_z] = sums.force;
+            let mut d_force = [[0.0; 8]; 3];
+            for (d_f, r) in d_force.iter_mut().zip([r0, r1, r2]) {
+                for (l, d) in d_f.iter_mut().enumerate() {
+                    *d = r[0].mul_add(d_wing[0][l], r[2] * d_wing[1][l]);
+                }
+                d_f[THETA] += s * r[0].mul_add(f_z, -(r[2] * f_x));
+            }
+            let m2 = [
+                sin_g.mul_add(r0[0], cos_g * r2[0]),
+                sin_g.mul_add(r0[2], cos_g * r2[2]),
+            ];
+            d_force[0][PHI] += c * sin_g * force[1];
+            d_force[1][PHI] -= c * m2[0].mul_add(f_x, m2[1] * f_z);
+            d_force[2][PHI] += c * cos_g * force[1];
+            d_force[0][GAMMA] += force[2];
+            d_force[2][GAMMA] -= force[0];
+            for (sum, i) in d_force_sum.iter_mut().zip([0, 2]) {
+                for (a, d) in sum.iter_mut().zip(&d_force[i]) {
+                    *a += d;
+                }
+            }
+
+            // The power: the point mass's rates in dual numbers over (f, Phi, E).
+            let fpe = |re: f64, d: [f64; 3]| Dual::<3> { re, eps: d };
+            let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
+                [
+                    fpe(e * mass_span, [0.0, 0.0, d_e * mass_span]),
+                    fpe(
+                        step.e_dot * mass_span,
+                        [d_e_dot[0] * mass_span, 0.0, d_e_dot[1] * mass_span],
+                    ),
+                    fpe(
+                        step.e_ddot * mass_span,
+                        [d_e_ddot[0] * mass_span, 0.0, d_e_ddot[1] * mass_span],
+                    ),
+                ],
+                fpe(sin_phi, [0.0, d_sin_phi, 0.0]),
+                fpe(cos_phi, [0.0, d_cos_phi, 0.0]),
+                fpe(phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0]),
+                fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0]),
+            );
+            let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.wing_mass_kg;
+            // aerodynamic power = -F·v with v = (sin gamma·s', c', cos gamma·s').
+            let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
+            let mut d_aero = [0.0; 8];
+            for (d_f, v) in d_force.iter().zip(velocity) {
+                axpy(-v, d_f, &mut d_aero);
+            }
+            let along = sin_g.mul_add(force[0], cos_g * force[2]);
+            for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
+                d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
+            }
+            d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
+            axpy(aero_weight, &d_aero, &mut d_aero_power_sum);
+            axpy(power_weight, &d_aero, &mut d_power_sum);
+            for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
+                d_power_sum[lane] += power_weight * inertial.eps[l];
+            }
+
+            let least = if has_hand {
+                self.hand_clearance(&step, sin_t, &mut min_clearance)
+            } else {
+                None
+            };
+            if let Some((span, x)) = least {
+                // y = e·cos phi·span + sin phi·sin theta·x at the step's least point.
+                d_min_clearance = [0.0; 8];
+                d_min_clearance[EXT] = d_e * cos_phi * span;
+                d_min_clearance[PHI] = (e * d_cos_phi).mul_add(span, d_sin_phi * sin_t * x);
+                d_min_clearance[THETA] = sin_phi * cos_t * s * x;
+            }
+        }
+
+        // Chained with the variables' and the induced velocity's derivatives.
+        let directions = [
+            wingbeat.frequency_hz.eps,
+            wingbeat.elevation_amplitude.eps,
+            wingbeat.pronation_amplitude.eps,
+            wingbeat.stroke_plane.eps,
+            wingbeat.extension_amplitude.eps,
+            induced[0].eps,
+            induced[1].eps,
+        ];
+        let chained = |re: f64, d: &Lanes, scale: f64| {
+            let mut eps = [0.0; 5];
+            for (&dl, dir) in d.iter().zip(&directions) {
+                for (e, &x) in eps.iter_mut().zip(dir) {
+                    *e = (dl * scale).mul_add(x, *e);
+                }
+            }
+            Gradient5 { re, eps }
+        };
+        let scale = 2.0 / self.phase_table.len() as f64;
+        Pass {
+            mean_force: [
+                chained(force_sum[0] * scale, &d_force_sum[0], scale),
+                chained(force_sum[1] * scale, &d_force_sum[1], scale),
+            ],
+            power: chained(power_sum * scale, &d_power_sum, scale),
+            aerodynamic_power: chained(aero_power_sum * scale, &d_aero_power_sum, scale),
+            min_clearance: chained(min_clearance, &d_min_clearance, 1.0),
+        }
+    }
+}
