@@ -11,6 +11,9 @@
 //! - time derivatives are analytic, and nothing is allocated per evaluation.
 //!
 //! The code is generic over [`Real`], so the same pass gives exact gradients with dual numbers.
+//! For the paper's model `Gradient5` evaluations take a pass of their own with the per-step
+//! derivatives written out (`model/gradient.rs`); the generic dual pass remains for the other
+//! modes and as the reference it is tested against.
 
 use crate::physics::bird::Bird;
 use crate::physics::condition::FlightCondition;

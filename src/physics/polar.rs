@@ -614,7 +614,7 @@ struct Lookup {
     reynolds_step: f64,
     /// `[lift at lower Re (4), lift change (4), drag at lower Re (4), drag change (4)]` per
     /// `interval·slots + slot`; each four are `[value, slope, curvature/2, third/6]`.
-    rows: Vec<[f64; 16]>,
+    rows: Vec<Aligned<[f64; 16]>>,
 }
 
 impl Lookup {
@@ -676,7 +676,7 @@ impl Lookup {
                         row[8 * c + 4 + i] = b[i] - a[i];
                     }
                 }
-                rows.push(row);
+                rows.push(Aligned(row));
             }
         }
         Some(Self {
@@ -726,9 +726,9 @@ impl Lookup {
         let last_slot = (self.slots - 1) as f64;
         let last_interval = (self.intervals - 1) as f64;
         let inv_band = 1.0 / BLEND_BAND_RAD;
-        let mut index = [0u32; B];
-        let mut offset = [0.0; B];
-        let mut fraction = [0.0; B];
+        let mut index = Aligned([0u32; B]);
+        let mut offset = Aligned([0.0; B]);
+        let mut fraction = Aligned([0.0; B]);
         for i in 0..B {
             let (a, re) = (alpha[i], reynolds[i]);
             // `max` then `min` also send NaN to slot 0, so the index is always in the table.
@@ -749,7 +749,7 @@ impl Lookup {
             offset[i] = a - origin;
             fraction[i] = ((re - reynolds_at) * self.inverse_reynolds_step).clamp(0.0, 1.0);
         }
-        let mut columns = [[0.0; B]; 16];
+        let mut columns = Aligned([[0.0; B]; 16]);
         // SAFETY: every index is in the table (clamped above).
         unsafe { fetch.rows(&self.rows, &index, &mut columns) };
         let row = &columns;
@@ -825,7 +825,7 @@ pub trait RowFetch: Copy {
     /// Every `index[i]` must be less than `rows.len()`.
     unsafe fn rows<const B: usize>(
         self,
-        rows: &[[f64; 16]],
+        rows: &[Aligned<[f64; 16]>],
         index: &[u32; B],
         columns: &mut [[f64; B]; 16],
     );
@@ -839,7 +839,7 @@ impl RowFetch for PlainRows {
     #[inline(always)]
     unsafe fn rows<const B: usize>(
         self,
-        rows: &[[f64; 16]],
+        rows: &[Aligned<[f64; 16]>],
         index: &[u32; B],
         columns: &mut [[f64; B]; 16],
     ) {
@@ -873,7 +873,7 @@ impl RowFetch for Avx512Rows {
     #[inline(always)]
     unsafe fn rows<const B: usize>(
         self,
-        rows: &[[f64; 16]],
+        rows: &[Aligned<[f64; 16]>],
         index: &[u32; B],
         columns: &mut [[f64; B]; 16],
     ) {
@@ -891,7 +891,7 @@ impl RowFetch for Avx512Rows {
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn transpose_rows_avx512<const B: usize>(
-    rows: &[[f64; 16]],
+    rows: &[Aligned<[f64; 16]>],
     index: &[u32; B],
     columns: &mut [[f64; B]; 16],
 ) {
@@ -961,9 +961,34 @@ fn slot_origin(lo: f64, step: f64, slot: f64, last_slot: f64) -> f64 {
     lo + (slot - 1.0).max(0.0).min(last_slot - 1.0) * step
 }
 
+/// A value on a 64-byte boundary: the strip kernel's scratch arrays are written and read as
+/// whole AVX-512 vectors, and a vector that straddles two cache lines costs two accesses (the
+/// stack gave them no better than 16-byte alignment, and `perf annotate` put a quarter of a
+/// gradient evaluation's kernel samples on such split stores).
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+pub struct Aligned<T>(pub T);
+
+impl<T> std::ops::Deref for Aligned<T> {
+    type Target = T;
+    #[inline(always)]
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+impl<T> std::ops::DerefMut for Aligned<T> {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut T {
+        &mut self.0
+    }
+}
+
 /// Lift and drag coefficients of a block of strips, and their partials in alpha and Reynolds
-/// number where asked for (structure of arrays, for the strip kernel).
+/// number where asked for (structure of arrays, for the strip kernel; on a 64-byte boundary,
+/// see [`Aligned`]).
 #[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
 pub struct BlockCoefficients<const B: usize> {
     /// Lift coefficients.
     pub cl: [f64; B],

@@ -4,7 +4,8 @@
 //! It always runs in plain `f64`. For gradients it also sums each strip force's partial
 //! derivatives with respect to the six per-step quantities it depends on (the air velocity in the
 //! wing frame, the angular velocity times the extension, and the extension), derived by hand
-//! below; the caller chains those six sums with the per-step dual numbers. So the five gradient
+//! below; the caller chains those six sums with the per-step derivatives (the gradient pass's
+//! hand-derived ones, or dual numbers). So the five gradient
 //! directions ride through the 32 strips as six `f64` sums per force component instead of as dual
 //! numbers through every operation, and the result is still exact (checked against the all-dual
 //! reference pass to 1e-10 in `tests/model_invariants.rs`).
@@ -12,7 +13,7 @@
 use crate::physics::number::unit_atan2;
 #[cfg(target_arch = "x86_64")]
 use crate::physics::polar::Avx512Rows;
-use crate::physics::polar::{BlockCoefficients, PlainRows, Polar, RowFetch};
+use crate::physics::polar::{Aligned, BlockCoefficients, PlainRows, Polar, RowFetch};
 
 /// One blade-element strip, with everything that does not change between evaluations.
 #[derive(Debug, Clone, Copy)]
@@ -181,7 +182,7 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
     // they vectorise (taken strip by strip they were 14 serial chains) and every compiled
     // variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are
     // the forces; lanes `2 + 6·f + input` force `f`'s partial in `input`.
-    let mut lanes = [[0.0; BLOCK]; 14];
+    let mut lanes = Aligned([[0.0; BLOCK]; 14]);
     let mut begin = range.start;
     while begin < range.end {
         let n = (range.end - begin).min(BLOCK);
@@ -194,16 +195,16 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         let cpv = column(&strips.chord_per_viscosity);
         // The per-strip values of the block; past `n` they are zero (set so below), and so is
         // everything the lanes add to the sums (the polar's values there are finite).
-        let mut u_x = [0.0; BLOCK];
-        let mut u_z = [0.0; BLOCK];
-        let mut q = [0.0; BLOCK];
-        let mut inv_q = [0.0; BLOCK];
-        let mut inv_q2 = [0.0; BLOCK];
-        let mut alpha = [0.0; BLOCK];
-        let mut reynolds = [0.0; BLOCK];
-        let mut sin_2a = [0.0; BLOCK];
-        let mut cos_2a = [0.0; BLOCK];
-        let mut k = [0.0; BLOCK];
+        let mut u_x = Aligned([0.0; BLOCK]);
+        let mut u_z = Aligned([0.0; BLOCK]);
+        let mut q = Aligned([0.0; BLOCK]);
+        let mut inv_q = Aligned([0.0; BLOCK]);
+        let mut inv_q2 = Aligned([0.0; BLOCK]);
+        let mut alpha = Aligned([0.0; BLOCK]);
+        let mut reynolds = Aligned([0.0; BLOCK]);
+        let mut sin_2a = Aligned([0.0; BLOCK]);
+        let mut cos_2a = Aligned([0.0; BLOCK]);
+        let mut k = Aligned([0.0; BLOCK]);
         // Over the whole block, so that the loop is a whole number of vectors; the lanes past
         // `n` are then set to zero (selects), as if never computed.
         for i in 0..BLOCK {
