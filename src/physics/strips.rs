@@ -8,7 +8,7 @@
 //! hand-derived ones, or dual numbers). So the five gradient
 //! directions ride through the 32 strips as six `f64` sums per force component instead of as dual
 //! numbers through every operation, and the result is still exact (checked against the all-dual
-//! reference pass to 1e-10 in `tests/model_invariants.rs`).
+//! reference pass to 1e-10 in `tests/integration/model_invariants.rs`).
 
 use crate::physics::number::unit_atan2;
 #[cfg(target_arch = "x86_64")]

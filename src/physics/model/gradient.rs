@@ -17,7 +17,7 @@
 //! (which carry the induced velocity's own derivatives, in either induced-velocity mode). They
 //! are chained with the variables' and the induced velocity's derivative vectors once per beat.
 //! Checked against the all-dual reference pass (num-dual) to 1e-10 in
-//! `tests/model_invariants.rs`, like every gradient.
+//! `tests/integration/model_invariants.rs`, like every gradient.
 //!
 //! Used for the paper's model (point-mass power, no hand circumduction); distributed power and
 //! circumduction keep the generic dual-number pass.
