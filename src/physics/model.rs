@@ -808,6 +808,7 @@ impl Model {
     /// Lowers `min_clearance` to this step's least hand clearance from the mid-plane, where
     /// lower: `y = e·eta·R·cos phi + x·sin phi·sin theta'` over the hand strips' quarter- and
     /// trailing-edge points (the point is chosen on real parts; its value carries derivatives).
+    /// Returns that point `(span, x)` when it lowers `min_clearance` (for the gradient pass).
     #[inline(always)]
     fn hand_clearance<T: Real>(
         &self,
