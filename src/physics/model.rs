@@ -643,8 +643,7 @@ impl Model {
             }
         }
         let beat = Beat::new(wingbeat, induced, condition);
-        let k_neg = self.settings.negative_work_factor;
-        let cost = |p: T| if p.re() >= 0.0 { p } else { -p * k_neg };
+        let cost = |p: T| p * self.work_weight(p.re());
 
         let mut force_sum = [T::zero(), T::zero()];
         let mut power_sum = T::zero();
@@ -783,7 +782,7 @@ impl Model {
         strip_work: T,
     ) -> (T, T) {
         let mass_span = self.bird.wing_mass_span_m;
-        let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
+        let rates = mass_point_rates(
             [
                 step.e * mass_span,
                 step.e_dot * mass_span,
@@ -794,6 +793,19 @@ impl Model {
             step.phi_dot,
             step.phi_ddot,
         );
+        self.power_from_rates(beat, rates, force, strip_work)
+    }
+
+    /// [`Model::step_power`] from the point mass's rates `[s', s'', c', c'']`
+    /// ([`mass_point_rates`]).
+    #[inline(always)]
+    fn power_from_rates<T: Real>(
+        &self,
+        beat: &Beat<T>,
+        [s_dot, s_ddot, c_dot, c_ddot]: [T; 4],
+        force: [T; 3],
+        strip_work: T,
+    ) -> (T, T) {
         let velocity = [beat.sin_gamma * s_dot, c_dot, beat.cos_gamma * s_dot];
         // |a·v| over the stroke plane: the in-plane parts are (s, c) rotated by gamma.
         let inertial_power = (s_ddot * s_dot + c_ddot * c_dot) * self.wing_mass_kg;
@@ -803,6 +815,18 @@ impl Model {
             -(force[0] * velocity[0] + force[1] * velocity[1] + force[2] * velocity[2])
         };
         (inertial_power + aerodynamic_power, aerodynamic_power)
+    }
+
+    /// The factor a step's power counts with in the beat's mean: 1 for positive work,
+    /// `-k_neg` for negative (MODEL.md section 7), so that `p·weight` is the cost `|p|` or
+    /// `k_neg·|p|`.
+    #[inline(always)]
+    fn work_weight(&self, power_w: f64) -> f64 {
+        if power_w >= 0.0 {
+            1.0
+        } else {
+            -self.settings.negative_work_factor
+        }
     }
 
     /// Lowers `min_clearance` to this step's least hand clearance from the mid-plane, where

@@ -74,7 +74,6 @@ impl Model {
             extension_amplitude: wingbeat.extension_amplitude.re,
         };
         let beat = Beat::new(&values, [induced[0].re, induced[1].re], condition);
-        let k_neg = self.settings.negative_work_factor;
         let mass_span = self.bird.wing_mass_span_m;
         let n_strips = self.strips.len();
         let has_hand = self.first_hand_strip < n_strips;
@@ -111,15 +110,6 @@ impl Model {
             let force = to_wind_axes(&arm, sums.force);
             force_sum[0] += force[0];
             force_sum[1] += force[2];
-            let (power, aerodynamic_power) = self.step_power(&beat, &step, force, 0.0);
-            let power_weight = if power >= 0.0 { 1.0 } else { -k_neg };
-            let aero_weight = if aerodynamic_power >= 0.0 {
-                1.0
-            } else {
-                -k_neg
-            };
-            power_sum += power * power_weight;
-            aero_power_sum += aerodynamic_power * aero_weight;
 
             // The step's kinematics' derivatives: phi = Phi·cos p, theta = Theta·sin p,
             // e = (1 + E)/2 + (1 - E)/2·sin p, the rates with w = 2·pi·f.
@@ -185,7 +175,8 @@ impl Model {
                 }
             }
 
-            // The power: the point mass's rates in dual numbers over (f, Phi, E).
+            // The power: the point mass's rates in dual numbers over (f, Phi, E), whose values
+            // are the generic pass's.
             let fpe = |re: f64, d: [f64; 3]| Dual::<3> { re, eps: d };
             let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
                 [
@@ -204,6 +195,12 @@ impl Model {
                 fpe(phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0]),
                 fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0]),
             );
+            let rates = [s_dot.re, s_ddot.re, c_dot.re, c_ddot.re];
+            let (power, aerodynamic_power) = self.power_from_rates(&beat, rates, force, 0.0);
+            let power_weight = self.work_weight(power);
+            let aero_weight = self.work_weight(aerodynamic_power);
+            power_sum += power * power_weight;
+            aero_power_sum += aerodynamic_power * aero_weight;
             let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.wing_mass_kg;
             // aerodynamic power = -F·v with v = (sin gamma·s', c', cos gamma·s').
             let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
