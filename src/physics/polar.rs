@@ -719,8 +719,30 @@ impl Lookup {
         fetch: F,
         alpha: &[f64; B],
         reynolds: &[f64; B],
-        sin_2a: &[f64; B],
-        cos_2a: &[f64; B],
+        velocity: &BlockVelocity<'_, B>,
+        out: &mut BlockCoefficients<B>,
+    ) {
+        // Most blocks lie wholly inside the table (half of them in cruise): those skip the
+        // blend with the trigonometric model, which would select the table's values anyway.
+        let (lo, hi) = (self.lo, self.hi);
+        let inside = alpha
+            .iter()
+            .fold(true, |all, &a| all & (a >= lo) & (a <= hi));
+        if inside {
+            self.block_in::<PARTIALS, true, B, F>(fetch, alpha, reynolds, velocity, out)
+        } else {
+            self.block_in::<PARTIALS, false, B, F>(fetch, alpha, reynolds, velocity, out)
+        }
+    }
+
+    /// [`Lookup::block`] with `INSIDE`: every angle is known to lie in the table.
+    #[inline(always)]
+    fn block_in<const PARTIALS: bool, const INSIDE: bool, const B: usize, F: RowFetch>(
+        &self,
+        fetch: F,
+        alpha: &[f64; B],
+        reynolds: &[f64; B],
+        velocity: &BlockVelocity<'_, B>,
         out: &mut BlockCoefficients<B>,
     ) {
         let last_slot = (self.slots - 1) as f64;
@@ -769,9 +791,10 @@ impl Lookup {
             let above = (a - self.hi) * inv_band;
             let below = (self.lo - a) * inv_band;
             let s = above.max(below).clamp(0.0, 1.0);
-            let inside = s == 0.0;
+            let inside = INSIDE || s == 0.0;
             let weight = (-(s * s)).mul_add(s.mul_add(-2.0, 3.0), 1.0);
-            let trig = [1.64 * sin_2a[i], (-1.05_f64).mul_add(cos_2a[i], 1.135)];
+            let (sin_2a, cos_2a) = velocity.double_angle(i);
+            let trig = [1.64 * sin_2a, (-1.05_f64).mul_add(cos_2a, 1.135)];
             let value = [0, 1].map(|c| {
                 let blended = (low[c] - trig[c]).mul_add(weight, trig[c]);
                 if inside { low[c] } else { blended }
@@ -788,7 +811,7 @@ impl Lookup {
                     slope(4).mul_add(t, slope(0)),
                     slope(12).mul_add(t, slope(8)),
                 ];
-                let trig_slope = [3.28 * cos_2a[i], 2.1 * sin_2a[i]];
+                let trig_slope = [3.28 * cos_2a, 2.1 * sin_2a];
                 let ds = if above > 0.0 { inv_band } else { -inv_band };
                 let d_weight = -(6.0 * s - 6.0 * s * s) * ds;
                 // The clamped Reynolds ends have no slope.
@@ -984,6 +1007,29 @@ impl<T> std::ops::DerefMut for Aligned<T> {
     }
 }
 
+/// The relative velocity of a block of strips, `(u_x, u_z)` with `1/q²`: the kernel forms
+/// `sin 2α` and `cos 2α` from it only where an angle lies outside the table (in the blend bands
+/// and beyond), since `cos α = -u_x/q` and `sin α = u_z/q` give the double angle without
+/// trigonometry.
+#[derive(Debug, Clone, Copy)]
+pub struct BlockVelocity<'a, const B: usize> {
+    /// `u_x`, m/s.
+    pub u_x: &'a [f64; B],
+    /// `u_z`, m/s.
+    pub u_z: &'a [f64; B],
+    /// `1/q²`, s²/m².
+    pub inv_q2: &'a [f64; B],
+}
+
+impl<const B: usize> BlockVelocity<'_, B> {
+    /// `(sin 2α, cos 2α)` of strip `i`.
+    #[inline(always)]
+    pub fn double_angle(&self, i: usize) -> (f64, f64) {
+        let (ux, uz, inv) = (self.u_x[i], self.u_z[i], self.inv_q2[i]);
+        (-(ux * uz * 2.0) * inv, ux.mul_add(ux, -(uz * uz)) * inv)
+    }
+}
+
 /// Lift and drag coefficients of a block of strips, and their partials in alpha and Reynolds
 /// number where asked for (structure of arrays, for the strip kernel; on a 64-byte boundary,
 /// see [`Aligned`]).
@@ -1020,7 +1066,7 @@ impl<const B: usize> Default for BlockCoefficients<B> {
 impl Polar {
     /// The coefficients of a block of strips for the kernel (with `PARTIALS`, their partials
     /// too): the model of [`Polar::coefficients_with`] and [`Polar::coefficients_and_partials`]
-    /// for angles in (-pi, pi] with `sin 2α` and `cos 2α` given, from the branch-free table
+    /// for angles in (-pi, pi] of the relative velocity `velocity`, from the branch-free table
     /// where there is one.
     #[inline(always)]
     pub fn kernel_block<const PARTIALS: bool, const B: usize, F: RowFetch>(
@@ -1028,18 +1074,15 @@ impl Polar {
         fetch: F,
         alpha: &[f64; B],
         reynolds: &[f64; B],
-        sin_2a: &[f64; B],
-        cos_2a: &[f64; B],
+        velocity: &BlockVelocity<'_, B>,
         out: &mut BlockCoefficients<B>,
     ) {
         match &self.lookup {
-            Some(lookup) => {
-                lookup.block::<PARTIALS, B, F>(fetch, alpha, reynolds, sin_2a, cos_2a, out)
-            }
+            Some(lookup) => lookup.block::<PARTIALS, B, F>(fetch, alpha, reynolds, velocity, out),
             None => {
                 for i in 0..B {
-                    let c =
-                        self.coefficients_and_partials(alpha[i], reynolds[i], sin_2a[i], cos_2a[i]);
+                    let (sin_2a, cos_2a) = velocity.double_angle(i);
+                    let c = self.coefficients_and_partials(alpha[i], reynolds[i], sin_2a, cos_2a);
                     out.cl[i] = c.value[0];
                     out.cd[i] = c.value[1];
                     out.cl_alpha[i] = c.d_alpha[0];
@@ -1082,16 +1125,32 @@ mod tests {
         assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - c.1).abs() < 1e-12);
     }
 
+    /// The relative velocity of angle `alpha` at 1 m/s, as the strip kernel forms it.
+    fn unit_velocity(alpha: f64) -> ([f64; 1], [f64; 1], [f64; 1]) {
+        ([-alpha.cos()], [alpha.sin()], [1.0])
+    }
+
+    /// `(sin 2α, cos 2α)` as the kernel forms them from [`unit_velocity`].
+    fn double_angle(alpha: f64) -> (f64, f64) {
+        let (u_x, u_z, inv_q2) = unit_velocity(alpha);
+        BlockVelocity {
+            u_x: &u_x,
+            u_z: &u_z,
+            inv_q2: &inv_q2,
+        }
+        .double_angle(0)
+    }
+
     /// One point of [`Polar::kernel_block`].
-    fn kernel_point(
-        polar: &Polar,
-        alpha: f64,
-        reynolds: f64,
-        s: f64,
-        c: f64,
-    ) -> CoefficientPartials {
+    fn kernel_point(polar: &Polar, alpha: f64, reynolds: f64) -> CoefficientPartials {
         let mut out = BlockCoefficients::<1>::default();
-        polar.kernel_block::<true, 1, _>(PlainRows, &[alpha], &[reynolds], &[s], &[c], &mut out);
+        let (u_x, u_z, inv_q2) = unit_velocity(alpha);
+        let velocity = BlockVelocity {
+            u_x: &u_x,
+            u_z: &u_z,
+            inv_q2: &inv_q2,
+        };
+        polar.kernel_block::<true, 1, _>(PlainRows, &[alpha], &[reynolds], &velocity, &mut out);
         CoefficientPartials {
             value: [out.cl[0], out.cd[0]],
             d_alpha: [out.cl_alpha[0], out.cd_alpha[0]],
@@ -1100,9 +1159,15 @@ mod tests {
     }
 
     /// The values alone, from the kernel's value-only path.
-    fn kernel_value(polar: &Polar, alpha: f64, reynolds: f64, s: f64, c: f64) -> [f64; 2] {
+    fn kernel_value(polar: &Polar, alpha: f64, reynolds: f64) -> [f64; 2] {
         let mut out = BlockCoefficients::<1>::default();
-        polar.kernel_block::<false, 1, _>(PlainRows, &[alpha], &[reynolds], &[s], &[c], &mut out);
+        let (u_x, u_z, inv_q2) = unit_velocity(alpha);
+        let velocity = BlockVelocity {
+            u_x: &u_x,
+            u_z: &u_z,
+            inv_q2: &inv_q2,
+        };
+        polar.kernel_block::<false, 1, _>(PlainRows, &[alpha], &[reynolds], &velocity, &mut out);
         [out.cl[0], out.cd[0]]
     }
 
@@ -1118,11 +1183,11 @@ mod tests {
                 if alpha <= -PI {
                     continue;
                 }
-                let (s, c) = (2.0 * alpha).sin_cos();
+                let (s, c) = double_angle(alpha);
                 for reynolds in [5e4, 1e5, 1.2e5, 1.5e5, 1.7e5, 2e5, 3e5] {
                     let general = polar.coefficients_and_partials(alpha, reynolds, s, c);
-                    let kernel = kernel_point(&polar, alpha, reynolds, s, c);
-                    let value = kernel_value(&polar, alpha, reynolds, s, c);
+                    let kernel = kernel_point(&polar, alpha, reynolds);
+                    let value = kernel_value(&polar, alpha, reynolds);
                     let at = format!("alpha {alpha}, Re {reynolds}");
                     assert_eq!(value, kernel.value, "{at}");
                     for c in 0..2 {

@@ -13,7 +13,9 @@
 use crate::physics::number::unit_atan2;
 #[cfg(target_arch = "x86_64")]
 use crate::physics::polar::Avx512Rows;
-use crate::physics::polar::{Aligned, BlockCoefficients, PlainRows, Polar, RowFetch};
+use crate::physics::polar::{
+    Aligned, BlockCoefficients, BlockVelocity, PlainRows, Polar, RowFetch,
+};
 
 /// One blade-element strip, with everything that does not change between evaluations.
 #[derive(Debug, Clone, Copy)]
@@ -101,9 +103,10 @@ const BLOCK: usize = 16;
 /// `u = air - omega × q`, `F = ½·rho·q²·s·(cl·l̂ + cd·d̂)` with `d̂ = u/q`, `l̂ = (d_z, 0, -d_x)`.
 ///
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
-/// magnitude, the angle of attack and the double-angle terms, then the polar's coefficients from
-/// its table (its rows turned into columns: by transposes with AVX-512, row by row elsewhere),
-/// then each strip's force, added to per-lane sums. On x86-64 the same code is compiled again
+/// magnitude and the angle of attack, then the polar's coefficients from its table (its rows
+/// turned into columns: by transposes with AVX-512, row by row elsewhere; the blend with the
+/// high-angle model only for a block with an angle outside the table), then each strip's force,
+/// added to per-lane sums. On x86-64 the same code is compiled again
 /// for AVX2 with FMA and for AVX-512 and the widest the CPU has is chosen at run time; the three
 /// give the same bits. Products that feed a sum are fused (`mul_add`: one rounding, one
 /// instruction, half the latency); the plain variant, for CPUs without FMA, gets the same bits
@@ -202,8 +205,6 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         let mut inv_q2 = Aligned([0.0; BLOCK]);
         let mut alpha = Aligned([0.0; BLOCK]);
         let mut reynolds = Aligned([0.0; BLOCK]);
-        let mut sin_2a = Aligned([0.0; BLOCK]);
-        let mut cos_2a = Aligned([0.0; BLOCK]);
         let mut k = Aligned([0.0; BLOCK]);
         // Over the whole block, so that the loop is a whole number of vectors; the lanes past
         // `n` are then set to zero (selects), as if never computed.
@@ -220,9 +221,6 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             // (cos α, sin α) = (-u_x, u_z)/q; `unit_atan2` needs only the direction, so it
             // need not wait for the `sqrt` and the division.
             let a = unit_atan2(uz, -ux);
-            // cos α = -u_x/q and sin α = u_z/q give the double angle without trigonometry.
-            let s2 = -(ux * uz * 2.0) * inv;
-            let c2 = ux.mul_add(ux, -(uz * uz)) * inv;
             let ki = qi * e * force_factor[i];
             let keep = |x: f64| if live { x } else { 0.0 };
             u_x[i] = keep(ux);
@@ -232,8 +230,6 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             inv_q2[i] = keep(inv);
             alpha[i] = keep(a);
             reynolds[i] = keep(qi * cpv[i]);
-            sin_2a[i] = keep(s2);
-            cos_2a[i] = keep(c2);
             k[i] = keep(ki);
         }
         // The coefficients (with their exact partials in alpha and Re) of the whole block.
@@ -242,8 +238,11 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             fetch,
             &alpha,
             &reynolds,
-            &sin_2a,
-            &cos_2a,
+            &BlockVelocity {
+                u_x: &u_x,
+                u_z: &u_z,
+                inv_q2: &inv_q2,
+            },
             &mut coefficients,
         );
         let c = &coefficients;
