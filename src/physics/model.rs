@@ -339,6 +339,9 @@ struct Step<T> {
     e_ddot: T,
     sin_phi: T,
     cos_phi: T,
+    /// `sin` and `cos` of `theta` (the arm's pitch).
+    sin_theta: T,
+    cos_theta: T,
 }
 
 impl<T: Real> Beat<T> {
@@ -366,13 +369,26 @@ impl<T: Real> Beat<T> {
         }
     }
 
-    /// The kinematics at phase `p` from the phase table's `(cos p, sin p)`.
+    /// `[sin, cos]` of `Phi·|cos p|` and of `Theta·|sin p|`: the step's trigonometry up to
+    /// the signs that [`Beat::at`] restores (`phi = Phi·cos p` and `theta = Theta·sin p`, and
+    /// sine is odd, cosine even). The same for the four steps `k`, `N/2 - k`, `N/2 + k`,
+    /// `N - k` of the quarter-symmetric phase table, so it is computed once for the four
+    /// ([`QuarterTrig`]).
     #[inline(always)]
-    fn at(&self, cos_p: f64, sin_p: f64) -> Step<T> {
-        let phi = self.big_phi * cos_p;
-        let (sin_phi, cos_phi) = phi.sin_cos();
+    fn trig(&self, cos_p: f64, sin_p: f64) -> [T; 4] {
+        let (sin_phi, cos_phi) = (self.big_phi * cos_p.abs()).sin_cos();
+        let (sin_theta, cos_theta) = (self.big_theta * sin_p.abs()).sin_cos();
+        [sin_phi, cos_phi, sin_theta, cos_theta]
+    }
+
+    /// The kinematics at phase `p` from the phase table's `(cos p, sin p)` and the step's
+    /// [`Beat::trig`].
+    #[inline(always)]
+    fn at(&self, cos_p: f64, sin_p: f64, trig: [T; 4]) -> Step<T> {
+        let [sin_phi, cos_phi, sin_theta, cos_theta] = trig;
+        let signed = |x: T, negative: bool| if negative { -x } else { x };
         Step {
-            phi,
+            phi: self.big_phi * cos_p,
             phi_dot: -(self.phi_w * sin_p),
             phi_ddot: -(self.phi_w2 * cos_p),
             theta: self.big_theta * sin_p,
@@ -380,10 +396,103 @@ impl<T: Real> Beat<T> {
             e: self.half_sum_e + self.half_diff_e * sin_p,
             e_dot: self.e_w * cos_p,
             e_ddot: -(self.e_w2 * sin_p),
-            sin_phi,
+            sin_phi: signed(sin_phi, cos_p.is_sign_negative()),
             cos_phi,
+            sin_theta: signed(sin_theta, sin_p.is_sign_negative()),
+            cos_theta,
         }
     }
+}
+
+/// How many first-quarter steps [`QuarterTrig`] holds: enough for `N ≤ 4·(QUARTER_STEPS - 1)`
+/// time steps (the default 400 takes 101); finer beats compute every step's trigonometry.
+const QUARTER_STEPS: usize = 128;
+
+/// The trigonometry of one beat's first-quarter steps, [`Beat::trig`] of step `q ≤ N/4`,
+/// computed at step `q` and read back at the later steps that mirror it (the phase table's
+/// `quarter`): one `sin_cos` pair per four steps instead of one per step. On the stack, so
+/// nothing is allocated per evaluation.
+struct QuarterTrig<T> {
+    values: [[T; 4]; QUARTER_STEPS],
+    enabled: bool,
+}
+
+impl<T: Real> QuarterTrig<T> {
+    #[inline(always)]
+    fn new(phases: &[Phase]) -> Self {
+        Self {
+            values: [[T::zero(); 4]; QUARTER_STEPS],
+            enabled: phases.len().is_multiple_of(4) && phases.len() / 4 < QUARTER_STEPS,
+        }
+    }
+
+    /// Step `k`'s [`Beat::trig`]: computed at a first-quarter step, read back at the others.
+    #[inline(always)]
+    fn get(&mut self, beat: &Beat<T>, k: usize, phase: &Phase) -> [T; 4] {
+        if !self.enabled {
+            return beat.trig(phase.cos_p, phase.sin_p);
+        }
+        let q = phase.quarter;
+        if q == k {
+            self.values[q] = beat.trig(phase.cos_p, phase.sin_p);
+        }
+        self.values[q]
+    }
+}
+
+/// One time step of the phase table.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Phase {
+    /// `cos p_k` and `sin p_k` for `p_k = 2·pi·k/N`.
+    cos_p: f64,
+    sin_p: f64,
+    /// The first-quarter step `q ≤ N/4` with `|cos p_q| = |cos p_k|` and `|sin p_q| = |sin p_k|`
+    /// to the bit (for `N` a multiple of 4; else `k`).
+    quarter: usize,
+}
+
+/// The phase table of `n` steps. For `n` a multiple of 4 the first quarter is computed and the
+/// other three mirror it exactly (`cos` and `sin` of `pi - p`, `pi + p` and `2·pi - p` are the
+/// first quarter's with their signs changed), so that steps four apart in symmetry share their
+/// trigonometry ([`QuarterTrig`]).
+fn phase_table(n: usize) -> Vec<Phase> {
+    let at = |k: usize| {
+        let p = 2.0 * PI * k as f64 / n as f64;
+        (p.cos(), p.sin())
+    };
+    if !n.is_multiple_of(4) {
+        return (0..n)
+            .map(|k| {
+                let (cos_p, sin_p) = at(k);
+                Phase {
+                    cos_p,
+                    sin_p,
+                    quarter: k,
+                }
+            })
+            .collect();
+    }
+    let (quarter, half) = (n / 4, n / 2);
+    (0..n)
+        .map(|k| {
+            // The mirrored first-quarter step and the signs of (cos, sin).
+            let (q, cos_sign, sin_sign) = if k <= quarter {
+                (k, 1.0, 1.0)
+            } else if k <= half {
+                (half - k, -1.0, 1.0)
+            } else if k < half + quarter {
+                (k - half, -1.0, -1.0)
+            } else {
+                (n - k, 1.0, -1.0)
+            };
+            let (c, s) = at(q);
+            Phase {
+                cos_p: cos_sign * c,
+                sin_p: sin_sign * s,
+                quarter: q,
+            }
+        })
+        .collect()
 }
 
 /// Everything the blade-element pass yields.
@@ -401,8 +510,8 @@ pub struct Model {
     bird: Bird,
     polar: Polar,
     settings: ModelSettings,
-    /// `(cos p_k, sin p_k)` for `p_k = 2·pi·k/N`.
-    phase_table: Vec<(f64, f64)>,
+    /// The `N` time steps (see [`phase_table`]).
+    phase_table: Vec<Phase>,
     strips: Vec<Strip>,
     /// The same strips as columns, for the strip kernel.
     columns: StripColumns,
@@ -423,12 +532,7 @@ impl Model {
         assert!(settings.time_steps >= 4, "need at least 4 time steps");
         assert!(settings.strips >= 1, "need at least one strip");
         let n = settings.time_steps;
-        let phase_table = (0..n)
-            .map(|k| {
-                let p = 2.0 * PI * k as f64 / n as f64;
-                (p.cos(), p.sin())
-            })
-            .collect();
+        let phase_table = phase_table(n);
         let j_count = settings.strips as f64;
         let r = bird.wing_length_m;
         let strips: Vec<Strip> = (0..settings.strips)
@@ -650,8 +754,10 @@ impl Model {
         let mut aero_power_sum = T::zero();
         let mut min_clearance = T::constant(f64::INFINITY);
 
-        for (k, &(cos_p, sin_p)) in self.phase_table.iter().enumerate() {
-            let step = beat.at(cos_p, sin_p);
+        let mut quarter_trig = QuarterTrig::new(&self.phase_table);
+        for (k, phase) in self.phase_table.iter().enumerate() {
+            let trig = quarter_trig.get(&beat, k, phase);
+            let step = beat.at(phase.cos_p, phase.sin_p, trig);
             let (arm, hand, sigma) = self.segments(&beat, &step);
             let (force, strip_work, alpha_probe) =
                 self.wing_force(&arm, hand.as_ref(), step.e, tracing);
@@ -699,25 +805,26 @@ impl Model {
         step: &Step<T>,
     ) -> (Segment<T>, Option<Segment<T>>, T) {
         let sigma_max = self.settings.sigma_max_rad;
-        let frame = |theta: T, theta_dot: T| {
+        let frame = |(sin_theta, cos_theta): (T, T), theta_dot: T| {
             self.segment(
                 beat.sin_gamma,
                 beat.cos_gamma,
                 step.sin_phi,
                 step.cos_phi,
-                theta,
+                sin_theta,
+                cos_theta,
                 step.phi_dot,
                 theta_dot,
                 beat.air_wind_x,
                 beat.air_wind_z,
             )
         };
-        let arm = frame(step.theta, step.theta_dot);
+        let arm = frame((step.sin_theta, step.cos_theta), step.theta_dot);
         if sigma_max != 0.0 {
             // sigma = sigma_max·(1 - e): the hand supinates as the wing flexes.
             let sigma = (T::constant(1.0) - step.e) * sigma_max;
             let sigma_dot = -(step.e_dot * sigma_max);
-            let hand = frame(step.theta - sigma, step.theta_dot - sigma_dot);
+            let hand = frame((step.theta - sigma).sin_cos(), step.theta_dot - sigma_dot);
             (arm, Some(hand), sigma)
         } else {
             (arm, None, T::zero())
@@ -932,13 +1039,13 @@ impl Model {
         cos_gamma: T,
         sin_phi: T,
         cos_phi: T,
-        theta: T,
+        sin_theta: T,
+        cos_theta: T,
         phi_dot: T,
         theta_dot: T,
         air_wind_x: T,
         air_wind_z: T,
     ) -> Segment<T> {
-        let (sin_theta, cos_theta) = theta.sin_cos();
         // M = Rx(phi)·Ry(theta), then R = Ry(gamma)·M.
         let m0 = [cos_theta, T::zero(), sin_theta];
         let m1 = [sin_phi * sin_theta, cos_phi, -(sin_phi * cos_theta)];
@@ -984,7 +1091,8 @@ impl Model {
             cg,
             phi.sin(),
             phi.cos(),
-            theta,
+            theta.sin(),
+            theta.cos(),
             phi_dot,
             theta_dot,
             0.0,
@@ -1103,6 +1211,65 @@ fn clearance_candidates(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 mod tests {
     use super::*;
     use crate::physics::Gradient5;
+
+    #[test]
+    fn the_phase_table_mirrors_its_first_quarter_exactly() {
+        for n in [4, 8, 400, 404, 1000, 402, 7] {
+            let table = phase_table(n);
+            assert_eq!(table.len(), n);
+            for (k, phase) in table.iter().enumerate() {
+                // Within the rounding of `p` itself near 2·pi (the mirrored values are the
+                // more accurate ones).
+                let p = 2.0 * PI * k as f64 / n as f64;
+                assert!((phase.cos_p - p.cos()).abs() < 2e-15, "n {n}, step {k}");
+                assert!((phase.sin_p - p.sin()).abs() < 2e-15, "n {n}, step {k}");
+                let q = &table[phase.quarter];
+                assert!(phase.quarter <= k && (n % 4 != 0 || phase.quarter <= n / 4));
+                assert_eq!(phase.cos_p.abs().to_bits(), q.cos_p.abs().to_bits());
+                assert_eq!(phase.sin_p.abs().to_bits(), q.sin_p.abs().to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn the_quarter_trigonometry_is_every_steps_own() {
+        // Read back or computed afresh, each step's trigonometry is the same to the bit, also
+        // in dual numbers; past the table's capacity every step computes its own.
+        let condition = FlightCondition::new(9.0, 10.0);
+        let variables = [6.1, 1.1, 0.4, -0.3, 0.5];
+        let wingbeat = Wingbeat::<f64>::seeded(variables);
+        let dual = Wingbeat::<Gradient5>::seeded(variables);
+        for n in [400, 404, 4 * QUARTER_STEPS, 402] {
+            let phases = phase_table(n);
+            let beat = Beat::new(&wingbeat, [0.4, -1.2], &condition);
+            let beat_dual = Beat::new(
+                &dual,
+                [Gradient5::constant(0.4), Gradient5::constant(-1.2)],
+                &condition,
+            );
+            let (mut cached, mut cached_dual) =
+                (QuarterTrig::new(&phases), QuarterTrig::new(&phases));
+            assert_eq!(cached.enabled, n % 4 == 0 && n < 4 * QUARTER_STEPS);
+            for (k, phase) in phases.iter().enumerate() {
+                let own = beat.trig(phase.cos_p, phase.sin_p);
+                let read = cached.get(&beat, k, phase);
+                assert_eq!(
+                    own.map(f64::to_bits),
+                    read.map(f64::to_bits),
+                    "n {n}, step {k}"
+                );
+                let own_dual = beat_dual.trig(phase.cos_p, phase.sin_p);
+                let read_dual = cached_dual.get(&beat_dual, k, phase);
+                assert_eq!(own_dual, read_dual, "n {n}, step {k}");
+                // The signs restored: the step's own sine and cosine, to rounding.
+                let step = beat.at(phase.cos_p, phase.sin_p, read);
+                assert!((step.sin_phi - step.phi.sin()).abs() < 1e-15);
+                assert!((step.cos_phi - step.phi.cos()).abs() < 1e-15);
+                assert!((step.sin_theta - step.theta.sin()).abs() < 1e-15);
+                assert!((step.cos_theta - step.theta.cos()).abs() < 1e-15);
+            }
+        }
+    }
 
     /// `Model::evaluate` runs dual numbers in its AVX2 and FMA build where the CPU has one; the
     /// plain build (libm's `fma`) must give the same bits, so that results do not depend on the

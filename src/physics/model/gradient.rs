@@ -22,7 +22,7 @@
 //! Used for the paper's model (point-mass power, no hand circumduction); distributed power and
 //! circumduction keep the generic dual-number pass.
 
-use super::{Beat, Model, Pass, Step, Wingbeat, mass_point_rates, to_wind_axes};
+use super::{Beat, Model, Pass, QuarterTrig, Step, Wingbeat, mass_point_rates, to_wind_axes};
 use crate::physics::condition::FlightCondition;
 use crate::physics::dual::Dual;
 use crate::physics::scalar::Gradient5;
@@ -96,9 +96,12 @@ impl Model {
         let mut d_aero_power_sum = [0.0; 8];
         let mut d_min_clearance = [0.0; 8];
 
-        for &(c, s) in &self.phase_table {
+        let mut quarter_trig = QuarterTrig::new(&self.phase_table);
+        for (k, phase) in self.phase_table.iter().enumerate() {
+            let (c, s) = (phase.cos_p, phase.sin_p);
             // Values: the generic code in `f64`.
-            let step: Step<f64> = beat.at(c, s);
+            let trig = quarter_trig.get(&beat, k, phase);
+            let step: Step<f64> = beat.at(c, s, trig);
             let (arm, _, _) = self.segments(&beat, &step);
             let inputs = StepInputs {
                 air_x: arm.air_x,
