@@ -1125,32 +1125,27 @@ mod tests {
         assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - c.1).abs() < 1e-12);
     }
 
-    /// The relative velocity of angle `alpha` at 1 m/s, as the strip kernel forms it.
-    fn unit_velocity(alpha: f64) -> ([f64; 1], [f64; 1], [f64; 1]) {
-        ([-alpha.cos()], [alpha.sin()], [1.0])
-    }
-
-    /// `(sin 2α, cos 2α)` as the kernel forms them from [`unit_velocity`].
-    fn double_angle(alpha: f64) -> (f64, f64) {
-        let (u_x, u_z, inv_q2) = unit_velocity(alpha);
-        BlockVelocity {
-            u_x: &u_x,
-            u_z: &u_z,
-            inv_q2: &inv_q2,
-        }
-        .double_angle(0)
-    }
-
-    /// One point of [`Polar::kernel_block`].
-    fn kernel_point(polar: &Polar, alpha: f64, reynolds: f64) -> CoefficientPartials {
-        let mut out = BlockCoefficients::<1>::default();
-        let (u_x, u_z, inv_q2) = unit_velocity(alpha);
+    /// One strip of angle `alpha` at 1 m/s through [`Polar::kernel_block`], with its relative
+    /// velocity as the strip kernel forms it; also `(sin 2α, cos 2α)` as the kernel forms them.
+    fn kernel_strip<const PARTIALS: bool>(
+        polar: &Polar,
+        alpha: f64,
+        reynolds: f64,
+    ) -> (BlockCoefficients<1>, (f64, f64)) {
+        let (u_x, u_z, inv_q2) = ([-alpha.cos()], [alpha.sin()], [1.0]);
         let velocity = BlockVelocity {
             u_x: &u_x,
             u_z: &u_z,
             inv_q2: &inv_q2,
         };
-        polar.kernel_block::<true, 1, _>(PlainRows, &[alpha], &[reynolds], &velocity, &mut out);
+        let mut out = BlockCoefficients::<1>::default();
+        polar.kernel_block::<PARTIALS, 1, _>(PlainRows, &[alpha], &[reynolds], &velocity, &mut out);
+        (out, velocity.double_angle(0))
+    }
+
+    /// One point of [`Polar::kernel_block`].
+    fn kernel_point(polar: &Polar, alpha: f64, reynolds: f64) -> CoefficientPartials {
+        let (out, _) = kernel_strip::<true>(polar, alpha, reynolds);
         CoefficientPartials {
             value: [out.cl[0], out.cd[0]],
             d_alpha: [out.cl_alpha[0], out.cd_alpha[0]],
@@ -1160,14 +1155,7 @@ mod tests {
 
     /// The values alone, from the kernel's value-only path.
     fn kernel_value(polar: &Polar, alpha: f64, reynolds: f64) -> [f64; 2] {
-        let mut out = BlockCoefficients::<1>::default();
-        let (u_x, u_z, inv_q2) = unit_velocity(alpha);
-        let velocity = BlockVelocity {
-            u_x: &u_x,
-            u_z: &u_z,
-            inv_q2: &inv_q2,
-        };
-        polar.kernel_block::<false, 1, _>(PlainRows, &[alpha], &[reynolds], &velocity, &mut out);
+        let (out, _) = kernel_strip::<false>(polar, alpha, reynolds);
         [out.cl[0], out.cd[0]]
     }
 
@@ -1183,7 +1171,7 @@ mod tests {
                 if alpha <= -PI {
                     continue;
                 }
-                let (s, c) = double_angle(alpha);
+                let (_, (s, c)) = kernel_strip::<false>(&polar, alpha, 1e5);
                 for reynolds in [5e4, 1e5, 1.2e5, 1.5e5, 1.7e5, 2e5, 3e5] {
                     let general = polar.coefficients_and_partials(alpha, reynolds, s, c);
                     let kernel = kernel_point(&polar, alpha, reynolds);
