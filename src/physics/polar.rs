@@ -722,8 +722,8 @@ impl Lookup {
         velocity: &BlockVelocity<'_, B>,
         out: &mut BlockCoefficients<B>,
     ) {
-        // Most blocks lie wholly inside the table (half of them in cruise): those skip the
-        // blend with the trigonometric model, which would select the table's values anyway.
+        // A block wholly inside the table (half of them in cruise, few in hover) skips the
+        // blend with the trigonometric model, whose select would take the table's values anyway.
         let (lo, hi) = (self.lo, self.hi);
         let inside = alpha
             .iter()
