@@ -1143,14 +1143,15 @@ mod tests {
         (out, velocity.double_angle(0))
     }
 
-    /// One point of [`Polar::kernel_block`].
-    fn kernel_point(polar: &Polar, alpha: f64, reynolds: f64) -> CoefficientPartials {
-        let (out, _) = kernel_strip::<true>(polar, alpha, reynolds);
-        CoefficientPartials {
+    /// One point of [`Polar::kernel_block`], and the double angle it was given.
+    fn kernel_point(polar: &Polar, alpha: f64, reynolds: f64) -> (CoefficientPartials, (f64, f64)) {
+        let (out, double_angle) = kernel_strip::<true>(polar, alpha, reynolds);
+        let partials = CoefficientPartials {
             value: [out.cl[0], out.cd[0]],
             d_alpha: [out.cl_alpha[0], out.cd_alpha[0]],
             d_reynolds: [out.cl_reynolds[0], out.cd_reynolds[0]],
-        }
+        };
+        (partials, double_angle)
     }
 
     /// The values alone, from the kernel's value-only path.
@@ -1171,10 +1172,9 @@ mod tests {
                 if alpha <= -PI {
                     continue;
                 }
-                let (_, (s, c)) = kernel_strip::<false>(&polar, alpha, 1e5);
                 for reynolds in [5e4, 1e5, 1.2e5, 1.5e5, 1.7e5, 2e5, 3e5] {
+                    let (kernel, (s, c)) = kernel_point(&polar, alpha, reynolds);
                     let general = polar.coefficients_and_partials(alpha, reynolds, s, c);
-                    let kernel = kernel_point(&polar, alpha, reynolds);
                     let value = kernel_value(&polar, alpha, reynolds);
                     let at = format!("alpha {alpha}, Re {reynolds}");
                     assert_eq!(value, kernel.value, "{at}");
