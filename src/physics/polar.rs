@@ -906,6 +906,83 @@ impl RowFetch for Avx512Rows {
     }
 }
 
+/// Four strips at a time with AVX2 (for blocks of a multiple of 4): each pair of a row's
+/// values is one 128-bit load placed into the lower or the upper half of a vector, and one
+/// unpack per column pair gives four strips' columns. Without it the AVX2 kernel read the rows
+/// value by value into a zeroed scratch (256 scalar loads and stores per block of 16 and a
+/// 2 KB `memset`; on the AMD EPYC of "Speed" the `memset` alone was 6% of an evaluation).
+#[cfg(target_arch = "x86_64")]
+#[derive(Debug, Clone, Copy)]
+pub struct Avx2Rows(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2Rows {
+    /// # Safety
+    /// The CPU must have AVX.
+    pub unsafe fn new() -> Self {
+        Self(())
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RowFetch for Avx2Rows {
+    #[inline(always)]
+    unsafe fn rows<const B: usize>(
+        self,
+        rows: &[Aligned<[f64; 16]>],
+        index: &[u32; B],
+        columns: &mut [[f64; B]; 16],
+    ) {
+        // SAFETY: a value of this type exists only where the CPU has AVX; the indices are the
+        // caller's contract.
+        unsafe { transpose_rows_avx2(rows, index, columns) }
+    }
+}
+
+/// [`Avx2Rows`]' fetch, inlined into the kernel's AVX2 variant like [`transpose_rows_avx512`].
+///
+/// # Safety
+/// The CPU must have AVX, and every index must be in `rows`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn transpose_rows_avx2<const B: usize>(
+    rows: &[Aligned<[f64; 16]>],
+    index: &[u32; B],
+    columns: &mut [[f64; B]; 16],
+) {
+    // SAFETY: the caller's contract (the features for the intrinsics, the indices for the
+    // unchecked reads); the stores stay inside `columns`.
+    unsafe {
+        use std::arch::x86_64::{
+            _mm256_loadu2_m128d, _mm256_storeu_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd,
+        };
+        const {
+            assert!(
+                B.is_multiple_of(4),
+                "the AVX2 fetch takes blocks of whole groups of 4"
+            )
+        };
+        for first in (0..B).step_by(4) {
+            let row = |j: usize| rows.get_unchecked(index[first + j] as usize).as_ptr();
+            let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+            for pair in (0..16).step_by(2) {
+                // Values `pair, pair + 1` of strips 0 and 2 (a), and of strips 1 and 3 (b).
+                let a = _mm256_loadu2_m128d(r2.add(pair), r0.add(pair));
+                let b = _mm256_loadu2_m128d(r3.add(pair), r1.add(pair));
+                // Lanes `first..first + 4` of columns `pair` and `pair + 1`.
+                _mm256_storeu_pd(
+                    columns[pair].as_mut_ptr().add(first),
+                    _mm256_unpacklo_pd(a, b),
+                );
+                _mm256_storeu_pd(
+                    columns[pair + 1].as_mut_ptr().add(first),
+                    _mm256_unpackhi_pd(a, b),
+                );
+            }
+        }
+    }
+}
+
 /// [`Avx512Rows`]' fetch. Not itself `#[target_feature]` (that would keep it from being inlined):
 /// it is inlined into the kernel's AVX-512 variant, whose features its intrinsics then take.
 ///

@@ -12,7 +12,7 @@
 
 use crate::physics::number::unit_atan2;
 #[cfg(target_arch = "x86_64")]
-use crate::physics::polar::Avx512Rows;
+use crate::physics::polar::{Avx2Rows, Avx512Rows};
 use crate::physics::polar::{
     Aligned, BlockCoefficients, BlockVelocity, PlainRows, Polar, RowFetch,
 };
@@ -104,7 +104,8 @@ const BLOCK: usize = 16;
 ///
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
 /// magnitude and the angle of attack, then the polar's coefficients from its table (its rows
-/// turned into columns: by transposes with AVX-512, row by row elsewhere; the blend with the
+/// turned into columns: by vector loads and shuffles with AVX-512 and AVX2, row by row in the
+/// plain variant; the blend with the
 /// high-angle model only for a block with an angle outside the table), then each strip's force,
 /// added to per-lane sums. On x86-64 the same code is compiled again
 /// for AVX2 with FMA and for AVX-512 and the widest the CPU has is chosen at run time; the three
@@ -164,7 +165,9 @@ fn strip_sums_avx2<const PARTIALS: bool>(
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
-    strip_sums_body::<PARTIALS, _>(PlainRows, polar, strips, range, step)
+    // SAFETY: this variant runs only where the CPU has AVX2 (so AVX).
+    let fetch = unsafe { Avx2Rows::new() };
+    strip_sums_body::<PARTIALS, _>(fetch, polar, strips, range, step)
 }
 
 #[inline(always)]
