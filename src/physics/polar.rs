@@ -5,6 +5,7 @@
 use crate::physics::limits::Invalid;
 use crate::physics::number::Number;
 use std::f64::consts::PI;
+use std::mem::MaybeUninit;
 
 /// The default polar (NACA 6409 stand-in), embedded at build time.
 pub const DEFAULT_POLAR_CSV: &str = include_str!("../../data/polar-naca6409.csv");
@@ -771,10 +772,14 @@ impl Lookup {
             offset[i] = a - origin;
             fraction[i] = ((re - reynolds_at) * self.inverse_reynolds_step).clamp(0.0, 1.0);
         }
-        let mut columns = Aligned([[0.0; B]; 16]);
-        // SAFETY: every index is in the table (clamped above).
-        unsafe { fetch.rows(&self.rows, &index, &mut columns) };
-        let row = &columns;
+        // Not zeroed first: the fetch writes every entry (the zeroing was a 2 KB `memset` per
+        // block that the compiler could not see was dead).
+        let mut columns = Aligned(MaybeUninit::uninit());
+        // SAFETY: every index is in the table (clamped above); the fetch fills every column.
+        let row = unsafe {
+            fetch.rows(&self.rows, &index, &mut columns);
+            columns.assume_init_ref()
+        };
         for i in 0..B {
             let a = alpha[i];
             let (dx, t, re) = (offset[i], fraction[i], reynolds[i]);
@@ -842,7 +847,7 @@ impl Lookup {
 /// `columns[c][i] = rows[index[i]][c]`. The arithmetic that follows is the same whichever
 /// fetches, so every implementation gives the same bits.
 pub trait RowFetch: Copy {
-    /// Fills `columns` from `rows`.
+    /// Fills every entry of `columns` from `rows`.
     ///
     /// # Safety
     /// Every `index[i]` must be less than `rows.len()`.
@@ -850,8 +855,16 @@ pub trait RowFetch: Copy {
         self,
         rows: &[Aligned<[f64; 16]>],
         index: &[u32; B],
-        columns: &mut [[f64; B]; 16],
+        columns: &mut MaybeUninit<[[f64; B]; 16]>,
     );
+}
+
+/// Where column `c` of a fetch's output starts.
+#[inline(always)]
+fn column<const B: usize>(columns: &mut MaybeUninit<[[f64; B]; 16]>, c: usize) -> *mut f64 {
+    debug_assert!(c < 16);
+    // In bounds: `c < 16` columns of `B` values each.
+    columns.as_mut_ptr().cast::<f64>().wrapping_add(c * B)
 }
 
 /// Row by row in plain code (the kernel's AVX2 and plain variants).
@@ -864,12 +877,12 @@ impl RowFetch for PlainRows {
         self,
         rows: &[Aligned<[f64; 16]>],
         index: &[u32; B],
-        columns: &mut [[f64; B]; 16],
+        columns: &mut MaybeUninit<[[f64; B]; 16]>,
     ) {
-        for (c, column) in columns.iter_mut().enumerate() {
-            for (value, &at) in column.iter_mut().zip(index) {
-                // SAFETY: the caller's contract.
-                *value = unsafe { rows.get_unchecked(at as usize)[c] };
+        for c in 0..16 {
+            for (i, &at) in index.iter().enumerate() {
+                // SAFETY: the caller's contract; the write stays inside `columns`.
+                unsafe { column(columns, c).add(i).write(rows.get_unchecked(at as usize)[c]) };
             }
         }
     }
@@ -898,7 +911,7 @@ impl RowFetch for Avx512Rows {
         self,
         rows: &[Aligned<[f64; 16]>],
         index: &[u32; B],
-        columns: &mut [[f64; B]; 16],
+        columns: &mut MaybeUninit<[[f64; B]; 16]>,
     ) {
         // SAFETY: a value of this type exists only where the CPU has AVX-512F; the indices are
         // the caller's contract.
@@ -931,7 +944,7 @@ impl RowFetch for Avx2Rows {
         self,
         rows: &[Aligned<[f64; 16]>],
         index: &[u32; B],
-        columns: &mut [[f64; B]; 16],
+        columns: &mut MaybeUninit<[[f64; B]; 16]>,
     ) {
         // SAFETY: a value of this type exists only where the CPU has AVX; the indices are the
         // caller's contract.
@@ -948,7 +961,7 @@ impl RowFetch for Avx2Rows {
 unsafe fn transpose_rows_avx2<const B: usize>(
     rows: &[Aligned<[f64; 16]>],
     index: &[u32; B],
-    columns: &mut [[f64; B]; 16],
+    columns: &mut MaybeUninit<[[f64; B]; 16]>,
 ) {
     // SAFETY: the caller's contract (the features for the intrinsics, the indices for the
     // unchecked reads); the stores stay inside `columns`.
@@ -971,11 +984,11 @@ unsafe fn transpose_rows_avx2<const B: usize>(
                 let b = _mm256_loadu2_m128d(r3.add(pair), r1.add(pair));
                 // Lanes `first..first + 4` of columns `pair` and `pair + 1`.
                 _mm256_storeu_pd(
-                    columns[pair].as_mut_ptr().add(first),
+                    column(columns, pair).add(first),
                     _mm256_unpacklo_pd(a, b),
                 );
                 _mm256_storeu_pd(
-                    columns[pair + 1].as_mut_ptr().add(first),
+                    column(columns, pair + 1).add(first),
                     _mm256_unpackhi_pd(a, b),
                 );
             }
@@ -993,7 +1006,7 @@ unsafe fn transpose_rows_avx2<const B: usize>(
 unsafe fn transpose_rows_avx512<const B: usize>(
     rows: &[Aligned<[f64; 16]>],
     index: &[u32; B],
-    columns: &mut [[f64; B]; 16],
+    columns: &mut MaybeUninit<[[f64; B]; 16]>,
 ) {
     // SAFETY: the caller's contract (the features for the intrinsics, the indices for the
     // unchecked reads); the stores stay inside `columns`.
@@ -1042,10 +1055,10 @@ unsafe fn transpose_rows_avx512<const B: usize>(
                 let (c2, c6) = lanes(low26, high26);
                 let (c1, c5) = lanes(low15, high15);
                 let (c3, c7) = lanes(low37, high37);
-                let column: [__m512d; 8] = [c0, c1, c2, c3, c4, c5, c6, c7];
-                for (c, v) in column.into_iter().enumerate() {
+                let transposed: [__m512d; 8] = [c0, c1, c2, c3, c4, c5, c6, c7];
+                for (c, v) in transposed.into_iter().enumerate() {
                     // Lanes `first..first + 8` of a column of `B`.
-                    _mm512_storeu_pd(columns[8 * half + c].as_mut_ptr().add(first), v);
+                    _mm512_storeu_pd(column(columns, 8 * half + c).add(first), v);
                 }
             }
         }
