@@ -189,26 +189,27 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
     // variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are
     // the forces; lanes `2 + 6·f + input` force `f`'s partial in `input`.
     let mut lanes = Aligned([[0.0; BLOCK]; 14]);
+    // The per-strip values of a block, every lane rewritten for each block; past the
+    // segment's strips they are zero (set so below), and so is everything those lanes add to
+    // the sums (the polar's values there are finite). Zeroed once per call, not per block.
+    let mut u_x = Aligned([0.0; BLOCK]);
+    let mut u_z = Aligned([0.0; BLOCK]);
+    let mut q = Aligned([0.0; BLOCK]);
+    let mut inv_q = Aligned([0.0; BLOCK]);
+    let mut inv_q2 = Aligned([0.0; BLOCK]);
+    let mut alpha = Aligned([0.0; BLOCK]);
+    let mut reynolds = Aligned([0.0; BLOCK]);
+    let mut k = Aligned([0.0; BLOCK]);
+    // The polar fills every lane of the values (and with `PARTIALS` of the partials).
+    let mut coefficients = BlockCoefficients::<BLOCK>::default();
     let mut begin = range.start;
     while begin < range.end {
         let n = (range.end - begin).min(BLOCK);
         // Whole blocks of the (padded) columns; the lanes past `n` are not this segment's.
-        let column =
-            |c: &[f64]| -> [f64; BLOCK] { c[begin..begin + BLOCK].try_into().expect("a block") };
-        let span_m = column(&strips.span_m);
-        let control_x = column(&strips.control_x_m);
-        let force_factor = column(&strips.force_factor);
-        let cpv = column(&strips.chord_per_viscosity);
-        // The per-strip values of the block; past `n` they are zero (set so below), and so is
-        // everything the lanes add to the sums (the polar's values there are finite).
-        let mut u_x = Aligned([0.0; BLOCK]);
-        let mut u_z = Aligned([0.0; BLOCK]);
-        let mut q = Aligned([0.0; BLOCK]);
-        let mut inv_q = Aligned([0.0; BLOCK]);
-        let mut inv_q2 = Aligned([0.0; BLOCK]);
-        let mut alpha = Aligned([0.0; BLOCK]);
-        let mut reynolds = Aligned([0.0; BLOCK]);
-        let mut k = Aligned([0.0; BLOCK]);
+        let span_m = block_at(&strips.span_m, begin);
+        let control_x = block_at(&strips.control_x_m, begin);
+        let force_factor = block_at(&strips.force_factor, begin);
+        let cpv = block_at(&strips.chord_per_viscosity, begin);
         // Over the whole block, so that the loop is a whole number of vectors; the lanes past
         // `n` are then set to zero (selects), as if never computed.
         for i in 0..BLOCK {
@@ -236,7 +237,6 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             k[i] = keep(ki);
         }
         // The coefficients (with their exact partials in alpha and Re) of the whole block.
-        let mut coefficients = BlockCoefficients::<BLOCK>::default();
         polar.kernel_block::<PARTIALS, BLOCK, F>(
             fetch,
             &alpha,
@@ -318,6 +318,12 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         }
     }
     out
+}
+
+/// The whole block of a (padded) strip column that starts at strip `begin`, in place.
+#[inline(always)]
+fn block_at(column: &[f64], begin: usize) -> &[f64; BLOCK] {
+    column[begin..begin + BLOCK].try_into().expect("a block")
 }
 
 /// `(cl·u_z + cd·u_x, cd·u_z - cl·u_x)`: the strip force per `k = q·e·force_factor` (one
