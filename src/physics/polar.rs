@@ -882,7 +882,11 @@ impl RowFetch for PlainRows {
         for c in 0..16 {
             for (i, &at) in index.iter().enumerate() {
                 // SAFETY: the caller's contract; the write stays inside `columns`.
-                unsafe { column(columns, c).add(i).write(rows.get_unchecked(at as usize)[c]) };
+                unsafe {
+                    column(columns, c)
+                        .add(i)
+                        .write(rows.get_unchecked(at as usize)[c])
+                };
             }
         }
     }
@@ -983,10 +987,7 @@ unsafe fn transpose_rows_avx2<const B: usize>(
                 let a = _mm256_loadu2_m128d(r2.add(pair), r0.add(pair));
                 let b = _mm256_loadu2_m128d(r3.add(pair), r1.add(pair));
                 // Lanes `first..first + 4` of columns `pair` and `pair + 1`.
-                _mm256_storeu_pd(
-                    column(columns, pair).add(first),
-                    _mm256_unpacklo_pd(a, b),
-                );
+                _mm256_storeu_pd(column(columns, pair).add(first), _mm256_unpacklo_pd(a, b));
                 _mm256_storeu_pd(
                     column(columns, pair + 1).add(first),
                     _mm256_unpackhi_pd(a, b),

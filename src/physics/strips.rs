@@ -11,11 +11,11 @@
 //! reference pass to 1e-10 in `tests/integration/model_invariants.rs`).
 
 use crate::physics::number::unit_atan2;
-#[cfg(target_arch = "x86_64")]
-use crate::physics::polar::{Avx2Rows, Avx512Rows};
 use crate::physics::polar::{
     Aligned, BlockCoefficients, BlockVelocity, PlainRows, Polar, RowFetch,
 };
+#[cfg(target_arch = "x86_64")]
+use crate::physics::polar::{Avx2Rows, Avx512Rows};
 
 /// One blade-element strip, with everything that does not change between evaluations.
 #[derive(Debug, Clone, Copy)]
@@ -178,28 +178,15 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
-    let StepInputs {
-        air_x,
-        air_z,
-        omega: [wx, wy, wz],
-        extension: e,
-    } = *step;
+    let e = step.extension;
     // Per-lane running sums over the blocks, reduced once at the end in a fixed order, so that
     // they vectorise (taken strip by strip they were 14 serial chains) and every compiled
     // variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are
     // the forces; lanes `2 + 6·f + input` force `f`'s partial in `input`.
     let mut lanes = Aligned([[0.0; BLOCK]; 14]);
-    // The per-strip values of a block, every lane rewritten for each block; past the
-    // segment's strips they are zero (set so below), and so is everything those lanes add to
-    // the sums (the polar's values there are finite). Zeroed once per call, not per block.
-    let mut u_x = Aligned([0.0; BLOCK]);
-    let mut u_z = Aligned([0.0; BLOCK]);
-    let mut q = Aligned([0.0; BLOCK]);
-    let mut inv_q = Aligned([0.0; BLOCK]);
-    let mut inv_q2 = Aligned([0.0; BLOCK]);
-    let mut alpha = Aligned([0.0; BLOCK]);
-    let mut reynolds = Aligned([0.0; BLOCK]);
-    let mut k = Aligned([0.0; BLOCK]);
+    // The per-strip values of a block, every lane rewritten for each block. Zeroed once per
+    // call, not per block.
+    let mut v = BlockValues::default();
     // The polar fills every lane of the values (and with `PARTIALS` of the partials).
     let mut coefficients = BlockCoefficients::<BLOCK>::default();
     let mut begin = range.start;
@@ -210,42 +197,29 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         let control_x = block_at(&strips.control_x_m, begin);
         let force_factor = block_at(&strips.force_factor, begin);
         let cpv = block_at(&strips.chord_per_viscosity, begin);
-        // Over the whole block, so that the loop is a whole number of vectors; the lanes past
-        // `n` are then set to zero (selects), as if never computed.
-        for i in 0..BLOCK {
-            let live = i < n;
-            let span = e * span_m[i];
-            let ux = wz.mul_add(span, air_x);
-            let uz = wy.mul_add(control_x[i], (-wx).mul_add(span, air_z));
-            let q2 = ux.mul_add(ux, uz * uz);
-            let qi = q2.sqrt();
-            let inv = q2.recip();
-            // 1/q without a division of its own.
-            let inv_qi = qi * inv;
-            // (cos α, sin α) = (-u_x, u_z)/q; `unit_atan2` needs only the direction, so it
-            // need not wait for the `sqrt` and the division.
-            let a = unit_atan2(uz, -ux);
-            let ki = qi * e * force_factor[i];
-            let keep = |x: f64| if live { x } else { 0.0 };
-            u_x[i] = keep(ux);
-            u_z[i] = keep(uz);
-            q[i] = keep(qi);
-            inv_q[i] = keep(inv_qi);
-            inv_q2[i] = keep(inv);
-            alpha[i] = keep(a);
-            reynolds[i] = keep(qi * cpv[i]);
-            k[i] = keep(ki);
+        let block = [span_m, control_x, force_factor, cpv];
+        // A whole block (the usual case) needs no selects for lanes past the segment.
+        if n == BLOCK {
+            v.fill::<true>(step, block, n);
+        } else {
+            v.fill::<false>(step, block, n);
         }
+        let BlockValues {
+            u_x,
+            u_z,
+            q,
+            inv_q,
+            inv_q2,
+            alpha,
+            reynolds,
+            k,
+        } = &v;
         // The coefficients (with their exact partials in alpha and Re) of the whole block.
         polar.kernel_block::<PARTIALS, BLOCK, F>(
             fetch,
-            &alpha,
-            &reynolds,
-            &BlockVelocity {
-                u_x: &u_x,
-                u_z: &u_z,
-                inv_q2: &inv_q2,
-            },
+            alpha,
+            reynolds,
+            &BlockVelocity { u_x, u_z, inv_q2 },
             &mut coefficients,
         );
         let c = &coefficients;
@@ -318,6 +292,65 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         }
     }
     out
+}
+
+/// The per-strip values of one block of the kernel (structure of arrays).
+#[derive(Debug, Default)]
+struct BlockValues {
+    /// The relative velocity in the wing frame, m/s.
+    u_x: Aligned<[f64; BLOCK]>,
+    u_z: Aligned<[f64; BLOCK]>,
+    /// Its magnitude `q`, `1/q` and `1/q²`.
+    q: Aligned<[f64; BLOCK]>,
+    inv_q: Aligned<[f64; BLOCK]>,
+    inv_q2: Aligned<[f64; BLOCK]>,
+    /// The angle of attack, rad, and the Reynolds number.
+    alpha: Aligned<[f64; BLOCK]>,
+    reynolds: Aligned<[f64; BLOCK]>,
+    /// `q·e·force_factor`: the strip force per unit force direction.
+    k: Aligned<[f64; BLOCK]>,
+}
+
+impl BlockValues {
+    /// The values of a block whose first `n` lanes are the segment's strips (`columns`: span,
+    /// control point, force factor and `c/nu`). The lanes past `n` are set to zero (selects,
+    /// unless `FULL`), and so is then everything they add to the sums (the polar's values
+    /// there are finite). Branch-free over the whole block, so that the loop is a whole number
+    /// of vectors.
+    #[inline(always)]
+    fn fill<const FULL: bool>(&mut self, step: &StepInputs, columns: [&[f64; BLOCK]; 4], n: usize) {
+        let StepInputs {
+            air_x,
+            air_z,
+            omega: [wx, wy, wz],
+            extension: e,
+        } = *step;
+        let [span_m, control_x, force_factor, cpv] = columns;
+        for i in 0..BLOCK {
+            let live = FULL || i < n;
+            let span = e * span_m[i];
+            let ux = wz.mul_add(span, air_x);
+            let uz = wy.mul_add(control_x[i], (-wx).mul_add(span, air_z));
+            let q2 = ux.mul_add(ux, uz * uz);
+            let qi = q2.sqrt();
+            let inv = q2.recip();
+            // 1/q without a division of its own.
+            let inv_qi = qi * inv;
+            // (cos α, sin α) = (-u_x, u_z)/q; `unit_atan2` needs only the direction, so it
+            // need not wait for the `sqrt` and the division.
+            let a = unit_atan2(uz, -ux);
+            let ki = qi * e * force_factor[i];
+            let keep = |x: f64| if live { x } else { 0.0 };
+            self.u_x[i] = keep(ux);
+            self.u_z[i] = keep(uz);
+            self.q[i] = keep(qi);
+            self.inv_q[i] = keep(inv_qi);
+            self.inv_q2[i] = keep(inv);
+            self.alpha[i] = keep(a);
+            self.reynolds[i] = keep(qi * cpv[i]);
+            self.k[i] = keep(ki);
+        }
+    }
 }
 
 /// The whole block of a (padded) strip column that starts at strip `begin`, in place.
