@@ -722,6 +722,7 @@ impl Lookup {
         reynolds: &[f64; B],
         velocity: &BlockVelocity<'_, B>,
         out: &mut BlockCoefficients<B>,
+        partials: &mut BlockPartials<B>,
     ) {
         // A block wholly inside the table (half of them in cruise, few in hover) skips the
         // blend with the trigonometric model, whose select would take the table's values anyway.
@@ -730,9 +731,9 @@ impl Lookup {
             .iter()
             .fold(true, |all, &a| all & (a >= lo) & (a <= hi));
         if inside {
-            self.block_in::<PARTIALS, true, B, F>(fetch, alpha, reynolds, velocity, out)
+            self.block_in::<PARTIALS, true, B, F>(fetch, alpha, reynolds, velocity, out, partials)
         } else {
-            self.block_in::<PARTIALS, false, B, F>(fetch, alpha, reynolds, velocity, out)
+            self.block_in::<PARTIALS, false, B, F>(fetch, alpha, reynolds, velocity, out, partials)
         }
     }
 
@@ -745,6 +746,7 @@ impl Lookup {
         reynolds: &[f64; B],
         velocity: &BlockVelocity<'_, B>,
         out: &mut BlockCoefficients<B>,
+        partials: &mut BlockPartials<B>,
     ) {
         let last_slot = (self.slots - 1) as f64;
         let last_interval = (self.intervals - 1) as f64;
@@ -834,10 +836,10 @@ impl Lookup {
                     );
                     if inside { low_slope[c] } else { blended }
                 });
-                out.cl_alpha[i] = d_alpha[0];
-                out.cd_alpha[i] = d_alpha[1];
-                out.cl_reynolds[i] = lift_change * per_reynolds;
-                out.cd_reynolds[i] = drag_change * per_reynolds;
+                partials.cl_alpha[i] = d_alpha[0];
+                partials.cd_alpha[i] = d_alpha[1];
+                partials.cl_reynolds[i] = lift_change * per_reynolds;
+                partials.cd_reynolds[i] = drag_change * per_reynolds;
             }
         }
     }
@@ -1121,9 +1123,8 @@ impl<const B: usize> BlockVelocity<'_, B> {
     }
 }
 
-/// Lift and drag coefficients of a block of strips, and their partials in alpha and Reynolds
-/// number where asked for (structure of arrays, for the strip kernel; on a 64-byte boundary,
-/// see [`Aligned`]).
+/// Lift and drag coefficients of a block of strips (structure of arrays, for the strip kernel;
+/// on a 64-byte boundary, see [`Aligned`]).
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
 pub struct BlockCoefficients<const B: usize> {
@@ -1131,6 +1132,22 @@ pub struct BlockCoefficients<const B: usize> {
     pub cl: [f64; B],
     /// Drag coefficients.
     pub cd: [f64; B],
+}
+
+impl<const B: usize> Default for BlockCoefficients<B> {
+    fn default() -> Self {
+        Self {
+            cl: [0.0; B],
+            cd: [0.0; B],
+        }
+    }
+}
+
+/// The partials of [`BlockCoefficients`] in alpha and Reynolds number, where asked for (apart
+/// from the values, so that a value pass neither zeroes nor carries them).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+pub struct BlockPartials<const B: usize> {
     /// `dcl/dα`, per radian.
     pub cl_alpha: [f64; B],
     /// `dcd/dα`, per radian.
@@ -1141,11 +1158,9 @@ pub struct BlockCoefficients<const B: usize> {
     pub cd_reynolds: [f64; B],
 }
 
-impl<const B: usize> Default for BlockCoefficients<B> {
+impl<const B: usize> Default for BlockPartials<B> {
     fn default() -> Self {
         Self {
-            cl: [0.0; B],
-            cd: [0.0; B],
             cl_alpha: [0.0; B],
             cd_alpha: [0.0; B],
             cl_reynolds: [0.0; B],
@@ -1167,19 +1182,22 @@ impl Polar {
         reynolds: &[f64; B],
         velocity: &BlockVelocity<'_, B>,
         out: &mut BlockCoefficients<B>,
+        partials: &mut BlockPartials<B>,
     ) {
         match &self.lookup {
-            Some(lookup) => lookup.block::<PARTIALS, B, F>(fetch, alpha, reynolds, velocity, out),
+            Some(lookup) => {
+                lookup.block::<PARTIALS, B, F>(fetch, alpha, reynolds, velocity, out, partials)
+            }
             None => {
                 for i in 0..B {
                     let (sin_2a, cos_2a) = velocity.double_angle(i);
                     let c = self.coefficients_and_partials(alpha[i], reynolds[i], sin_2a, cos_2a);
                     out.cl[i] = c.value[0];
                     out.cd[i] = c.value[1];
-                    out.cl_alpha[i] = c.d_alpha[0];
-                    out.cd_alpha[i] = c.d_alpha[1];
-                    out.cl_reynolds[i] = c.d_reynolds[0];
-                    out.cd_reynolds[i] = c.d_reynolds[1];
+                    partials.cl_alpha[i] = c.d_alpha[0];
+                    partials.cd_alpha[i] = c.d_alpha[1];
+                    partials.cl_reynolds[i] = c.d_reynolds[0];
+                    partials.cd_reynolds[i] = c.d_reynolds[1];
                 }
             }
         }
@@ -1222,7 +1240,7 @@ mod tests {
         polar: &Polar,
         alpha: f64,
         reynolds: f64,
-    ) -> (BlockCoefficients<1>, (f64, f64)) {
+    ) -> (BlockCoefficients<1>, BlockPartials<1>, (f64, f64)) {
         let (u_x, u_z, inv_q2) = ([-alpha.cos()], [alpha.sin()], [1.0]);
         let velocity = BlockVelocity {
             u_x: &u_x,
@@ -1230,24 +1248,32 @@ mod tests {
             inv_q2: &inv_q2,
         };
         let mut out = BlockCoefficients::<1>::default();
-        polar.kernel_block::<PARTIALS, 1, _>(PlainRows, &[alpha], &[reynolds], &velocity, &mut out);
-        (out, velocity.double_angle(0))
+        let mut partials = BlockPartials::<1>::default();
+        polar.kernel_block::<PARTIALS, 1, _>(
+            PlainRows,
+            &[alpha],
+            &[reynolds],
+            &velocity,
+            &mut out,
+            &mut partials,
+        );
+        (out, partials, velocity.double_angle(0))
     }
 
     /// One point of [`Polar::kernel_block`], and the double angle it was given.
     fn kernel_point(polar: &Polar, alpha: f64, reynolds: f64) -> (CoefficientPartials, (f64, f64)) {
-        let (out, double_angle) = kernel_strip::<true>(polar, alpha, reynolds);
+        let (out, d, double_angle) = kernel_strip::<true>(polar, alpha, reynolds);
         let partials = CoefficientPartials {
             value: [out.cl[0], out.cd[0]],
-            d_alpha: [out.cl_alpha[0], out.cd_alpha[0]],
-            d_reynolds: [out.cl_reynolds[0], out.cd_reynolds[0]],
+            d_alpha: [d.cl_alpha[0], d.cd_alpha[0]],
+            d_reynolds: [d.cl_reynolds[0], d.cd_reynolds[0]],
         };
         (partials, double_angle)
     }
 
     /// The values alone, from the kernel's value-only path.
     fn kernel_value(polar: &Polar, alpha: f64, reynolds: f64) -> [f64; 2] {
-        let (out, _) = kernel_strip::<false>(polar, alpha, reynolds);
+        let (out, _, _) = kernel_strip::<false>(polar, alpha, reynolds);
         [out.cl[0], out.cd[0]]
     }
 

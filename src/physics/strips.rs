@@ -10,9 +10,12 @@
 //! numbers through every operation, and the result is still exact (checked against the all-dual
 //! reference pass to 1e-10 in `tests/integration/model_invariants.rs`).
 
+use std::mem::MaybeUninit;
+use std::ptr::addr_of_mut;
+
 use crate::physics::number::unit_atan2;
 use crate::physics::polar::{
-    Aligned, BlockCoefficients, BlockVelocity, PlainRows, Polar, RowFetch,
+    Aligned, BlockCoefficients, BlockPartials, BlockVelocity, PlainRows, Polar, RowFetch,
 };
 #[cfg(target_arch = "x86_64")]
 use crate::physics::polar::{Avx2Rows, Avx512Rows};
@@ -184,11 +187,12 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
     // variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are
     // the forces; lanes `2 + 6·f + input` force `f`'s partial in `input`.
     let mut lanes = Aligned([[0.0; BLOCK]; 14]);
-    // The per-strip values of a block, every lane rewritten for each block. Zeroed once per
-    // call, not per block.
-    let mut v = BlockValues::default();
+    // The per-strip values of a block, every lane written for each block (not zeroed first:
+    // the compiler could not see that the zeroing was dead and made it a `memset` call).
+    let mut values = MaybeUninit::uninit();
     // The polar fills every lane of the values (and with `PARTIALS` of the partials).
     let mut coefficients = BlockCoefficients::<BLOCK>::default();
+    let mut partials = BlockPartials::<BLOCK>::default();
     let mut begin = range.start;
     while begin < range.end {
         let n = (range.end - begin).min(BLOCK);
@@ -199,11 +203,11 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         let cpv = block_at(&strips.chord_per_viscosity, begin);
         let block = [span_m, control_x, force_factor, cpv];
         // A whole block (the usual case) needs no selects for lanes past the segment.
-        if n == BLOCK {
-            v.fill::<true>(step, block, n);
+        let v = if n == BLOCK {
+            BlockValues::fill::<true>(&mut values, step, block, n)
         } else {
-            v.fill::<false>(step, block, n);
-        }
+            BlockValues::fill::<false>(&mut values, step, block, n)
+        };
         let BlockValues {
             u_x,
             u_z,
@@ -213,7 +217,7 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             alpha,
             reynolds,
             k,
-        } = &v;
+        } = v;
         // The coefficients (with their exact partials in alpha and Re) of the whole block.
         polar.kernel_block::<PARTIALS, BLOCK, F>(
             fetch,
@@ -221,8 +225,9 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             reynolds,
             &BlockVelocity { u_x, u_z, inv_q2 },
             &mut coefficients,
+            &mut partials,
         );
-        let c = &coefficients;
+        let (c, dc) = (&coefficients, &partials);
         if !PARTIALS {
             for i in 0..BLOCK {
                 let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
@@ -236,8 +241,8 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         // Each strip's force and its partials: arithmetic only, so this pass vectorises.
         for i in 0..BLOCK {
             let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
-            let (cl, cd, cl_a, cd_a) = (c.cl[i], c.cd[i], c.cl_alpha[i], c.cd_alpha[i]);
-            let (cl_r, cd_r) = (c.cl_reynolds[i], c.cd_reynolds[i]);
+            let (cl, cd, cl_a, cd_a) = (c.cl[i], c.cd[i], dc.cl_alpha[i], dc.cd_alpha[i]);
+            let (cl_r, cd_r) = (dc.cl_reynolds[i], dc.cd_reynolds[i]);
             let [g_x, g_z] = force_direction(cl, cd, ux, uz);
             // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
             let (dq_x, dq_z) = (ux * inv_q[i], uz * inv_q[i]);
@@ -295,7 +300,7 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
 }
 
 /// The per-strip values of one block of the kernel (structure of arrays).
-#[derive(Debug, Default)]
+#[derive(Debug)]
 struct BlockValues {
     /// The relative velocity in the wing frame, m/s.
     u_x: Aligned<[f64; BLOCK]>,
@@ -318,7 +323,12 @@ impl BlockValues {
     /// there are finite). Branch-free over the whole block, so that the loop is a whole number
     /// of vectors.
     #[inline(always)]
-    fn fill<const FULL: bool>(&mut self, step: &StepInputs, columns: [&[f64; BLOCK]; 4], n: usize) {
+    fn fill<'a, const FULL: bool>(
+        slot: &'a mut MaybeUninit<Self>,
+        step: &StepInputs,
+        columns: [&[f64; BLOCK]; 4],
+        n: usize,
+    ) -> &'a Self {
         let StepInputs {
             air_x,
             air_z,
@@ -326,6 +336,22 @@ impl BlockValues {
             extension: e,
         } = *step;
         let [span_m, control_x, force_factor, cpv] = columns;
+        let v = slot.as_mut_ptr();
+        // The first value of each array (raw pointers: the slot is not initialised yet).
+        // SAFETY: field places of the slot, no reference is made.
+        let [u_x, u_z, q, inv_q, inv_q2, alpha, reynolds, k] = unsafe {
+            [
+                addr_of_mut!((*v).u_x),
+                addr_of_mut!((*v).u_z),
+                addr_of_mut!((*v).q),
+                addr_of_mut!((*v).inv_q),
+                addr_of_mut!((*v).inv_q2),
+                addr_of_mut!((*v).alpha),
+                addr_of_mut!((*v).reynolds),
+                addr_of_mut!((*v).k),
+            ]
+        }
+        .map(|array| array.cast::<f64>());
         for i in 0..BLOCK {
             let live = FULL || i < n;
             let span = e * span_m[i];
@@ -341,15 +367,20 @@ impl BlockValues {
             let a = unit_atan2(uz, -ux);
             let ki = qi * e * force_factor[i];
             let keep = |x: f64| if live { x } else { 0.0 };
-            self.u_x[i] = keep(ux);
-            self.u_z[i] = keep(uz);
-            self.q[i] = keep(qi);
-            self.inv_q[i] = keep(inv_qi);
-            self.inv_q2[i] = keep(inv);
-            self.alpha[i] = keep(a);
-            self.reynolds[i] = keep(qi * cpv[i]);
-            self.k[i] = keep(ki);
+            // SAFETY: lane `i < BLOCK` of each array.
+            unsafe {
+                u_x.add(i).write(keep(ux));
+                u_z.add(i).write(keep(uz));
+                q.add(i).write(keep(qi));
+                inv_q.add(i).write(keep(inv_qi));
+                inv_q2.add(i).write(keep(inv));
+                alpha.add(i).write(keep(a));
+                reynolds.add(i).write(keep(qi * cpv[i]));
+                k.add(i).write(keep(ki));
+            }
         }
+        // SAFETY: every lane of every array was written just above.
+        unsafe { slot.assume_init_ref() }
     }
 }
 
