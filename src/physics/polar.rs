@@ -869,7 +869,7 @@ fn column<const B: usize>(columns: &mut MaybeUninit<[[f64; B]; 16]>, c: usize) -
     columns.as_mut_ptr().cast::<f64>().wrapping_add(c * B)
 }
 
-/// Row by row in plain code (the kernel's AVX2 and plain variants).
+/// Row by row in plain code (the kernel's plain variant).
 #[derive(Debug, Clone, Copy)]
 pub struct PlainRows;
 
@@ -927,9 +927,9 @@ impl RowFetch for Avx512Rows {
 
 /// Four strips at a time with AVX2 (for blocks of a multiple of 4): each pair of a row's
 /// values is one 128-bit load placed into the lower or the upper half of a vector, and one
-/// unpack per column pair gives four strips' columns. Without it the AVX2 kernel read the rows
-/// value by value into a zeroed scratch (256 scalar loads and stores per block of 16 and a
-/// 2 KB `memset`; on the AMD EPYC of "Speed" the `memset` alone was 6% of an evaluation).
+/// unpack per column pair gives four strips' columns: 128 half-vector loads, 64 unpacks and 64
+/// stores per block of 16 strips, where reading the rows value by value took 256 scalar loads
+/// and 256 stores (the AVX2 kernel did so until the ninth round of "Speed").
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
 pub struct Avx2Rows(());

@@ -107,12 +107,11 @@ const BLOCK: usize = 16;
 ///
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
 /// magnitude and the angle of attack, then the polar's coefficients from its table (its rows
-/// turned into columns: by vector loads and shuffles with AVX-512 and AVX2, row by row in the
-/// plain variant; the blend with the
-/// high-angle model only for a block with an angle outside the table), then each strip's force,
-/// added to per-lane sums. On x86-64 the same code is compiled again
-/// for AVX2 with FMA and for AVX-512 and the widest the CPU has is chosen at run time; the three
-/// give the same bits. Products that feed a sum are fused (`mul_add`: one rounding, one
+/// turned into columns by vector loads and shuffles with AVX-512 and AVX2, row by row in the
+/// plain variant; the blend with the high-angle model only for a block with an angle outside
+/// the table), then each strip's force, added to per-lane sums. On x86-64 the same code is
+/// compiled again for AVX2 with FMA and for AVX-512 and the widest the CPU has is chosen at run
+/// time; the three give the same bits. Products that feed a sum are fused (`mul_add`: one rounding, one
 /// instruction, half the latency); the plain variant, for CPUs without FMA, gets the same bits
 /// from libm's correctly rounded `fma`, slowly.
 #[inline]
@@ -124,10 +123,7 @@ pub fn strip_sums<const PARTIALS: bool>(
 ) -> StripSums {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-        {
+        if has_avx512() {
             // SAFETY: the CPU has every feature the variant is compiled for (checked just above).
             return unsafe { strip_sums_avx512::<PARTIALS>(polar, strips, range, step) };
         }
@@ -145,6 +141,15 @@ pub fn strip_sums<const PARTIALS: bool>(
 #[inline]
 pub(crate) fn has_avx2_and_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+/// Whether the CPU has the features of the kernel's AVX-512 variant.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn has_avx512() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("avx512dq")
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -418,7 +423,7 @@ mod tests {
 
     #[test]
     fn every_compiled_variant_gives_the_same_bits() {
-        // The dispatched kernel (AVX-512 or AVX2 where the CPU has it) against the plain one.
+        // The dispatched kernel and every variant the CPU can run against the plain one.
         let polar = Polar::default_naca6409();
         let strips: Vec<Strip> = (0..32)
             .map(|j| {
@@ -448,17 +453,61 @@ mod tests {
             for range in [0..32, 0..9, 9..32] {
                 let plain =
                     strip_sums_body::<true, _>(PlainRows, &polar, &columns, range.clone(), &step);
-                let fast = strip_sums::<true>(&polar, &columns, range.clone(), &step);
-                assert_eq!(plain.force.map(f64::to_bits), fast.force.map(f64::to_bits));
-                for f in 0..2 {
-                    assert_eq!(
-                        plain.partials[f].map(f64::to_bits),
-                        fast.partials[f].map(f64::to_bits)
-                    );
+                for (variant, with_partials, value) in
+                    compiled_variants(&polar, &columns, range, &step)
+                {
+                    let bits = |sums: &StripSums| sums.force.map(f64::to_bits);
+                    assert_eq!(bits(&plain), bits(&with_partials), "{variant}");
+                    assert_eq!(bits(&plain), bits(&value), "{variant}, value pass");
+                    for f in 0..2 {
+                        assert_eq!(
+                            plain.partials[f].map(f64::to_bits),
+                            with_partials.partials[f].map(f64::to_bits),
+                            "{variant}"
+                        );
+                    }
                 }
-                let value = strip_sums::<false>(&polar, &columns, range, &step);
-                assert_eq!(value.force.map(f64::to_bits), plain.force.map(f64::to_bits));
             }
         }
+    }
+
+    /// The dispatched kernel and each variant this CPU can run (an AVX-512 machine tests its
+    /// AVX2 variant too), with partials and without.
+    fn compiled_variants(
+        polar: &Polar,
+        columns: &StripColumns,
+        range: std::ops::Range<usize>,
+        step: &StepInputs,
+    ) -> Vec<(&'static str, StripSums, StripSums)> {
+        let r = || range.clone();
+        let mut out = vec![(
+            "dispatched",
+            strip_sums::<true>(polar, columns, r(), step),
+            strip_sums::<false>(polar, columns, r(), step),
+        )];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if has_avx2_and_fma() {
+                // SAFETY: the CPU has AVX2 and FMA (checked just above).
+                out.push(unsafe {
+                    (
+                        "AVX2",
+                        strip_sums_avx2::<true>(polar, columns, r(), step),
+                        strip_sums_avx2::<false>(polar, columns, r(), step),
+                    )
+                });
+            }
+            if has_avx512() {
+                // SAFETY: the CPU has every feature of the variant (checked just above).
+                out.push(unsafe {
+                    (
+                        "AVX-512",
+                        strip_sums_avx512::<true>(polar, columns, r(), step),
+                        strip_sums_avx512::<false>(polar, columns, r(), step),
+                    )
+                });
+            }
+        }
+        out
     }
 }
