@@ -186,12 +186,11 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
+    if range.is_empty() {
+        return StripSums::default();
+    }
     let e = step.extension;
-    // Per-lane running sums over the blocks, reduced once at the end in a fixed order, so that
-    // they vectorise (taken strip by strip they were 14 serial chains) and every compiled
-    // variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are
-    // the forces; lanes `2 + 6·f + input` force `f`'s partial in `input`.
-    let mut lanes = Aligned([[0.0; BLOCK]; 14]);
+    let mut lanes = Lanes::new();
     // The per-strip values of a block, every lane written for each block (not zeroed first:
     // the compiler could not see that the zeroing was dead and made it a `memset` call).
     let mut values = MaybeUninit::uninit();
@@ -216,12 +215,10 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
         let BlockValues {
             u_x,
             u_z,
-            q,
-            inv_q,
             inv_q2,
             alpha,
             reynolds,
-            k,
+            ..
         } = v;
         // The coefficients (with their exact partials in alpha and Re) of the whole block.
         polar.kernel_block::<PARTIALS, BLOCK, F>(
@@ -232,76 +229,149 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             &mut coefficients,
             &mut partials,
         );
-        let (c, dc) = (&coefficients, &partials);
-        if !PARTIALS {
-            for i in 0..BLOCK {
-                let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
-                let [g_x, g_z] = force_direction(c.cl[i], c.cd[i], ux, uz);
-                lanes[0][i] = k.mul_add(g_x, lanes[0][i]);
-                lanes[1][i] = k.mul_add(g_z, lanes[1][i]);
-            }
-            begin += n;
-            continue;
-        }
-        // Each strip's force and its partials: arithmetic only, so this pass vectorises.
-        for i in 0..BLOCK {
-            let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
-            let (cl, cd, cl_a, cd_a) = (c.cl[i], c.cd[i], dc.cl_alpha[i], dc.cd_alpha[i]);
-            let (cl_r, cd_r) = (dc.cl_reynolds[i], dc.cd_reynolds[i]);
-            let [g_x, g_z] = force_direction(cl, cd, ux, uz);
-            // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
-            let (dq_x, dq_z) = (ux * inv_q[i], uz * inv_q[i]);
-            let (da_x, da_z) = (uz * inv_q2[i], -ux * inv_q2[i]);
-            let c_nu = cpv[i];
-            let (cl_q, cd_q) = (cl_r * c_nu, cd_r * c_nu);
-            let dcl_x = cl_a.mul_add(da_x, cl_q * dq_x);
-            let dcl_z = cl_a.mul_add(da_z, cl_q * dq_z);
-            let dcd_x = cd_a.mul_add(da_x, cd_q * dq_x);
-            let dcd_z = cd_a.mul_add(da_z, cd_q * dq_z);
-            let dk_x = force_factor[i] * e * dq_x;
-            let dk_z = force_factor[i] * e * dq_z;
-            let area_speed = q[i] * force_factor[i];
-            lanes[0][i] = k.mul_add(g_x, lanes[0][i]);
-            lanes[1][i] = k.mul_add(g_z, lanes[1][i]);
-            // [df/du_x, df/du_z, df/de] of f_x and of f_z.
-            let d = [
-                [
-                    dk_x.mul_add(g_x, k * dcl_x.mul_add(uz, dcd_x.mul_add(ux, cd))),
-                    dk_z.mul_add(g_x, k * dcl_z.mul_add(uz, dcd_z.mul_add(ux, cl))),
-                    area_speed * g_x,
-                ],
-                [
-                    dk_x.mul_add(g_z, k * dcd_x.mul_add(uz, (-dcl_x).mul_add(ux, -cl))),
-                    dk_z.mul_add(g_z, k * dcd_z.mul_add(uz, (-dcl_z).mul_add(ux, cd))),
-                    area_speed * g_z,
-                ],
-            ];
-            // u_x = air_x + (wz·e)·span_m and u_z = air_z - (wx·e)·span_m + wy·x_c.
-            let (s, xc) = (span_m[i], control_x[i]);
-            for (f, [d_x, d_z, d_e]) in d.into_iter().enumerate() {
-                let l = 2 + 6 * f;
-                lanes[l + input::AIR_X][i] += d_x;
-                lanes[l + input::AIR_Z][i] += d_z;
-                lanes[l + input::OMEGA_Z_E][i] = d_x.mul_add(s, lanes[l + input::OMEGA_Z_E][i]);
-                lanes[l + input::OMEGA_X_E][i] = (-d_z).mul_add(s, lanes[l + input::OMEGA_X_E][i]);
-                lanes[l + input::OMEGA_Y][i] = d_z.mul_add(xc, lanes[l + input::OMEGA_Y][i]);
-                lanes[l + input::EXTENSION][i] += d_e;
-            }
+        // The first block starts each lane's sum (see `Lanes`).
+        if begin == range.start {
+            add_block::<PARTIALS, true>(&mut lanes, v, &coefficients, &partials, block, e);
+        } else {
+            add_block::<PARTIALS, false>(&mut lanes, v, &coefficients, &partials, block, e);
         }
         begin += n;
     }
+    // SAFETY (each `sum`): the range is not empty, so its first block wrote lanes 0 and 1 and,
+    // with `PARTIALS`, every lane.
     let mut out = StripSums {
-        force: [lane_sum(&lanes[0]), lane_sum(&lanes[1])],
+        force: unsafe { [lanes.sum(0), lanes.sum(1)] },
         ..StripSums::default()
     };
     if PARTIALS {
         for (f, partials) in out.partials.iter_mut().enumerate() {
             for (input, sum) in partials.iter_mut().enumerate() {
-                *sum = lane_sum(&lanes[2 + 6 * f + input]);
+                *sum = unsafe { lanes.sum(2 + 6 * f + input) };
             }
         }
     }
     out
+}
+
+/// Adds a block's strip forces (and with `PARTIALS` their partials) to the lanes' sums, which
+/// the `FIRST` block starts.
+#[inline(always)]
+fn add_block<const PARTIALS: bool, const FIRST: bool>(
+    lanes: &mut Lanes,
+    v: &BlockValues,
+    c: &BlockCoefficients<BLOCK>,
+    dc: &BlockPartials<BLOCK>,
+    columns: [&[f64; BLOCK]; 4],
+    e: f64,
+) {
+    let BlockValues {
+        u_x,
+        u_z,
+        q,
+        inv_q,
+        inv_q2,
+        k,
+        ..
+    } = v;
+    let [span_m, control_x, force_factor, cpv] = columns;
+    if !PARTIALS {
+        for i in 0..BLOCK {
+            let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
+            let [g_x, g_z] = force_direction(c.cl[i], c.cd[i], ux, uz);
+            lanes.update::<FIRST>(0, i, |sum| k.mul_add(g_x, sum));
+            lanes.update::<FIRST>(1, i, |sum| k.mul_add(g_z, sum));
+        }
+        return;
+    }
+    // Each strip's force and its partials: arithmetic only, so this pass vectorises.
+    for i in 0..BLOCK {
+        let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
+        let (cl, cd, cl_a, cd_a) = (c.cl[i], c.cd[i], dc.cl_alpha[i], dc.cd_alpha[i]);
+        let (cl_r, cd_r) = (dc.cl_reynolds[i], dc.cd_reynolds[i]);
+        let [g_x, g_z] = force_direction(cl, cd, ux, uz);
+        // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
+        let (dq_x, dq_z) = (ux * inv_q[i], uz * inv_q[i]);
+        let (da_x, da_z) = (uz * inv_q2[i], -ux * inv_q2[i]);
+        let c_nu = cpv[i];
+        let (cl_q, cd_q) = (cl_r * c_nu, cd_r * c_nu);
+        let dcl_x = cl_a.mul_add(da_x, cl_q * dq_x);
+        let dcl_z = cl_a.mul_add(da_z, cl_q * dq_z);
+        let dcd_x = cd_a.mul_add(da_x, cd_q * dq_x);
+        let dcd_z = cd_a.mul_add(da_z, cd_q * dq_z);
+        let dk_x = force_factor[i] * e * dq_x;
+        let dk_z = force_factor[i] * e * dq_z;
+        let area_speed = q[i] * force_factor[i];
+        lanes.update::<FIRST>(0, i, |sum| k.mul_add(g_x, sum));
+        lanes.update::<FIRST>(1, i, |sum| k.mul_add(g_z, sum));
+        // [df/du_x, df/du_z, df/de] of f_x and of f_z.
+        let d = [
+            [
+                dk_x.mul_add(g_x, k * dcl_x.mul_add(uz, dcd_x.mul_add(ux, cd))),
+                dk_z.mul_add(g_x, k * dcl_z.mul_add(uz, dcd_z.mul_add(ux, cl))),
+                area_speed * g_x,
+            ],
+            [
+                dk_x.mul_add(g_z, k * dcd_x.mul_add(uz, (-dcl_x).mul_add(ux, -cl))),
+                dk_z.mul_add(g_z, k * dcd_z.mul_add(uz, (-dcl_z).mul_add(ux, cd))),
+                area_speed * g_z,
+            ],
+        ];
+        // u_x = air_x + (wz·e)·span_m and u_z = air_z - (wx·e)·span_m + wy·x_c.
+        let (s, xc) = (span_m[i], control_x[i]);
+        for (f, [d_x, d_z, d_e]) in d.into_iter().enumerate() {
+            let l = 2 + 6 * f;
+            lanes.update::<FIRST>(l + input::AIR_X, i, |sum| sum + d_x);
+            lanes.update::<FIRST>(l + input::AIR_Z, i, |sum| sum + d_z);
+            lanes.update::<FIRST>(l + input::OMEGA_Z_E, i, |sum| d_x.mul_add(s, sum));
+            lanes.update::<FIRST>(l + input::OMEGA_X_E, i, |sum| (-d_z).mul_add(s, sum));
+            lanes.update::<FIRST>(l + input::OMEGA_Y, i, |sum| d_z.mul_add(xc, sum));
+            lanes.update::<FIRST>(l + input::EXTENSION, i, |sum| sum + d_e);
+        }
+    }
+}
+
+/// Per-lane running sums over a call's blocks, reduced once at the end in a fixed order, so
+/// that they vectorise (taken strip by strip they were 14 serial chains) and every compiled
+/// variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are the
+/// forces; lanes `2 + 6·f + input` force `f`'s partial in `input`. Not zeroed (that was a
+/// `memset` call per call, 3% of a gradient evaluation): the first block writes each lane from
+/// a sum of `0.0`, which gives the same bits as a zeroed lane.
+struct Lanes(MaybeUninit<Aligned<[[f64; BLOCK]; 14]>>);
+
+impl Lanes {
+    #[inline(always)]
+    fn new() -> Self {
+        Self(MaybeUninit::uninit())
+    }
+
+    /// Lane `lane`, strip `i` becomes `add(sum so far)`, the sum so far being `0.0` in the
+    /// `FIRST` block.
+    #[inline(always)]
+    fn update<const FIRST: bool>(&mut self, lane: usize, i: usize, add: impl FnOnce(f64) -> f64) {
+        debug_assert!(lane < 14 && i < BLOCK);
+        let at = self
+            .0
+            .as_mut_ptr()
+            .cast::<f64>()
+            .wrapping_add(lane * BLOCK + i);
+        // SAFETY: in bounds (`lane < 14`, `i < BLOCK`); read only after the first block wrote it.
+        unsafe {
+            let sum = if FIRST { 0.0 } else { at.read() };
+            at.write(add(sum));
+        }
+    }
+
+    /// The sum of lane `lane` over its strips ([`lane_sum`]).
+    ///
+    /// # Safety
+    /// A first block must have written the lane.
+    #[inline(always)]
+    unsafe fn sum(&self, lane: usize) -> f64 {
+        debug_assert!(lane < 14);
+        // SAFETY: the caller's contract; in bounds.
+        let values = unsafe { &*self.0.as_ptr().cast::<[f64; BLOCK]>().add(lane) };
+        lane_sum(values)
+    }
 }
 
 /// The per-strip values of one block of the kernel (structure of arrays).
