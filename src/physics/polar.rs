@@ -5,7 +5,6 @@
 use crate::physics::limits::Invalid;
 use crate::physics::number::Number;
 use std::f64::consts::PI;
-use std::mem::MaybeUninit;
 
 /// The default polar (NACA 6409 stand-in), embedded at build time.
 pub const DEFAULT_POLAR_CSV: &str = include_str!("../../data/polar-naca6409.csv");
@@ -595,6 +594,10 @@ impl Polar {
 /// lift and drag at the interval's lower Reynolds number and their change to the upper one. The
 /// slots are the knot intervals plus one linear extension below the table and one above, so a
 /// lookup is two clamped floors and one row: no search and no branch.
+///
+/// A row is ordered by power of the angle offset, the four [`quantity`] side by side
+/// (`row[power][quantity]`), so that a strip's four cubics are one four-wide Horner scheme on
+/// the row as it lies in memory: no transpose of rows into columns.
 #[derive(Debug, Clone)]
 struct Lookup {
     lo: f64,
@@ -613,9 +616,21 @@ struct Lookup {
     intervals: usize,
     /// The Reynolds spacing (0 for a single table).
     reynolds_step: f64,
-    /// `[lift at lower Re (4), lift change (4), drag at lower Re (4), drag change (4)]` per
-    /// `interval·slots + slot`; each four are `[value, slope, curvature/2, third/6]`.
-    rows: Vec<Aligned<[f64; 16]>>,
+    /// Per `interval·slots + slot`, the `[value, slope, curvature/2, third/6]` rows of the four
+    /// [`quantity`]: `rows[r][power][quantity]`.
+    rows: Vec<Aligned<[[f64; 4]; 4]>>,
+}
+
+/// The four quantities of a kernel table row, in the order a row holds them.
+mod quantity {
+    /// Lift at the interval's lower Reynolds number.
+    pub const LIFT: usize = 0;
+    /// Drag at the lower Reynolds number.
+    pub const DRAG: usize = 1;
+    /// Lift's change to the upper Reynolds number.
+    pub const LIFT_CHANGE: usize = 2;
+    /// Drag's change to the upper Reynolds number.
+    pub const DRAG_CHANGE: usize = 3;
 }
 
 impl Lookup {
@@ -666,17 +681,16 @@ impl Lookup {
             let lower = &sections[k];
             let upper = sections.get(k + 1).unwrap_or(lower);
             for slot in 0..slots {
-                let mut row = [0.0; 16];
-                for (c, (a, b)) in [(&lower.lift, &upper.lift), (&lower.drag, &upper.drag)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    let (a, b) = (cubic(a, slot), cubic(b, slot));
-                    for i in 0..4 {
-                        row[8 * c + i] = a[i];
-                        row[8 * c + 4 + i] = b[i] - a[i];
-                    }
-                }
+                let (lift, drag) = (cubic(&lower.lift, slot), cubic(&lower.drag, slot));
+                let (lift_up, drag_up) = (cubic(&upper.lift, slot), cubic(&upper.drag, slot));
+                let row = std::array::from_fn(|power| {
+                    let mut at = [0.0; 4];
+                    at[quantity::LIFT] = lift[power];
+                    at[quantity::DRAG] = drag[power];
+                    at[quantity::LIFT_CHANGE] = lift_up[power] - lift[power];
+                    at[quantity::DRAG_CHANGE] = drag_up[power] - drag[power];
+                    at
+                });
                 rows.push(Aligned(row));
             }
         }
@@ -702,9 +716,16 @@ impl Lookup {
     /// The same table with lift and drag multiplied (the coefficients are linear in the data).
     fn scaled(&self, lift: f64, drag: f64) -> Self {
         let mut out = self.clone();
+        let mut factor = [0.0; 4];
+        factor[quantity::LIFT] = lift;
+        factor[quantity::LIFT_CHANGE] = lift;
+        factor[quantity::DRAG] = drag;
+        factor[quantity::DRAG_CHANGE] = drag;
         for row in &mut out.rows {
-            for (i, x) in row.iter_mut().enumerate() {
-                *x *= if i < 8 { lift } else { drag };
+            for power in row.iter_mut() {
+                for (x, f) in power.iter_mut().zip(factor) {
+                    *x *= f;
+                }
             }
         }
         out
@@ -712,12 +733,12 @@ impl Lookup {
 
     /// `(cl, cd)` of a block of strips and, with `PARTIALS`, their partials in alpha and Re:
     /// the model of [`Polar::coefficients_with`], its branches taken by selects and its indices
-    /// clamped into the table, so that the loops have no branch and vectorise. The rows are
-    /// fetched by `fetch` between the index pass and the arithmetic pass.
+    /// clamped into the table, so that the loops have no branch (the index pass and the blend
+    /// pass vectorise across strips, the cubics within a strip's row).
     #[inline(always)]
-    fn block<const PARTIALS: bool, const B: usize, F: RowFetch>(
+    fn block<const PARTIALS: bool, const B: usize, C: RowCubics>(
         &self,
-        fetch: F,
+        cubics: C,
         alpha: &[f64; B],
         reynolds: &[f64; B],
         velocity: &BlockVelocity<'_, B>,
@@ -731,17 +752,17 @@ impl Lookup {
             .iter()
             .fold(true, |all, &a| all & (a >= lo) & (a <= hi));
         if inside {
-            self.block_in::<PARTIALS, true, B, F>(fetch, alpha, reynolds, velocity, out, partials)
+            self.block_in::<PARTIALS, true, B, C>(cubics, alpha, reynolds, velocity, out, partials)
         } else {
-            self.block_in::<PARTIALS, false, B, F>(fetch, alpha, reynolds, velocity, out, partials)
+            self.block_in::<PARTIALS, false, B, C>(cubics, alpha, reynolds, velocity, out, partials)
         }
     }
 
     /// [`Lookup::block`] with `INSIDE`: every angle is known to lie in the table.
     #[inline(always)]
-    fn block_in<const PARTIALS: bool, const INSIDE: bool, const B: usize, F: RowFetch>(
+    fn block_in<const PARTIALS: bool, const INSIDE: bool, const B: usize, C: RowCubics>(
         &self,
-        fetch: F,
+        cubics: C,
         alpha: &[f64; B],
         reynolds: &[f64; B],
         velocity: &BlockVelocity<'_, B>,
@@ -774,26 +795,30 @@ impl Lookup {
             offset[i] = a - origin;
             fraction[i] = ((re - reynolds_at) * self.inverse_reynolds_step).clamp(0.0, 1.0);
         }
-        // Not zeroed first: the fetch writes every entry (the zeroing was a 2 KB `memset` per
-        // block that the compiler could not see was dead).
-        let mut columns = Aligned(MaybeUninit::uninit());
-        // SAFETY: every index is in the table (clamped above); the fetch fills every column.
-        let row = unsafe {
-            fetch.rows(&self.rows, &index, &mut columns);
-            columns.assume_init_ref()
-        };
+        // Strip by strip, the four cubics of its row as one four-wide Horner scheme (the row's
+        // four loads are whole vectors), then the Reynolds interpolation: the low-angle values
+        // and, with `PARTIALS`, their alpha slopes and the raw Reynolds changes, which the blend
+        // pass below finishes.
         for i in 0..B {
-            let a = alpha[i];
-            let (dx, t, re) = (offset[i], fraction[i], reynolds[i]);
-            let cubic = |c: usize| {
-                row[c + 3][i]
-                    .mul_add(dx, row[c + 2][i])
-                    .mul_add(dx, row[c + 1][i])
-                    .mul_add(dx, row[c][i])
-            };
-            let (lift, lift_change) = (cubic(0), cubic(4));
-            let (drag, drag_change) = (cubic(8), cubic(12));
-            let low = [lift_change.mul_add(t, lift), drag_change.mul_add(t, drag)];
+            // SAFETY: every index is in the table (clamped above).
+            let row = unsafe { &self.rows.get_unchecked(index[i] as usize).0 };
+            let at = cubics.at::<PARTIALS>(row, offset[i], fraction[i]);
+            out.cl[i] = at.low[0];
+            out.cd[i] = at.low[1];
+            if PARTIALS {
+                partials.cl_alpha[i] = at.low_slope[0];
+                partials.cd_alpha[i] = at.low_slope[1];
+                partials.cl_reynolds[i] = at.change[0];
+                partials.cd_reynolds[i] = at.change[1];
+            }
+        }
+        if INSIDE && !PARTIALS {
+            // The table's values are the coefficients.
+            return;
+        }
+        for i in 0..B {
+            let (a, re) = (alpha[i], reynolds[i]);
+            let low = [out.cl[i], out.cd[i]];
             // Smoothstep weight of the low-angle model: 1 in the table, 0 past the blend bands.
             let above = (a - self.hi) * inv_band;
             let below = (self.lo - a) * inv_band;
@@ -809,15 +834,8 @@ impl Lookup {
             out.cl[i] = value[0];
             out.cd[i] = value[1];
             if PARTIALS {
-                let slope = |c: usize| {
-                    (3.0 * row[c + 3][i])
-                        .mul_add(dx, 2.0 * row[c + 2][i])
-                        .mul_add(dx, row[c + 1][i])
-                };
-                let low_slope = [
-                    slope(4).mul_add(t, slope(0)),
-                    slope(12).mul_add(t, slope(8)),
-                ];
+                let low_slope = [partials.cl_alpha[i], partials.cd_alpha[i]];
+                let change = [partials.cl_reynolds[i], partials.cd_reynolds[i]];
                 let trig_slope = [3.28 * cos_2a, 2.1 * sin_2a];
                 let ds = if above > 0.0 { inv_band } else { -inv_band };
                 let d_weight = -(6.0 * s - 6.0 * s * s) * ds;
@@ -838,232 +856,125 @@ impl Lookup {
                 });
                 partials.cl_alpha[i] = d_alpha[0];
                 partials.cd_alpha[i] = d_alpha[1];
-                partials.cl_reynolds[i] = lift_change * per_reynolds;
-                partials.cd_reynolds[i] = drag_change * per_reynolds;
+                partials.cl_reynolds[i] = change[0] * per_reynolds;
+                partials.cd_reynolds[i] = change[1] * per_reynolds;
             }
         }
     }
 }
 
-/// How the strip kernel reads the kernel table's rows for a block of strips: into columns,
-/// `columns[c][i] = rows[index[i]][c]`. The arithmetic that follows is the same whichever
-/// fetches, so every implementation gives the same bits.
-pub trait RowFetch: Copy {
-    /// Fills every entry of `columns` from `rows`.
-    ///
-    /// # Safety
-    /// Every `index[i]` must be less than `rows.len()`.
-    unsafe fn rows<const B: usize>(
-        self,
-        rows: &[Aligned<[f64; 16]>],
-        index: &[u32; B],
-        columns: &mut MaybeUninit<[[f64; B]; 16]>,
-    );
-}
-
-/// Where column `c` of a fetch's output starts.
-#[inline(always)]
-fn column<const B: usize>(columns: &mut MaybeUninit<[[f64; B]; 16]>, c: usize) -> *mut f64 {
-    debug_assert!(c < 16);
-    // In bounds: `c < 16` columns of `B` values each.
-    columns.as_mut_ptr().cast::<f64>().wrapping_add(c * B)
-}
-
-/// Row by row in plain code (the kernel's plain variant).
+/// A strip's four cubics of a kernel table row at its angle offset, mixed across the Reynolds
+/// interval (`[lift, drag]` each).
 #[derive(Debug, Clone, Copy)]
-pub struct PlainRows;
+pub struct RowAt {
+    /// The low-angle coefficients.
+    pub low: [f64; 2],
+    /// Their slopes in alpha (with `SLOPE`, else zero).
+    pub low_slope: [f64; 2],
+    /// Their change across the Reynolds interval (with `SLOPE`, else zero).
+    pub change: [f64; 2],
+}
 
-impl RowFetch for PlainRows {
+/// How the strip kernel evaluates a strip's row ([`RowAt`]): the four quantities of each power
+/// lie side by side, so the four cubics are one four-wide Horner scheme. The arithmetic is the
+/// same in every implementation (the same bits).
+pub trait RowCubics: Copy {
+    /// The row's cubics at angle offset `dx`, mixed at Reynolds fraction `t`; their slopes and
+    /// changes with `SLOPE`.
+    fn at<const SLOPE: bool>(self, row: &[[f64; 4]; 4], dx: f64, t: f64) -> RowAt;
+}
+
+/// In plain code (the kernel's plain variant).
+#[derive(Debug, Clone, Copy)]
+pub struct PlainCubics;
+
+impl RowCubics for PlainCubics {
     #[inline(always)]
-    unsafe fn rows<const B: usize>(
-        self,
-        rows: &[Aligned<[f64; 16]>],
-        index: &[u32; B],
-        columns: &mut MaybeUninit<[[f64; B]; 16]>,
-    ) {
-        for c in 0..16 {
-            for (i, &at) in index.iter().enumerate() {
-                // SAFETY: the caller's contract; the write stays inside `columns`.
-                unsafe {
-                    column(columns, c)
-                        .add(i)
-                        .write(rows.get_unchecked(at as usize)[c])
-                };
-            }
+    fn at<const SLOPE: bool>(self, row: &[[f64; 4]; 4], dx: f64, t: f64) -> RowAt {
+        use quantity::{DRAG, DRAG_CHANGE, LIFT, LIFT_CHANGE};
+        let horner = |a: [f64; 4], b: [f64; 4]| -> [f64; 4] {
+            std::array::from_fn(|q| a[q].mul_add(dx, b[q]))
+        };
+        let mix = |v: [f64; 4]| {
+            [
+                v[LIFT_CHANGE].mul_add(t, v[LIFT]),
+                v[DRAG_CHANGE].mul_add(t, v[DRAG]),
+            ]
+        };
+        let v = horner(horner(horner(row[3], row[2]), row[1]), row[0]);
+        let mut out = RowAt {
+            low: mix(v),
+            low_slope: [0.0; 2],
+            change: [0.0; 2],
+        };
+        if SLOPE {
+            let slope = horner(row[3].map(|c| 3.0 * c), row[2].map(|c| 2.0 * c));
+            out.low_slope = mix(horner(slope, row[1]));
+            out.change = [v[LIFT_CHANGE], v[DRAG_CHANGE]];
         }
+        out
     }
 }
 
-/// Eight strips at a time with AVX-512 (for blocks of a multiple of 8): each row's halves are
-/// two whole-vector loads, turned into columns by an 8×8 transpose (24 shuffles), which is
-/// cheaper than sixteen 8-lane gathers.
+/// With AVX2 and FMA: one 256-bit vector per power, so a strip's row is four aligned loads and
+/// its cubics three fused multiply-adds (the slopes two more). Written with intrinsics because
+/// the plain code, compiled for AVX2, was vectorised across strips instead: four scalar loads
+/// and three inserts per vector of one power (`f64` evaluation 140 → 147 µs).
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
-pub struct Avx512Rows(());
+pub struct Avx2Cubics(());
 
 #[cfg(target_arch = "x86_64")]
-impl Avx512Rows {
+impl Avx2Cubics {
     /// # Safety
-    /// The CPU must have AVX-512F.
+    /// The CPU must have AVX2 and FMA.
     pub unsafe fn new() -> Self {
         Self(())
     }
 }
 
 #[cfg(target_arch = "x86_64")]
-impl RowFetch for Avx512Rows {
+impl RowCubics for Avx2Cubics {
     #[inline(always)]
-    unsafe fn rows<const B: usize>(
-        self,
-        rows: &[Aligned<[f64; 16]>],
-        index: &[u32; B],
-        columns: &mut MaybeUninit<[[f64; B]; 16]>,
-    ) {
-        // SAFETY: a value of this type exists only where the CPU has AVX-512F; the indices are
-        // the caller's contract.
-        unsafe { transpose_rows_avx512(rows, index, columns) }
-    }
-}
-
-/// Four strips at a time with AVX2 (for blocks of a multiple of 4): each pair of a row's
-/// values is one 128-bit load placed into the lower or the upper half of a vector, and one
-/// unpack per column pair gives four strips' columns: 128 half-vector loads, 64 unpacks and 64
-/// stores per block of 16 strips, where reading the rows value by value took 256 scalar loads
-/// and 256 stores (the AVX2 kernel did so until the ninth round of "Speed").
-#[cfg(target_arch = "x86_64")]
-#[derive(Debug, Clone, Copy)]
-pub struct Avx2Rows(());
-
-#[cfg(target_arch = "x86_64")]
-impl Avx2Rows {
-    /// # Safety
-    /// The CPU must have AVX.
-    pub unsafe fn new() -> Self {
-        Self(())
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl RowFetch for Avx2Rows {
-    #[inline(always)]
-    unsafe fn rows<const B: usize>(
-        self,
-        rows: &[Aligned<[f64; 16]>],
-        index: &[u32; B],
-        columns: &mut MaybeUninit<[[f64; B]; 16]>,
-    ) {
-        // SAFETY: a value of this type exists only where the CPU has AVX; the indices are the
-        // caller's contract.
-        unsafe { transpose_rows_avx2(rows, index, columns) }
-    }
-}
-
-/// [`Avx2Rows`]' fetch, inlined into the kernel's AVX2 variant like [`transpose_rows_avx512`].
-///
-/// # Safety
-/// The CPU must have AVX, and every index must be in `rows`.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn transpose_rows_avx2<const B: usize>(
-    rows: &[Aligned<[f64; 16]>],
-    index: &[u32; B],
-    columns: &mut MaybeUninit<[[f64; B]; 16]>,
-) {
-    // SAFETY: the caller's contract (the features for the intrinsics, the indices for the
-    // unchecked reads); the stores stay inside `columns`.
-    unsafe {
+    fn at<const SLOPE: bool>(self, row: &[[f64; 4]; 4], dx: f64, t: f64) -> RowAt {
         use std::arch::x86_64::{
-            _mm256_loadu2_m128d, _mm256_storeu_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd,
+            __m256d, _mm_fmadd_pd, _mm_set1_pd, _mm_storeu_pd, _mm256_castpd256_pd128,
+            _mm256_extractf128_pd, _mm256_fmadd_pd, _mm256_load_pd, _mm256_mul_pd, _mm256_set1_pd,
         };
-        const {
-            assert!(
-                B.is_multiple_of(4),
-                "the AVX2 fetch takes blocks of whole groups of 4"
-            )
-        };
-        for first in (0..B).step_by(4) {
-            let row = |j: usize| rows.get_unchecked(index[first + j] as usize).as_ptr();
-            let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
-            for pair in (0..16).step_by(2) {
-                // Values `pair, pair + 1` of strips 0 and 2 (a), and of strips 1 and 3 (b).
-                let a = _mm256_loadu2_m128d(r2.add(pair), r0.add(pair));
-                let b = _mm256_loadu2_m128d(r3.add(pair), r1.add(pair));
-                // Lanes `first..first + 4` of columns `pair` and `pair + 1`.
-                _mm256_storeu_pd(column(columns, pair).add(first), _mm256_unpacklo_pd(a, b));
-                _mm256_storeu_pd(
-                    column(columns, pair + 1).add(first),
-                    _mm256_unpackhi_pd(a, b),
+        const { assert!(quantity::LIFT == 0 && quantity::DRAG == 1) };
+        const { assert!(quantity::LIFT_CHANGE == 2 && quantity::DRAG_CHANGE == 3) };
+        // SAFETY: a value of this type exists only where the CPU has AVX2 and FMA; each power
+        // of a row is 32 bytes at a 32-byte offset of a 64-byte aligned row.
+        unsafe {
+            let power = |k: usize| _mm256_load_pd(row[k].as_ptr());
+            let x = _mm256_set1_pd(dx);
+            let tt = _mm_set1_pd(t);
+            // `[lift, drag] + t·[lift change, drag change]`, and the changes.
+            let mix = |v: __m256d| -> ([f64; 2], [f64; 2]) {
+                let (low, change) = (_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
+                let (mut mixed, mut changes) = ([0.0; 2], [0.0; 2]);
+                _mm_storeu_pd(mixed.as_mut_ptr(), _mm_fmadd_pd(change, tt, low));
+                _mm_storeu_pd(changes.as_mut_ptr(), change);
+                (mixed, changes)
+            };
+            let v = _mm256_fmadd_pd(power(3), x, power(2));
+            let v = _mm256_fmadd_pd(_mm256_fmadd_pd(v, x, power(1)), x, power(0));
+            let (low, change) = mix(v);
+            let mut out = RowAt {
+                low,
+                low_slope: [0.0; 2],
+                change: [0.0; 2],
+            };
+            if SLOPE {
+                let slope = _mm256_fmadd_pd(
+                    _mm256_mul_pd(power(3), _mm256_set1_pd(3.0)),
+                    x,
+                    _mm256_mul_pd(power(2), _mm256_set1_pd(2.0)),
                 );
+                out.low_slope = mix(_mm256_fmadd_pd(slope, x, power(1))).0;
+                out.change = change;
             }
-        }
-    }
-}
-
-/// [`Avx512Rows`]' fetch. Not itself `#[target_feature]` (that would keep it from being inlined):
-/// it is inlined into the kernel's AVX-512 variant, whose features its intrinsics then take.
-///
-/// # Safety
-/// The CPU must have AVX-512F, and every index must be in `rows`.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn transpose_rows_avx512<const B: usize>(
-    rows: &[Aligned<[f64; 16]>],
-    index: &[u32; B],
-    columns: &mut MaybeUninit<[[f64; B]; 16]>,
-) {
-    // SAFETY: the caller's contract (the features for the intrinsics, the indices for the
-    // unchecked reads); the stores stay inside `columns`.
-    unsafe {
-        use std::arch::x86_64::{
-            __m512d, _mm512_loadu_pd, _mm512_setzero_pd, _mm512_shuffle_f64x2, _mm512_storeu_pd,
-            _mm512_unpackhi_pd, _mm512_unpacklo_pd,
-        };
-        // 128-bit lanes (0, 2) of a then of b, and (1, 3) of a then of b.
-        const EVEN: i32 = 0b10_00_10_00;
-        const ODD: i32 = 0b11_01_11_01;
-        // Whole groups of eight only (the kernel's blocks are 16 strips).
-        const {
-            assert!(
-                B.is_multiple_of(8),
-                "the AVX-512 fetch takes blocks of whole groups of 8"
-            )
-        };
-        for first in (0..B).step_by(8) {
-            for half in 0..2 {
-                let mut r = [_mm512_setzero_pd(); 8];
-                for (j, v) in r.iter_mut().enumerate() {
-                    // The index is in the table and a row holds 16 values.
-                    let row = rows.get_unchecked(index[first + j] as usize);
-                    *v = _mm512_loadu_pd(row.as_ptr().add(8 * half));
-                }
-                // Both halves of a two-input step of the transpose.
-                let interleave = |a, b| (_mm512_unpacklo_pd(a, b), _mm512_unpackhi_pd(a, b));
-                let lanes = |a, b| {
-                    (
-                        _mm512_shuffle_f64x2::<EVEN>(a, b),
-                        _mm512_shuffle_f64x2::<ODD>(a, b),
-                    )
-                };
-                // Rows 2m and 2m + 1 at the even columns (e) and at the odd ones (o).
-                let (e01, o01) = interleave(r[0], r[1]);
-                let (e23, o23) = interleave(r[2], r[3]);
-                let (e45, o45) = interleave(r[4], r[5]);
-                let (e67, o67) = interleave(r[6], r[7]);
-                // Rows 0-3 (and 4-7) at columns 0 and 4, 2 and 6, 1 and 5, 3 and 7.
-                let (low04, low26) = lanes(e01, e23);
-                let (low15, low37) = lanes(o01, o23);
-                let (high04, high26) = lanes(e45, e67);
-                let (high15, high37) = lanes(o45, o67);
-                let (c0, c4) = lanes(low04, high04);
-                let (c2, c6) = lanes(low26, high26);
-                let (c1, c5) = lanes(low15, high15);
-                let (c3, c7) = lanes(low37, high37);
-                let transposed: [__m512d; 8] = [c0, c1, c2, c3, c4, c5, c6, c7];
-                for (c, v) in transposed.into_iter().enumerate() {
-                    // Lanes `first..first + 8` of a column of `B`.
-                    _mm512_storeu_pd(column(columns, 8 * half + c).add(first), v);
-                }
-            }
+            out
         }
     }
 }
@@ -1175,9 +1086,9 @@ impl Polar {
     /// for angles in (-pi, pi] of the relative velocity `velocity`, from the branch-free table
     /// where there is one.
     #[inline(always)]
-    pub fn kernel_block<const PARTIALS: bool, const B: usize, F: RowFetch>(
+    pub fn kernel_block<const PARTIALS: bool, const B: usize, C: RowCubics>(
         &self,
-        fetch: F,
+        cubics: C,
         alpha: &[f64; B],
         reynolds: &[f64; B],
         velocity: &BlockVelocity<'_, B>,
@@ -1186,7 +1097,7 @@ impl Polar {
     ) {
         match &self.lookup {
             Some(lookup) => {
-                lookup.block::<PARTIALS, B, F>(fetch, alpha, reynolds, velocity, out, partials)
+                lookup.block::<PARTIALS, B, C>(cubics, alpha, reynolds, velocity, out, partials)
             }
             None => {
                 for i in 0..B {
@@ -1250,7 +1161,7 @@ mod tests {
         let mut out = BlockCoefficients::<1>::default();
         let mut partials = BlockPartials::<1>::default();
         polar.kernel_block::<PARTIALS, 1, _>(
-            PlainRows,
+            PlainCubics,
             &[alpha],
             &[reynolds],
             &velocity,

@@ -14,11 +14,11 @@ use std::mem::MaybeUninit;
 use std::ptr::addr_of_mut;
 
 use crate::physics::number::unit_atan2;
-use crate::physics::polar::{
-    Aligned, BlockCoefficients, BlockPartials, BlockVelocity, PlainRows, Polar, RowFetch,
-};
 #[cfg(target_arch = "x86_64")]
-use crate::physics::polar::{Avx2Rows, Avx512Rows};
+use crate::physics::polar::Avx2Cubics;
+use crate::physics::polar::{
+    Aligned, BlockCoefficients, BlockPartials, BlockVelocity, PlainCubics, Polar, RowCubics,
+};
 
 /// One blade-element strip, with everything that does not change between evaluations.
 #[derive(Debug, Clone, Copy)]
@@ -106,14 +106,14 @@ const BLOCK: usize = 16;
 /// `u = air - omega × q`, `F = ½·rho·q²·s·(cl·l̂ + cd·d̂)` with `d̂ = u/q`, `l̂ = (d_z, 0, -d_x)`.
 ///
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
-/// magnitude and the angle of attack, then the polar's coefficients from its table (its rows
-/// turned into columns by vector loads and shuffles with AVX-512 and AVX2, row by row in the
-/// plain variant; the blend with the high-angle model only for a block with an angle outside
-/// the table), then each strip's force, added to per-lane sums. On x86-64 the same code is
-/// compiled again for AVX2 with FMA and for AVX-512 and the widest the CPU has is chosen at run
-/// time; the three give the same bits. Products that feed a sum are fused (`mul_add`: one rounding, one
-/// instruction, half the latency); the plain variant, for CPUs without FMA, gets the same bits
-/// from libm's correctly rounded `fma`, slowly.
+/// magnitude and the angle of attack, then the polar's coefficients from its table (a strip's
+/// four cubics as one four-wide Horner scheme on its row, with AVX2 intrinsics in the vector
+/// variants; the blend with the high-angle model only for a block with an angle outside the
+/// table), then each strip's force, added to per-lane sums. On x86-64 the same code is compiled
+/// again for AVX2 with FMA and for AVX-512 and the widest the CPU has is chosen at run time;
+/// the three give the same bits. Products that feed a sum are fused (`mul_add`: one rounding,
+/// one instruction, half the latency); the plain variant, for CPUs without FMA, gets the same
+/// bits from libm's correctly rounded `fma`, slowly.
 #[inline]
 pub fn strip_sums<const PARTIALS: bool>(
     polar: &Polar,
@@ -132,7 +132,7 @@ pub fn strip_sums<const PARTIALS: bool>(
             return unsafe { strip_sums_avx2::<PARTIALS>(polar, strips, range, step) };
         }
     }
-    strip_sums_body::<PARTIALS, _>(PlainRows, polar, strips, range, step)
+    strip_sums_body::<PARTIALS, _>(PlainCubics, polar, strips, range, step)
 }
 
 /// Whether the CPU has AVX2 and FMA, the features of the kernel's AVX2 variant and of the
@@ -160,9 +160,9 @@ fn strip_sums_avx512<const PARTIALS: bool>(
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
-    // SAFETY: this variant runs only where the CPU has AVX-512F.
-    let fetch = unsafe { Avx512Rows::new() };
-    strip_sums_body::<PARTIALS, _>(fetch, polar, strips, range, step)
+    // SAFETY: AVX-512F implies AVX2 and FMA.
+    let cubics = unsafe { Avx2Cubics::new() };
+    strip_sums_body::<PARTIALS, _>(cubics, polar, strips, range, step)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -173,14 +173,14 @@ fn strip_sums_avx2<const PARTIALS: bool>(
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
-    // SAFETY: this variant runs only where the CPU has AVX2 (so AVX).
-    let fetch = unsafe { Avx2Rows::new() };
-    strip_sums_body::<PARTIALS, _>(fetch, polar, strips, range, step)
+    // SAFETY: this variant runs only where the CPU has AVX2 and FMA.
+    let cubics = unsafe { Avx2Cubics::new() };
+    strip_sums_body::<PARTIALS, _>(cubics, polar, strips, range, step)
 }
 
 #[inline(always)]
-fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
-    fetch: F,
+fn strip_sums_body<const PARTIALS: bool, C: RowCubics>(
+    cubics: C,
     polar: &Polar,
     strips: &StripColumns,
     range: std::ops::Range<usize>,
@@ -221,8 +221,8 @@ fn strip_sums_body<const PARTIALS: bool, F: RowFetch>(
             ..
         } = v;
         // The coefficients (with their exact partials in alpha and Re) of the whole block.
-        polar.kernel_block::<PARTIALS, BLOCK, F>(
-            fetch,
+        polar.kernel_block::<PARTIALS, BLOCK, C>(
+            cubics,
             alpha,
             reynolds,
             &BlockVelocity { u_x, u_z, inv_q2 },
@@ -522,7 +522,7 @@ mod tests {
             };
             for range in [0..32, 0..9, 9..32] {
                 let plain =
-                    strip_sums_body::<true, _>(PlainRows, &polar, &columns, range.clone(), &step);
+                    strip_sums_body::<true, _>(PlainCubics, &polar, &columns, range.clone(), &step);
                 for (variant, with_partials, value) in
                     compiled_variants(&polar, &columns, range, &step)
                 {
