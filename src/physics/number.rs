@@ -110,7 +110,7 @@ pub fn fast_atan2(y: f64, x: f64) -> f64 {
 fn reduce(y: f64, x: f64) -> (f64, f64, f64, f64) {
     let (ay, ax) = (y.abs(), x.abs());
     let big = ay > TAN_3PI_8 * ax;
-    let mid = ay > 0.66 * ax;
+    let mid = ay > REDUCE_MID * ax;
     if big {
         (-ax, ay, FRAC_PI_2, MORE_BITS)
     } else if mid {
@@ -137,6 +137,33 @@ fn restore_quadrant(r: f64, y: f64, x: f64) -> f64 {
 #[inline(always)]
 pub fn unit_atan2(y: f64, x: f64) -> f64 {
     let (n, d, base, tail) = reduce(y, x);
+    restore_quadrant(base + (atan_ratio(n, d) + tail), y, x)
+}
+
+/// Whether [`unit_atan2_direct`] gives [`unit_atan2`]`(y, x)`: `x > 0` and `|y| ≤ 0.66·x`
+/// (angles within ±33.4°, where the reduction and the quadrant change nothing; the strip
+/// kernel's angles of attack mostly are).
+#[inline(always)]
+// `!(a > b)`, not `a <= b`: the negation of `reduce`'s own test, NaN included.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub fn unit_atan2_is_direct(y: f64, x: f64) -> bool {
+    // `&`, not `&&`: no branch, so that the kernel's loop vectorises.
+    (x > 0.0) & !(y.abs() > REDUCE_MID * x)
+}
+
+/// [`unit_atan2`] where [`unit_atan2_is_direct`] holds, to the bit (tested): the same
+/// approximation without the reduction's and the quadrant's selects.
+#[inline(always)]
+pub fn unit_atan2_direct(y: f64, x: f64) -> f64 {
+    // `reduce` gives `(|y|, x, 0, 0)` here, `0 + (r + 0) = r` for `r ≥ +0`, and `x > 0`
+    // leaves only the sign to restore.
+    let r = atan_ratio(y.abs(), x);
+    if y.is_sign_negative() { -r } else { r }
+}
+
+/// `atan(n/d)` for `n ≥ 0`, `d ≥ 0`, `n/d ≤ 0.66` without forming the ratio.
+#[inline(always)]
+fn atan_ratio(n: f64, d: f64) -> f64 {
     // atan(t) = t + t·z·p(z)/q(z) with t = n/d, z = t²: multiplying p by d⁸ and q by d¹⁰ makes
     // both polynomials in (n², d²) and the whole n·(q + n²·p)/(d·q).
     let (nn, dd) = (n * n, d * d);
@@ -153,12 +180,11 @@ pub fn unit_atan2(y: f64, x: f64) -> f64 {
     let q = q.mul_add(nn, ATAN_Q[4] * d5);
     let denominator = d * q;
     // Both zero (no relative air speed): angle 0, as libm's atan2(+0, +0).
-    let reduced = if denominator == 0.0 {
+    if denominator == 0.0 {
         0.0
     } else {
         n * nn.mul_add(p, q) / denominator
-    };
-    restore_quadrant(base + (reduced + tail), y, x)
+    }
 }
 
 /// Cephes' (4, 5) rational approximation of `atan` on `|t| ≤ 0.66`: numerator coefficients.
@@ -178,6 +204,8 @@ const ATAN_Q: [f64; 5] = [
     1.945_506_571_482_614e2,
 ];
 
+/// Above `|y| = 0.66·|x|` the reduction starts (by pi/4, then by pi/2 above `tan(3·pi/8)`).
+const REDUCE_MID: f64 = 0.66;
 /// `tan(3·pi/8)`: above it `atan` reduces by `pi/2 - atan(1/x)`.
 const TAN_3PI_8: f64 = 2.414_213_562_373_095;
 /// The low part of pi/2 (pi/2 = FRAC_PI_2 + MORE_BITS).
@@ -243,6 +271,33 @@ mod tests {
             }
         }
         assert!(worst_unit < 2e-15, "worst difference {worst_unit:e}");
+        // The direct form is the general one to the bit wherever it applies, up to its edge.
+        let mut direct = 0;
+        for i in 0..100_001 {
+            let angle = -0.6 + 1.2 * i as f64 / 100_000.0;
+            for radius in [1.0, 3e-3, 13.6, 1e4] {
+                let (y, x) = (angle.sin() * radius, angle.cos() * radius);
+                for (y, x) in [(y, x), (REDUCE_MID * x, x), (-REDUCE_MID * x, x)] {
+                    if unit_atan2_is_direct(y, x) {
+                        direct += 1;
+                        assert_eq!(
+                            unit_atan2_direct(y, x).to_bits(),
+                            unit_atan2(y, x).to_bits()
+                        );
+                    }
+                }
+            }
+        }
+        assert!(direct > 800_000, "{direct} direct points");
+        for (y, x) in [(0.0, 1.0), (-0.0, 1.0), (0.0, 1e-300), (-1e-301, 1e-300)] {
+            assert!(unit_atan2_is_direct(y, x));
+            assert_eq!(
+                unit_atan2_direct(y, x).to_bits(),
+                unit_atan2(y, x).to_bits()
+            );
+        }
+        assert!(!unit_atan2_is_direct(0.0, 0.0) && !unit_atan2_is_direct(0.1, -1.0));
+        assert!(!unit_atan2_is_direct(0.67, 1.0) && unit_atan2_is_direct(0.66, 1.0));
         assert_eq!(unit_atan2(0.0, 0.0), 0.0);
         assert_eq!(unit_atan2(0.0, -1.0), PI);
         assert!((atan(1e300) - FRAC_PI_2).abs() < 1e-16);

@@ -13,7 +13,7 @@
 use std::mem::MaybeUninit;
 use std::ptr::addr_of_mut;
 
-use crate::physics::number::unit_atan2;
+use crate::physics::number::{unit_atan2, unit_atan2_direct, unit_atan2_is_direct};
 #[cfg(target_arch = "x86_64")]
 use crate::physics::polar::Avx2Cubics;
 use crate::physics::polar::{
@@ -395,8 +395,10 @@ impl BlockValues {
     /// The values of a block whose first `n` lanes are the segment's strips (`columns`: span,
     /// control point, force factor and `c/nu`). The lanes past `n` are set to zero (selects,
     /// unless `FULL`), and so is then everything they add to the sums (the polar's values
-    /// there are finite). Branch-free over the whole block, so that the loop is a whole number
-    /// of vectors.
+    /// there are finite). Branch-free over the whole block, so that the loops are a whole
+    /// number of vectors: the relative velocity first, which tells whether every angle of the
+    /// block is direct for `unit_atan2` (no reduction and no quadrant, as for most blocks in
+    /// cruise), then the rest with the angle in that form (the same bits either way).
     #[inline(always)]
     fn fill<'a, const FULL: bool>(
         slot: &'a mut MaybeUninit<Self>,
@@ -404,17 +406,98 @@ impl BlockValues {
         columns: [&[f64; BLOCK]; 4],
         n: usize,
     ) -> &'a Self {
+        if Self::velocity::<FULL>(slot, step, columns, n) {
+            Self::rest::<FULL, true>(slot, step, columns, n)
+        } else {
+            Self::rest::<FULL, false>(slot, step, columns, n)
+        }
+    }
+
+    /// Writes the relative velocity; returns whether every live lane's angle is direct.
+    #[inline(always)]
+    fn velocity<const FULL: bool>(
+        slot: &mut MaybeUninit<Self>,
+        step: &StepInputs,
+        columns: [&[f64; BLOCK]; 4],
+        n: usize,
+    ) -> bool {
         let StepInputs {
             air_x,
             air_z,
             omega: [wx, wy, wz],
             extension: e,
         } = *step;
-        let [span_m, control_x, force_factor, cpv] = columns;
+        let [span_m, control_x, _, _] = columns;
+        let [u_x, u_z, ..] = Self::fields(slot);
+        // Counted as an integer `or` (a `bool` reduction kept the loop from vectorising).
+        let mut not_direct = 0u64;
+        for i in 0..BLOCK {
+            let live = FULL || i < n;
+            let span = e * span_m[i];
+            let ux = wz.mul_add(span, air_x);
+            let uz = wy.mul_add(control_x[i], (-wx).mul_add(span, air_z));
+            not_direct |= u64::from(live & !unit_atan2_is_direct(uz, -ux));
+            let keep = |x: f64| if live { x } else { 0.0 };
+            // SAFETY: lane `i < BLOCK` of each array.
+            unsafe {
+                u_x.add(i).write(keep(ux));
+                u_z.add(i).write(keep(uz));
+            }
+        }
+        not_direct == 0
+    }
+
+    /// Writes the rest from the velocity [`BlockValues::velocity`] wrote, the angle by
+    /// [`unit_atan2_direct`] if `DIRECT`.
+    #[inline(always)]
+    fn rest<'a, const FULL: bool, const DIRECT: bool>(
+        slot: &'a mut MaybeUninit<Self>,
+        step: &StepInputs,
+        columns: [&[f64; BLOCK]; 4],
+        n: usize,
+    ) -> &'a Self {
+        let e = step.extension;
+        let [_, _, force_factor, cpv] = columns;
+        let [u_x, u_z, q, inv_q, inv_q2, alpha, reynolds, k] = Self::fields(slot);
+        for i in 0..BLOCK {
+            let live = FULL || i < n;
+            // SAFETY: lane `i` of `u_x` and `u_z`, which `velocity` wrote.
+            let (ux, uz) = unsafe { (u_x.add(i).read(), u_z.add(i).read()) };
+            let q2 = ux.mul_add(ux, uz * uz);
+            let qi = q2.sqrt();
+            let inv = q2.recip();
+            // 1/q without a division of its own.
+            let inv_qi = qi * inv;
+            // (cos α, sin α) = (-u_x, u_z)/q; the angle needs only the direction, so it need
+            // not wait for the `sqrt` and the division.
+            let a = if DIRECT {
+                unit_atan2_direct(uz, -ux)
+            } else {
+                unit_atan2(uz, -ux)
+            };
+            let ki = qi * e * force_factor[i];
+            let keep = |x: f64| if live { x } else { 0.0 };
+            // SAFETY: lane `i < BLOCK` of each array.
+            unsafe {
+                q.add(i).write(keep(qi));
+                inv_q.add(i).write(keep(inv_qi));
+                inv_q2.add(i).write(keep(inv));
+                alpha.add(i).write(keep(a));
+                reynolds.add(i).write(keep(qi * cpv[i]));
+                k.add(i).write(keep(ki));
+            }
+        }
+        // SAFETY: `velocity` wrote every lane of `u_x` and `u_z`, and the loop above every
+        // lane of the other arrays.
+        unsafe { slot.assume_init_ref() }
+    }
+
+    /// The first value of each array of the slot (raw pointers: it is not initialised yet).
+    #[inline(always)]
+    fn fields(slot: &mut MaybeUninit<Self>) -> [*mut f64; 8] {
         let v = slot.as_mut_ptr();
-        // The first value of each array (raw pointers: the slot is not initialised yet).
         // SAFETY: field places of the slot, no reference is made.
-        let [u_x, u_z, q, inv_q, inv_q2, alpha, reynolds, k] = unsafe {
+        unsafe {
             [
                 addr_of_mut!((*v).u_x),
                 addr_of_mut!((*v).u_z),
@@ -426,36 +509,7 @@ impl BlockValues {
                 addr_of_mut!((*v).k),
             ]
         }
-        .map(|array| array.cast::<f64>());
-        for i in 0..BLOCK {
-            let live = FULL || i < n;
-            let span = e * span_m[i];
-            let ux = wz.mul_add(span, air_x);
-            let uz = wy.mul_add(control_x[i], (-wx).mul_add(span, air_z));
-            let q2 = ux.mul_add(ux, uz * uz);
-            let qi = q2.sqrt();
-            let inv = q2.recip();
-            // 1/q without a division of its own.
-            let inv_qi = qi * inv;
-            // (cos α, sin α) = (-u_x, u_z)/q; `unit_atan2` needs only the direction, so it
-            // need not wait for the `sqrt` and the division.
-            let a = unit_atan2(uz, -ux);
-            let ki = qi * e * force_factor[i];
-            let keep = |x: f64| if live { x } else { 0.0 };
-            // SAFETY: lane `i < BLOCK` of each array.
-            unsafe {
-                u_x.add(i).write(keep(ux));
-                u_z.add(i).write(keep(uz));
-                q.add(i).write(keep(qi));
-                inv_q.add(i).write(keep(inv_qi));
-                inv_q2.add(i).write(keep(inv));
-                alpha.add(i).write(keep(a));
-                reynolds.add(i).write(keep(qi * cpv[i]));
-                k.add(i).write(keep(ki));
-            }
-        }
-        // SAFETY: every lane of every array was written just above.
-        unsafe { slot.assume_init_ref() }
+        .map(|array| array.cast::<f64>())
     }
 }
 
