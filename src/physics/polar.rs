@@ -1011,25 +1011,27 @@ impl<T> std::ops::DerefMut for Aligned<T> {
     }
 }
 
-/// The relative velocity of a block of strips, `(u_x, u_z)` with `1/q²`: the kernel forms
-/// `sin 2α` and `cos 2α` from it only where an angle lies outside the table (in the blend bands
-/// and beyond), since `cos α = -u_x/q` and `sin α = u_z/q` give the double angle without
-/// trigonometry.
+/// The relative velocity of a block of strips, `(u_x, u_z)`: the kernel forms `sin 2α` and
+/// `cos 2α` from it only where an angle lies outside the table (in the blend bands and beyond),
+/// since `cos α = -u_x/q` and `sin α = u_z/q` give the double angle without trigonometry.
 #[derive(Debug, Clone, Copy)]
 pub struct BlockVelocity<'a, const B: usize> {
     /// `u_x`, m/s.
     pub u_x: &'a [f64; B],
     /// `u_z`, m/s.
     pub u_z: &'a [f64; B],
-    /// `1/q²`, s²/m².
-    pub inv_q2: &'a [f64; B],
 }
 
 impl<const B: usize> BlockVelocity<'_, B> {
-    /// `(sin 2α, cos 2α)` of strip `i`.
+    /// `(sin 2α, cos 2α)` of strip `i`; `(0, 0)` for no velocity (the kernel's lanes past a
+    /// segment's end), so that every lane stays finite.
     #[inline(always)]
     pub fn double_angle(&self, i: usize) -> (f64, f64) {
-        let (ux, uz, inv) = (self.u_x[i], self.u_z[i], self.inv_q2[i]);
+        let (ux, uz) = (self.u_x[i], self.u_z[i]);
+        // `q²` as the kernel forms it; `1/q²` here, not in the kernel's velocity pass, which
+        // then needs it only for partials.
+        let q2 = ux.mul_add(ux, uz * uz);
+        let inv = if q2 > 0.0 { q2.recip() } else { 0.0 };
         (-(ux * uz * 2.0) * inv, ux.mul_add(ux, -(uz * uz)) * inv)
     }
 }
@@ -1152,11 +1154,10 @@ mod tests {
         alpha: f64,
         reynolds: f64,
     ) -> (BlockCoefficients<1>, BlockPartials<1>, (f64, f64)) {
-        let (u_x, u_z, inv_q2) = ([-alpha.cos()], [alpha.sin()], [1.0]);
+        let (u_x, u_z) = ([-alpha.cos()], [alpha.sin()]);
         let velocity = BlockVelocity {
             u_x: &u_x,
             u_z: &u_z,
-            inv_q2: &inv_q2,
         };
         let mut out = BlockCoefficients::<1>::default();
         let mut partials = BlockPartials::<1>::default();

@@ -215,7 +215,6 @@ fn strip_sums_body<const PARTIALS: bool, C: RowCubics>(
         let BlockValues {
             u_x,
             u_z,
-            inv_q2,
             alpha,
             reynolds,
             ..
@@ -225,7 +224,7 @@ fn strip_sums_body<const PARTIALS: bool, C: RowCubics>(
             cubics,
             alpha,
             reynolds,
-            &BlockVelocity { u_x, u_z, inv_q2 },
+            &BlockVelocity { u_x, u_z },
             &mut coefficients,
             &mut partials,
         );
@@ -264,15 +263,7 @@ fn add_block<const PARTIALS: bool, const FIRST: bool>(
     columns: [&[f64; BLOCK]; 4],
     e: f64,
 ) {
-    let BlockValues {
-        u_x,
-        u_z,
-        q,
-        inv_q,
-        inv_q2,
-        k,
-        ..
-    } = v;
+    let BlockValues { u_x, u_z, q, k, .. } = v;
     let [span_m, control_x, force_factor, cpv] = columns;
     if !PARTIALS {
         for i in 0..BLOCK {
@@ -289,9 +280,15 @@ fn add_block<const PARTIALS: bool, const FIRST: bool>(
         let (cl, cd, cl_a, cd_a) = (c.cl[i], c.cd[i], dc.cl_alpha[i], dc.cd_alpha[i]);
         let (cl_r, cd_r) = (dc.cl_reynolds[i], dc.cd_reynolds[i]);
         let [g_x, g_z] = force_direction(cl, cd, ux, uz);
+        // 1/q² and 1/q (without a division of its own) here, not in the velocity pass, which
+        // then has no division for the value path; zero for no velocity (the lanes past a
+        // segment's end), so that every lane stays finite.
+        let q2 = ux.mul_add(ux, uz * uz);
+        let inv_q2 = if q2 > 0.0 { q2.recip() } else { 0.0 };
+        let inv_q = q[i] * inv_q2;
         // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
-        let (dq_x, dq_z) = (ux * inv_q[i], uz * inv_q[i]);
-        let (da_x, da_z) = (uz * inv_q2[i], -ux * inv_q2[i]);
+        let (dq_x, dq_z) = (ux * inv_q, uz * inv_q);
+        let (da_x, da_z) = (uz * inv_q2, -ux * inv_q2);
         let c_nu = cpv[i];
         let (cl_q, cd_q) = (cl_r * c_nu, cd_r * c_nu);
         let dcl_x = cl_a.mul_add(da_x, cl_q * dq_x);
@@ -380,10 +377,8 @@ struct BlockValues {
     /// The relative velocity in the wing frame, m/s.
     u_x: Aligned<[f64; BLOCK]>,
     u_z: Aligned<[f64; BLOCK]>,
-    /// Its magnitude `q`, `1/q` and `1/q²`.
+    /// Its magnitude `q`.
     q: Aligned<[f64; BLOCK]>,
-    inv_q: Aligned<[f64; BLOCK]>,
-    inv_q2: Aligned<[f64; BLOCK]>,
     /// The angle of attack, rad, and the Reynolds number.
     alpha: Aligned<[f64; BLOCK]>,
     reynolds: Aligned<[f64; BLOCK]>,
@@ -458,18 +453,14 @@ impl BlockValues {
     ) -> &'a Self {
         let e = step.extension;
         let [_, _, force_factor, cpv] = columns;
-        let [u_x, u_z, q, inv_q, inv_q2, alpha, reynolds, k] = Self::fields(slot);
+        let [u_x, u_z, q, alpha, reynolds, k] = Self::fields(slot);
         for i in 0..BLOCK {
             let live = FULL || i < n;
             // SAFETY: lane `i` of `u_x` and `u_z`, which `velocity` wrote.
             let (ux, uz) = unsafe { (u_x.add(i).read(), u_z.add(i).read()) };
-            let q2 = ux.mul_add(ux, uz * uz);
-            let qi = q2.sqrt();
-            let inv = q2.recip();
-            // 1/q without a division of its own.
-            let inv_qi = qi * inv;
+            let qi = ux.mul_add(ux, uz * uz).sqrt();
             // (cos α, sin α) = (-u_x, u_z)/q; the angle needs only the direction, so it need
-            // not wait for the `sqrt` and the division.
+            // not wait for the `sqrt`.
             let a = if DIRECT {
                 unit_atan2_direct(uz, -ux)
             } else {
@@ -480,8 +471,6 @@ impl BlockValues {
             // SAFETY: lane `i < BLOCK` of each array.
             unsafe {
                 q.add(i).write(keep(qi));
-                inv_q.add(i).write(keep(inv_qi));
-                inv_q2.add(i).write(keep(inv));
                 alpha.add(i).write(keep(a));
                 reynolds.add(i).write(keep(qi * cpv[i]));
                 k.add(i).write(keep(ki));
@@ -494,7 +483,7 @@ impl BlockValues {
 
     /// The first value of each array of the slot (raw pointers: it is not initialised yet).
     #[inline(always)]
-    fn fields(slot: &mut MaybeUninit<Self>) -> [*mut f64; 8] {
+    fn fields(slot: &mut MaybeUninit<Self>) -> [*mut f64; 6] {
         let v = slot.as_mut_ptr();
         // SAFETY: field places of the slot, no reference is made.
         unsafe {
@@ -502,8 +491,6 @@ impl BlockValues {
                 addr_of_mut!((*v).u_x),
                 addr_of_mut!((*v).u_z),
                 addr_of_mut!((*v).q),
-                addr_of_mut!((*v).inv_q),
-                addr_of_mut!((*v).inv_q2),
                 addr_of_mut!((*v).alpha),
                 addr_of_mut!((*v).reynolds),
                 addr_of_mut!((*v).k),
