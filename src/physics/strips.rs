@@ -514,18 +514,16 @@ fn force_direction(cl: f64, cd: f64, ux: f64, uz: f64) -> [f64; 2] {
 }
 
 /// The sum of a block's lanes, halving pairwise (a fixed order, the same in every compiled
-/// variant).
+/// variant): `lanes[i] + lanes[i + 8]`, then `+ [i + 4]`, `+ [i + 2]`, `+ [i + 1]`, each halving
+/// its own array read straight from the last (a copy of the lanes halved in place took 1% more
+/// of a gradient evaluation's instructions).
 #[inline(always)]
 fn lane_sum(lanes: &[f64; BLOCK]) -> f64 {
-    let mut v = *lanes;
-    let mut width = BLOCK / 2;
-    while width > 0 {
-        for i in 0..width {
-            v[i] += v[i + width];
-        }
-        width /= 2;
-    }
-    v[0]
+    const { assert!(BLOCK == 16, "the halvings are written out for 16 lanes") };
+    let eight: [f64; 8] = std::array::from_fn(|i| lanes[i] + lanes[i + 8]);
+    let four: [f64; 4] = std::array::from_fn(|i| eight[i] + eight[i + 4]);
+    let two = [four[0] + four[2], four[1] + four[3]];
+    two[0] + two[1]
 }
 
 #[cfg(test)]
