@@ -236,17 +236,22 @@ fn strip_sums_body<const PARTIALS: bool, C: RowCubics>(
         }
         begin += n;
     }
-    // SAFETY (each `sum`): the range is not empty, so its first block wrote lanes 0 and 1 and,
-    // with `PARTIALS`, every lane.
+    // SAFETY (each `sums`): the range is not empty, so its first block wrote lanes 0 and 1
+    // and, with `PARTIALS`, every lane.
+    if !PARTIALS {
+        return StripSums {
+            force: unsafe { lanes.sums::<2>() },
+            ..StripSums::default()
+        };
+    }
+    let sums = unsafe { lanes.sums::<14>() };
     let mut out = StripSums {
-        force: unsafe { [lanes.sum(0), lanes.sum(1)] },
+        force: [sums[0], sums[1]],
         ..StripSums::default()
     };
-    if PARTIALS {
-        for (f, partials) in out.partials.iter_mut().enumerate() {
-            for (input, sum) in partials.iter_mut().enumerate() {
-                *sum = unsafe { lanes.sum(2 + 6 * f + input) };
-            }
+    for (f, partials) in out.partials.iter_mut().enumerate() {
+        for (input, sum) in partials.iter_mut().enumerate() {
+            *sum = sums[2 + 6 * f + input];
         }
     }
     out
@@ -358,16 +363,35 @@ impl Lanes {
         }
     }
 
-    /// The sum of lane `lane` over its strips ([`lane_sum`]).
+    /// The sums of the first `L` lanes over their strips, each halving pairwise in a fixed
+    /// order (the same in every compiled variant): `lane[i] + lane[i + 8]`, then `+ [i + 4]`,
+    /// `+ [i + 2]`, `+ [i + 1]`. The halvings go lane by lane over whole arrays, so that they are
+    /// vertical vector additions (one lane's halving at a time was vectorised across lanes,
+    /// by shuffles: 5% of a gradient evaluation's instructions).
     ///
     /// # Safety
-    /// A first block must have written the lane.
+    /// A first block must have written the lanes.
     #[inline(always)]
-    unsafe fn sum(&self, lane: usize) -> f64 {
-        debug_assert!(lane < 14);
-        // SAFETY: the caller's contract; in bounds.
-        let values = unsafe { &*self.0.as_ptr().cast::<[f64; BLOCK]>().add(lane) };
-        lane_sum(values)
+    unsafe fn sums<const L: usize>(&self) -> [f64; L] {
+        const { assert!(L <= 14 && BLOCK == 16, "14 lanes of 16 strips") };
+        // SAFETY: the caller's contract; the first `L` of the 14 lanes.
+        let lanes = unsafe { &*self.0.as_ptr().cast::<[[f64; BLOCK]; L]>() };
+        let mut eight = [[0.0; 8]; L];
+        for (half, lane) in eight.iter_mut().zip(lanes) {
+            for i in 0..8 {
+                half[i] = lane[i] + lane[i + 8];
+            }
+        }
+        let mut four = [[0.0; 4]; L];
+        for (half, lane) in four.iter_mut().zip(&eight) {
+            for i in 0..4 {
+                half[i] = lane[i] + lane[i + 4];
+            }
+        }
+        std::array::from_fn(|l| {
+            let f = four[l];
+            (f[0] + f[2]) + (f[1] + f[3])
+        })
     }
 }
 
@@ -511,19 +535,6 @@ fn block_at(column: &[f64], begin: usize) -> &[f64; BLOCK] {
 #[inline(always)]
 fn force_direction(cl: f64, cd: f64, ux: f64, uz: f64) -> [f64; 2] {
     [cl.mul_add(uz, cd * ux), cd.mul_add(uz, -(cl * ux))]
-}
-
-/// The sum of a block's lanes, halving pairwise (a fixed order, the same in every compiled
-/// variant): `lanes[i] + lanes[i + 8]`, then `+ [i + 4]`, `+ [i + 2]`, `+ [i + 1]`, each halving
-/// its own array read straight from the last (a copy of the lanes halved in place took 1% more
-/// of a gradient evaluation's instructions).
-#[inline(always)]
-fn lane_sum(lanes: &[f64; BLOCK]) -> f64 {
-    const { assert!(BLOCK == 16, "the halvings are written out for 16 lanes") };
-    let eight: [f64; 8] = std::array::from_fn(|i| lanes[i] + lanes[i + 8]);
-    let four: [f64; 4] = std::array::from_fn(|i| eight[i] + eight[i + 4]);
-    let two = [four[0] + four[2], four[1] + four[3]];
-    two[0] + two[1]
 }
 
 #[cfg(test)]
