@@ -786,7 +786,7 @@ impl Lookup {
                 .max(0.0)
                 .min(last_interval);
             // The slot's origin and the interval's lower Reynolds number from the uniform grids
-            // (not loaded: each load would be one more gather).
+            // (computed in this vectorised pass, not loaded strip by strip).
             let origin = slot_origin(self.lo, self.step, slot, last_slot);
             let reynolds_at = self.reynolds_first + k * self.reynolds_step;
             // SAFETY: a whole number clamped into [0, intervals·slots), which fits a u32 (more
@@ -918,8 +918,8 @@ impl RowCubics for PlainCubics {
 
 /// With AVX2 and FMA: one 256-bit vector per power, so a strip's row is four aligned loads and
 /// its cubics three fused multiply-adds (the slopes two more). Written with intrinsics because
-/// the plain code, compiled for AVX2, was vectorised across strips instead: four scalar loads
-/// and three inserts per vector of one power (`f64` evaluation 140 → 147 µs).
+/// the plain code, compiled for AVX2, was vectorised across strips instead, with four scalar
+/// loads and three inserts per vector of one power (slower than the transposes this replaced).
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
 pub struct Avx2Cubics(());
