@@ -1023,17 +1023,29 @@ pub struct BlockVelocity<'a, const B: usize> {
 }
 
 impl<const B: usize> BlockVelocity<'_, B> {
-    /// `(sin 2α, cos 2α)` of strip `i`; `(0, 0)` for no velocity (the kernel's lanes past a
-    /// segment's end), so that every lane stays finite.
+    /// `(sin 2α, cos 2α)` of strip `i`; `(0, 0)` for no velocity.
     #[inline(always)]
     pub fn double_angle(&self, i: usize) -> (f64, f64) {
         let (ux, uz) = (self.u_x[i], self.u_z[i]);
-        // `q²` as the kernel forms it; `1/q²` here, not in the kernel's velocity pass, which
-        // then needs it only for partials.
-        let q2 = ux.mul_add(ux, uz * uz);
-        let inv = if q2 > 0.0 { q2.recip() } else { 0.0 };
+        // `1/q²` here, not in the kernel's velocity pass, which then needs it only for partials.
+        let inv = inverse_speed_squared(ux, uz);
         (-(ux * uz * 2.0) * inv, ux.mul_add(ux, -(uz * uz)) * inv)
     }
+}
+
+/// `q² = u_x² + u_z²` of a strip's relative velocity, the one expression every pass of the
+/// strip kernel forms it by (so that its `q`, `1/q²` and double angle agree to the bit).
+#[inline(always)]
+pub fn speed_squared(ux: f64, uz: f64) -> f64 {
+    ux.mul_add(ux, uz * uz)
+}
+
+/// `1/q²` ([`speed_squared`]), zero for no velocity (the kernel's lanes past a segment's end),
+/// so that every lane stays finite.
+#[inline(always)]
+pub fn inverse_speed_squared(ux: f64, uz: f64) -> f64 {
+    let q2 = speed_squared(ux, uz);
+    if q2 > 0.0 { q2.recip() } else { 0.0 }
 }
 
 /// Lift and drag coefficients of a block of strips (structure of arrays, for the strip kernel;

@@ -18,6 +18,7 @@ use crate::physics::number::{unit_atan2, unit_atan2_direct, unit_atan2_is_direct
 use crate::physics::polar::Avx2Cubics;
 use crate::physics::polar::{
     Aligned, BlockCoefficients, BlockPartials, BlockVelocity, PlainCubics, Polar, RowCubics,
+    inverse_speed_squared, speed_squared,
 };
 
 /// One blade-element strip, with everything that does not change between evaluations.
@@ -244,7 +245,7 @@ fn strip_sums_body<const PARTIALS: bool, C: RowCubics>(
             ..StripSums::default()
         };
     }
-    let sums = unsafe { lanes.sums::<14>() };
+    let sums = unsafe { lanes.sums::<LANES>() };
     let mut out = StripSums {
         force: [sums[0], sums[1]],
         ..StripSums::default()
@@ -286,10 +287,8 @@ fn add_block<const PARTIALS: bool, const FIRST: bool>(
         let (cl_r, cd_r) = (dc.cl_reynolds[i], dc.cd_reynolds[i]);
         let [g_x, g_z] = force_direction(cl, cd, ux, uz);
         // 1/q² and 1/q (without a division of its own) here, not in the velocity pass, which
-        // then has no division for the value path; zero for no velocity (the lanes past a
-        // segment's end), so that every lane stays finite.
-        let q2 = ux.mul_add(ux, uz * uz);
-        let inv_q2 = if q2 > 0.0 { q2.recip() } else { 0.0 };
+        // then has no division for the value path.
+        let inv_q2 = inverse_speed_squared(ux, uz);
         let inv_q = q[i] * inv_q2;
         // dq/du = u/q, dα/du_x = u_z/q², dα/du_z = -u_x/q², dRe/du = (c/nu)·dq/du.
         let (dq_x, dq_z) = (ux * inv_q, uz * inv_q);
@@ -338,7 +337,10 @@ fn add_block<const PARTIALS: bool, const FIRST: bool>(
 /// forces; lanes `2 + 6·f + input` force `f`'s partial in `input`. Not zeroed (that was a
 /// `memset` call per call, 3% of a gradient evaluation): the first block writes each lane from
 /// a sum of `0.0`, which gives the same bits as a zeroed lane.
-struct Lanes(MaybeUninit<Aligned<[[f64; BLOCK]; 14]>>);
+struct Lanes(MaybeUninit<Aligned<[[f64; BLOCK]; LANES]>>);
+
+/// The lanes of [`Lanes`]: the two forces and their six partials each.
+const LANES: usize = 2 + 2 * 6;
 
 impl Lanes {
     #[inline(always)]
@@ -350,13 +352,13 @@ impl Lanes {
     /// `FIRST` block.
     #[inline(always)]
     fn update<const FIRST: bool>(&mut self, lane: usize, i: usize, add: impl FnOnce(f64) -> f64) {
-        debug_assert!(lane < 14 && i < BLOCK);
+        debug_assert!(lane < LANES && i < BLOCK);
         let at = self
             .0
             .as_mut_ptr()
             .cast::<f64>()
             .wrapping_add(lane * BLOCK + i);
-        // SAFETY: in bounds (`lane < 14`, `i < BLOCK`); read only after the first block wrote it.
+        // SAFETY: in bounds (`lane < LANES`, `i < BLOCK`); read only after the first block wrote it.
         unsafe {
             let sum = if FIRST { 0.0 } else { at.read() };
             at.write(add(sum));
@@ -373,8 +375,13 @@ impl Lanes {
     /// A first block must have written the lanes.
     #[inline(always)]
     unsafe fn sums<const L: usize>(&self) -> [f64; L] {
-        const { assert!(L <= 14 && BLOCK == 16, "14 lanes of 16 strips") };
-        // SAFETY: the caller's contract; the first `L` of the 14 lanes.
+        const {
+            assert!(
+                L <= LANES && BLOCK == 16,
+                "at most LANES lanes of 16 strips"
+            )
+        };
+        // SAFETY: the caller's contract; the first `L` of the lanes.
         let lanes = unsafe { &*self.0.as_ptr().cast::<[[f64; BLOCK]; L]>() };
         let mut eight = [[0.0; 8]; L];
         for (half, lane) in eight.iter_mut().zip(lanes) {
@@ -482,7 +489,7 @@ impl BlockValues {
             let live = FULL || i < n;
             // SAFETY: lane `i` of `u_x` and `u_z`, which `velocity` wrote.
             let (ux, uz) = unsafe { (u_x.add(i).read(), u_z.add(i).read()) };
-            let qi = ux.mul_add(ux, uz * uz).sqrt();
+            let qi = speed_squared(ux, uz).sqrt();
             // (cos α, sin α) = (-u_x, u_z)/q; the angle needs only the direction, so it need
             // not wait for the `sqrt`.
             let a = if DIRECT {
