@@ -3,8 +3,8 @@
 //! (Ctrl-C) stops the claiming, lets running solves finish, hands unstarted jobs back and
 //! commits everything before returning.
 
-use crate::optimise::{ProblemSpec, RunResult, SolverSettings, solve_start};
-use crate::physics::{FlightCondition, Model};
+use crate::optimise::{ProblemSpec, RunResult, SolverSettings, Variable, solve_start};
+use crate::physics::{EnergyBudget, FlightCondition, Model, Wingbeat};
 use crate::store::{ClaimedJob, JobOutcome, Store, StoreResult};
 use crate::sweep::SweepDefinition;
 use crate::sweep::definition::parse_parameters_json;
@@ -123,33 +123,7 @@ async fn coordinate(
     if std::env::var_os("WINGBEAT_TEST_PANIC").is_some() {
         PANIC_FOR_TESTS.store(true, Ordering::Relaxed);
     }
-    // One model and problem per distinct parameter set, shared by its conditions.
-    let mut variants: HashMap<String, Arc<(Model, ProblemSpec)>> = HashMap::new();
-    let mut conditions: HashMap<i64, Solvable> = HashMap::new();
-    for stored in store.conditions(sweep_id).await? {
-        let variant = match variants.get(&stored.parameters_json) {
-            Some(v) => Arc::clone(v),
-            None => {
-                let parameters = parse_parameters_json(&stored.parameters_json)?;
-                let variant = definition.variant(&parameters).map_err(|e| {
-                    crate::Error::Store(format!(
-                        "stored condition {} of sweep `{}`: {e}",
-                        stored.id, definition.name
-                    ))
-                })?;
-                let built = Arc::new((definition.build_variant_model(&variant), variant.problem));
-                variants.insert(stored.parameters_json.clone(), Arc::clone(&built));
-                built
-            }
-        };
-        conditions.insert(
-            stored.id,
-            Solvable {
-                condition: stored.flight(),
-                variant,
-            },
-        );
-    }
+    let conditions = solvable_conditions(store, definition, sweep_id).await?;
     let conditions = Arc::new(conditions);
     let settings = definition.solver;
     let workers = options.workers.max(1);
@@ -282,6 +256,73 @@ static PANIC_FOR_TESTS: AtomicBool = AtomicBool::new(false);
 struct Solvable {
     condition: FlightCondition,
     variant: Arc<(Model, ProblemSpec)>,
+}
+
+/// Every stored condition of sweep `sweep_id` by id, with its model and problem: one per
+/// distinct parameter set, shared by its conditions.
+async fn solvable_conditions(
+    store: &Store,
+    definition: &SweepDefinition,
+    sweep_id: i64,
+) -> StoreResult<HashMap<i64, Solvable>> {
+    let mut variants: HashMap<String, Arc<(Model, ProblemSpec)>> = HashMap::new();
+    let mut conditions: HashMap<i64, Solvable> = HashMap::new();
+    for stored in store.conditions(sweep_id).await? {
+        let variant = match variants.get(&stored.parameters_json) {
+            Some(v) => Arc::clone(v),
+            None => {
+                let parameters = parse_parameters_json(&stored.parameters_json)?;
+                let variant = definition.variant(&parameters).map_err(|e| {
+                    crate::Error::Store(format!(
+                        "stored condition {} of sweep `{}`: {e}",
+                        stored.id, definition.name
+                    ))
+                })?;
+                let built = Arc::new((definition.build_variant_model(&variant), variant.problem));
+                variants.insert(stored.parameters_json.clone(), Arc::clone(&built));
+                built
+            }
+        };
+        conditions.insert(
+            stored.id,
+            Solvable {
+                condition: stored.flight(),
+                variant,
+            },
+        );
+    }
+    Ok(conditions)
+}
+
+/// Computes and stores the energy budget of every solution stored without one (by a version
+/// before the budget existed; `wingbeat db upgrade`), from its sweep's own model and its stored
+/// kinematics. Returns how many.
+pub async fn fill_energy_budgets(store: &Store) -> StoreResult<usize> {
+    let mut filled = 0;
+    for sweep in store.sweeps().await? {
+        let missing = store.solutions_without_budget(sweep.id).await?;
+        if missing.is_empty() {
+            continue;
+        }
+        let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
+        let conditions = solvable_conditions(store, &definition, sweep.id).await?;
+        let budgets: Vec<(i64, EnergyBudget)> = missing
+            .iter()
+            .map(|m| {
+                let solvable = &conditions[&m.condition_id];
+                let internal = Variable::ALL.map(|v| v.from_user(m.variables()[v.index()]));
+                let wingbeat = Wingbeat::from_array(internal);
+                let (_, budget) = solvable
+                    .variant
+                    .0
+                    .evaluate_with_budget(&solvable.condition, &wingbeat);
+                (m.solution_id, budget)
+            })
+            .collect();
+        store.set_budgets(&budgets).await?;
+        filled += budgets.len();
+    }
+    Ok(filled)
 }
 
 fn worker(

@@ -6,7 +6,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition};
-use wingbeat::physics::{FlightCondition, Gradient5, Model, ReferenceGradient5, Wingbeat};
+use wingbeat::physics::{
+    FlightCondition, Gradient5, Model, ModelSettings, PowerMode, ReferenceGradient5, Wingbeat,
+};
 
 /// Median of `rounds` timings of `reps` calls, seconds per call.
 fn time_per_call(rounds: usize, reps: usize, mut f: impl FnMut()) -> f64 {
@@ -69,6 +71,12 @@ fn store_throughput(postgres: Option<&str>) {
                         power_w: 4.0 + j.start_index as f64 * 1e-3,
                         residual_n: [1e-9, -1e-9],
                         min_hand_clearance_m: 0.01,
+                        energy: wingbeat::physics::EnergyBudget {
+                            flight_power_w: 1.0,
+                            induced_power_w: 2.0,
+                            profile_power_w: 1.5,
+                            aerodynamic_work_w: 3.0,
+                        },
                         iterations: 50,
                         evaluations: 51,
                         passes: Default::default(),
@@ -193,12 +201,44 @@ fn main() {
         return;
     }
     let rounds = if quick { 3 } else { 9 };
-    let f64_time = time_per_call(rounds, 300, || {
-        black_box(model.evaluate(&condition, black_box(&wingbeat)).power_w);
+    let distributed = Model::new(
+        model.bird().clone(),
+        model.polar().clone(),
+        ModelSettings {
+            power: PowerMode::Distributed,
+            ..ModelSettings::default()
+        },
+    );
+    println!("model evaluation, N=400, J=32, one core:");
+    for (mode, model) in [("point", &model), ("distributed", &distributed)] {
+        let f64_time = time_per_call(rounds, 300, || {
+            black_box(model.evaluate(&condition, black_box(&wingbeat)).power_w);
+        });
+        let dual_time = time_per_call(rounds, 60, || {
+            black_box(model.evaluate(&condition, black_box(&dual)).power_w.re);
+        });
+        println!(
+            "  {mode:<11} f64 value                    {:>8.1} us  ({:>6.0} evaluations/s)",
+            f64_time * 1e6,
+            1.0 / f64_time
+        );
+        println!(
+            "  {mode:<11} value + 5-direction gradient {:>8.1} us  ({:>6.0} evaluations/s)",
+            dual_time * 1e6,
+            1.0 / dual_time
+        );
+    }
+    let budget_time = time_per_call(rounds, 300, || {
+        black_box(
+            model
+                .evaluate_with_budget(&condition, black_box(&wingbeat))
+                .1,
+        );
     });
-    let dual_time = time_per_call(rounds, 60, || {
-        black_box(model.evaluate(&condition, black_box(&dual)).power_w.re);
-    });
+    println!(
+        "  point       f64 value with its energy budget {:>8.1} us",
+        budget_time * 1e6
+    );
     // The all-dual strip loop the fast kernel replaced (kept as the tests' reference).
     let reference = model.clone().with_reference_strip_loop();
     let reference_dual = Wingbeat::<ReferenceGradient5>::seeded(x);
@@ -210,19 +250,8 @@ fn main() {
                 .re,
         );
     });
-    println!("model evaluation, N=400, J=32, one core:");
     println!(
-        "  f64 value                    {:>8.1} us  ({:>6.0} evaluations/s)",
-        f64_time * 1e6,
-        1.0 / f64_time
-    );
-    println!(
-        "  value + 5-direction gradient {:>8.1} us  ({:>6.0} evaluations/s)",
-        dual_time * 1e6,
-        1.0 / dual_time
-    );
-    println!(
-        "  the same, all-dual reference {:>8.1} us  ({:>6.0} evaluations/s)",
+        "  point       the same, all-dual reference {:>8.1} us  ({:>6.0} evaluations/s)",
         reference_time * 1e6,
         1.0 / reference_time
     );
@@ -234,27 +263,29 @@ fn main() {
     let settings = SolverSettings::default();
     println!("full conditions, level flight, 243 starts, 2 threads:");
     let speeds: &[f64] = if quick { &[13.6] } else { &[6.0, 13.6, 20.0] };
-    for &speed in speeds {
-        let result = solve_condition(
-            &model,
-            FlightCondition::new(speed, 0.0),
-            &spec,
-            &settings,
-            None,
-            2,
-        );
-        let (evaluations, passes) = result.work();
-        let converged = result.runs.iter().filter(|r| r.converged).count();
-        let runs = result.runs.len() as f64;
-        println!(
-            "  {speed:>4} m/s: wall time {:.2} s, {:.1} solves/s, {:.1} evaluations per start ({:.1} value and {:.1} gradient passes), {:.1}% converged, global {:.7} W",
-            result.wall_time_s,
-            runs / result.wall_time_s,
-            evaluations as f64 / runs,
-            passes.value as f64 / runs,
-            passes.gradient as f64 / runs,
-            100.0 * converged as f64 / runs,
-            result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
-        );
+    for (mode, model) in [("point", &model), ("distributed", &distributed)] {
+        for &speed in speeds {
+            let result = solve_condition(
+                model,
+                FlightCondition::new(speed, 0.0),
+                &spec,
+                &settings,
+                None,
+                2,
+            );
+            let (evaluations, passes) = result.work();
+            let converged = result.runs.iter().filter(|r| r.converged).count();
+            let runs = result.runs.len() as f64;
+            println!(
+                "  {mode:<11} {speed:>4} m/s: wall time {:.2} s, {:.1} solves/s, {:.1} evaluations per start ({:.1} value and {:.1} gradient passes), {:.1}% converged, global {:.7} W",
+                result.wall_time_s,
+                runs / result.wall_time_s,
+                evaluations as f64 / runs,
+                passes.value as f64 / runs,
+                passes.gradient as f64 / runs,
+                100.0 * converged as f64 / runs,
+                result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
+            );
+        }
     }
 }

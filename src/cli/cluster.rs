@@ -53,7 +53,8 @@ pub enum DbCommand {
         sweeps: Vec<String>,
     },
     /// Apply this version's schema migrations to a database written by an older one (the
-    /// read-only commands refuse an old schema rather than change it).
+    /// read-only commands refuse an old schema rather than change it), and compute the energy
+    /// budget of every solution stored without one.
     Upgrade {
         /// The database.
         #[arg(long, value_name = "URL|PATH")]
@@ -262,8 +263,12 @@ pub fn db(command: DbCommand) -> anyhow::Result<()> {
             }
             // Opening for writing applies the migrations.
             DbCommand::Upgrade { db } => {
-                Store::open(&db).await?;
+                let store = Store::open(&db).await?;
+                let filled = wingbeat::runner::fill_energy_budgets(&store).await?;
                 println!("{db}: the schema is up to date");
+                if filled > 0 {
+                    println!("  energy budgets computed for {filled} solutions stored without one");
+                }
             }
         }
         Ok(())

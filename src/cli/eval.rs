@@ -5,7 +5,7 @@ use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
 use wingbeat::optimise::Variable;
-use wingbeat::physics::Wingbeat;
+use wingbeat::physics::{TraceRow, Wingbeat};
 
 /// Evaluate one wingbeat: forces, induced velocity and power.
 #[derive(Debug, Args)]
@@ -60,31 +60,10 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         args.stroke_plane,
         args.extension_amplitude,
     );
-    let (ev, rows) = model.trace(&condition, &wingbeat);
+    let trace = model.trace(&condition, &wingbeat);
+    let (ev, budget, rows) = (&trace.evaluation, &trace.budget, &trace.rows);
     if let Some(path) = &args.trace {
-        let mut out = String::from(
-            "phase,elevation_deg,pronation_deg,stroke_plane_deg,extension,circumduction_deg,power_w,force_x_n,force_y_n,force_z_n,tip_x_m,tip_y_m,tip_z_m,alpha_three_quarter_span_deg\n",
-        );
-        for r in &rows {
-            out += &format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                r.phase,
-                r.elevation_deg,
-                r.pronation_deg,
-                r.stroke_plane_deg,
-                r.extension,
-                r.circumduction_deg,
-                r.power_w,
-                r.force_n[0],
-                r.force_n[1],
-                r.force_n[2],
-                r.tip_m[0],
-                r.tip_m[1],
-                r.tip_m[2],
-                r.alpha_three_quarter_span_deg
-            );
-        }
-        std::fs::write(path, out)
+        write_trace(path, rows)
             .map_err(|e| UsageError(format!("--trace {}: cannot write: {e}", path.display())))?;
     }
     let settings = model.settings();
@@ -110,6 +89,11 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             "aerodynamic_power_w": ev.aerodynamic_power_w,
             "inertial_power_w": ev.inertial_power_w(),
             "min_hand_clearance_m": ev.min_hand_clearance_m,
+            "flight_power_w": budget.flight_power_w,
+            "induced_power_w": budget.induced_power_w,
+            "profile_power_w": budget.profile_power_w,
+            "aerodynamic_work_w": budget.aerodynamic_work_w,
+            "energy_deficit_w": budget.energy_deficit_w(),
         });
         writeln!(stdout, "{}", serde_json::to_string_pretty(&json)?)?;
     } else {
@@ -164,9 +148,91 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             "    inertial         W  {:>14.6}   (the rest)",
             ev.inertial_power_w()
         )?;
+        writeln!(
+            stdout,
+            "  energy budget      W                 (both wings, means over the beat)"
+        )?;
+        writeln!(
+            stdout,
+            "    flight           W  {:>14.6}   (V·Fx: body drag and climb)",
+            budget.flight_power_w
+        )?;
+        writeln!(
+            stdout,
+            "    induced          W  {:>14.6}   (-F·v_i)",
+            budget.induced_power_w
+        )?;
+        writeln!(
+            stdout,
+            "    profile          W  {:>14.6}   (Σ F_j·U_j)",
+            budget.profile_power_w
+        )?;
+        writeln!(
+            stdout,
+            "    aerodynamic work W  {:>14.6}   (signed mean of the {} power's aerodynamic part)",
+            budget.aerodynamic_work_w,
+            settings.power.name()
+        )?;
+        writeln!(
+            stdout,
+            "    energy deficit   W  {:>14.6}   (flight + induced + profile - work{})",
+            budget.energy_deficit_w(),
+            if settings.power == wingbeat::physics::PowerMode::Point {
+                ": what the point-mass power leaves out"
+            } else {
+                ": zero to rounding"
+            }
+        )?;
         if let Some(path) = &args.trace {
             writeln!(stdout, "  trace: {} rows in {}", rows.len(), path.display())?;
         }
     }
+    Ok(())
+}
+
+/// The columns of `--trace`, in order.
+pub const TRACE_COLUMNS: [&str; 15] = [
+    "phase",
+    "elevation_deg",
+    "pronation_deg",
+    "stroke_plane_deg",
+    "extension",
+    "circumduction_deg",
+    "power_w",
+    "force_x_n",
+    "force_y_n",
+    "force_z_n",
+    "tip_x_m",
+    "tip_y_m",
+    "tip_z_m",
+    "alpha_three_quarter_span_deg",
+    "profile_power_w",
+];
+
+/// One CSV row per time step (the columns of [`TRACE_COLUMNS`]).
+fn write_trace(path: &std::path::Path, rows: &[TraceRow]) -> Result<(), csv::Error> {
+    let mut out = csv::Writer::from_path(path)?;
+    out.write_record(TRACE_COLUMNS)?;
+    for r in rows {
+        let values = [
+            r.phase,
+            r.elevation_deg,
+            r.pronation_deg,
+            r.stroke_plane_deg,
+            r.extension,
+            r.circumduction_deg,
+            r.power_w,
+            r.force_n[0],
+            r.force_n[1],
+            r.force_n[2],
+            r.tip_m[0],
+            r.tip_m[1],
+            r.tip_m[2],
+            r.alpha_three_quarter_span_deg,
+            r.profile_power_w,
+        ];
+        out.write_record(values.map(|v| v.to_string()))?;
+    }
+    out.flush()?;
     Ok(())
 }

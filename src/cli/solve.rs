@@ -151,6 +151,11 @@ pub fn run_json(run: &RunResult, class: Option<&str>) -> serde_json::Value {
         "gradient_passes": run.passes.gradient,
         "residual_x_n": run.residual_n[0],
         "residual_z_n": run.residual_n[1],
+        "flight_power_w": run.energy.flight_power_w,
+        "induced_power_w": run.energy.induced_power_w,
+        "profile_power_w": run.energy.profile_power_w,
+        "aerodynamic_work_w": run.energy.aerodynamic_work_w,
+        "energy_deficit_w": run.energy.energy_deficit_w(),
     });
     for v in Variable::ALL {
         object[v.key()] = serde_json::json!(run.variables[v.index()]);
@@ -183,6 +188,23 @@ fn print_human(result: &ConditionResult, out: &mut impl Write) -> std::io::Resul
                 "  residual force x {:.2e} N, z {:.2e} N (start {})",
                 g.residual_n[0], g.residual_n[1], g.start_index
             )?;
+            let e = &g.energy;
+            writeln!(
+                out,
+                "  energy budget: flight {:.4} W + induced {:.4} W + profile {:.4} W = floor {:.4} W; aerodynamic work {:.4} W, deficit {:.4} W",
+                e.flight_power_w,
+                e.induced_power_w,
+                e.profile_power_w,
+                e.floor_w(),
+                e.aerodynamic_work_w,
+                e.energy_deficit_w()
+            )?;
+            if let Some(short) = e.shortfall_w(g.power_w) {
+                writeln!(
+                    out,
+                    "  The power is {short:.4} W below the energy floor: the paper's point-mass power leaves out the work of the load's moment about the wing's mass point; --power distributed counts it (docs/model.md section 11)."
+                )?;
+            }
         }
         None => writeln!(out, "No start converged.")?,
     }

@@ -243,33 +243,71 @@ async fn run_expanded(
 }
 
 /// The answer after a run: the global solution of each finished condition (for a small sweep;
-/// for a large one, the query that lists them).
+/// for a large one, the query that lists them), and where its power falls below the energy
+/// floor (flight + induced + profile), how far.
 async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
     const SHOWN: i64 = 25;
-    // Rounded here, not in SQL: PostgreSQL has no ROUND of a double precision to n places.
-    let query = "SELECT speed_mps, climb_deg, power_w, frequency_hz, \
-                 elevation_amplitude_deg AS elevation_deg, pronation_amplitude_deg AS pronation_deg, \
-                 stroke_plane_deg, extension_amplitude AS extension \
-                 FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
-    let places = [1, 1, 4, 3, 2, 2, 2, 4];
     if conditions > SHOWN {
         println!(
             "global solutions: wingbeat query \"SELECT * FROM global_solutions WHERE sweep = '{name}'\""
         );
         return Ok(());
     }
-    let (columns, mut rows) = store.query_rows_bound(query, &[name]).await?;
-    for row in &mut rows {
-        for (value, &n) in row.iter_mut().zip(&places) {
-            if let Some(x) = value.as_f64() {
-                let scale = 10f64.powi(n);
-                *value = serde_json::json!((x * scale).round() / scale);
-            }
-        }
+    let globals = store.globals_with_parameters(name).await?;
+    if globals.is_empty() {
+        return Ok(());
     }
-    if !rows.is_empty() {
-        println!("\nGlobal solution of each condition (W, Hz, degrees):");
-        print_table(&columns, &rows, &mut std::io::stdout().lock())?;
+    let columns = [
+        "speed_mps",
+        "climb_deg",
+        "power_w",
+        "frequency_hz",
+        "elevation_deg",
+        "pronation_deg",
+        "stroke_plane_deg",
+        "extension",
+        "floor_w",
+    ]
+    .map(String::from);
+    let round = |x: f64, places: i32| {
+        let scale = 10f64.powi(places);
+        serde_json::json!((x * scale).round() / scale)
+    };
+    let mut below = Vec::new();
+    let rows: Vec<Vec<serde_json::Value>> = globals
+        .iter()
+        .map(|(_, g)| {
+            let budget = g.energy.budget();
+            if let Some(short) = budget.and_then(|b| b.shortfall_w(g.power_w)) {
+                below.push(format!(
+                    "{} m/s, climb {} deg by {short:.2} W",
+                    g.speed_mps, g.climb_deg
+                ));
+            }
+            let v = g.variables();
+            vec![
+                round(g.speed_mps, 1),
+                round(g.climb_deg, 1),
+                round(g.power_w, 4),
+                round(v[0], 3),
+                round(v[1], 2),
+                round(v[2], 2),
+                round(v[3], 2),
+                round(v[4], 4),
+                budget.map_or(serde_json::Value::Null, |b| round(b.floor_w(), 4)),
+            ]
+        })
+        .collect();
+    println!(
+        "\nGlobal solution of each condition (W, Hz, degrees; floor_w = flight + induced + profile power):"
+    );
+    print_table(&columns, &rows, &mut std::io::stdout().lock())?;
+    if !below.is_empty() {
+        println!(
+            "Power below the energy floor at {}: the paper's point-mass power leaves out the work of the load's \
+             moment about the wing's mass point; power = \"distributed\" counts it (docs/model.md section 11).",
+            below.join("; ")
+        );
     }
     Ok(())
 }
@@ -416,6 +454,8 @@ fn print_table(
             .map(|(v, w)| format!("{v:<w$}"))
             .collect::<Vec<_>>()
             .join("  ")
+            .trim_end()
+            .to_string()
     };
     writeln!(
         out,

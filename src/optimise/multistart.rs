@@ -5,7 +5,7 @@ use crate::optimise::kinematics::{ProblemSpec, Variable};
 use crate::optimise::problem::Feasibility;
 use crate::optimise::slsqp::{Passes, Slsqp, SolverOutcome, SolverSettings, SolverStatus};
 use crate::optimise::wingbeat_problem::WingbeatProblem;
-use crate::physics::{FlightCondition, Model, Wingbeat};
+use crate::physics::{EnergyBudget, FlightCondition, Model, Wingbeat};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -93,6 +93,8 @@ pub struct RunResult {
     pub residual_n: [f64; 2],
     /// Smallest hand clearance from the mid-plane, m.
     pub min_hand_clearance_m: f64,
+    /// The energy budget at the final point (docs/model.md section 11).
+    pub energy: EnergyBudget,
     /// SQP iterations, over every run of this start (phase-one runs included).
     pub iterations: usize,
     /// Points the model was evaluated at, over every run of this start (with the final check
@@ -152,6 +154,7 @@ pub fn solve_start(
                 power_w: run.power_w,
                 residual_n: run.residual_n,
                 min_hand_clearance_m: run.min_hand_clearance_m,
+                energy: run.energy,
                 iterations,
                 evaluations,
                 passes,
@@ -195,6 +198,7 @@ impl RunResult {
             power_w: f64::NAN,
             residual_n: [f64::NAN; 2],
             min_hand_clearance_m: f64::NAN,
+            energy: EnergyBudget::unknown(),
             iterations: 0,
             evaluations: 0,
             passes: Passes::default(),
@@ -212,6 +216,7 @@ struct Verdict {
     power_w: f64,
     residual_n: [f64; 2],
     min_hand_clearance_m: f64,
+    energy: EnergyBudget,
 }
 
 fn judge(
@@ -222,7 +227,8 @@ fn judge(
     outcome: &SolverOutcome,
 ) -> Verdict {
     let internal = problem.physical(&outcome.x);
-    let ev = model.evaluate(&condition, &Wingbeat::from_array(internal));
+    // The same evaluation as the solver's value pass (the same bits), with its budget.
+    let (ev, energy) = model.evaluate_with_budget(&condition, &Wingbeat::from_array(internal));
     let residual = ev.residual_n();
     let weight = problem.weight_n();
     let balanced = residual
@@ -247,6 +253,7 @@ fn judge(
         power_w: ev.power_w,
         residual_n: residual,
         min_hand_clearance_m: ev.min_hand_clearance_m,
+        energy,
     }
 }
 

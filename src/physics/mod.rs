@@ -15,6 +15,10 @@ pub(crate) mod strips;
 
 pub use bird::{Bird, Planform};
 pub use condition::FlightCondition;
-pub use model::{Evaluation, InducedMode, Model, ModelSettings, PowerMode, TraceRow, Wingbeat};
+pub use model::{
+    EnergyBudget, Evaluation, InducedMode, Model, ModelSettings, PowerMode, Trace, TraceRow,
+    Wingbeat,
+};
 pub use polar::Polar;
 pub use scalar::{Gradient5, Real, ReferenceGradient5};
+pub use strips::KernelVariant;

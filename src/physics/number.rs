@@ -234,8 +234,6 @@ pub fn atan(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::Real;
-    use crate::physics::scalar::{Gradient5, partials, seed};
 
     #[test]
     fn fast_atan2_agrees_with_libm() {
@@ -301,9 +299,5 @@ mod tests {
         assert_eq!(unit_atan2(0.0, 0.0), 0.0);
         assert_eq!(unit_atan2(0.0, -1.0), PI);
         assert!((atan(1e300) - FRAC_PI_2).abs() < 1e-16);
-        let d = Gradient5::attack_angle(seed(0.3, 0), seed(2.0, 1));
-        let p = partials(&d);
-        assert!((d.re - 0.3f64.atan2(2.0)).abs() < 1e-16);
-        assert!((p[0] - 2.0 / 4.09).abs() < 1e-15 && (p[1] + 0.3 / 4.09).abs() < 1e-15);
     }
 }

@@ -64,27 +64,89 @@ pub mod input {
     pub const EXTENSION: usize = 5;
 }
 
-/// The summed strip forces of one segment `[x, z]` (wing frame), and with `PARTIALS` their
-/// partial derivatives with respect to the [`input`] quantities.
+/// The summed strip forces of one segment `[x, z]` (wing frame), with `PROFILE` their profile
+/// dissipation `Σ F_j·U_j`, and with `PARTIALS` the partial derivatives of each with respect to
+/// the [`input`] quantities (`partials[sum::PROFILE]` with `PROFILE` only).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StripSums {
     pub force: [f64; 2],
-    pub partials: [[f64; 6]; 2],
+    pub profile: f64,
+    pub partials: [[f64; 6]; 3],
+}
+
+/// The quantities the kernel sums, as indices of [`StripSums::partials`].
+pub mod sum {
+    /// The force along the wing frame's x.
+    pub const FORCE_X: usize = 0;
+    /// The force along its z.
+    pub const FORCE_Z: usize = 1;
+    /// The profile dissipation `Σ F_j·U_j = Σ ½·rho·s_j·cd_j·q_j³` (drag along the air
+    /// velocity, lift across it).
+    pub const PROFILE: usize = 2;
+}
+
+/// A compiled variant of the strip kernel. All give the same bits (tested), so the choice is
+/// one of speed; the widest the CPU runs is the default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KernelVariant {
+    /// Plain code (with libm's correctly rounded `fma` where the CPU has no FMA).
+    Plain,
+    /// Compiled for AVX2 and FMA.
+    Avx2,
+    /// Compiled for AVX-512 (F, VL and DQ).
+    Avx512,
+}
+
+impl KernelVariant {
+    /// Every variant this CPU can run, narrowest first.
+    pub fn available() -> Vec<Self> {
+        let mut out = vec![Self::Plain];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if has_avx2_and_fma() {
+                out.push(Self::Avx2);
+            }
+            if has_avx512() {
+                out.push(Self::Avx512);
+            }
+        }
+        out
+    }
+
+    /// The widest variant this CPU can run.
+    pub fn widest() -> Self {
+        *Self::available()
+            .last()
+            .expect("the plain variant runs anywhere")
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Plain => "plain",
+            Self::Avx2 => "AVX2",
+            Self::Avx512 => "AVX-512",
+        }
+    }
 }
 
 /// The strips as columns (structure of arrays), so that the per-strip arithmetic that has no
-/// branches (velocities, `sqrt`, the angle of attack) vectorises.
-#[derive(Debug, Clone, Default)]
+/// branches (velocities, `sqrt`, the angle of attack) vectorises; with the kernel variant that
+/// sums them.
+#[derive(Debug, Clone)]
 pub struct StripColumns {
     span_m: Vec<f64>,
     control_x_m: Vec<f64>,
     force_factor: Vec<f64>,
     chord_per_viscosity: Vec<f64>,
+    /// Always one of [`KernelVariant::available`] (set only by `new` and `with_variant`): the
+    /// kernel's dispatch relies on it to run only code the CPU has the features of.
+    variant: KernelVariant,
 }
 
 impl StripColumns {
     /// The columns of `strips`, each followed by one block of zeros so that the kernel can
-    /// always take whole blocks.
+    /// always take whole blocks, summed by the widest kernel variant.
     pub fn new(strips: &[Strip]) -> Self {
         let column = |f: fn(&Strip) -> f64| -> Vec<f64> {
             let mut c: Vec<f64> = strips.iter().map(f).collect();
@@ -96,7 +158,21 @@ impl StripColumns {
             control_x_m: column(|s| s.control_x_m),
             force_factor: column(|s| s.force_factor),
             chord_per_viscosity: column(|s| s.chord_per_viscosity),
+            variant: KernelVariant::widest(),
         }
+    }
+
+    /// The same columns summed by `variant`, if this CPU can run it.
+    pub fn with_variant(mut self, variant: KernelVariant) -> Option<Self> {
+        KernelVariant::available().contains(&variant).then(|| {
+            self.variant = variant;
+            self
+        })
+    }
+
+    /// The kernel variant that sums them.
+    pub fn variant(&self) -> KernelVariant {
+        self.variant
     }
 }
 
@@ -116,24 +192,25 @@ const BLOCK: usize = 16;
 /// one instruction, half the latency); the plain variant, for CPUs without FMA, gets the same
 /// bits from libm's correctly rounded `fma`, slowly.
 #[inline]
-pub fn strip_sums<const PARTIALS: bool>(
+pub fn strip_sums<const PARTIALS: bool, const PROFILE: bool>(
     polar: &Polar,
     strips: &StripColumns,
     range: std::ops::Range<usize>,
     step: &StepInputs,
 ) -> StripSums {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if has_avx512() {
-            // SAFETY: the CPU has every feature the variant is compiled for (checked just above).
-            return unsafe { strip_sums_avx512::<PARTIALS>(polar, strips, range, step) };
-        }
-        if has_avx2_and_fma() {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { strip_sums_avx2::<PARTIALS>(polar, strips, range, step) };
-        }
+    match strips.variant {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `strips.variant` is one the CPU can run (`StripColumns`'s invariant).
+        KernelVariant::Avx512 => unsafe {
+            strip_sums_avx512::<PARTIALS, PROFILE>(polar, strips, range, step)
+        },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        KernelVariant::Avx2 => unsafe {
+            strip_sums_avx2::<PARTIALS, PROFILE>(polar, strips, range, step)
+        },
+        _ => strip_sums_body::<PARTIALS, PROFILE, _>(PlainCubics, polar, strips, range, step),
     }
-    strip_sums_body::<PARTIALS, _>(PlainCubics, polar, strips, range, step)
 }
 
 /// Whether the CPU has AVX2 and FMA, the features of the kernel's AVX2 variant and of the
@@ -155,7 +232,7 @@ fn has_avx512() -> bool {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq")]
-fn strip_sums_avx512<const PARTIALS: bool>(
+fn strip_sums_avx512<const PARTIALS: bool, const PROFILE: bool>(
     polar: &Polar,
     strips: &StripColumns,
     range: std::ops::Range<usize>,
@@ -163,12 +240,12 @@ fn strip_sums_avx512<const PARTIALS: bool>(
 ) -> StripSums {
     // SAFETY: AVX-512F implies AVX2 and FMA.
     let cubics = unsafe { Avx2Cubics::new() };
-    strip_sums_body::<PARTIALS, _>(cubics, polar, strips, range, step)
+    strip_sums_body::<PARTIALS, PROFILE, _>(cubics, polar, strips, range, step)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn strip_sums_avx2<const PARTIALS: bool>(
+fn strip_sums_avx2<const PARTIALS: bool, const PROFILE: bool>(
     polar: &Polar,
     strips: &StripColumns,
     range: std::ops::Range<usize>,
@@ -176,11 +253,11 @@ fn strip_sums_avx2<const PARTIALS: bool>(
 ) -> StripSums {
     // SAFETY: this variant runs only where the CPU has AVX2 and FMA.
     let cubics = unsafe { Avx2Cubics::new() };
-    strip_sums_body::<PARTIALS, _>(cubics, polar, strips, range, step)
+    strip_sums_body::<PARTIALS, PROFILE, _>(cubics, polar, strips, range, step)
 }
 
 #[inline(always)]
-fn strip_sums_body<const PARTIALS: bool, C: RowCubics>(
+fn strip_sums_body<const PARTIALS: bool, const PROFILE: bool, C: RowCubics>(
     cubics: C,
     polar: &Polar,
     strips: &StripColumns,
@@ -231,37 +308,66 @@ fn strip_sums_body<const PARTIALS: bool, C: RowCubics>(
         );
         // The first block starts each lane's sum (see `Lanes`).
         if begin == range.start {
-            add_block::<PARTIALS, true>(&mut lanes, v, &coefficients, &partials, block, e);
+            add_block::<PARTIALS, PROFILE, true>(&mut lanes, v, &coefficients, &partials, block, e);
         } else {
-            add_block::<PARTIALS, false>(&mut lanes, v, &coefficients, &partials, block, e);
+            add_block::<PARTIALS, PROFILE, false>(
+                &mut lanes,
+                v,
+                &coefficients,
+                &partials,
+                block,
+                e,
+            );
         }
         begin += n;
     }
-    // SAFETY (each `sums`): the range is not empty, so its first block wrote lanes 0 and 1
-    // and, with `PARTIALS`, every lane.
-    if !PARTIALS {
-        return StripSums {
-            force: unsafe { lanes.sums::<2>() },
-            ..StripSums::default()
-        };
-    }
-    let sums = unsafe { lanes.sums::<LANES>() };
-    let mut out = StripSums {
-        force: [sums[0], sums[1]],
-        ..StripSums::default()
-    };
-    for (f, partials) in out.partials.iter_mut().enumerate() {
-        for (input, sum) in partials.iter_mut().enumerate() {
-            *sum = sums[2 + 6 * f + input];
+    // SAFETY (each `sums`): the range is not empty, so its first block wrote every lane the
+    // layout of `PARTIALS` and `PROFILE` uses, and `sums` reads only those.
+    let mut out = StripSums::default();
+    let quantities = if PROFILE { 3 } else { 2 };
+    let used = lanes_used(PARTIALS, PROFILE);
+    let mut read = |sums: &[f64]| {
+        out.force = [sums[0], sums[1]];
+        if PROFILE {
+            out.profile = sums[sum::PROFILE];
         }
+        if PARTIALS {
+            for (quantity, partials) in out.partials.iter_mut().take(quantities).enumerate() {
+                for (input, sum) in partials.iter_mut().enumerate() {
+                    *sum = sums[partial_lane(PROFILE, quantity, input)];
+                }
+            }
+        }
+    };
+    // The lane count as a constant, so that the reduction is unrolled for it.
+    match used {
+        2 => read(&unsafe { lanes.sums::<2>() }),
+        3 => read(&unsafe { lanes.sums::<3>() }),
+        14 => read(&unsafe { lanes.sums::<14>() }),
+        _ => read(&unsafe { lanes.sums::<LANES>() }),
     }
     out
 }
 
-/// Adds a block's strip forces (and with `PARTIALS` their partials) to the lanes' sums, which
-/// the `FIRST` block starts.
+/// How many lanes of [`Lanes`] a kernel call fills: the two forces, the profile dissipation
+/// with `profile`, and with `partials` the six partials of each.
+const fn lanes_used(partials: bool, profile: bool) -> usize {
+    let quantities = if profile { 3 } else { 2 };
+    if partials { quantities * 7 } else { quantities }
+}
+
+/// The lane of quantity `quantity`'s ([`sum`]) partial in `input` ([`input`]): after the
+/// quantities' own lanes.
 #[inline(always)]
-fn add_block<const PARTIALS: bool, const FIRST: bool>(
+const fn partial_lane(profile: bool, quantity: usize, input: usize) -> usize {
+    let quantities = if profile { 3 } else { 2 };
+    quantities + 6 * quantity + input
+}
+
+/// Adds a block's strip forces, with `PROFILE` their profile dissipation, and with `PARTIALS`
+/// the partials of each, to the lanes' sums, which the `FIRST` block starts.
+#[inline(always)]
+fn add_block<const PARTIALS: bool, const PROFILE: bool, const FIRST: bool>(
     lanes: &mut Lanes,
     v: &BlockValues,
     c: &BlockCoefficients<BLOCK>,
@@ -275,8 +381,12 @@ fn add_block<const PARTIALS: bool, const FIRST: bool>(
         for i in 0..BLOCK {
             let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
             let [g_x, g_z] = force_direction(c.cl[i], c.cd[i], ux, uz);
-            lanes.update::<FIRST>(0, i, |sum| k.mul_add(g_x, sum));
-            lanes.update::<FIRST>(1, i, |sum| k.mul_add(g_z, sum));
+            lanes.update::<FIRST>(sum::FORCE_X, i, |sum| k.mul_add(g_x, sum));
+            lanes.update::<FIRST>(sum::FORCE_Z, i, |sum| k.mul_add(g_z, sum));
+            if PROFILE {
+                let p = profile_dissipation(k, c.cd[i], ux, uz);
+                lanes.update::<FIRST>(sum::PROFILE, i, |sum| sum + p);
+            }
         }
         return;
     }
@@ -302,10 +412,11 @@ fn add_block<const PARTIALS: bool, const FIRST: bool>(
         let dk_x = force_factor[i] * e * dq_x;
         let dk_z = force_factor[i] * e * dq_z;
         let area_speed = q[i] * force_factor[i];
-        lanes.update::<FIRST>(0, i, |sum| k.mul_add(g_x, sum));
-        lanes.update::<FIRST>(1, i, |sum| k.mul_add(g_z, sum));
-        // [df/du_x, df/du_z, df/de] of f_x and of f_z.
-        let d = [
+        lanes.update::<FIRST>(sum::FORCE_X, i, |sum| k.mul_add(g_x, sum));
+        lanes.update::<FIRST>(sum::FORCE_Z, i, |sum| k.mul_add(g_z, sum));
+        // [d/du_x, d/du_z, d/de] of f_x, of f_z and (with `PROFILE`) of the dissipation
+        // `k·cd·q²`, whose q² = u_x² + u_z².
+        let mut d = [
             [
                 dk_x.mul_add(g_x, k * dcl_x.mul_add(uz, dcd_x.mul_add(ux, cd))),
                 dk_z.mul_add(g_x, k * dcl_z.mul_add(uz, dcd_z.mul_add(ux, cl))),
@@ -316,31 +427,54 @@ fn add_block<const PARTIALS: bool, const FIRST: bool>(
                 dk_z.mul_add(g_z, k * dcd_z.mul_add(uz, (-dcl_z).mul_add(ux, cd))),
                 area_speed * g_z,
             ],
+            [0.0; 3],
         ];
+        if PROFILE {
+            let p = profile_dissipation(k, cd, ux, uz);
+            lanes.update::<FIRST>(sum::PROFILE, i, |sum| sum + p);
+            let q2 = speed_squared(ux, uz);
+            let cd_q2 = cd * q2;
+            let two_k_cd = 2.0 * k * cd;
+            d[sum::PROFILE] = [
+                dk_x.mul_add(cd_q2, k * dcd_x * q2) + two_k_cd * ux,
+                dk_z.mul_add(cd_q2, k * dcd_z * q2) + two_k_cd * uz,
+                area_speed * cd_q2,
+            ];
+        }
         // u_x = air_x + (wz·e)·span_m and u_z = air_z - (wx·e)·span_m + wy·x_c.
         let (s, xc) = (span_m[i], control_x[i]);
-        for (f, [d_x, d_z, d_e]) in d.into_iter().enumerate() {
-            let l = 2 + 6 * f;
-            lanes.update::<FIRST>(l + input::AIR_X, i, |sum| sum + d_x);
-            lanes.update::<FIRST>(l + input::AIR_Z, i, |sum| sum + d_z);
-            lanes.update::<FIRST>(l + input::OMEGA_Z_E, i, |sum| d_x.mul_add(s, sum));
-            lanes.update::<FIRST>(l + input::OMEGA_X_E, i, |sum| (-d_z).mul_add(s, sum));
-            lanes.update::<FIRST>(l + input::OMEGA_Y, i, |sum| d_z.mul_add(xc, sum));
-            lanes.update::<FIRST>(l + input::EXTENSION, i, |sum| sum + d_e);
+        let quantities = if PROFILE { 3 } else { 2 };
+        for (quantity, [d_x, d_z, d_e]) in d.into_iter().enumerate().take(quantities) {
+            let l = |input| partial_lane(PROFILE, quantity, input);
+            lanes.update::<FIRST>(l(input::AIR_X), i, |sum| sum + d_x);
+            lanes.update::<FIRST>(l(input::AIR_Z), i, |sum| sum + d_z);
+            lanes.update::<FIRST>(l(input::OMEGA_Z_E), i, |sum| d_x.mul_add(s, sum));
+            lanes.update::<FIRST>(l(input::OMEGA_X_E), i, |sum| (-d_z).mul_add(s, sum));
+            lanes.update::<FIRST>(l(input::OMEGA_Y), i, |sum| d_z.mul_add(xc, sum));
+            lanes.update::<FIRST>(l(input::EXTENSION), i, |sum| sum + d_e);
         }
     }
 }
 
+/// A strip's profile dissipation `F·U = k·cd·q²` (`k = q·e·force_factor`, so `½·rho·s·cd·q³`):
+/// the lift term of `F·U` vanishes, since lift lies across the air velocity. One expression
+/// for the value and the partials passes (the same bits).
+#[inline(always)]
+fn profile_dissipation(k: f64, cd: f64, ux: f64, uz: f64) -> f64 {
+    (k * cd) * speed_squared(ux, uz)
+}
+
 /// Per-lane running sums over a call's blocks, reduced once at the end in a fixed order, so
-/// that they vectorise (taken strip by strip they were 14 serial chains) and every compiled
-/// variant, and the value-only path, adds in the same order (same bits). Lanes 0 and 1 are the
-/// forces; lanes `2 + 6·f + input` force `f`'s partial in `input`. Not zeroed (that was a
-/// `memset` call per call, 3% of a gradient evaluation): the first block writes each lane from
-/// a sum of `0.0`, which gives the same bits as a zeroed lane.
+/// that they vectorise (taken strip by strip they would be serial chains) and every compiled
+/// variant, and the value-only path, adds in the same order (same bits). The lanes are the
+/// summed quantities ([`sum`]), then their partials ([`partial_lane`]). Not zeroed (a `memset`
+/// per call): the first block writes each lane from a sum of `0.0`, which gives the same bits
+/// as a zeroed lane.
 struct Lanes(MaybeUninit<Aligned<[[f64; BLOCK]; LANES]>>);
 
-/// The lanes of [`Lanes`]: the two forces and their six partials each.
-const LANES: usize = 2 + 2 * 6;
+/// The lanes of [`Lanes`]: the two forces and the profile dissipation, and their six partials
+/// each.
+const LANES: usize = lanes_used(true, true);
 
 impl Lanes {
     #[inline(always)]
@@ -548,10 +682,9 @@ fn force_direction(cl: f64, cd: f64, ux: f64, uz: f64) -> [f64; 2] {
 mod tests {
     use super::*;
 
-    #[test]
-    fn every_compiled_variant_gives_the_same_bits() {
-        // The dispatched kernel and every variant the CPU can run against the plain one.
-        let polar = Polar::default_naca6409();
+    /// Strips of a made-up wing and a sweep of steps whose angles of attack cover the table,
+    /// the blend bands and the trigonometric model, forward and reversed flow.
+    fn strips_and_steps() -> (StripColumns, Vec<StepInputs>) {
         let strips: Vec<Strip> = (0..32)
             .map(|j| {
                 let chord = 0.1 - 0.002 * j as f64;
@@ -564,53 +697,152 @@ mod tests {
                 }
             })
             .collect();
-        let columns = StripColumns::new(&strips);
-        for k in 0..200 {
-            let angle = 0.1 * k as f64;
-            let step = StepInputs {
-                air_x: -12.0 * angle.cos(),
-                air_z: 9.0 * angle.sin(),
-                omega: [
-                    40.0 * (1.3 * angle).sin(),
-                    20.0 * angle.cos(),
-                    35.0 * (0.7 * angle).cos(),
-                ],
-                extension: 0.5 + 0.5 * (0.3 * angle).sin(),
-            };
+        let steps = (0..200)
+            .map(|k| {
+                let angle = 0.1 * k as f64;
+                StepInputs {
+                    air_x: -12.0 * angle.cos(),
+                    air_z: 9.0 * angle.sin(),
+                    omega: [
+                        40.0 * (1.3 * angle).sin(),
+                        20.0 * angle.cos(),
+                        35.0 * (0.7 * angle).cos(),
+                    ],
+                    extension: 0.5 + 0.5 * (0.3 * angle).sin(),
+                }
+            })
+            .collect();
+        (StripColumns::new(&strips), steps)
+    }
+
+    #[test]
+    fn every_compiled_variant_gives_the_same_bits() {
+        // The dispatched kernel and every variant the CPU can run against the plain one, with
+        // and without partials and profile dissipation: every sum a call makes has the plain
+        // variant's bits with partials and profile.
+        let polar = Polar::default_naca6409();
+        let (columns, steps) = strips_and_steps();
+        for step in &steps {
             for range in [0..32, 0..9, 9..32] {
-                let plain =
-                    strip_sums_body::<true, _>(PlainCubics, &polar, &columns, range.clone(), &step);
-                for (variant, with_partials, value) in
-                    compiled_variants(&polar, &columns, range, &step)
+                let plain = strip_sums_body::<true, true, _>(
+                    PlainCubics,
+                    &polar,
+                    &columns,
+                    range.clone(),
+                    step,
+                );
+                for (variant, [value, with_profile, with_partials, both]) in
+                    compiled_variants(&polar, &columns, range, step)
                 {
-                    let bits = |sums: &StripSums| sums.force.map(f64::to_bits);
-                    assert_eq!(bits(&plain), bits(&with_partials), "{variant}");
-                    assert_eq!(bits(&plain), bits(&value), "{variant}, value pass");
-                    for f in 0..2 {
+                    for (what, sums) in [
+                        ("value", value),
+                        ("profile", with_profile),
+                        ("partials", with_partials),
+                        ("partials and profile", both),
+                    ] {
+                        let at = format!("{variant}, {what}");
                         assert_eq!(
-                            plain.partials[f].map(f64::to_bits),
-                            with_partials.partials[f].map(f64::to_bits),
-                            "{variant}"
+                            plain.force.map(f64::to_bits),
+                            sums.force.map(f64::to_bits),
+                            "{at}"
                         );
+                        let (profile, partials) = match what {
+                            "value" => (false, false),
+                            "profile" => (true, false),
+                            "partials" => (false, true),
+                            _ => (true, true),
+                        };
+                        if profile {
+                            assert_eq!(plain.profile.to_bits(), sums.profile.to_bits(), "{at}");
+                        }
+                        let quantities = if profile { 3 } else { 2 };
+                        for q in 0..quantities * usize::from(partials) {
+                            assert_eq!(
+                                plain.partials[q].map(f64::to_bits),
+                                sums.partials[q].map(f64::to_bits),
+                                "{at}, quantity {q}"
+                            );
+                        }
                     }
                 }
             }
         }
     }
 
+    #[test]
+    fn the_profile_dissipation_is_the_force_times_the_air_velocity_and_its_partials_exact() {
+        // `Σ F_j·U_j` formed from each strip's force and velocity (one strip per call), and
+        // the partials against central differences of the value path in each input.
+        let polar = Polar::default_naca6409();
+        let (columns, steps) = strips_and_steps();
+        for step in &steps {
+            let mut direct = 0.0;
+            for j in 0..32 {
+                let one = strip_sums::<false, false>(&polar, &columns, j..j + 1, step);
+                let span = step.extension * columns.span_m[j];
+                let ux = step.omega[2].mul_add(span, step.air_x);
+                let uz = step.omega[1].mul_add(
+                    columns.control_x_m[j],
+                    (-step.omega[0]).mul_add(span, step.air_z),
+                );
+                direct += one.force[0] * ux + one.force[1] * uz;
+            }
+            let sums = strip_sums::<true, true>(&polar, &columns, 0..32, step);
+            assert!(sums.profile >= 0.0);
+            assert!(
+                (sums.profile - direct).abs() <= 1e-12 * sums.profile.abs().max(1e-9),
+                "{} against {direct}",
+                sums.profile
+            );
+            // The inputs as the kernel sees them: the products omega_z·e and omega_x·e are
+            // inputs of their own, so they are moved with e held where it scales the area.
+            let at = |input: usize, h: f64| {
+                let mut s = *step;
+                let e = s.extension;
+                match input {
+                    input::AIR_X => s.air_x += h,
+                    input::AIR_Z => s.air_z += h,
+                    input::OMEGA_Z_E => s.omega[2] += h / e,
+                    input::OMEGA_X_E => s.omega[0] += h / e,
+                    input::OMEGA_Y => s.omega[1] += h,
+                    _ => {
+                        // e alone, with omega·e held.
+                        s.extension += h;
+                        s.omega[0] *= e / s.extension;
+                        s.omega[2] *= e / s.extension;
+                    }
+                }
+                strip_sums::<false, true>(&polar, &columns, 0..32, &s).profile
+            };
+            for input in 0..6 {
+                let h = 1e-6;
+                let numeric = (at(input, h) - at(input, -h)) / (2.0 * h);
+                let exact = sums.partials[sum::PROFILE][input];
+                assert!(
+                    (numeric - exact).abs() <= 1e-5 * exact.abs().max(1e-3 * sums.profile),
+                    "input {input}: {exact} against {numeric}"
+                );
+            }
+        }
+    }
+
     /// The dispatched kernel and each variant this CPU can run (an AVX-512 machine tests its
-    /// AVX2 variant too), with partials and without.
+    /// AVX2 variant too): `[value, value with profile, partials, partials with profile]`.
     fn compiled_variants(
         polar: &Polar,
         columns: &StripColumns,
         range: std::ops::Range<usize>,
         step: &StepInputs,
-    ) -> Vec<(&'static str, StripSums, StripSums)> {
+    ) -> Vec<(&'static str, [StripSums; 4])> {
         let r = || range.clone();
         let mut out = vec![(
             "dispatched",
-            strip_sums::<true>(polar, columns, r(), step),
-            strip_sums::<false>(polar, columns, r(), step),
+            [
+                strip_sums::<false, false>(polar, columns, r(), step),
+                strip_sums::<false, true>(polar, columns, r(), step),
+                strip_sums::<true, false>(polar, columns, r(), step),
+                strip_sums::<true, true>(polar, columns, r(), step),
+            ],
         )];
         #[cfg(target_arch = "x86_64")]
         {
@@ -619,8 +851,12 @@ mod tests {
                 out.push(unsafe {
                     (
                         "AVX2",
-                        strip_sums_avx2::<true>(polar, columns, r(), step),
-                        strip_sums_avx2::<false>(polar, columns, r(), step),
+                        [
+                            strip_sums_avx2::<false, false>(polar, columns, r(), step),
+                            strip_sums_avx2::<false, true>(polar, columns, r(), step),
+                            strip_sums_avx2::<true, false>(polar, columns, r(), step),
+                            strip_sums_avx2::<true, true>(polar, columns, r(), step),
+                        ],
                     )
                 });
             }
@@ -629,8 +865,12 @@ mod tests {
                 out.push(unsafe {
                     (
                         "AVX-512",
-                        strip_sums_avx512::<true>(polar, columns, r(), step),
-                        strip_sums_avx512::<false>(polar, columns, r(), step),
+                        [
+                            strip_sums_avx512::<false, false>(polar, columns, r(), step),
+                            strip_sums_avx512::<false, true>(polar, columns, r(), step),
+                            strip_sums_avx512::<true, false>(polar, columns, r(), step),
+                            strip_sums_avx512::<true, true>(polar, columns, r(), step),
+                        ],
                     )
                 });
             }

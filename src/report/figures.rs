@@ -334,7 +334,7 @@ pub fn solution_figures(
     variables_user: [f64; 5],
 ) -> Vec<(String, Chart)> {
     let internal = Variable::ALL.map(|v| v.from_user(variables_user[v.index()]));
-    let (_, rows) = model.trace(condition, &Wingbeat::from_array(internal));
+    let rows = model.trace(condition, &Wingbeat::from_array(internal)).rows;
     let path = |f: &dyn Fn(&TraceRow) -> (f64, f64), name: &str, colour: &'static str| {
         let mut points: Vec<(f64, f64)> = rows.iter().map(f).collect();
         if let Some(first) = points.first().copied() {

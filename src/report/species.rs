@@ -90,6 +90,7 @@ mod tests {
             extension_amplitude: 0.0,
             power_w,
             class: "global".into(),
+            energy: Default::default(),
         };
         let species = Species {
             sweep: "s".into(),

@@ -27,13 +27,13 @@ mod rows;
 pub use location::{Location, redact};
 pub use pull::PullSummary;
 pub use rows::{
-    ClaimedJob, JobOutcome, SolutionDetail, SolutionRow, StoredCondition, StoredSweep, SweepStatus,
-    Work,
+    ClaimedJob, JobOutcome, SolutionDetail, SolutionRow, StoredBudget, StoredCondition,
+    StoredSweep, SweepStatus, UnbudgetedSolution, Work,
 };
 
 use crate::Error;
 use crate::optimise::{SolverSettings, Variable};
-use crate::physics::FlightCondition;
+use crate::physics::{EnergyBudget, FlightCondition};
 pub use crate::sweep::{ExpansionPlan, PlannedCondition};
 use rows::{ClaimRow, RetryRow, RunnerRow, StatusRow};
 use sha2::{Digest, Sha256};
@@ -524,8 +524,9 @@ impl Store {
                     let v = run.variables;
                     sqlx::query(
                         "INSERT INTO solutions (job_id, condition_id, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
-                         stroke_plane_deg, extension_amplitude, power_w, residual_x_n, residual_z_n, min_hand_clearance_m, iterations, evaluations) \
-                         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) ON CONFLICT (job_id) DO NOTHING",
+                         stroke_plane_deg, extension_amplitude, power_w, residual_x_n, residual_z_n, min_hand_clearance_m, iterations, evaluations, \
+                         flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, energy_deficit_w) \
+                         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18) ON CONFLICT (job_id) DO NOTHING",
                     )
                     .bind(o.job_id)
                     .bind(o.condition_id)
@@ -540,6 +541,11 @@ impl Store {
                     .bind(run.min_hand_clearance_m)
                     .bind(run.iterations as i64)
                     .bind(run.evaluations as i64)
+                    .bind(run.energy.flight_power_w)
+                    .bind(run.energy.induced_power_w)
+                    .bind(run.energy.profile_power_w)
+                    .bind(run.energy.aerodynamic_work_w)
+                    .bind(run.energy.energy_deficit_w())
                     .execute(&mut *tx)
                     .await?;
                 }
@@ -641,7 +647,7 @@ impl Store {
     /// Every converged run of a sweep, with its class, in condition and start order.
     pub async fn solutions(&self, sweep: &str) -> StoreResult<Vec<SolutionRow>> {
         let sql = "SELECT speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, \
-             extension_amplitude, power_w, class FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index";
+             extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index";
         Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?))
     }
 
@@ -658,7 +664,7 @@ impl Store {
             solution: SolutionRow,
         }
         let sql = "SELECT parameters, speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
-             stroke_plane_deg, extension_amplitude, power_w, class FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
+             stroke_plane_deg, extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
         let rows: Vec<Row> =
             on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?);
         Ok(rows
@@ -670,11 +676,47 @@ impl Store {
     /// One converged run by its id, with the definition of its sweep.
     pub async fn solution(&self, solution_id: i64) -> StoreResult<Option<SolutionDetail>> {
         let sql = "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \
-             v.stroke_plane_deg, v.extension_amplitude, v.power_w, v.class, sw.definition_json FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
+             v.stroke_plane_deg, v.extension_amplitude, v.power_w, v.class, v.flight_power_w, v.induced_power_w, v.profile_power_w, \
+             v.aerodynamic_work_w, sw.definition_json FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
              WHERE v.solution_id = $1";
         Ok(
             on_pool!(self, pool => sqlx::query_as(sql).bind(solution_id).fetch_optional(pool).await?),
         )
+    }
+
+    /// The solutions of sweep `sweep_id` stored without an energy budget.
+    pub async fn solutions_without_budget(
+        &self,
+        sweep_id: i64,
+    ) -> StoreResult<Vec<UnbudgetedSolution>> {
+        let sql = "SELECT s.id AS solution_id, s.condition_id, s.frequency_hz, s.elevation_amplitude_deg, \
+             s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude FROM solutions s \
+             JOIN conditions c ON c.id = s.condition_id WHERE c.sweep_id = $1 AND s.aerodynamic_work_w IS NULL \
+             ORDER BY s.id";
+        Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(sweep_id).fetch_all(pool).await?))
+    }
+
+    /// Stores the energy budgets of solutions by their row ids, in one transaction.
+    pub async fn set_budgets(&self, budgets: &[(i64, EnergyBudget)]) -> StoreResult<()> {
+        on_pool!(self, pool => {
+            let mut tx = pool.begin().await?;
+            for (id, b) in budgets {
+                sqlx::query(
+                    "UPDATE solutions SET flight_power_w = $1, induced_power_w = $2, profile_power_w = $3, \
+                     aerodynamic_work_w = $4, energy_deficit_w = $5 WHERE id = $6",
+                )
+                .bind(b.flight_power_w)
+                .bind(b.induced_power_w)
+                .bind(b.profile_power_w)
+                .bind(b.aerodynamic_work_w)
+                .bind(b.energy_deficit_w())
+                .bind(id)
+                .execute(&mut *tx)
+                .await?;
+            }
+            tx.commit().await?;
+        });
+        Ok(())
     }
 
     /// The database's clock as SQL.

@@ -211,6 +211,67 @@ pub struct SolutionRow {
     pub power_w: f64,
     /// `global`, `near_global` or `local`.
     pub class: String,
+    /// Its energy budget.
+    #[sqlx(flatten)]
+    pub energy: StoredBudget,
+}
+
+/// A stored solution's energy budget: NULL in a database stored before the budget existed,
+/// until `wingbeat db upgrade` fills it in.
+#[derive(Debug, Clone, Copy, PartialEq, Default, sqlx::FromRow)]
+pub struct StoredBudget {
+    /// `V·F̄x`, W.
+    pub flight_power_w: Option<f64>,
+    /// `-F̄·v_i`, W.
+    pub induced_power_w: Option<f64>,
+    /// The mean profile dissipation, W.
+    pub profile_power_w: Option<f64>,
+    /// The signed mean aerodynamic work, W.
+    pub aerodynamic_work_w: Option<f64>,
+}
+
+impl StoredBudget {
+    /// The budget, if it is stored.
+    pub fn budget(&self) -> Option<crate::physics::EnergyBudget> {
+        Some(crate::physics::EnergyBudget {
+            flight_power_w: self.flight_power_w?,
+            induced_power_w: self.induced_power_w?,
+            profile_power_w: self.profile_power_w?,
+            aerodynamic_work_w: self.aerodynamic_work_w?,
+        })
+    }
+}
+
+/// A stored solution with no energy budget yet, with its kinematics.
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct UnbudgetedSolution {
+    /// The solution's row id.
+    pub solution_id: i64,
+    /// Its condition's row id.
+    pub condition_id: i64,
+    /// Wingbeat frequency, Hz.
+    pub frequency_hz: f64,
+    /// Elevation amplitude, degrees.
+    pub elevation_amplitude_deg: f64,
+    /// Pronation amplitude, degrees.
+    pub pronation_amplitude_deg: f64,
+    /// Stroke-plane angle, degrees.
+    pub stroke_plane_deg: f64,
+    /// Upstroke extension amplitude.
+    pub extension_amplitude: f64,
+}
+
+impl UnbudgetedSolution {
+    /// The five variables in user units, in the order of `Variable::ALL`.
+    pub fn variables(&self) -> [f64; 5] {
+        [
+            self.frequency_hz,
+            self.elevation_amplitude_deg,
+            self.pronation_amplitude_deg,
+            self.stroke_plane_deg,
+            self.extension_amplitude,
+        ]
+    }
 }
 
 impl SolutionRow {

@@ -1,5 +1,6 @@
 //! Physical and numerical invariants of the wingbeat model (MODEL.md sections 2, 4, 5, 9).
 
+use crate::util::uniform_sequence;
 use wingbeat::physics::scalar::partials;
 use wingbeat::physics::{
     Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, ReferenceGradient5, Wingbeat,
@@ -15,38 +16,6 @@ fn pigeon_with(time_steps: usize, strips: usize) -> Model {
             ..Default::default()
         },
     )
-}
-
-#[test]
-fn analytic_velocities_agree_with_central_differences_to_second_order() {
-    let model = Model::pigeon();
-    let wb = Wingbeat::from_degrees(6.0, 50.0, 30.0, -40.0, 0.4);
-    let period = 1.0 / wb.frequency_hz;
-    for j in [0, 13, 31] {
-        for t in [0.07 * period, 0.4 * period, 0.81 * period] {
-            let (_, analytic) = model.strip_motion(&wb, j, t);
-            let error = |h: f64| {
-                let (plus, _) = model.strip_motion(&wb, j, t + h);
-                let (minus, _) = model.strip_motion(&wb, j, t - h);
-                (0..3)
-                    .map(|i| ((plus[i] - minus[i]) / (2.0 * h) - analytic[i]).abs())
-                    .fold(0.0, f64::max)
-            };
-            let h = period / 400.0;
-            let (coarse, fine) = (error(h), error(h / 2.0));
-            let speed = analytic.iter().map(|v| v * v).sum::<f64>().sqrt();
-            // Second order: halving the step quarters the error (within 10%).
-            assert!(
-                coarse < 1e-3 * speed,
-                "strip {j}, t {t}: error {coarse} at speed {speed}"
-            );
-            let ratio = coarse / fine;
-            assert!(
-                (ratio - 4.0).abs() < 0.4,
-                "strip {j}, t {t}: error ratio {ratio}"
-            );
-        }
-    }
 }
 
 /// A symmetric section (cl odd, cd even in alpha) for the symmetry test: the default polar is
@@ -305,11 +274,21 @@ fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
     }
 }
 
-/// The model modes the fast strip path runs in: the default, circumduction (the wing split into
-/// two segments) and the iterated induced velocity with negative work counted.
-fn fast_path_modes() -> [ModelSettings; 3] {
+/// The model modes the fast strip path runs in: the default, distributed power, circumduction
+/// (the wing split into two segments, with distributed power too) and the iterated induced
+/// velocity with negative work counted.
+fn fast_path_modes() -> [ModelSettings; 5] {
     [
         ModelSettings::default(),
+        ModelSettings {
+            power: wingbeat::physics::PowerMode::Distributed,
+            ..Default::default()
+        },
+        ModelSettings {
+            power: wingbeat::physics::PowerMode::Distributed,
+            sigma_max_rad: 20f64.to_radians(),
+            ..Default::default()
+        },
         ModelSettings {
             sigma_max_rad: 20f64.to_radians(),
             ..Default::default()
@@ -331,17 +310,6 @@ fn random_wingbeat(uniform: &mut impl FnMut() -> f64) -> [f64; 5] {
         (-90.0 * uniform()).to_radians(),
         uniform(),
     ]
-}
-
-/// A repeatable pseudo-random sequence in [0, 1) (a fixed linear congruential generator).
-fn uniform_sequence(seed: u64) -> impl FnMut() -> f64 {
-    let mut state = seed;
-    move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 #[test]

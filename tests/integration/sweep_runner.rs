@@ -58,7 +58,8 @@ pub fn results_at(db: &wingbeat::store::Location) -> Vec<String> {
         let (_, rows) = store
             .query_rows(
                 "SELECT c.speed_mps, j.start_index, j.state, COALESCE(j.last_error, ''), \
-                 s.power_w, s.frequency_hz, s.elevation_amplitude_deg, s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude \
+                 s.power_w, s.frequency_hz, s.elevation_amplitude_deg, s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude, \
+                 s.flight_power_w, s.induced_power_w, s.profile_power_w, s.aerodynamic_work_w, s.energy_deficit_w \
                  FROM jobs j JOIN conditions c ON c.id = j.condition_id LEFT JOIN solutions s ON s.job_id = j.id \
                  ORDER BY c.speed_mps, j.start_index",
             )
@@ -206,9 +207,15 @@ fn smoke_sweep_end_to_end_with_one_global_solution_per_condition() {
     let rows: Vec<&str> = answer
         .lines()
         .skip(2)
-        .filter(|l| !l.trim().is_empty())
+        .take_while(|l| l.starts_with(|c: char| c.is_ascii_digit()))
         .collect();
     assert_eq!(rows.len(), 3, "{answer}");
+    // The paper's point power is below the energy floor at every one of them, and says so.
+    assert!(
+        answer.contains("Power below the energy floor at 0 m/s")
+            && answer.contains("16 m/s, climb 0 deg by 2.60 W"),
+        "{answer}"
+    );
     assert!(
         rows[0].starts_with("0.0 ") && rows[0].contains("45.561"),
         "{answer}"
@@ -811,7 +818,7 @@ fn an_old_schema_is_refused_by_the_read_only_commands_and_upgraded_by_db_upgrade
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert_eq!(refused.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("schema is at migration 1 of 2")
+        stderr.contains("schema is at migration 1 of 3")
             && stderr.contains(&format!("wingbeat db upgrade --db {db}")),
         "{stderr}"
     );

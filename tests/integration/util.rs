@@ -39,3 +39,20 @@ pub fn query_first(db: &str, sql: &str) -> String {
         .unwrap_or_else(|| panic!("no row from {sql}"));
     row.split(',').next().unwrap().trim().to_string()
 }
+
+/// A repeatable pseudo-random sequence in [0, 1) (a fixed linear congruential generator).
+pub fn uniform_sequence(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The rows of `wingbeat query SQL --db DB --json` (which must succeed), as JSON objects.
+pub fn query_json(db: &str, sql: &str) -> Vec<serde_json::Map<String, serde_json::Value>> {
+    let out = wingbeat_ok(&["query", sql, "--db", db, "--json"]);
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{sql}: {e}"))
+}

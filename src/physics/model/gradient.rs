@@ -2,8 +2,7 @@
 //!
 //! The generic pass carries all five derivative directions through every per-step operation
 //! (the kinematics, the wing's frame, the chain rule of the strip kernel's partials, the forces
-//! in wind axes, the power), and that was 28% of a gradient evaluation (README "Speed"). Yet
-//! each step's quantities depend on one or two variables at a time (the elevation only on
+//! in wind axes, the power). Yet each step's quantities depend on one or two variables at a time (the elevation only on
 //! `Phi`, the pronation only on `Theta`, the extension only on `E`, the rates on those and on
 //! `f`), and the frame's derivatives are the frame itself rearranged: with
 //! `R = Ry(gamma)·Rx(phi)·Ry(theta)` the rows `R0, R1, R2` have
@@ -19,14 +18,16 @@
 //! Checked against the all-dual reference pass (num-dual) to 1e-10 in
 //! `tests/integration/model_invariants.rs`, like every gradient.
 //!
-//! Used for the paper's model (point-mass power, no hand circumduction); distributed power and
-//! circumduction keep the generic dual-number pass.
+//! Used for both power modes without hand circumduction; circumduction (two segments) keeps
+//! the generic dual-number pass.
 
-use super::{Beat, Model, Pass, QuarterTrig, Step, Wingbeat, mass_point_rates, to_wind_axes};
+use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
+use super::pass::{Pass, distributed_work, point_work, to_wind_axes};
+use super::{Model, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use crate::physics::dual::Dual;
 use crate::physics::scalar::Gradient5;
-use crate::physics::strips::{StepInputs, strip_sums};
+use crate::physics::strips::{StepInputs, StripSums, strip_sums, sum};
 use std::f64::consts::PI;
 
 /// Derivative lanes: the five variables, then the air velocity in wind axes (x, z).
@@ -51,20 +52,20 @@ fn axpy(a: f64, x: &Lanes, y: &mut Lanes) {
 
 impl Model {
     /// Whether [`Model::gradient_blade_pass`] covers this model's settings.
-    pub(super) fn has_gradient_pass(&self) -> bool {
-        self.settings.sigma_max_rad == 0.0
-            && self.settings.power == super::PowerMode::Point
-            && !self.reference
+    pub(crate) fn has_gradient_pass(&self) -> bool {
+        self.settings.sigma_max_rad == 0.0 && !self.reference
     }
 
     /// The blade pass of [`Model::blade_pass`] for [`Gradient5`], its per-step derivatives
-    /// written out (see the module's documentation). Values are the generic pass's to the bit.
+    /// written out (see the module's documentation), with `profile` the profile dissipation's
+    /// sum too. Values are the generic pass's to the bit.
     #[inline(always)]
-    pub(super) fn gradient_blade_pass(
+    pub(crate) fn gradient_blade_pass(
         &self,
         condition: &FlightCondition,
         wingbeat: &Wingbeat<Gradient5>,
         induced: [Gradient5; 2],
+        profile: bool,
     ) -> Pass<Gradient5> {
         let values = Wingbeat {
             frequency_hz: wingbeat.frequency_hz.re,
@@ -87,9 +88,13 @@ impl Model {
         let (air_wx, air_wz) = (beat.air_wind_x, beat.air_wind_z);
         let air_across = sin_g * air_wx + cos_g * air_wz;
 
+        let distributed = self.settings.power == PowerMode::Distributed;
+        let quantities = if profile { 3 } else { 2 };
         let mut force_sum = [0.0; 2];
         let mut power_sum = 0.0;
         let mut aero_power_sum = 0.0;
+        let mut work_sum = 0.0;
+        let mut profile_sum = 0.0;
         let mut min_clearance = f64::INFINITY;
         let mut d_force_sum = [[0.0; 8]; 2];
         let mut d_power_sum = [0.0; 8];
@@ -109,7 +114,11 @@ impl Model {
                 omega: arm.omega,
                 extension: step.e,
             };
-            let sums = strip_sums::<true>(&self.polar, &self.columns, 0..n_strips, &inputs);
+            let sums: StripSums = if profile {
+                strip_sums::<true, true>(&self.polar, &self.columns, 0..n_strips, &inputs)
+            } else {
+                strip_sums::<true, false>(&self.polar, &self.columns, 0..n_strips, &inputs)
+            };
             let force = to_wind_axes(&arm, sums.force);
             force_sum[0] += force[0];
             force_sum[1] += force[2];
@@ -130,15 +139,16 @@ impl Model {
             let [o_x, _, o_z] = arm.omega;
             let e = step.e;
 
-            // The strip forces (wing frame) through the kernel's partials in its inputs: the
-            // air in the wing frame, omega_z·e and omega_x·e, omega_y and e, where
-            // omega = (phi' cos theta, theta', phi' sin theta). Only the lanes an input moves in.
+            // The strip forces (wing frame) and the profile dissipation through the kernel's
+            // partials in its inputs: the air in the wing frame, omega_z·e and omega_x·e,
+            // omega_y and e, where omega = (phi' cos theta, theta', phi' sin theta). Only the
+            // lanes an input moves in.
             let d_air_x_phi = c * r1[0] * air_across;
             let d_air_z_phi = c * r1[2] * air_across;
             let d_air_x_gamma = r2[0].mul_add(air_wx, -(r0[0] * air_wz));
             let d_air_z_gamma = r2[2].mul_add(air_wx, -(r0[2] * air_wz));
-            let mut d_wing = [[0.0; 8]; 2];
-            for (d, p) in d_wing.iter_mut().zip(&sums.partials) {
+            let mut d_wing = [[0.0; 8]; 3];
+            for (d, p) in d_wing.iter_mut().zip(&sums.partials).take(quantities) {
                 let [p_ax, p_az, p_oze, p_oxe, p_oy, p_e] = *p;
                 // d(omega_z·e, omega_x·e) along phi' and along theta.
                 let along_phi_dot = e * p_oze.mul_add(sin_t, p_oxe * cos_t);
@@ -199,23 +209,40 @@ impl Model {
                 fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0]),
             );
             let rates = [s_dot.re, s_ddot.re, c_dot.re, c_ddot.re];
-            let (power, aerodynamic_power) = self.power_from_rates(&beat, rates, force, 0.0);
+            let aerodynamic_power = if distributed {
+                distributed_work(&beat, force, sums.profile)
+            } else {
+                point_work(&beat, rates, force)
+            };
+            let power = self.inertial_power(rates) + aerodynamic_power;
             let power_weight = self.work_weight(power);
             let aero_weight = self.work_weight(aerodynamic_power);
             power_sum += power * power_weight;
             aero_power_sum += aerodynamic_power * aero_weight;
+            work_sum += aerodynamic_power;
+            profile_sum += sums.profile;
             let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.wing_mass_kg;
-            // aerodynamic power = -F·v with v = (sin gamma·s', c', cos gamma·s').
-            let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
             let mut d_aero = [0.0; 8];
-            for (d_f, v) in d_force.iter().zip(velocity) {
-                axpy(-v, d_f, &mut d_aero);
+            if distributed {
+                // The profile dissipation less F·(air in wind axes): the force's lanes, and
+                // the air's own two.
+                d_aero = d_wing[sum::PROFILE];
+                axpy(-air_wx, &d_force[0], &mut d_aero);
+                axpy(-air_wz, &d_force[2], &mut d_aero);
+                d_aero[AIR_X] -= force[0];
+                d_aero[AIR_Z] -= force[2];
+            } else {
+                // -F·v with v = (sin gamma·s', c', cos gamma·s').
+                let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
+                for (d_f, v) in d_force.iter().zip(velocity) {
+                    axpy(-v, d_f, &mut d_aero);
+                }
+                let along = sin_g.mul_add(force[0], cos_g * force[2]);
+                for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
+                    d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
+                }
+                d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
             }
-            let along = sin_g.mul_add(force[0], cos_g * force[2]);
-            for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
-                d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
-            }
-            d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
             axpy(aero_weight, &d_aero, &mut d_aero_power_sum);
             axpy(power_weight, &d_aero, &mut d_power_sum);
             for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
@@ -264,6 +291,12 @@ impl Model {
             power: chained(power_sum * scale, &d_power_sum, scale),
             aerodynamic_power: chained(aero_power_sum * scale, &d_aero_power_sum, scale),
             min_clearance: chained(min_clearance, &d_min_clearance, 1.0),
+            aerodynamic_work: work_sum * scale,
+            profile: if profile {
+                profile_sum * scale
+            } else {
+                f64::NAN
+            },
         }
     }
 }

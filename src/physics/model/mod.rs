@@ -1,0 +1,372 @@
+//! The wingbeat model of one bird (docs/model.md sections 2 to 9 and 11): build a [`Model`]
+//! once, then evaluate it at many wingbeats.
+//!
+//! The evaluation is the hot path of every optimisation, so it is organised for speed:
+//! - the phase `p_k = 2·pi·k/N` of every time step does not depend on the frequency, so its sine
+//!   and cosine are tabulated once per [`Model`] (`kinematics.rs`);
+//! - everything is done in the wing's own (rotated) frame, where the strip axes are the unit
+//!   vectors: per time step the freestream is rotated into the wing frame once and the wing's
+//!   angular velocity is formed once; the strips are summed by the strip kernel
+//!   (`physics/strips.rs`) in the wing frame and rotated back once per time step (`pass.rs`);
+//! - time derivatives are analytic, and nothing is allocated per evaluation.
+//!
+//! The code is generic over [`Real`], so the same pass gives exact gradients with dual numbers.
+//! [`Gradient5`] evaluations take a pass of their own with the per-step derivatives written out
+//! (`gradient.rs`); the generic dual pass remains for hand circumduction and as the reference
+//! it is tested against.
+//!
+//! [`Gradient5`]: crate::physics::Gradient5
+
+mod clearance;
+mod evaluation;
+mod gradient;
+mod kinematics;
+mod pass;
+mod settings;
+
+pub use evaluation::{EnergyBudget, Evaluation, TraceRow, Wingbeat};
+pub(crate) use pass::Pass;
+pub use settings::{
+    InducedMode, ModelSettings, NEGATIVE_WORK_FACTOR, PowerMode, SCALE, SIGMA_MAX_DEG, STRIPS,
+    TIME_STEPS, WING_MASS_OVERRIDE_KG,
+};
+
+use crate::physics::bird::Bird;
+use crate::physics::condition::FlightCondition;
+use crate::physics::induced::{disc_area_m2, induced_velocity};
+use crate::physics::polar::Polar;
+use crate::physics::scalar::Real;
+use crate::physics::strips::{KernelVariant, Strip, StripColumns};
+use clearance::{clearance_candidates, hand_points};
+use kinematics::{Phase, phase_table};
+
+/// One wingbeat traced step by step (`wingbeat eval --trace`), by the all-dual strip loop.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    /// The evaluation.
+    pub evaluation: Evaluation<f64>,
+    /// Its energy budget.
+    pub budget: EnergyBudget,
+    /// One row per time step.
+    pub rows: Vec<TraceRow>,
+}
+
+/// The wing model of one bird with one polar and one set of settings. Build it once; evaluate
+/// it many times (it is `Sync`: share one model between threads).
+#[derive(Debug, Clone)]
+pub struct Model {
+    bird: Bird,
+    polar: Polar,
+    settings: ModelSettings,
+    /// The `N` time steps (see [`phase_table`]).
+    phase_table: Vec<Phase>,
+    strips: Vec<Strip>,
+    /// The same strips as columns, for the strip kernel.
+    columns: StripColumns,
+    /// Index of the first hand strip (`eta_j > 1 - hand_wing_ratio`).
+    first_hand_strip: usize,
+    /// The hand points `(span, chordwise x)` that can be the least clearance: of every hand
+    /// strip's quarter- and trailing-edge points, the hull vertices facing the root, in strip
+    /// order ([`clearance_candidates`]).
+    clearance_points: Vec<(f64, f64)>,
+    wing_mass_kg: f64,
+    /// Run every strip through the generic loop (see [`Model::with_reference_strip_loop`]).
+    reference: bool,
+}
+
+impl Model {
+    /// Builds the model: strip geometry and phase tables are computed here, once.
+    pub fn new(bird: Bird, polar: Polar, settings: ModelSettings) -> Self {
+        assert!(settings.time_steps >= 4, "need at least 4 time steps");
+        assert!(settings.strips >= 1, "need at least one strip");
+        let n = settings.time_steps;
+        let phase_table = phase_table(n);
+        let j_count = settings.strips as f64;
+        let r = bird.wing_length_m;
+        let strips: Vec<Strip> = (0..settings.strips)
+            .map(|j| {
+                let eta = (j as f64 + 0.5) / j_count;
+                let chord = bird.planform.chord_at(eta) * settings.chord_scale;
+                Strip {
+                    chord_m: chord,
+                    control_x_m: -0.5 * chord,
+                    span_m: eta * r,
+                    force_factor: 0.5 * bird.air_density_kgpm3 * (chord * r / j_count),
+                    chord_per_viscosity: chord / bird.kinematic_viscosity_m2ps,
+                }
+            })
+            .collect();
+        let first_hand_strip = (0..settings.strips)
+            .find(|&j| (j as f64 + 0.5) / j_count > 1.0 - bird.hand_wing_ratio)
+            .unwrap_or(settings.strips);
+        let clearance_points = clearance_candidates(&hand_points(&strips[first_hand_strip..]));
+        let wing_mass_kg = settings.wing_mass_kg.unwrap_or(bird.wing_mass_kg);
+        let polar = if settings.lift_scale == 1.0 && settings.drag_scale == 1.0 {
+            polar
+        } else {
+            polar.scaled(settings.lift_scale, settings.drag_scale)
+        };
+        Self {
+            bird,
+            polar,
+            settings,
+            phase_table,
+            columns: StripColumns::new(&strips),
+            strips,
+            first_hand_strip,
+            clearance_points,
+            wing_mass_kg,
+            reference: false,
+        }
+    }
+
+    /// The same model evaluated with the strip loop written over the number type throughout,
+    /// dual numbers included: slower, and the reference the fast strip kernel (hand-derived
+    /// partials for gradients) is tested against. Results agree to rounding.
+    pub fn with_reference_strip_loop(mut self) -> Self {
+        self.reference = true;
+        self
+    }
+
+    /// The same model with its strips summed by kernel variant `variant`, if this CPU can run
+    /// it ([`KernelVariant::available`]). Every variant gives the same bits; the default is the
+    /// widest.
+    pub fn with_kernel_variant(mut self, variant: KernelVariant) -> Option<Self> {
+        self.columns = self.columns.with_variant(variant)?;
+        Some(self)
+    }
+
+    /// The kernel variant that sums the strips.
+    pub fn kernel_variant(&self) -> KernelVariant {
+        self.columns.variant()
+    }
+
+    /// The pigeon with the default polar and settings.
+    pub fn pigeon() -> Self {
+        Self::new(
+            Bird::pigeon(),
+            Polar::default_naca6409(),
+            ModelSettings::default(),
+        )
+    }
+
+    /// The bird.
+    pub fn bird(&self) -> &Bird {
+        &self.bird
+    }
+
+    /// The polar.
+    pub fn polar(&self) -> &Polar {
+        &self.polar
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ModelSettings {
+        &self.settings
+    }
+
+    /// The wing mass in use (after any override), kg.
+    pub fn wing_mass_kg(&self) -> f64 {
+        self.wing_mass_kg
+    }
+
+    /// Evaluates one wingbeat at one flight condition.
+    pub fn evaluate<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+    ) -> Evaluation<T> {
+        #[cfg(target_arch = "x86_64")]
+        if T::HAS_DERIVATIVES && crate::physics::strips::has_avx2_and_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.evaluate_fma(condition, wingbeat) };
+        }
+        self.evaluate_with::<T, false>(condition, wingbeat, false, &mut [])
+            .0
+    }
+
+    /// [`Model::evaluate`] compiled for AVX2 and FMA: the dual numbers' product rule is a
+    /// `mul_add`, one instruction here and a slow libm call without FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn evaluate_fma<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+    ) -> Evaluation<T> {
+        self.evaluate_with::<T, false>(condition, wingbeat, false, &mut [])
+            .0
+    }
+
+    /// Evaluates one wingbeat with its energy budget (docs/model.md section 11). The
+    /// evaluation is [`Model::evaluate`]'s to the bit; the budget costs the profile
+    /// dissipation's sum in the strip kernel (already summed for distributed power).
+    pub fn evaluate_with_budget(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<f64>,
+    ) -> (Evaluation<f64>, EnergyBudget) {
+        self.evaluate_with::<f64, false>(condition, wingbeat, true, &mut [])
+    }
+
+    /// One row per time step of the wingbeat (for plots), with the evaluation and its budget.
+    /// The strips are summed by the all-dual reference loop, strip by strip, so the values
+    /// agree with [`Model::evaluate`]'s to rounding.
+    pub fn trace(&self, condition: &FlightCondition, wingbeat: &Wingbeat<f64>) -> Trace {
+        let mut rows = vec![TraceRow::default(); self.settings.time_steps];
+        let (evaluation, budget) =
+            self.evaluate_with::<f64, true>(condition, wingbeat, true, &mut rows);
+        Trace {
+            evaluation,
+            budget,
+            rows,
+        }
+    }
+
+    /// The evaluation and its budget (whose profile dissipation is NaN unless `profile` or
+    /// distributed power summed it); with `TRACE`, one row per time step into `rows`.
+    #[inline(always)]
+    fn evaluate_with<T: Real, const TRACE: bool>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+        profile: bool,
+        rows: &mut [TraceRow],
+    ) -> (Evaluation<T>, EnergyBudget) {
+        let required = condition.required_force_n(&self.bird);
+        let area = disc_area_m2(wingbeat.elevation_amplitude, self.bird.wing_length_m)
+            * self.settings.disc_area_scale;
+        let rho = self.bird.air_density_kgpm3;
+        let speed = condition.speed_mps;
+        let required_t = [T::constant(required[0]), T::constant(required[1])];
+        let mut induced = induced_velocity(required_t, area, speed, rho);
+        let mut iterations = 0;
+        if self.settings.induced == InducedMode::Iterated {
+            (induced, iterations) = self.iterate_induced(condition, wingbeat, induced, area);
+        }
+        let pass = self.blade_pass::<T, TRACE>(condition, wingbeat, induced, profile, rows);
+        let force = pass.mean_force.map(|f| f.re());
+        let velocity = induced.map(|v| v.re());
+        let budget = EnergyBudget {
+            flight_power_w: speed * force[0],
+            induced_power_w: -(force[0] * velocity[0] + force[1] * velocity[1]),
+            profile_power_w: pass.profile,
+            aerodynamic_work_w: pass.aerodynamic_work,
+        };
+        let evaluation = Evaluation {
+            required_force_n: required,
+            mean_force_n: pass.mean_force,
+            induced_velocity_mps: induced,
+            disc_area_m2: area,
+            power_w: pass.power,
+            aerodynamic_power_w: pass.aerodynamic_power,
+            min_hand_clearance_m: pass.min_clearance,
+            induced_iterations: iterations,
+        };
+        (evaluation, budget)
+    }
+
+    /// The paper's procedure: the disc carries the wings' own mean force. Fixed-point iteration
+    /// from the required-force value, damped when a step does not shrink the change.
+    #[inline(always)]
+    fn iterate_induced<T: Real>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+        start: [T; 2],
+        area: T,
+    ) -> ([T; 2], usize) {
+        let rho = self.bird.air_density_kgpm3;
+        let mut induced = start;
+        let mut damping = 1.0;
+        let mut last_change = f64::INFINITY;
+        let mut converged_at = None;
+        for iteration in 1..=500 {
+            let pass = self.blade_pass::<T, false>(condition, wingbeat, induced, false, &mut []);
+            let next = induced_velocity(pass.mean_force, area, condition.speed_mps, rho);
+            let step = [next[0] - induced[0], next[1] - induced[1]];
+            let change = step[0].re().hypot(step[1].re());
+            if change > last_change && damping > 1.0 / 64.0 {
+                damping *= 0.5;
+            }
+            last_change = change;
+            induced = [
+                induced[0] + step[0] * damping,
+                induced[1] + step[1] * damping,
+            ];
+            if !change.is_finite() {
+                return (induced, iteration);
+            }
+            // Converged in value; a few more steps let the derivative parts settle too.
+            match converged_at {
+                None if change < 1e-13 => converged_at = Some(iteration),
+                Some(at) if iteration >= at + 3 => return (induced, iteration),
+                _ => {}
+            }
+        }
+        (induced, 500)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::Gradient5;
+
+    /// `Model::evaluate` runs dual numbers in its AVX2 and FMA build where the CPU has one; the
+    /// plain build (libm's `fma`) must give the same bits, so that results do not depend on the
+    /// processor.
+    #[test]
+    fn the_fma_build_and_the_plain_build_give_the_same_bits() {
+        let modes = [
+            ModelSettings::default(),
+            ModelSettings {
+                sigma_max_rad: 20f64.to_radians(),
+                ..Default::default()
+            },
+            ModelSettings {
+                induced: InducedMode::Iterated,
+                negative_work_factor: 0.3,
+                ..Default::default()
+            },
+        ];
+        let wingbeats = [
+            [5.1, 0.63, 0.35, -0.17, 1.0],
+            [8.7, 1.2, 1.1, -1.3, 0.3],
+            [3.4, 0.2, 0.05, -0.7, 0.62],
+        ];
+        let bits = |e: &Evaluation<Gradient5>| {
+            let mut out = Vec::new();
+            for d in [
+                e.mean_force_n[0],
+                e.mean_force_n[1],
+                e.induced_velocity_mps[0],
+                e.induced_velocity_mps[1],
+                e.power_w,
+                e.aerodynamic_power_w,
+                e.min_hand_clearance_m,
+            ] {
+                out.push(d.re.to_bits());
+                out.extend(d.eps.map(f64::to_bits));
+            }
+            out
+        };
+        for settings in modes {
+            let model = Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
+            for (speed, climb) in [(0.0, 0.0), (13.6, 0.0), (4.0, 40.0)] {
+                let condition = FlightCondition::new(speed, climb);
+                for x in wingbeats {
+                    let wingbeat = Wingbeat::<Gradient5>::seeded(x);
+                    let dispatched = model.evaluate(&condition, &wingbeat);
+                    let (plain, _) =
+                        model.evaluate_with::<_, false>(&condition, &wingbeat, false, &mut []);
+                    assert_eq!(
+                        bits(&dispatched),
+                        bits(&plain),
+                        "{speed} m/s, {climb} deg, {x:?}"
+                    );
+                }
+            }
+        }
+    }
+}

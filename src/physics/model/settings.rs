@@ -1,0 +1,136 @@
+//! The model's settings: how power and the induced velocity are formed, the numerics, and the
+//! sensitivity factors (docs/model.md sections 5, 7, 9 and 10), with their limits.
+
+use crate::physics::limits::{Invalid, Limit};
+
+/// How the actuation power is formed from the forces (MODEL.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PowerMode {
+    /// The paper's: actuation force on the wing's point mass times its velocity.
+    Point,
+    /// Aerodynamic work at each strip's own velocity plus the point mass's inertial power.
+    Distributed,
+}
+
+/// Which force the actuator disc carries (MODEL.md section 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InducedMode {
+    /// The force the flight condition requires (one scalar solve; the default).
+    Required,
+    /// The wings' own mean force, by fixed-point iteration (the paper's procedure).
+    Iterated,
+}
+
+impl PowerMode {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Point => "point",
+            Self::Distributed => "distributed",
+        }
+    }
+}
+
+impl InducedMode {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Required => "required",
+            Self::Iterated => "iterated",
+        }
+    }
+}
+
+/// Numerical and modelling options of a [`Model`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ModelSettings {
+    /// Time points per wingbeat `N` (default 400).
+    pub time_steps: usize,
+    /// Blade-element strips per wing `J` (default 32).
+    pub strips: usize,
+    /// How power is computed (default: the paper's point-mass power).
+    pub power: PowerMode,
+    /// How the induced velocity is found (default: from the required force).
+    pub induced: InducedMode,
+    /// Cost of negative work relative to positive, `k_neg` in [0, 1] (default 1: no storage).
+    pub negative_work_factor: f64,
+    /// Wing mass override, kg (`Some(0.0)` is the paper's massless case).
+    pub wing_mass_kg: Option<f64>,
+    /// Hand-wing circumduction at full flexion, `sigma_max`, radians (default 0).
+    pub sigma_max_rad: f64,
+    /// `polar.lift_scale`: multiplies the tabulated lift coefficients (MODEL.md section 10).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub lift_scale: f64,
+    /// `polar.drag_scale`: multiplies the tabulated drag coefficients.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub drag_scale: f64,
+    /// `planform.chord_scale`: multiplies every chord (the wing length is unchanged).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub chord_scale: f64,
+    /// `model.disc_area_scale`: multiplies the actuator-disc area.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub disc_area_scale: f64,
+}
+
+// The scale factors are left out of stored JSON at 1, so that a definition without them keeps
+// its hash (and a database expanded before they existed still matches its sweep file).
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
+/// Time points per wingbeat `N`.
+pub const TIME_STEPS: Limit = Limit::whole(4.0, 100_000.0);
+/// Strips per wing `J`.
+pub const STRIPS: Limit = Limit::whole(1.0, 10_000.0);
+/// Cost of negative work relative to positive, `k_neg`.
+pub const NEGATIVE_WORK_FACTOR: Limit = Limit::new(0.0, 1.0, "");
+/// The wing-mass override, kg.
+pub const WING_MASS_OVERRIDE_KG: Limit = Limit::new(0.0, 100.0, "kg");
+/// Hand-wing circumduction at full flexion `sigma_max`, degrees.
+pub const SIGMA_MAX_DEG: Limit = Limit::new(-90.0, 90.0, "deg");
+/// Each of the sensitivity scale factors (MODEL.md section 10).
+pub const SCALE: Limit = Limit::new(0.1, 10.0, "");
+
+impl ModelSettings {
+    /// Checks every setting against its limit (keys as in a sweep file's `[model]` table).
+    pub fn validate(&self) -> Result<(), Invalid> {
+        TIME_STEPS.check("time_steps", self.time_steps as f64)?;
+        STRIPS.check("strips", self.strips as f64)?;
+        NEGATIVE_WORK_FACTOR.check("negative_work_factor", self.negative_work_factor)?;
+        if let Some(mass) = self.wing_mass_kg {
+            WING_MASS_OVERRIDE_KG.check("wing_mass_kg", mass)?;
+        }
+        // Degrees at the edge: the setting is read in degrees, so it is checked in degrees
+        // (rounded to 1e-9 so that 90 deg is not refused after its trip through radians).
+        let sigma_deg = (self.sigma_max_rad.to_degrees() * 1e9).round() / 1e9;
+        SIGMA_MAX_DEG.check("sigma_max_deg", sigma_deg)?;
+        SCALE.check("lift_scale", self.lift_scale)?;
+        SCALE.check("drag_scale", self.drag_scale)?;
+        SCALE.check("chord_scale", self.chord_scale)?;
+        SCALE.check("disc_area_scale", self.disc_area_scale)
+    }
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        Self {
+            time_steps: 400,
+            strips: 32,
+            power: PowerMode::Point,
+            induced: InducedMode::Required,
+            negative_work_factor: 1.0,
+            wing_mass_kg: None,
+            sigma_max_rad: 0.0,
+            lift_scale: 1.0,
+            drag_scale: 1.0,
+            chord_scale: 1.0,
+            disc_area_scale: 1.0,
+        }
+    }
+}
