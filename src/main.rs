@@ -20,6 +20,7 @@ fn main() {
         cli::Command::Db(command) => cli::cluster::db(command),
         cli::Command::Slurm(command) => cli::cluster::slurm(command),
         cli::Command::Bird(args) => cli::bird::run(args),
+        cli::Command::Study(command) => cli::study::run(command),
     };
     if let Err(error) = result {
         eprintln!("error: {error:#}");

@@ -6,6 +6,7 @@ pub mod cluster;
 pub mod eval;
 pub mod plot;
 pub mod solve;
+pub mod study;
 pub mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -47,4 +48,7 @@ pub enum Command {
     /// SLURM: submit one job array of workers for a sweep.
     #[command(subcommand)]
     Slurm(cluster::SlurmCommand),
+    /// Numerical studies of the model: the discretisation study.
+    #[command(subcommand)]
+    Study(study::StudyCommand),
 }

@@ -11,7 +11,7 @@ use wingbeat::report::figures::{
 };
 use wingbeat::report::paper;
 use wingbeat::report::svg::Chart;
-use wingbeat::report::{sensitivity, species};
+use wingbeat::report::{energy, sensitivity, species};
 use wingbeat::store::Store;
 use wingbeat::sweep::SweepDefinition;
 
@@ -157,17 +157,27 @@ pub fn plot(args: PlotArgs) -> CliResult {
         let charts = match SweepKind::of(&definition) {
             SweepKind::Cruise => {
                 // Overlay control sweeps (same grid kind, a fixed extension amplitude) found in the database.
+                // Overlay control sweeps (same grid kind, a fixed extension amplitude) of the
+                // same power formulation found in the database.
+                let distributed = paper::PAPER_SWEEPS
+                    .iter()
+                    .any(|p| energy::distributed_name(p) == name);
                 let mut controls = Vec::new();
                 for other in paper::PAPER_SWEEPS {
+                    let other = if distributed {
+                        energy::distributed_name(other)
+                    } else {
+                        other.to_string()
+                    };
                     if other == name || !other.starts_with("cruise-") {
                         continue;
                     }
-                    if let Some(s) = store.find_sweep(other).await? {
+                    if let Some(s) = store.find_sweep(&other).await? {
                         let d = SweepDefinition::from_canonical_json(&s.definition_json)?;
                         if let Some(e) = d.problem.fixed[4] {
                             controls.push((
                                 format!("E fixed at {e}"),
-                                load_solutions(&store, other).await?,
+                                load_solutions(&store, &other).await?,
                             ));
                         }
                     }
@@ -213,6 +223,15 @@ pub fn report(args: ReportArgs) -> CliResult {
                     None => wingbeat::physics::Bird::pigeon(),
                 };
                 text = paper::markdown(&sweeps, &coverage, &bird);
+                let distributed = energy::load_distributed_sweeps(&store).await?;
+                if !distributed.is_empty() {
+                    text += &energy::markdown(&sweeps, &distributed);
+                    let figures = args.out.parent().unwrap_or(Path::new(".")).join("figures");
+                    write_charts(
+                        &figures,
+                        &[energy::power_curves_figure(&sweeps, &distributed, &bird)],
+                    )?;
+                }
             }
             let rows = paper::rows(&sweeps);
             paper_rows = Some((rows.iter().filter(|r| r.filled).count(), rows.len()));

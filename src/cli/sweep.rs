@@ -12,7 +12,7 @@ use wingbeat::runner::{Progress, RunOptions, run_sweep};
 use wingbeat::store::{Location, Store};
 use wingbeat::sweep::SweepDefinition;
 
-type CliResult = anyhow::Result<()>;
+pub type CliResult = anyhow::Result<()>;
 
 /// The database flag.
 #[derive(Debug, Clone, Args)]

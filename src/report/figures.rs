@@ -2,7 +2,7 @@
 //! cost of climbing), and one wingbeat (`plot --solution`).
 
 use crate::optimise::Variable;
-use crate::physics::{FlightCondition, Model, TraceRow, Wingbeat};
+use crate::physics::{EnergyBudget, FlightCondition, Model, TraceRow, Wingbeat};
 use crate::report::svg::{Chart, Series, Style};
 use crate::store::{Store, StoreResult};
 use crate::sweep::SweepDefinition;
@@ -20,6 +20,8 @@ pub struct SolutionPoint {
     pub power_w: f64,
     /// `global`, `near_global` or `local`.
     pub class: String,
+    /// Its energy budget, where stored.
+    pub energy: Option<EnergyBudget>,
 }
 
 impl SolutionPoint {
@@ -68,6 +70,7 @@ pub async fn load_solutions(store: &Store, sweep: &str) -> StoreResult<Vec<Solut
             climb_deg: r.climb_deg,
             variables: r.variables(),
             power_w: r.power_w,
+            energy: r.energy.budget(),
             class: r.class,
         })
         .collect())
@@ -78,10 +81,10 @@ pub fn globals(points: &[SolutionPoint]) -> Vec<&SolutionPoint> {
     points.iter().filter(|p| p.class == "global").collect()
 }
 
-const BLACK: &str = "black";
-const GREY: &str = "#a0a0a0";
-const RED: &str = "#c0392b";
-const BLUE: &str = "#1f5fa8";
+pub(crate) const BLACK: &str = "black";
+pub(crate) const GREY: &str = "#a0a0a0";
+pub(crate) const RED: &str = "#c0392b";
+pub(crate) const BLUE: &str = "#1f5fa8";
 
 fn labelled(variable: Option<Variable>) -> (&'static str, &'static str) {
     match variable {

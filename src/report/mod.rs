@@ -1,5 +1,7 @@
 //! Figures and the comparison with the paper, from sweeps in the database.
 
+pub mod discretisation;
+pub mod energy;
 pub mod figures;
 pub mod paper;
 pub mod pennycuick;

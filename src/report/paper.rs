@@ -34,14 +34,16 @@ pub const PAPER_SWEEPS: [&str; 7] = [
     "climb-cost",
 ];
 
-fn at_speed(points: &[SolutionPoint], speed: f64) -> Option<&SolutionPoint> {
+/// The global run at `speed`.
+pub(crate) fn at_speed(points: &[SolutionPoint], speed: f64) -> Option<&SolutionPoint> {
     globals(points)
         .into_iter()
         .filter(|p| (p.speed_mps - speed).abs() < 1e-9)
         .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
 }
 
-fn describe(p: &SolutionPoint) -> String {
+/// A run's power and kinematics in one phrase.
+pub(crate) fn describe(p: &SolutionPoint) -> String {
     let v = p.variables;
     format!(
         "{:.2} W (f {:.2} Hz, Φ {:.1}°, Θ {:.1}°, γ {:.1}°, E {:.2})",

@@ -169,3 +169,26 @@ fn canonical_json_round_trips() {
         load("cruise-massless.toml").canonical_json()
     );
 }
+
+#[test]
+fn every_distributed_twin_is_its_paper_sweep_but_for_the_power() {
+    // The reproduction runs each paper sweep in both formulations; the twin must differ in its
+    // name, description and power mode only.
+    use wingbeat::report::energy::distributed_name;
+    use wingbeat::report::paper::PAPER_SWEEPS;
+    for name in PAPER_SWEEPS {
+        let definition = |file: &str| -> serde_json::Value {
+            serde_json::from_str(&load(file).canonical_json()).unwrap()
+        };
+        let paper = definition(&format!("{name}.toml"));
+        let mut twin = definition(&format!("{}.toml", distributed_name(name)));
+        assert_eq!(twin["name"], distributed_name(name).as_str());
+        assert_eq!(paper["model"]["power"], "point", "{name}");
+        assert_eq!(twin["model"]["power"], "distributed", "{name}");
+        twin["model"]["power"] = "point".into();
+        for key in ["name", "description"] {
+            twin[key] = paper[key].clone();
+        }
+        assert_eq!(twin, paper, "{name}");
+    }
+}

@@ -1,0 +1,369 @@
+//! The discretisation study (`wingbeat study discretisation`, docs/model.md section 9): the
+//! optimum of each power formulation at the minimum-power speed and at 6 m/s, solved again at
+//! every combination of time steps `N` and strips `J`, against the finest; and the default
+//! optimum's own wingbeat evaluated at each, for its power, force residual and energy budget.
+
+use crate::optimise::{ProblemSpec, RunResult, SolverSettings, Variable, solve_condition};
+use crate::physics::{
+    Bird, EnergyBudget, FlightCondition, Model, ModelSettings, Polar, PowerMode, Wingbeat,
+};
+use std::fmt::Write;
+
+/// The time steps per beat the study tries.
+pub const TIME_STEPS: [usize; 5] = [50, 100, 200, 400, 800];
+/// The strips per wing it tries.
+pub const STRIPS: [usize; 3] = [16, 32, 64];
+/// The default discretisation (docs/model.md section 9).
+pub const DEFAULT: (usize, usize) = (400, 32);
+/// How close to the finest discretisation's optimum power counts as converged.
+pub const TOLERANCE: f64 = 1e-3;
+
+/// One discretisation of one case.
+#[derive(Debug, Clone)]
+pub struct Cell {
+    /// Time steps `N`.
+    pub time_steps: usize,
+    /// Strips `J`.
+    pub strips: usize,
+    /// The global run at this discretisation, if any converged.
+    pub optimum: Option<RunResult>,
+    /// Converged starts, and all starts.
+    pub converged: usize,
+    /// Starts solved.
+    pub starts: usize,
+    /// Wall time of the condition, s.
+    pub solve_s: f64,
+    /// The default discretisation's optimum wingbeat evaluated here: power (W), force
+    /// residual `[x, z]` (N) and budget.
+    pub fixed: (f64, [f64; 2], EnergyBudget),
+}
+
+/// One power formulation at one speed.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// The power formulation.
+    pub power: PowerMode,
+    /// Level flight at this speed, m/s.
+    pub speed_mps: f64,
+    /// Why this speed (`minimum-power speed` or `6 m/s`).
+    pub why: String,
+    /// Every discretisation, in the order of [`TIME_STEPS`] then [`STRIPS`].
+    pub cells: Vec<Cell>,
+}
+
+impl Case {
+    fn cell(&self, time_steps: usize, strips: usize) -> Option<&Cell> {
+        self.cells
+            .iter()
+            .find(|c| c.time_steps == time_steps && c.strips == strips)
+    }
+
+    /// The optimum power at the finest discretisation, W.
+    fn finest_w(&self) -> Option<f64> {
+        let (n, j) = (TIME_STEPS[TIME_STEPS.len() - 1], STRIPS[STRIPS.len() - 1]);
+        Some(self.cell(n, j)?.optimum.as_ref()?.power_w)
+    }
+
+    /// The optimum power's relative change from the finest discretisation's.
+    fn change(&self, cell: &Cell) -> Option<f64> {
+        Some(cell.optimum.as_ref()?.power_w / self.finest_w()? - 1.0)
+    }
+}
+
+/// The pigeon's model in `power` at `N` and `J`.
+fn model(power: PowerMode, time_steps: usize, strips: usize) -> Model {
+    Model::new(
+        Bird::pigeon(),
+        Polar::default_naca6409(),
+        ModelSettings {
+            power,
+            time_steps,
+            strips,
+            ..Default::default()
+        },
+    )
+}
+
+/// The speed of least power in level flight at the default discretisation, found on a 0.5 m/s
+/// grid from 10 to 20 m/s with 32 starts per speed.
+pub fn minimum_power_speed(power: PowerMode, threads: usize) -> f64 {
+    let model = model(power, DEFAULT.0, DEFAULT.1);
+    let spec = ProblemSpec {
+        levels: 2,
+        ..Default::default()
+    };
+    let settings = SolverSettings::default();
+    (20..=40)
+        .map(|i| f64::from(i) * 0.5)
+        .filter_map(|speed| {
+            let result = solve_condition(
+                &model,
+                FlightCondition::new(speed, 0.0),
+                &spec,
+                &settings,
+                None,
+                threads,
+            );
+            result.global().map(|g| (speed, g.power_w))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or(15.0, |m| m.0)
+}
+
+/// Solves one case at every discretisation (`levels` start levels), reporting each cell to
+/// `progress` as it is done.
+pub fn run_case(
+    power: PowerMode,
+    speed_mps: f64,
+    why: &str,
+    levels: usize,
+    threads: usize,
+    progress: &mut dyn FnMut(&Cell),
+) -> Case {
+    let condition = FlightCondition::new(speed_mps, 0.0);
+    let spec = ProblemSpec {
+        levels,
+        ..Default::default()
+    };
+    let settings = SolverSettings::default();
+    let solve = |time_steps: usize, strips: usize| {
+        solve_condition(
+            &model(power, time_steps, strips),
+            condition,
+            &spec,
+            &settings,
+            None,
+            threads,
+        )
+    };
+    let reference = solve(DEFAULT.0, DEFAULT.1);
+    let reference_beat = reference
+        .global()
+        .map(|g| Wingbeat::from_array(Variable::ALL.map(|v| v.from_user(g.variables[v.index()]))));
+    let mut cells = Vec::new();
+    for time_steps in TIME_STEPS {
+        for strips in STRIPS {
+            let result = if (time_steps, strips) == DEFAULT {
+                reference.clone()
+            } else {
+                solve(time_steps, strips)
+            };
+            let fixed = match &reference_beat {
+                Some(beat) => {
+                    let (e, budget) =
+                        model(power, time_steps, strips).evaluate_with_budget(&condition, beat);
+                    (e.power_w, e.residual_n(), budget)
+                }
+                None => (f64::NAN, [f64::NAN; 2], EnergyBudget::unknown()),
+            };
+            let cell = Cell {
+                time_steps,
+                strips,
+                optimum: result.global().cloned(),
+                converged: result.runs.iter().filter(|r| r.converged).count(),
+                starts: result.runs.len(),
+                solve_s: result.wall_time_s,
+                fixed,
+            };
+            progress(&cell);
+            cells.push(cell);
+        }
+    }
+    Case {
+        power,
+        speed_mps,
+        why: why.to_string(),
+        cells,
+    }
+}
+
+/// The discretisations that keep every case's optimum within [`TOLERANCE`] of its finest.
+fn converged_everywhere(cases: &[Case]) -> Vec<(usize, usize)> {
+    TIME_STEPS
+        .iter()
+        .flat_map(|&n| STRIPS.iter().map(move |&j| (n, j)))
+        .filter(|&(n, j)| {
+            cases.iter().all(|case| {
+                case.cell(n, j)
+                    .and_then(|cell| case.change(cell))
+                    .is_some_and(|c| c.abs() <= TOLERANCE)
+            })
+        })
+        .collect()
+}
+
+/// The study as Markdown.
+pub fn markdown(cases: &[Case], weight_n: f64) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# Discretisation study\n");
+    let _ = writeln!(
+        md,
+        "Generated by `wingbeat study discretisation`. The pigeon in level flight, in both power formulations, at each formulation's minimum-power speed and at 6 m/s: the global optimum (every start of the {}-start grid) solved again at N ∈ {{{}}} time steps and J ∈ {{{}}} strips, against the finest (N = {}, J = {}). The paper reports that doubling N or J changes the power by less than 0.7% at the minimum-power speed. The default stays N = {}, J = {}.\n",
+        cases
+            .first()
+            .and_then(|c| c.cells.first())
+            .map_or(0, |c| c.starts),
+        TIME_STEPS.map(|n| n.to_string()).join(", "),
+        STRIPS.map(|n| n.to_string()).join(", "),
+        TIME_STEPS[TIME_STEPS.len() - 1],
+        STRIPS[STRIPS.len() - 1],
+        DEFAULT.0,
+        DEFAULT.1
+    );
+    let good = converged_everywhere(cases);
+    let default_time: f64 = cases
+        .iter()
+        .filter_map(|c| c.cell(DEFAULT.0, DEFAULT.1))
+        .map(|c| c.solve_s)
+        .sum();
+    let _ = writeln!(md, "## Summary\n");
+    for case in cases {
+        let doubling = |a: (usize, usize), b: (usize, usize)| {
+            let (pa, pb) = (
+                case.cell(a.0, a.1)?.optimum.as_ref()?.power_w,
+                case.cell(b.0, b.1)?.optimum.as_ref()?.power_w,
+            );
+            Some(format!("{:+.3}%", 100.0 * (pb / pa - 1.0)))
+        };
+        let na = "n/a".to_string();
+        // The strips are midpoint-rule sums, second order in 1/J: Richardson's extrapolation of
+        // J = 32 and 64 (at the finest N) estimates the optimum of the continuous wing.
+        let extrapolated = || {
+            let n = TIME_STEPS[TIME_STEPS.len() - 1];
+            let (p32, p64) = (
+                case.cell(n, 32)?.optimum.as_ref()?.power_w,
+                case.cell(n, 64)?.optimum.as_ref()?.power_w,
+            );
+            let limit = p64 + (p64 - p32) / 3.0;
+            let default = case.cell(DEFAULT.0, DEFAULT.1)?.optimum.as_ref()?.power_w;
+            Some(format!(
+                "{limit:.4} W, from which the default is {:+.3}% and the finest {:+.3}%",
+                100.0 * (default / limit - 1.0),
+                100.0 * (p64 / limit - 1.0)
+            ))
+        };
+        let _ = writeln!(
+            md,
+            "- {} power at {} m/s ({}): doubling N from 400 to 800 changes the optimum power by {}, doubling J from 32 to 64 by {}; extrapolated to J → ∞, {}.",
+            case.power.name(),
+            case.speed_mps,
+            case.why,
+            doubling((400, 32), (800, 32)).unwrap_or_else(|| na.clone()),
+            doubling((400, 32), (400, 64)).unwrap_or_else(|| na.clone()),
+            extrapolated().unwrap_or(na),
+        );
+    }
+    match good.iter().min_by_key(|(n, j)| (n * j, *n)).copied() {
+        Some((n, j)) => {
+            let time: f64 = cases
+                .iter()
+                .filter_map(|c| c.cell(n, j))
+                .map(|c| c.solve_s)
+                .sum();
+            let smallest_n = good.iter().filter(|p| p.1 == DEFAULT.1).map(|p| p.0).min();
+            let smallest_j = good.iter().filter(|p| p.0 == DEFAULT.0).map(|p| p.1).min();
+            let _ = writeln!(
+                md,
+                "- Within {}% of the finest optimum in every case: {}. The cheapest is N = {n}, J = {j}; smallest N at J = {}: {}; smallest J at N = {}: {}.",
+                100.0 * TOLERANCE,
+                good.iter()
+                    .map(|(n, j)| format!("{n}×{j}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                DEFAULT.1,
+                smallest_n.map_or("none".to_string(), |n| n.to_string()),
+                DEFAULT.0,
+                smallest_j.map_or("none".to_string(), |j| j.to_string()),
+            );
+            let _ = writeln!(
+                md,
+                "- Solve time of the {} conditions above: {:.1} s at N = {n}, J = {j} against {:.1} s at the default ({:.1}× faster, as measured in this run; a sweep sets `[model] time_steps` and `strips`).",
+                cases.len(),
+                time,
+                default_time,
+                default_time / time
+            );
+        }
+        None => {
+            let _ = writeln!(
+                md,
+                "- No discretisation coarser than the finest keeps every optimum within {}%.",
+                100.0 * TOLERANCE
+            );
+        }
+    }
+    for case in cases {
+        let _ = writeln!(
+            md,
+            "\n## {} power at {} m/s ({})\n",
+            case.power.name(),
+            case.speed_mps,
+            case.why
+        );
+        let _ = writeln!(
+            md,
+            "The optimum power (W) at each discretisation, its change from the finest, and the starts that converged; ✓ within {}%.\n",
+            100.0 * TOLERANCE
+        );
+        let header: Vec<String> = STRIPS.iter().map(|j| format!("J = {j}")).collect();
+        let _ = writeln!(
+            md,
+            "| N | {} |\n|---|{}",
+            header.join(" | "),
+            "---|".repeat(STRIPS.len())
+        );
+        for n in TIME_STEPS {
+            let cells: Vec<String> = STRIPS
+                .iter()
+                .map(|&j| match case.cell(n, j) {
+                    Some(cell) => match (&cell.optimum, case.change(cell)) {
+                        (Some(o), Some(change)) => format!(
+                            "{:.4} ({:+.3}%{}) {}/{}",
+                            o.power_w,
+                            100.0 * change,
+                            if change.abs() <= TOLERANCE {
+                                " ✓"
+                            } else {
+                                ""
+                            },
+                            cell.converged,
+                            cell.starts
+                        ),
+                        _ => format!("no optimum {}/{}", cell.converged, cell.starts),
+                    },
+                    None => String::new(),
+                })
+                .collect();
+            let _ = writeln!(md, "| {n} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(
+            md,
+            "\nThe default optimum's wingbeat (solved at N = {}, J = {}) evaluated at each discretisation: its power (W), its largest force residual as a fraction of the weight, and its energy deficit (W).\n",
+            DEFAULT.0, DEFAULT.1
+        );
+        let _ = writeln!(
+            md,
+            "| N | {} |\n|---|{}",
+            header.join(" | "),
+            "---|".repeat(STRIPS.len())
+        );
+        for n in TIME_STEPS {
+            let cells: Vec<String> = STRIPS
+                .iter()
+                .map(|&j| match case.cell(n, j) {
+                    Some(cell) => {
+                        let (power, residual, budget) = cell.fixed;
+                        let largest = residual[0].abs().max(residual[1].abs()) / weight_n;
+                        format!(
+                            "{power:.4}, {largest:.1e}, {:.3}",
+                            budget.energy_deficit_w()
+                        )
+                    }
+                    None => String::new(),
+                })
+                .collect();
+            let _ = writeln!(md, "| {n} | {} |", cells.join(" | "));
+        }
+    }
+    md
+}
