@@ -6,6 +6,8 @@ use clap::Parser;
 
 fn main() {
     // Piped into `head`, end quietly as other Unix tools do instead of panicking on EPIPE.
+    // SAFETY: called first in `main`, before any thread starts, and `SIG_DFL` installs no
+    // handler of ours, so no Rust code runs in signal context.
     unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
     let cli = cli::Cli::parse();
     let result = match cli.command {

@@ -42,6 +42,8 @@ pub struct RunOptions {
     /// `worker` claims a second's worth, so that many workers on one PostgreSQL queue make
     /// fewer, larger claims.
     pub claim_work: Duration,
+    /// How each start is solved ([`solve_start`]).
+    pub solve: SolveStart,
 }
 
 impl Default for RunOptions {
@@ -53,6 +55,7 @@ impl Default for RunOptions {
             progress: Progress::Quiet,
             stale_after: Duration::from_secs(120),
             claim_work: Duration::ZERO,
+            solve: solve_start,
         }
     }
 }
@@ -120,9 +123,6 @@ async fn coordinate(
     stop: Arc<AtomicBool>,
     runner_id: &str,
 ) -> StoreResult<RunSummary> {
-    if std::env::var_os("WINGBEAT_TEST_PANIC").is_some() {
-        PANIC_FOR_TESTS.store(true, Ordering::Relaxed);
-    }
     let conditions = solvable_conditions(store, definition, sweep_id).await?;
     let conditions = Arc::new(conditions);
     let settings = definition.solver;
@@ -136,7 +136,10 @@ async fn coordinate(
             let (job_rx, result_tx, stop) =
                 (Arc::clone(&job_rx), result_tx.clone(), Arc::clone(&stop));
             let conditions = Arc::clone(&conditions);
-            std::thread::spawn(move || worker(&job_rx, &result_tx, &stop, &settings, &conditions))
+            let solve = options.solve;
+            std::thread::spawn(move || {
+                worker(&job_rx, &result_tx, &stop, (&settings, solve), &conditions)
+            })
         })
         .collect();
     drop(result_tx);
@@ -248,9 +251,10 @@ async fn commit(
     Ok(())
 }
 
-/// Set by the environment variable `WINGBEAT_TEST_PANIC=1` (tests only): the solve of start 1
-/// panics, to show that a panic fails its job and nothing else.
-static PANIC_FOR_TESTS: AtomicBool = AtomicBool::new(false);
+/// How one start is solved: [`solve_start`] unless a caller injects another (a test's faulty
+/// solve, to show that a panic fails its job and nothing else).
+pub type SolveStart =
+    fn(&Model, FlightCondition, &ProblemSpec, &SolverSettings, usize) -> RunResult;
 
 /// A condition with the model and problem it is solved with.
 struct Solvable {
@@ -329,7 +333,7 @@ fn worker(
     jobs: &Mutex<mpsc::Receiver<ClaimedJob>>,
     results: &tokio::sync::mpsc::UnboundedSender<WorkerMessage>,
     stop: &AtomicBool,
-    settings: &SolverSettings,
+    (settings, solve): (&SolverSettings, SolveStart),
     conditions: &HashMap<i64, Solvable>,
 ) {
     loop {
@@ -352,10 +356,7 @@ fn worker(
         // result forever while the heartbeat kept the job from being reclaimed. It becomes a
         // failed job with reason `panic`, committed like any other.
         let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            if PANIC_FOR_TESTS.load(Ordering::Relaxed) && job.start_index == 1 {
-                panic!("test panic in the solve of start 1");
-            }
-            solve_start(
+            solve(
                 model,
                 condition,
                 spec,

@@ -114,7 +114,7 @@ impl ModelArgs {
                 InducedArg::Iterated => InducedMode::Iterated,
             },
             negative_work_factor: self.negative_work_factor,
-            wing_mass_kg: self.wing_mass,
+            wing_mass_override_kg: self.wing_mass,
             sigma_max_rad: self.sigma_max.to_radians(),
             lift_scale: self.lift_scale,
             drag_scale: self.drag_scale,

@@ -3,7 +3,8 @@
 //! long-lived workers).
 
 use crate::cli::args::UsageError;
-use crate::cli::sweep::{DbArgs, check_threads, expand, install_stop_handler, runtime};
+use crate::cli::runtime;
+use crate::cli::sweep::{DbArgs, check_threads, expand, install_stop_handler};
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;

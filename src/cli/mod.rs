@@ -11,6 +11,14 @@ pub mod sweep;
 
 use clap::{Parser, Subcommand};
 
+/// The async runtime of a command that talks to the database: one thread (the solver threads
+/// are the runner's own).
+pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+}
+
 /// Power-optimal wing kinematics of a flapping bird (after Parslew 2015).
 #[derive(Debug, Parser)]
 #[command(name = "wingbeat", version, about)]

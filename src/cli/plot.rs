@@ -1,6 +1,7 @@
 //! `wingbeat plot` and `wingbeat report`.
 
 use crate::cli::args::UsageError;
+use crate::cli::runtime;
 use crate::cli::sweep::DbArgs;
 use anyhow::Context;
 use clap::Args;
@@ -69,12 +70,6 @@ fn write_charts(dir: &Path, charts: &[(String, Chart)]) -> CliResult {
         println!("wrote {}", path.display());
     }
     Ok(())
-}
-
-fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
-    tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
 }
 
 /// Level-flight sweeps of every bird with the default model and no fixed variable or parameter

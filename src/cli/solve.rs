@@ -3,7 +3,7 @@
 use crate::cli::args::{ConditionArgs, ModelArgs, UsageError};
 use clap::Args;
 use std::io::Write;
-use wingbeat::optimise::kinematics::UNBOUNDED_FREQUENCY_CEILING_HZ;
+use wingbeat::optimise::variables::UNBOUNDED_FREQUENCY_CEILING_HZ;
 use wingbeat::optimise::{
     ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable, solve_condition,
 };

@@ -1,6 +1,7 @@
 //! `wingbeat sweep run|status|retry|list`, `wingbeat query` and `wingbeat export`.
 
 use crate::cli::args::UsageError;
+use crate::cli::runtime;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::io::{IsTerminal, Write};
@@ -120,12 +121,6 @@ pub struct ExportArgs {
     /// Write the converged solutions (solutions_view) to this CSV file.
     #[arg(long, value_name = "FILE")]
     csv: PathBuf,
-}
-
-pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
-    tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
 }
 
 /// A thread count given by `flag` (`--workers`, `--threads`, `--cpus-per-task`): 1 to 256.
@@ -318,15 +313,31 @@ pub fn run(command: SweepCommand) -> CliResult {
         SweepCommand::Run(args) => {
             check_threads("--workers", args.workers)?;
             if !(1..=10_000).contains(&args.batch) {
-                return Err(UsageError(format!("invalid value for --batch: {}; allowed 1 to 10000", args.batch)).into());
+                return Err(UsageError(format!(
+                    "invalid value for --batch: {}; allowed 1 to 10000",
+                    args.batch
+                ))
+                .into());
             }
             // Everything is validated before the database is touched.
             let definition = SweepDefinition::load(&args.file)?;
             runtime()?.block_on(async {
                 let store = Store::open(&args.db.db).await?;
                 let expansion = expand(&store, &definition, args.replace).await?;
-                let hint = format!("wingbeat sweep run {} --db {}", args.file.display(), args.db.db);
-                run_expanded(&store, &definition, expansion.sweep.id, args.workers, args.batch, &hint).await
+                let hint = format!(
+                    "wingbeat sweep run {} --db {}",
+                    args.file.display(),
+                    args.db.db
+                );
+                run_expanded(
+                    &store,
+                    &definition,
+                    expansion.sweep.id,
+                    args.workers,
+                    args.batch,
+                    &hint,
+                )
+                .await
             })
         }
         SweepCommand::Expand { file, db, replace } => {
@@ -335,7 +346,10 @@ pub fn run(command: SweepCommand) -> CliResult {
                 let store = Store::open(&db.db).await?;
                 let expansion = expand(&store, &definition, replace).await?;
                 if !expansion.created {
-                    println!("sweep `{}` is already expanded in {}", definition.name, db.db);
+                    println!(
+                        "sweep `{}` is already expanded in {}",
+                        definition.name, db.db
+                    );
                 }
                 Ok(())
             })
@@ -393,21 +407,54 @@ pub fn run(command: SweepCommand) -> CliResult {
                 .into());
             }
             let mut out = std::io::stdout().lock();
-            writeln!(out, "{:<24} {:>8} {:>8} {:>8} {:>8} {:>11} {:>10} {:>10}", "sweep", "pending", "running", "done", "failed", "conditions", "wall_s", "eta_s")?;
+            writeln!(
+                out,
+                "{:<24} {:>8} {:>8} {:>8} {:>8} {:>11} {:>10} {:>10}",
+                "sweep", "pending", "running", "done", "failed", "conditions", "wall_s", "eta_s"
+            )?;
             for s in statuses {
                 let finished = s.done + s.failed;
                 let left = s.pending + s.running;
-                let eta = if finished > 0 && s.wall_time_s > 0.0 && left > 0 { format!("{:.0}", left as f64 * s.wall_time_s / finished as f64) } else { "-".to_string() };
-                writeln!(out, "{:<24} {:>8} {:>8} {:>8} {:>8} {:>5}/{:<5} {:>10.1} {:>10}", s.name, s.pending, s.running, s.done, s.failed, s.conditions_finished, s.conditions, s.wall_time_s, eta)?;
+                let eta = if finished > 0 && s.wall_time_s > 0.0 && left > 0 {
+                    format!("{:.0}", left as f64 * s.wall_time_s / finished as f64)
+                } else {
+                    "-".to_string()
+                };
+                writeln!(
+                    out,
+                    "{:<24} {:>8} {:>8} {:>8} {:>8} {:>5}/{:<5} {:>10.1} {:>10}",
+                    s.name,
+                    s.pending,
+                    s.running,
+                    s.done,
+                    s.failed,
+                    s.conditions_finished,
+                    s.conditions,
+                    s.wall_time_s,
+                    eta
+                )?;
             }
             Ok(())
         }),
         SweepCommand::List { db } => runtime()?.block_on(async {
             let store = Store::open_read_only(&db.db).await?;
-            let (columns, rows) = store
-                .query_rows("SELECT s.name, s.program_version, (SELECT COUNT(*) FROM conditions c WHERE c.sweep_id = s.id) AS conditions, (SELECT COUNT(*) FROM jobs j WHERE j.sweep_id = s.id) AS jobs, substr(s.definition_hash, 1, 12) AS hash FROM sweeps s ORDER BY s.name")
-                .await
-                ?;
+            let columns =
+                ["name", "program_version", "conditions", "jobs", "hash"].map(String::from);
+            let rows: Vec<Vec<serde_json::Value>> = store
+                .sweep_listing()
+                .await?
+                .into_iter()
+                .map(|s| {
+                    let hash: String = s.definition_hash.chars().take(12).collect();
+                    vec![
+                        s.name.into(),
+                        s.program_version.into(),
+                        s.conditions.into(),
+                        s.jobs.into(),
+                        hash.into(),
+                    ]
+                })
+                .collect();
             print_table(&columns, &rows, &mut std::io::stdout().lock())?;
             Ok(())
         }),
@@ -419,15 +466,6 @@ fn cell(value: &serde_json::Value) -> String {
         serde_json::Value::Null => String::new(),
         serde_json::Value::String(s) => s.clone(),
         other => other.to_string(),
-    }
-}
-
-fn csv_cell(value: &serde_json::Value) -> String {
-    let text = cell(value);
-    if text.contains([',', '"', '\n']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text
     }
 }
 
@@ -468,19 +506,18 @@ fn print_table(
     Ok(())
 }
 
+/// Rows as CSV (the `csv` crate quotes what needs quoting), a header of `columns` first.
 fn write_csv(
     columns: &[String],
     rows: &[Vec<serde_json::Value>],
-    out: &mut impl Write,
-) -> std::io::Result<()> {
-    writeln!(out, "{}", columns.join(","))?;
+    out: impl Write,
+) -> Result<(), csv::Error> {
+    let mut writer = csv::Writer::from_writer(out);
+    writer.write_record(columns)?;
     for r in rows {
-        writeln!(
-            out,
-            "{}",
-            r.iter().map(csv_cell).collect::<Vec<_>>().join(",")
-        )?;
+        writer.write_record(r.iter().map(cell))?;
     }
+    writer.flush()?;
     Ok(())
 }
 
@@ -517,14 +554,18 @@ pub fn export(args: ExportArgs) -> CliResult {
         if store.find_sweep(&args.name).await?.is_none() {
             return Err(UsageError(format!("no sweep `{}` in {}", args.name, args.db.db)).into());
         }
-        let (columns, rows) = store
-            .query_rows_bound("SELECT * FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index", &[&args.name])
-            .await
-            ?;
-        let mut file = std::io::BufWriter::new(std::fs::File::create(&args.csv).with_context(|| format!("--csv {}", args.csv.display()))?);
-        write_csv(&columns, &rows, &mut file)?;
-        file.flush()?;
-        println!("{} solutions of `{}` written to {}", rows.len(), args.name, args.csv.display());
+        let (columns, rows) = store.export_solutions(&args.name).await?;
+        let file = std::io::BufWriter::new(
+            std::fs::File::create(&args.csv)
+                .with_context(|| format!("--csv {}", args.csv.display()))?,
+        );
+        write_csv(&columns, &rows, file)?;
+        println!(
+            "{} solutions of `{}` written to {}",
+            rows.len(),
+            args.name,
+            args.csv.display()
+        );
         Ok(())
     })
 }

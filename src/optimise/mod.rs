@@ -1,15 +1,15 @@
 //! The optimiser: SLSQP (the `basin` crate) on the power-optimal wingbeat problem from a grid of starts.
 
-pub mod kinematics;
 pub mod multistart;
 pub mod problem;
 pub mod slsqp;
+pub mod variables;
 pub mod wingbeat_problem;
 
-pub use kinematics::{ProblemSpec, Variable};
 pub use multistart::{
     ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_start,
 };
 pub use problem::{ConstrainedProblem, PointValues};
 pub use slsqp::{Passes, Slsqp, SolverSettings};
+pub use variables::{ProblemSpec, Variable};
 pub use wingbeat_problem::WingbeatProblem;

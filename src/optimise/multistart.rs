@@ -1,9 +1,9 @@
 //! Many starts per flight condition, the convergence test of MODEL.md section 8, and the
 //! classification of converged runs into global, near-global and local optima.
 
-use crate::optimise::kinematics::{ProblemSpec, Variable};
 use crate::optimise::problem::Feasibility;
 use crate::optimise::slsqp::{Passes, Slsqp, SolverOutcome, SolverSettings, SolverStatus};
+use crate::optimise::variables::{ProblemSpec, Variable};
 use crate::optimise::wingbeat_problem::WingbeatProblem;
 use crate::physics::{EnergyBudget, FlightCondition, Model, Wingbeat};
 use rayon::prelude::*;

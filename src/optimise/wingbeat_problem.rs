@@ -2,9 +2,9 @@
 //! force balance (MODEL.md section 8), over the free variables scaled to [0, 1], with power and
 //! forces scaled by the weight.
 
-use crate::optimise::kinematics::{ProblemSpec, Variable};
 use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
-use crate::physics::scalar::partials;
+use crate::optimise::variables::{ProblemSpec, Variable};
+use crate::physics::number::partials;
 use crate::physics::{Evaluation, FlightCondition, Gradient5, Model, Real, Wingbeat};
 
 /// One flight condition's optimisation problem.

@@ -1,7 +1,13 @@
 //! The physics of one flapping wingbeat: pure functions, no I/O, no async, usable alone
 //! (`default-features = false`).
+//!
+//! Build a [`Model`] of a [`Bird`] with a [`Polar`] and [`ModelSettings`], then evaluate it at
+//! a [`FlightCondition`] and a [`Wingbeat`]: [`Model::evaluate`] in `f64` or, for exact
+//! gradients, in [`Gradient5`]; [`Model::evaluate_with_budget`] adds the energy budget and
+//! [`Model::trace`] one row per time step. docs/model.md is the specification.
 
 pub mod allometry;
+mod atan2;
 pub mod bird;
 pub mod condition;
 pub mod dual;
@@ -10,7 +16,6 @@ pub mod limits;
 pub mod model;
 pub mod number;
 pub mod polar;
-pub mod scalar;
 pub(crate) mod strips;
 
 pub use bird::{Bird, Planform};
@@ -19,6 +24,6 @@ pub use model::{
     EnergyBudget, Evaluation, InducedMode, Model, ModelSettings, PowerMode, Trace, TraceRow,
     Wingbeat,
 };
+pub use number::{Gradient5, Number, Real, ReferenceGradient5};
 pub use polar::Polar;
-pub use scalar::{Gradient5, Real, ReferenceGradient5};
 pub use strips::KernelVariant;

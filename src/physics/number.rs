@@ -1,7 +1,16 @@
-//! The numbers the physics is written over, and the fast `atan2` of the angle of attack. The
-//! lowest layer of the physics: everything else may use it, it uses nothing of theirs.
+//! The numbers the physics is written over: [`Number`], the arithmetic the polar and the
+//! kinematics need, for `f64` and dual numbers; and [`Real`], what a whole evaluation needs on
+//! top of it: plain `f64` for speed, or a forward-mode dual number for exact gradients with
+//! respect to the five variables, the project's own [`Gradient5`] (fast) or num-dual's
+//! `DualSVec64<5>` ([`ReferenceGradient5`], the independent reference the tests check it
+//! against).
 
-use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+use crate::physics::atan2::fast_atan2;
+use crate::physics::dual::Dual;
+use crate::physics::polar::Polar;
+use crate::physics::strips::{StepInputs, StripColumns, step_quantity, strip_sums, sum};
+use num_dual::DualSVec64;
+use std::ops::Range;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// A real number or a dual number over `f64`: the arithmetic the polar and the kinematics
@@ -88,216 +97,255 @@ impl<const N: usize> Number for num_dual::DualSVec64<N> {
     }
 }
 
-/// `atan2(y, x)` for angles of attack: [`atan`]'s reduction applied to `|y|/|x|` without
-/// forming the ratio first (one division fewer), then the quadrant restored. Agrees with
-/// `libm`'s `atan2` to a few ulp for finite arguments (tested) and is about twice as fast.
-#[inline(always)]
-pub fn fast_atan2(y: f64, x: f64) -> f64 {
-    // Branch-free (selects only), so that it vectorises in the strip kernel.
-    let (numerator, denominator, base, tail) = reduce(y, x);
-    // Both zero (no relative air speed): angle 0, as libm's atan2(+0, +0).
-    let t = if denominator == 0.0 {
-        0.0
-    } else {
-        numerator / denominator
-    };
-    restore_quadrant(base + atan_reduced(t, tail), y, x)
+/// A real number or a dual number over `f64`: what [`crate::physics::Model::evaluate`] is
+/// written over. Branches in the model are taken on the real part, so the derivative is that of
+/// the branch taken (exact wherever the model is smooth). Implemented for `f64`, [`Gradient5`]
+/// and [`ReferenceGradient5`] (sealed: the strip kernel's per-type paths are internal).
+pub trait Real: Number + kernel::Kernel + 'static {
+    /// Whether the number carries derivatives. Evaluations in such numbers run in the model's
+    /// variant compiled for AVX2 and FMA where the CPU has them (their product rule is a fused
+    /// multiply-add; `f64` evaluations gain nothing there).
+    const HAS_DERIVATIVES: bool;
+    /// Variable `index` of the five wingbeat variables with value `x` (for `f64`, just `x`).
+    fn variable(x: f64, index: usize) -> Self;
+    /// The derivatives along the five variables (zeros for `f64` and for constants).
+    fn partials(&self) -> [f64; 5];
 }
 
-/// The reduction of `atan(|y|/|x|)` to `base + tail + atan(n/d)` with `|n/d| ≤ 0.66` (Cody and
-/// Waite's), as `(n, d, base, tail)`: selects only.
-#[inline(always)]
-fn reduce(y: f64, x: f64) -> (f64, f64, f64, f64) {
-    let (ay, ax) = (y.abs(), x.abs());
-    let big = ay > TAN_3PI_8 * ax;
-    let mid = ay > REDUCE_MID * ax;
-    if big {
-        (-ax, ay, FRAC_PI_2, MORE_BITS)
-    } else if mid {
-        (ay - ax, ay + ax, FRAC_PI_4, 0.5 * MORE_BITS)
-    } else {
-        (ay, ax, 0.0, 0.0)
+/// The per-type paths of the model's hot loop, behind [`Real`] (a sealed trait: public in a
+/// private module, so it cannot be named or implemented outside the crate).
+mod kernel {
+    use super::*;
+    use crate::physics::condition::FlightCondition;
+    use crate::physics::model::{Model, Pass, Wingbeat};
+
+    pub trait Kernel: Number {
+        /// `atan2(y, x)` for the angle of attack (see [`fast_atan2`]).
+        fn attack_angle(y: Self, x: Self) -> Self;
+
+        /// The summed forces `[x, z]` (wing frame) of strips `range` at one time step, and with
+        /// `profile` their profile dissipation `Σ F_j·U_j` (else zero), from the air velocity
+        /// `(air_x, air_z)` and the angular velocity `omega` in the wing frame and the extension `e`
+        /// (the model's hot loop; see `physics/strips.rs`). For dual numbers the kernel's partials
+        /// in its six per-step inputs are chained with the inputs' derivatives:
+        /// `F = F(re) + Σ_i ∂F/∂input_i · (input_i - re(input_i))`.
+        #[inline(always)]
+        fn segment_sums(
+            polar: &Polar,
+            strips: &StripColumns,
+            range: Range<usize>,
+            air: [Self; 2],
+            omega: [Self; 3],
+            extension: Self,
+            profile: bool,
+        ) -> [Self; 3] {
+            let step = StepInputs {
+                air_x: air[0].re(),
+                air_z: air[1].re(),
+                omega: [omega[0].re(), omega[1].re(), omega[2].re()],
+                extension: extension.re(),
+            };
+            let sums = if profile {
+                strip_sums::<true, true>(polar, strips, range, &step)
+            } else {
+                strip_sums::<true, false>(polar, strips, range, &step)
+            };
+            let mut inputs = [Self::zero(); 6];
+            inputs[step_quantity::AIR_X] = air[0];
+            inputs[step_quantity::AIR_Z] = air[1];
+            inputs[step_quantity::OMEGA_Z_E] = omega[2] * extension;
+            inputs[step_quantity::OMEGA_X_E] = omega[0] * extension;
+            inputs[step_quantity::OMEGA_Y] = omega[1];
+            inputs[step_quantity::EXTENSION] = extension;
+            let chained = |value: f64, partials: &[f64; 6]| {
+                let mut out = Self::constant(value);
+                for (x, &c) in inputs.iter().zip(partials) {
+                    // The real part of `x - re(x)` is exactly zero, so the value stays the kernel's.
+                    out += (*x - x.re()) * c;
+                }
+                out
+            };
+            [
+                chained(sums.force[0], &sums.partials[sum::FORCE_X]),
+                chained(sums.force[1], &sums.partials[sum::FORCE_Z]),
+                if profile {
+                    chained(sums.profile, &sums.partials[sum::PROFILE])
+                } else {
+                    Self::zero()
+                },
+            ]
+        }
+
+        /// The blade pass of a type that has one of its own (for [`Gradient5`], the pass with
+        /// hand-derived per-step derivatives where the model's settings allow it); `None`
+        /// takes the generic pass.
+        #[inline(always)]
+        fn gradient_pass(
+            _model: &Model,
+            _condition: &FlightCondition,
+            _wingbeat: &Wingbeat<Self>,
+            _induced: [Self; 2],
+            _profile: bool,
+        ) -> Option<Pass<Self>> {
+            None
+        }
+    }
+
+    impl Kernel for f64 {
+        #[inline(always)]
+        fn attack_angle(y: f64, x: f64) -> f64 {
+            fast_atan2(y, x)
+        }
+
+        #[inline(always)]
+        fn segment_sums(
+            polar: &Polar,
+            strips: &StripColumns,
+            range: Range<usize>,
+            air: [f64; 2],
+            omega: [f64; 3],
+            extension: f64,
+            profile: bool,
+        ) -> [f64; 3] {
+            let step = StepInputs {
+                air_x: air[0],
+                air_z: air[1],
+                omega,
+                extension,
+            };
+            let sums = if profile {
+                strip_sums::<false, true>(polar, strips, range, &step)
+            } else {
+                strip_sums::<false, false>(polar, strips, range, &step)
+            };
+            [sums.force[0], sums.force[1], sums.profile]
+        }
+    }
+
+    impl Kernel for Gradient5 {
+        #[inline(always)]
+        fn attack_angle(y: Self, x: Self) -> Self {
+            // Value from the fast real path; derivative d(atan2) = (x·dy - y·dx)/(x² + y²).
+            let (x0, y0) = (x.re, y.re);
+            let inv = 1.0 / (x0 * x0 + y0 * y0);
+            let (a, b) = (x0 * inv, y0 * inv);
+            let mut eps = y.eps;
+            for (e, dx) in eps.iter_mut().zip(x.eps) {
+                *e = *e * a - dx * b;
+            }
+            Self {
+                re: fast_atan2(y0, x0),
+                eps,
+            }
+        }
+
+        #[inline(always)]
+        fn gradient_pass(
+            model: &Model,
+            condition: &FlightCondition,
+            wingbeat: &Wingbeat<Self>,
+            induced: [Self; 2],
+            profile: bool,
+        ) -> Option<Pass<Self>> {
+            // Not `bool::then` with a closure: the closure would not be inlined into the
+            // caller's AVX2 and FMA build.
+            if model.has_gradient_pass() {
+                Some(model.gradient_blade_pass(condition, wingbeat, induced, profile))
+            } else {
+                None
+            }
+        }
+    }
+
+    impl Kernel for ReferenceGradient5 {
+        #[inline(always)]
+        fn attack_angle(y: Self, x: Self) -> Self {
+            // Value from the fast real path; derivative d(atan2) = (x·dy - y·dx)/(x² + y²).
+            let (x0, y0) = (x.re, y.re);
+            let value = fast_atan2(y0, x0);
+            let inv = 1.0 / (x0 * x0 + y0 * y0);
+            let mut out = (y - y0) * (x0 * inv) - (x - x0) * (y0 * inv);
+            out.re = value;
+            out
+        }
     }
 }
 
-/// `atan2(y, x)` from `r = atan(|y/x|)`: `x < 0` mirrors about pi/2, `y < 0` about 0.
-#[inline(always)]
-fn restore_quadrant(r: f64, y: f64, x: f64) -> f64 {
-    let r = if x < 0.0 { PI - r } else { r };
-    if y.is_sign_negative() { -r } else { r }
-}
+impl Real for f64 {
+    const HAS_DERIVATIVES: bool = false;
 
-/// `atan2(y, x)` for a point `(x, y)` whose length is between about 1e-20 and 1e20 (the
-/// strip kernel passes the relative velocity itself, `(u_z, -u_x)` in m/s; the result depends
-/// only on the direction, and the powers of up to 11 formed inside stay in range):
-/// [`fast_atan2`]'s reductions and approximation with the ratio and the rational function
-/// merged over one common denominator, so one division instead of two. Agrees with `libm` to a
-/// few ulp (tested). Its polynomials' steps are fused multiply-adds: one instruction each in the
-/// strip kernel's FMA variants, a libm call elsewhere.
-#[inline(always)]
-pub fn unit_atan2(y: f64, x: f64) -> f64 {
-    let (n, d, base, tail) = reduce(y, x);
-    restore_quadrant(base + (atan_ratio(n, d) + tail), y, x)
-}
+    fn variable(x: f64, _index: usize) -> Self {
+        x
+    }
 
-/// Whether [`unit_atan2_direct`] gives [`unit_atan2`]`(y, x)`: `x > 0` and `|y| ≤ 0.66·x`
-/// (angles within ±33.4°, where the reduction and the quadrant change nothing; the strip
-/// kernel's angles of attack mostly are).
-#[inline(always)]
-// `!(a > b)`, not `a <= b`: the negation of `reduce`'s own test, NaN included.
-#[allow(clippy::neg_cmp_op_on_partial_ord)]
-pub fn unit_atan2_is_direct(y: f64, x: f64) -> bool {
-    // `&`, not `&&`: no branch, so that the kernel's loop vectorises.
-    (x > 0.0) & !(y.abs() > REDUCE_MID * x)
-}
-
-/// [`unit_atan2`] where [`unit_atan2_is_direct`] holds, to the bit (tested): the same
-/// approximation without the reduction's and the quadrant's selects.
-#[inline(always)]
-pub fn unit_atan2_direct(y: f64, x: f64) -> f64 {
-    // `reduce` gives `(|y|, x, 0, 0)` here, `0 + (r + 0) = r` for `r ≥ +0`, and `x > 0`
-    // leaves only the sign to restore.
-    let r = atan_ratio(y.abs(), x);
-    if y.is_sign_negative() { -r } else { r }
-}
-
-/// `atan(n/d)` for `n ≥ 0`, `d ≥ 0`, `n/d ≤ 0.66` without forming the ratio.
-#[inline(always)]
-fn atan_ratio(n: f64, d: f64) -> f64 {
-    // atan(t) = t + t·z·p(z)/q(z) with t = n/d, z = t²: multiplying p by d⁸ and q by d¹⁰ makes
-    // both polynomials in (n², d²) and the whole n·(q + n²·p)/(d·q).
-    let (nn, dd) = (n * n, d * d);
-    let (d2, d3) = (dd * dd, dd * dd * dd);
-    let (d4, d5) = (d2 * d2, d2 * d3);
-    let p = ATAN_P[0].mul_add(nn, ATAN_P[1] * dd);
-    let p = p.mul_add(nn, ATAN_P[2] * d2);
-    let p = p.mul_add(nn, ATAN_P[3] * d3);
-    let p = p.mul_add(nn, ATAN_P[4] * d4);
-    let q = ATAN_Q[0].mul_add(dd, nn);
-    let q = q.mul_add(nn, ATAN_Q[1] * d2);
-    let q = q.mul_add(nn, ATAN_Q[2] * d3);
-    let q = q.mul_add(nn, ATAN_Q[3] * d4);
-    let q = q.mul_add(nn, ATAN_Q[4] * d5);
-    let denominator = d * q;
-    // Both zero (no relative air speed): angle 0, as libm's atan2(+0, +0).
-    if denominator == 0.0 {
-        0.0
-    } else {
-        n * nn.mul_add(p, q) / denominator
+    fn partials(&self) -> [f64; 5] {
+        [0.0; 5]
     }
 }
 
-/// Cephes' (4, 5) rational approximation of `atan` on `|t| ≤ 0.66`: numerator coefficients.
-const ATAN_P: [f64; 5] = [
-    -8.750_608_600_031_904e-1,
-    -1.615_753_718_733_365e1,
-    -7.500_855_792_314_705e1,
-    -1.228_866_684_490_136e2,
-    -6.485_021_904_942_025e1,
-];
-/// The denominator's (its leading coefficient is 1).
-const ATAN_Q: [f64; 5] = [
-    2.485_846_490_142_306e1,
-    1.650_270_098_316_988_5e2,
-    4.328_810_604_912_903e2,
-    4.853_903_996_359_137e2,
-    1.945_506_571_482_614e2,
-];
+impl Real for Gradient5 {
+    const HAS_DERIVATIVES: bool = true;
 
-/// Above `|y| = 0.66·|x|` the reduction starts (by pi/4, then by pi/2 above `tan(3·pi/8)`).
-const REDUCE_MID: f64 = 0.66;
-/// `tan(3·pi/8)`: above it `atan` reduces by `pi/2 - atan(1/x)`.
-const TAN_3PI_8: f64 = 2.414_213_562_373_095;
-/// The low part of pi/2 (pi/2 = FRAC_PI_2 + MORE_BITS).
-const MORE_BITS: f64 = 6.123_233_995_736_766e-17;
+    fn variable(x: f64, index: usize) -> Self {
+        Dual::variable(x, index)
+    }
 
-/// `atan(t) + tail` for a reduced `|t| ≤ 0.66`: a (4, 5) rational minimax approximation in `t²`.
-#[inline(always)]
-fn atan_reduced(t: f64, tail: f64) -> f64 {
-    const P: [f64; 5] = ATAN_P;
-    const Q: [f64; 5] = ATAN_Q;
-    let z = t * t;
-    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
-    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
-    t * (z * p / q) + t + tail
+    fn partials(&self) -> [f64; 5] {
+        self.eps
+    }
 }
 
-/// `atan(x)`: [`fast_atan2`] with `x = 1`, whose reduction is Cody and Waite's (to `|t| ≤ 0.66`,
-/// with `atan(x) = pi/4 + atan((x-1)/(x+1))` and `pi/2 - atan(1/x)` above) and whose
-/// approximation there is Cephes' (4, 5) rational one in `t²`. Accurate to about 2 ulp (tested
-/// against `libm`, which also tests `fast_atan2`'s reductions in relative terms).
+impl Real for ReferenceGradient5 {
+    const HAS_DERIVATIVES: bool = true;
+
+    fn variable(x: f64, index: usize) -> Self {
+        Self::from_re(x).derivative(index)
+    }
+
+    fn partials(&self) -> [f64; 5] {
+        let mut out = [0.0; 5];
+        if let Some(eps) = self.eps.0.as_ref() {
+            for (o, e) in out.iter_mut().zip(eps.iter()) {
+                *o = *e;
+            }
+        }
+        out
+    }
+}
+
+/// The gradient number type: a value and its derivatives along the five wingbeat variables.
+pub type Gradient5 = Dual<5>;
+
+/// num-dual's five-direction dual number: the reference [`Gradient5`] is tested against (with
+/// [`crate::physics::Model::with_reference_strip_loop`], an independent gradient).
+pub type ReferenceGradient5 = DualSVec64<5>;
+
+/// The larger of two numbers by real part (the derivative is that of the one chosen).
 #[inline(always)]
-pub fn atan(x: f64) -> f64 {
-    fast_atan2(x, 1.0)
+pub fn max_re<T: Real>(a: T, b: T) -> T {
+    if a.re() >= b.re() { a } else { b }
+}
+
+/// Seeds variable `index` of a five-direction gradient number with value `x`.
+pub fn seed(x: f64, index: usize) -> Gradient5 {
+    Gradient5::variable(x, index)
+}
+
+/// The five partial derivatives of a gradient number (zeros for a constant).
+pub fn partials<T: Real>(x: &T) -> [f64; 5] {
+    x.partials()
 }
 
 #[cfg(test)]
 mod tests {
+    use super::kernel::Kernel;
     use super::*;
 
     #[test]
-    fn fast_atan2_agrees_with_libm() {
-        let mut worst: f64 = 0.0;
-        for i in 0..20001 {
-            let angle = -3.2 + 6.4 * i as f64 / 20000.0;
-            let (y, x) = (angle.sin() * 7.3, angle.cos() * 7.3);
-            worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
-        }
-        assert!(worst < 2e-15, "worst difference {worst:e}");
-        // atan itself, relative to libm, over its three reduction ranges and both signs.
-        let mut worst_relative: f64 = 0.0;
-        for i in 0..200_001 {
-            let x = -40.0 + 80.0 * i as f64 / 200_000.0;
-            let exact = x.atan();
-            if exact != 0.0 {
-                worst_relative = worst_relative.max(((atan(x) - exact) / exact).abs());
-            }
-        }
-        assert!(
-            worst_relative < 5e-16,
-            "worst relative difference {worst_relative:e}"
-        );
-        assert_eq!(atan(0.0), 0.0);
-        // The one-division form on the unit circle, and off it by the factors the kernel meets
-        // (relative air speeds in m/s, from a crawl to far beyond flight).
-        let mut worst_unit: f64 = 0.0;
-        for i in 0..200_001 {
-            let angle = -3.2 + 6.4 * i as f64 / 200_000.0;
-            for radius in [1.0, 0.5, 2.0, 1e-6, 3e-3, 0.7, 13.6, 250.0, 1e4] {
-                let (y, x) = (angle.sin() * radius, angle.cos() * radius);
-                worst_unit = worst_unit.max((unit_atan2(y, x) - y.atan2(x)).abs());
-            }
-        }
-        assert!(worst_unit < 2e-15, "worst difference {worst_unit:e}");
-        // The direct form is the general one to the bit wherever it applies, up to its edge.
-        let mut direct = 0;
-        for i in 0..100_001 {
-            let angle = -0.6 + 1.2 * i as f64 / 100_000.0;
-            for radius in [1.0, 3e-3, 13.6, 1e4] {
-                let (y, x) = (angle.sin() * radius, angle.cos() * radius);
-                for (y, x) in [(y, x), (REDUCE_MID * x, x), (-REDUCE_MID * x, x)] {
-                    if unit_atan2_is_direct(y, x) {
-                        direct += 1;
-                        assert_eq!(
-                            unit_atan2_direct(y, x).to_bits(),
-                            unit_atan2(y, x).to_bits()
-                        );
-                    }
-                }
-            }
-        }
-        assert!(direct > 800_000, "{direct} direct points");
-        for (y, x) in [(0.0, 1.0), (-0.0, 1.0), (0.0, 1e-300), (-1e-301, 1e-300)] {
-            assert!(unit_atan2_is_direct(y, x));
-            assert_eq!(
-                unit_atan2_direct(y, x).to_bits(),
-                unit_atan2(y, x).to_bits()
-            );
-        }
-        assert!(!unit_atan2_is_direct(0.0, 0.0) && !unit_atan2_is_direct(0.1, -1.0));
-        assert!(!unit_atan2_is_direct(0.67, 1.0) && unit_atan2_is_direct(0.66, 1.0));
-        assert_eq!(unit_atan2(0.0, 0.0), 0.0);
-        assert_eq!(unit_atan2(0.0, -1.0), PI);
-        assert!((atan(1e300) - FRAC_PI_2).abs() < 1e-16);
+    fn the_attack_angle_carries_the_derivative_of_atan2() {
+        let d = Gradient5::attack_angle(seed(0.3, 0), seed(2.0, 1));
+        let p = partials(&d);
+        assert!((d.re - 0.3f64.atan2(2.0)).abs() < 1e-16);
+        assert!((p[0] - 2.0 / 4.09).abs() < 1e-15 && (p[1] + 0.3 / 4.09).abs() < 1e-15);
     }
 }

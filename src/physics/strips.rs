@@ -13,7 +13,7 @@
 use std::mem::MaybeUninit;
 use std::ptr::addr_of_mut;
 
-use crate::physics::number::{unit_atan2, unit_atan2_direct, unit_atan2_is_direct};
+use crate::physics::atan2::{atan2_one_division, atan2_one_division_unreduced, needs_no_reduction};
 #[cfg(target_arch = "x86_64")]
 use crate::physics::polar::Avx2Cubics;
 use crate::physics::polar::{
@@ -49,7 +49,7 @@ pub struct StepInputs {
 }
 
 /// Indices of the six per-step quantities the strip forces depend on.
-pub mod input {
+pub mod step_quantity {
     /// `air_x`.
     pub const AIR_X: usize = 0;
     /// `air_z`.
@@ -66,7 +66,7 @@ pub mod input {
 
 /// The summed strip forces of one segment `[x, z]` (wing frame), with `PROFILE` their profile
 /// dissipation `Σ F_j·U_j`, and with `PARTIALS` the partial derivatives of each with respect to
-/// the [`input`] quantities (`partials[sum::PROFILE]` with `PROFILE` only).
+/// the [`step_quantity`] quantities (`partials[sum::PROFILE]` with `PROFILE` only).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StripSums {
     pub force: [f64; 2],
@@ -308,21 +308,32 @@ fn strip_sums_body<const PARTIALS: bool, const PROFILE: bool, C: RowCubics>(
         );
         // The first block starts each lane's sum (see `Lanes`).
         if begin == range.start {
-            add_block::<PARTIALS, PROFILE, true>(&mut lanes, v, &coefficients, &partials, block, e);
+            // SAFETY: a `FIRST` call has no precondition.
+            unsafe {
+                add_block::<PARTIALS, PROFILE, true>(
+                    &mut lanes,
+                    v,
+                    &coefficients,
+                    &partials,
+                    block,
+                    e,
+                )
+            };
         } else {
-            add_block::<PARTIALS, PROFILE, false>(
-                &mut lanes,
-                v,
-                &coefficients,
-                &partials,
-                block,
-                e,
-            );
+            // SAFETY: the first block of this loop made the `FIRST` call, with the same layout.
+            unsafe {
+                add_block::<PARTIALS, PROFILE, false>(
+                    &mut lanes,
+                    v,
+                    &coefficients,
+                    &partials,
+                    block,
+                    e,
+                )
+            };
         }
         begin += n;
     }
-    // SAFETY (each `sums`): the range is not empty, so its first block wrote every lane the
-    // layout of `PARTIALS` and `PROFILE` uses, and `sums` reads only those.
     let mut out = StripSums::default();
     let quantities = if PROFILE { 3 } else { 2 };
     let used = lanes_used(PARTIALS, PROFILE);
@@ -339,7 +350,9 @@ fn strip_sums_body<const PARTIALS: bool, const PROFILE: bool, C: RowCubics>(
             }
         }
     };
-    // The lane count as a constant, so that the reduction is unrolled for it.
+    // The lane count as a constant, so that the reduction is unrolled for it. SAFETY (each
+    // `sums`): the range is not empty, so its first block wrote every strip of the `used`
+    // lanes that the layout of `PARTIALS` and `PROFILE` fills, and `sums` reads only those.
     match used {
         2 => read(&unsafe { lanes.sums::<2>() }),
         3 => read(&unsafe { lanes.sums::<3>() }),
@@ -356,7 +369,7 @@ const fn lanes_used(partials: bool, profile: bool) -> usize {
     if partials { quantities * 7 } else { quantities }
 }
 
-/// The lane of quantity `quantity`'s ([`sum`]) partial in `input` ([`input`]): after the
+/// The lane of quantity `quantity`'s ([`sum`]) partial in `input` ([`step_quantity`]): after the
 /// quantities' own lanes.
 #[inline(always)]
 const fn partial_lane(profile: bool, quantity: usize, input: usize) -> usize {
@@ -366,8 +379,12 @@ const fn partial_lane(profile: bool, quantity: usize, input: usize) -> usize {
 
 /// Adds a block's strip forces, with `PROFILE` their profile dissipation, and with `PARTIALS`
 /// the partials of each, to the lanes' sums, which the `FIRST` block starts.
+///
+/// # Safety
+/// Unless `FIRST`, a call with `FIRST` and the same `PARTIALS` and `PROFILE` (so the same
+/// lanes) must have been made on `lanes` before.
 #[inline(always)]
-fn add_block<const PARTIALS: bool, const PROFILE: bool, const FIRST: bool>(
+unsafe fn add_block<const PARTIALS: bool, const PROFILE: bool, const FIRST: bool>(
     lanes: &mut Lanes,
     v: &BlockValues,
     c: &BlockCoefficients<BLOCK>,
@@ -377,15 +394,23 @@ fn add_block<const PARTIALS: bool, const PROFILE: bool, const FIRST: bool>(
 ) {
     let BlockValues { u_x, u_z, q, k, .. } = v;
     let [span_m, control_x, force_factor, cpv] = columns;
+    // Every update of this call: the same lanes as the `FIRST` call's (the same layout).
+    macro_rules! lanes_update {
+        ($($arg:expr),* $(,)?) => {
+            // SAFETY: the caller's contract: unless `FIRST`, a `FIRST` call of the same
+            // layout wrote each lane and strip this call updates.
+            unsafe { lanes.update::<FIRST>($($arg),*) }
+        };
+    }
     if !PARTIALS {
         for i in 0..BLOCK {
             let (ux, uz, k) = (u_x[i], u_z[i], k[i]);
             let [g_x, g_z] = force_direction(c.cl[i], c.cd[i], ux, uz);
-            lanes.update::<FIRST>(sum::FORCE_X, i, |sum| k.mul_add(g_x, sum));
-            lanes.update::<FIRST>(sum::FORCE_Z, i, |sum| k.mul_add(g_z, sum));
+            lanes_update!(sum::FORCE_X, i, |sum| k.mul_add(g_x, sum));
+            lanes_update!(sum::FORCE_Z, i, |sum| k.mul_add(g_z, sum));
             if PROFILE {
                 let p = profile_dissipation(k, c.cd[i], ux, uz);
-                lanes.update::<FIRST>(sum::PROFILE, i, |sum| sum + p);
+                lanes_update!(sum::PROFILE, i, |sum| sum + p);
             }
         }
         return;
@@ -412,8 +437,8 @@ fn add_block<const PARTIALS: bool, const PROFILE: bool, const FIRST: bool>(
         let dk_x = force_factor[i] * e * dq_x;
         let dk_z = force_factor[i] * e * dq_z;
         let area_speed = q[i] * force_factor[i];
-        lanes.update::<FIRST>(sum::FORCE_X, i, |sum| k.mul_add(g_x, sum));
-        lanes.update::<FIRST>(sum::FORCE_Z, i, |sum| k.mul_add(g_z, sum));
+        lanes_update!(sum::FORCE_X, i, |sum| k.mul_add(g_x, sum));
+        lanes_update!(sum::FORCE_Z, i, |sum| k.mul_add(g_z, sum));
         // [d/du_x, d/du_z, d/de] of f_x, of f_z and (with `PROFILE`) of the dissipation
         // `k·cd·q²`, whose q² = u_x² + u_z².
         let mut d = [
@@ -431,7 +456,7 @@ fn add_block<const PARTIALS: bool, const PROFILE: bool, const FIRST: bool>(
         ];
         if PROFILE {
             let p = profile_dissipation(k, cd, ux, uz);
-            lanes.update::<FIRST>(sum::PROFILE, i, |sum| sum + p);
+            lanes_update!(sum::PROFILE, i, |sum| sum + p);
             let q2 = speed_squared(ux, uz);
             let cd_q2 = cd * q2;
             let two_k_cd = 2.0 * k * cd;
@@ -446,12 +471,12 @@ fn add_block<const PARTIALS: bool, const PROFILE: bool, const FIRST: bool>(
         let quantities = if PROFILE { 3 } else { 2 };
         for (quantity, [d_x, d_z, d_e]) in d.into_iter().enumerate().take(quantities) {
             let l = |input| partial_lane(PROFILE, quantity, input);
-            lanes.update::<FIRST>(l(input::AIR_X), i, |sum| sum + d_x);
-            lanes.update::<FIRST>(l(input::AIR_Z), i, |sum| sum + d_z);
-            lanes.update::<FIRST>(l(input::OMEGA_Z_E), i, |sum| d_x.mul_add(s, sum));
-            lanes.update::<FIRST>(l(input::OMEGA_X_E), i, |sum| (-d_z).mul_add(s, sum));
-            lanes.update::<FIRST>(l(input::OMEGA_Y), i, |sum| d_z.mul_add(xc, sum));
-            lanes.update::<FIRST>(l(input::EXTENSION), i, |sum| sum + d_e);
+            lanes_update!(l(step_quantity::AIR_X), i, |sum| sum + d_x);
+            lanes_update!(l(step_quantity::AIR_Z), i, |sum| sum + d_z);
+            lanes_update!(l(step_quantity::OMEGA_Z_E), i, |sum| d_x.mul_add(s, sum));
+            lanes_update!(l(step_quantity::OMEGA_X_E), i, |sum| (-d_z).mul_add(s, sum));
+            lanes_update!(l(step_quantity::OMEGA_Y), i, |sum| d_z.mul_add(xc, sum));
+            lanes_update!(l(step_quantity::EXTENSION), i, |sum| sum + d_e);
         }
     }
 }
@@ -470,7 +495,7 @@ fn profile_dissipation(k: f64, cd: f64, ux: f64, uz: f64) -> f64 {
 /// summed quantities ([`sum`]), then their partials ([`partial_lane`]). Not zeroed (a `memset`
 /// per call): the first block writes each lane from a sum of `0.0`, which gives the same bits
 /// as a zeroed lane.
-struct Lanes(MaybeUninit<Aligned<[[f64; BLOCK]; LANES]>>);
+struct Lanes(Aligned<[[MaybeUninit<f64>; BLOCK]; LANES]>);
 
 /// The lanes of [`Lanes`]: the two forces and the profile dissipation, and their six partials
 /// each.
@@ -479,24 +504,29 @@ const LANES: usize = lanes_used(true, true);
 impl Lanes {
     #[inline(always)]
     fn new() -> Self {
-        Self(MaybeUninit::uninit())
+        Self(Aligned([[MaybeUninit::uninit(); BLOCK]; LANES]))
     }
 
     /// Lane `lane`, strip `i` becomes `add(sum so far)`, the sum so far being `0.0` in the
-    /// `FIRST` block.
+    /// `FIRST` block (the indices are checked; constant after inlining, so the checks fold).
+    ///
+    /// # Safety
+    /// Unless `FIRST`, an update with `FIRST` must have written lane `lane`, strip `i` before.
     #[inline(always)]
-    fn update<const FIRST: bool>(&mut self, lane: usize, i: usize, add: impl FnOnce(f64) -> f64) {
-        debug_assert!(lane < LANES && i < BLOCK);
-        let at = self
-            .0
-            .as_mut_ptr()
-            .cast::<f64>()
-            .wrapping_add(lane * BLOCK + i);
-        // SAFETY: in bounds (`lane < LANES`, `i < BLOCK`); read only after the first block wrote it.
-        unsafe {
-            let sum = if FIRST { 0.0 } else { at.read() };
-            at.write(add(sum));
-        }
+    unsafe fn update<const FIRST: bool>(
+        &mut self,
+        lane: usize,
+        i: usize,
+        add: impl FnOnce(f64) -> f64,
+    ) {
+        let slot = &mut self.0[lane][i];
+        let sum = if FIRST {
+            0.0
+        } else {
+            // SAFETY: the caller's contract: a `FIRST` update wrote this slot.
+            unsafe { slot.assume_init_read() }
+        };
+        slot.write(add(sum));
     }
 
     /// The sums of the first `L` lanes over their strips, each halving pairwise in a fixed
@@ -506,7 +536,7 @@ impl Lanes {
     /// by shuffles: 5% of a gradient evaluation's instructions).
     ///
     /// # Safety
-    /// A first block must have written the lanes.
+    /// A first block must have written every strip of the first `L` lanes.
     #[inline(always)]
     unsafe fn sums<const L: usize>(&self) -> [f64; L] {
         const {
@@ -515,7 +545,8 @@ impl Lanes {
                 "at most LANES lanes of 16 strips"
             )
         };
-        // SAFETY: the caller's contract; the first `L` of the lanes.
+        // SAFETY: `MaybeUninit<f64>` has the layout of `f64`, the first `L` lanes are in bounds
+        // (`L <= LANES`, checked above), and the caller's contract says they are initialised.
         let lanes = unsafe { &*self.0.as_ptr().cast::<[[f64; BLOCK]; L]>() };
         let mut eight = [[0.0; 8]; L];
         for (half, lane) in eight.iter_mut().zip(lanes) {
@@ -557,7 +588,7 @@ impl BlockValues {
     /// unless `FULL`), and so is then everything they add to the sums (the polar's values
     /// there are finite). Branch-free over the whole block, so that the loops are a whole
     /// number of vectors: the relative velocity first, which tells whether every angle of the
-    /// block is direct for `unit_atan2` (no reduction and no quadrant, as for most blocks in
+    /// block is direct for `atan2_one_division` (no reduction and no quadrant, as for most blocks in
     /// cruise), then the rest with the angle in that form (the same bits either way).
     #[inline(always)]
     fn fill<'a, const FULL: bool>(
@@ -566,10 +597,14 @@ impl BlockValues {
         columns: [&[f64; BLOCK]; 4],
         n: usize,
     ) -> &'a Self {
-        if Self::velocity::<FULL>(slot, step, columns, n) {
-            Self::rest::<FULL, true>(slot, step, columns, n)
-        } else {
-            Self::rest::<FULL, false>(slot, step, columns, n)
+        let direct = Self::velocity::<FULL>(slot, step, columns, n);
+        // SAFETY: `velocity` just wrote the slot's relative velocity.
+        unsafe {
+            if direct {
+                Self::rest::<FULL, true>(slot, step, columns, n)
+            } else {
+                Self::rest::<FULL, false>(slot, step, columns, n)
+            }
         }
     }
 
@@ -596,7 +631,7 @@ impl BlockValues {
             let span = e * span_m[i];
             let ux = wz.mul_add(span, air_x);
             let uz = wy.mul_add(control_x[i], (-wx).mul_add(span, air_z));
-            not_direct |= u64::from(live & !unit_atan2_is_direct(uz, -ux));
+            not_direct |= u64::from(live & !needs_no_reduction(uz, -ux));
             let keep = |x: f64| if live { x } else { 0.0 };
             // SAFETY: lane `i < BLOCK` of each array.
             unsafe {
@@ -608,9 +643,12 @@ impl BlockValues {
     }
 
     /// Writes the rest from the velocity [`BlockValues::velocity`] wrote, the angle by
-    /// [`unit_atan2_direct`] if `DIRECT`.
+    /// [`atan2_one_division_unreduced`] if `DIRECT`, and returns the whole block.
+    ///
+    /// # Safety
+    /// [`BlockValues::velocity`] must have written `slot`'s `u_x` and `u_z`.
     #[inline(always)]
-    fn rest<'a, const FULL: bool, const DIRECT: bool>(
+    unsafe fn rest<'a, const FULL: bool, const DIRECT: bool>(
         slot: &'a mut MaybeUninit<Self>,
         step: &StepInputs,
         columns: [&[f64; BLOCK]; 4],
@@ -621,15 +659,16 @@ impl BlockValues {
         let [u_x, u_z, q, alpha, reynolds, k] = Self::fields(slot);
         for i in 0..BLOCK {
             let live = FULL || i < n;
-            // SAFETY: lane `i` of `u_x` and `u_z`, which `velocity` wrote.
+            // SAFETY: lane `i < BLOCK` of `u_x` and `u_z`, which `velocity` wrote (the
+            // caller's contract).
             let (ux, uz) = unsafe { (u_x.add(i).read(), u_z.add(i).read()) };
             let qi = speed_squared(ux, uz).sqrt();
             // (cos α, sin α) = (-u_x, u_z)/q; the angle needs only the direction, so it need
             // not wait for the `sqrt`.
             let a = if DIRECT {
-                unit_atan2_direct(uz, -ux)
+                atan2_one_division_unreduced(uz, -ux)
             } else {
-                unit_atan2(uz, -ux)
+                atan2_one_division(uz, -ux)
             };
             let ki = qi * e * force_factor[i];
             let keep = |x: f64| if live { x } else { 0.0 };
@@ -800,11 +839,11 @@ mod tests {
                 let mut s = *step;
                 let e = s.extension;
                 match input {
-                    input::AIR_X => s.air_x += h,
-                    input::AIR_Z => s.air_z += h,
-                    input::OMEGA_Z_E => s.omega[2] += h / e,
-                    input::OMEGA_X_E => s.omega[0] += h / e,
-                    input::OMEGA_Y => s.omega[1] += h,
+                    step_quantity::AIR_X => s.air_x += h,
+                    step_quantity::AIR_Z => s.air_z += h,
+                    step_quantity::OMEGA_Z_E => s.omega[2] += h / e,
+                    step_quantity::OMEGA_X_E => s.omega[0] += h / e,
+                    step_quantity::OMEGA_Y => s.omega[1] += h,
                     _ => {
                         // e alone, with omega·e held.
                         s.extension += h;

@@ -28,7 +28,7 @@ pub use location::{Location, redact};
 pub use pull::PullSummary;
 pub use rows::{
     ClaimedJob, JobOutcome, SolutionDetail, SolutionRow, StoredBudget, StoredCondition,
-    StoredSweep, SweepStatus, UnbudgetedSolution, Work,
+    StoredSweep, SweepListing, SweepStatus, UnbudgetedSolution, Work,
 };
 
 use crate::Error;
@@ -684,6 +684,27 @@ impl Store {
         )
     }
 
+    /// Every sweep with its size, by name (`wingbeat sweep list`).
+    pub async fn sweep_listing(&self) -> StoreResult<Vec<SweepListing>> {
+        let sql = "SELECT s.name, s.program_version, s.definition_hash, \
+             (SELECT COUNT(*) FROM conditions c WHERE c.sweep_id = s.id) AS conditions, \
+             (SELECT COUNT(*) FROM jobs j WHERE j.sweep_id = s.id) AS jobs FROM sweeps s ORDER BY s.name";
+        Ok(on_pool!(self, pool => sqlx::query_as(sql).fetch_all(pool).await?))
+    }
+
+    /// Every column of `solutions_view` for one sweep, in condition and start order (`wingbeat
+    /// export`): its column names and rows.
+    pub async fn export_solutions(
+        &self,
+        sweep: &str,
+    ) -> StoreResult<(Vec<String>, Vec<Vec<serde_json::Value>>)> {
+        self.query_rows_bound(
+            "SELECT * FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index",
+            &[sweep],
+        )
+        .await
+    }
+
     /// The solutions of sweep `sweep_id` stored without an energy budget.
     pub async fn solutions_without_budget(
         &self,
@@ -755,6 +776,8 @@ fn process_alive(pid: i64) -> bool {
         return false;
     }
     // Signal 0 checks existence; EPERM means it exists but is not ours.
+    // SAFETY: `kill` with signal 0 sends nothing and touches no memory of ours; the pid is a
+    // positive `i32` (checked above), so it names one process, not a group.
     let result = unsafe { libc::kill(pid as i32, 0) };
     result == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
 }

@@ -19,6 +19,21 @@ pub struct StoredSweep {
     pub definition_hash: String,
 }
 
+/// A sweep as `wingbeat sweep list` shows it.
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct SweepListing {
+    /// Name.
+    pub name: String,
+    /// The version that expanded it.
+    pub program_version: String,
+    /// SHA-256 of its definition.
+    pub definition_hash: String,
+    /// Its conditions.
+    pub conditions: i64,
+    /// Its jobs.
+    pub jobs: i64,
+}
+
 /// A condition as stored.
 #[derive(Debug, Clone, sqlx::FromRow)]
 pub struct StoredCondition {

@@ -3,7 +3,7 @@
 //! error names the file, the key (and its line) and what is allowed.
 
 use crate::input::{Document, InputError, load_bird, load_polar, read_text};
-use crate::optimise::kinematics::UNBOUNDED_FREQUENCY_CEILING_HZ;
+use crate::optimise::variables::UNBOUNDED_FREQUENCY_CEILING_HZ;
 use crate::optimise::{ProblemSpec, SolverSettings, Variable};
 use crate::physics::condition::{CLIMB_DEG, SPEED_MPS};
 use crate::physics::limits::Invalid;
@@ -539,7 +539,7 @@ impl ModelTable {
             negative_work_factor: self
                 .negative_work_factor
                 .unwrap_or(defaults.negative_work_factor),
-            wing_mass_kg: self.wing_mass_kg.or(defaults.wing_mass_kg),
+            wing_mass_override_kg: self.wing_mass_kg.or(defaults.wing_mass_override_kg),
             sigma_max_rad: self
                 .sigma_max_deg
                 .map(f64::to_radians)

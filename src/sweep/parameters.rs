@@ -92,7 +92,7 @@ pub static PARAMETERS: &[Parameter] = &[
     Parameter {
         name: "model.wing_mass_kg",
         limit: WING_MASS_OVERRIDE_KG,
-        set: |v, x| v.model.wing_mass_kg = Some(x),
+        set: |v, x| v.model.wing_mass_override_kg = Some(x),
     },
     Parameter {
         name: "model.sigma_max_deg",

@@ -14,7 +14,7 @@ fn model(power: PowerMode, wing_mass_kg: Option<f64>) -> Model {
         Polar::default_naca6409(),
         ModelSettings {
             power,
-            wing_mass_kg,
+            wing_mass_override_kg: wing_mass_kg,
             ..Default::default()
         },
     )

@@ -107,7 +107,7 @@ fn distributed_and_massless_power_match_every_vector() {
         ..Default::default()
     });
     let massless = model(ModelSettings {
-        wing_mass_kg: Some(0.0),
+        wing_mass_override_kg: Some(0.0),
         ..Default::default()
     });
     let point = model(ModelSettings::default());

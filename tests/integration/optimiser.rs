@@ -238,7 +238,7 @@ fn six_metres_per_second_without_wing_mass_costs_about_8_7_watts() {
         Bird::pigeon(),
         Polar::default_naca6409(),
         ModelSettings {
-            wing_mass_kg: Some(0.0),
+            wing_mass_override_kg: Some(0.0),
             ..Default::default()
         },
     );

@@ -33,6 +33,7 @@ fn cluster() -> Option<&'static PathBuf> {
             let _ = std::fs::remove_dir_all(&dir);
             std::fs::create_dir_all(&dir).unwrap();
             // initdb and postgres refuse to run as root: as root, run them as `postgres`.
+            // SAFETY: `geteuid` reads the process's user id; it cannot fail or touch memory.
             let as_root = unsafe { libc::geteuid() } == 0;
             let run = |program: &str, args: &[&str]| {
                 let mut command = if as_root {
@@ -82,6 +83,8 @@ fn cluster() -> Option<&'static PathBuf> {
                 ],
             );
             STOP.set((data, as_root)).unwrap();
+            // SAFETY: `stop_cluster` is an `extern "C" fn()`, valid for the whole process; a
+            // panic inside it aborts rather than unwinding into C.
             unsafe { libc::atexit(stop_cluster) };
             Some(dir)
         })
@@ -558,6 +561,7 @@ fn sigterm_stops_a_worker_gracefully_and_another_finishes_the_sweep() {
     wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
     let worker = spawn_worker(&url, &[]);
     wait_for_solutions(&url, 1);
+    // SAFETY: `kill` touches no memory of ours; the pid is our own live child's.
     unsafe { libc::kill(worker.id() as i32, libc::SIGTERM) };
     let out = worker.wait_with_output().unwrap();
     assert_eq!(

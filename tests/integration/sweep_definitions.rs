@@ -42,7 +42,10 @@ fn shipped_sweeps_expand_to_their_grids() {
         climb.problem.lower[3], -180.0,
         "descent needs the stroke plane past -90 deg"
     );
-    assert_eq!(load("cruise-massless.toml").model.wing_mass_kg, Some(0.0));
+    assert_eq!(
+        load("cruise-massless.toml").model.wing_mass_override_kg,
+        Some(0.0)
+    );
     assert_eq!(load("hover-unbounded.toml").problem.upper[0], 40.0);
     assert_eq!(
         load("cruise-control-e025.toml").problem.fixed[4],

@@ -3,7 +3,7 @@
 
 use super::Model;
 use super::kinematics::Step;
-use crate::physics::scalar::Real;
+use crate::physics::number::Real;
 use crate::physics::strips::Strip;
 
 impl Model {

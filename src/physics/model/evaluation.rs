@@ -1,7 +1,7 @@
 //! What goes into an evaluation (the five wingbeat variables) and what comes out of it: the
 //! forces and power, the energy budget, and one row per time step for traces.
 
-use crate::physics::scalar::Real;
+use crate::physics::number::Real;
 
 /// The five wingbeat variables (MODEL.md section 2), angles in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]

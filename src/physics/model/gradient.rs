@@ -26,7 +26,7 @@ use super::pass::{Pass, distributed_work, point_work, to_wind_axes};
 use super::{Model, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use crate::physics::dual::Dual;
-use crate::physics::scalar::Gradient5;
+use crate::physics::number::Gradient5;
 use crate::physics::strips::{StepInputs, StripSums, strip_sums, sum};
 use std::f64::consts::PI;
 
@@ -40,11 +40,11 @@ const AIR_X: usize = 5;
 const AIR_Z: usize = 6;
 
 /// One quantity's derivatives in the lanes above (the eighth lane is padding).
-type Lanes = [f64; 8];
+type Directions = [f64; 8];
 
 /// `y += a·x` over the lanes.
 #[inline(always)]
-fn axpy(a: f64, x: &Lanes, y: &mut Lanes) {
+fn axpy(a: f64, x: &Directions, y: &mut Directions) {
     for (y, x) in y.iter_mut().zip(x) {
         *y = a.mul_add(*x, *y);
     }
@@ -273,7 +273,7 @@ impl Model {
             induced[0].eps,
             induced[1].eps,
         ];
-        let chained = |re: f64, d: &Lanes, scale: f64| {
+        let chained = |re: f64, d: &Directions, scale: f64| {
             let mut eps = [0.0; 5];
             for (&dl, dir) in d.iter().zip(&directions) {
                 for (e, &x) in eps.iter_mut().zip(dir) {

@@ -6,7 +6,7 @@
 use super::Wingbeat;
 use crate::physics::condition::FlightCondition;
 use crate::physics::number::Number;
-use crate::physics::scalar::Real;
+use crate::physics::number::Real;
 use std::f64::consts::PI;
 
 /// What stays fixed over one beat: the wingbeat's amplitudes and rates, the stroke plane's

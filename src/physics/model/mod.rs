@@ -34,8 +34,8 @@ pub use settings::{
 use crate::physics::bird::Bird;
 use crate::physics::condition::FlightCondition;
 use crate::physics::induced::{disc_area_m2, induced_velocity};
+use crate::physics::number::Real;
 use crate::physics::polar::Polar;
-use crate::physics::scalar::Real;
 use crate::physics::strips::{KernelVariant, Strip, StripColumns};
 use clearance::{clearance_candidates, hand_points};
 use kinematics::{Phase, phase_table};
@@ -100,7 +100,7 @@ impl Model {
             .find(|&j| (j as f64 + 0.5) / j_count > 1.0 - bird.hand_wing_ratio)
             .unwrap_or(settings.strips);
         let clearance_points = clearance_candidates(&hand_points(&strips[first_hand_strip..]));
-        let wing_mass_kg = settings.wing_mass_kg.unwrap_or(bird.wing_mass_kg);
+        let wing_mass_kg = settings.wing_mass_override_kg.unwrap_or(bird.wing_mass_kg);
         let polar = if settings.lift_scale == 1.0 && settings.drag_scale == 1.0 {
             polar
         } else {

@@ -9,7 +9,7 @@
 use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
 use super::{Model, PowerMode, TraceRow, Wingbeat};
 use crate::physics::condition::FlightCondition;
-use crate::physics::scalar::Real;
+use crate::physics::number::Real;
 
 /// Per time step values that are the same for every strip of one wing segment.
 pub(super) struct Segment<T> {

@@ -57,7 +57,8 @@ pub struct ModelSettings {
     /// Cost of negative work relative to positive, `k_neg` in [0, 1] (default 1: no storage).
     pub negative_work_factor: f64,
     /// Wing mass override, kg (`Some(0.0)` is the paper's massless case).
-    pub wing_mass_kg: Option<f64>,
+    #[serde(rename = "wing_mass_kg")]
+    pub wing_mass_override_kg: Option<f64>,
     /// Hand-wing circumduction at full flexion, `sigma_max`, radians (default 0).
     pub sigma_max_rad: f64,
     /// `polar.lift_scale`: multiplies the tabulated lift coefficients (MODEL.md section 10).
@@ -103,7 +104,7 @@ impl ModelSettings {
         TIME_STEPS.check("time_steps", self.time_steps as f64)?;
         STRIPS.check("strips", self.strips as f64)?;
         NEGATIVE_WORK_FACTOR.check("negative_work_factor", self.negative_work_factor)?;
-        if let Some(mass) = self.wing_mass_kg {
+        if let Some(mass) = self.wing_mass_override_kg {
             WING_MASS_OVERRIDE_KG.check("wing_mass_kg", mass)?;
         }
         // Degrees at the edge: the setting is read in degrees, so it is checked in degrees
@@ -125,7 +126,7 @@ impl Default for ModelSettings {
             power: PowerMode::Point,
             induced: InducedMode::Required,
             negative_work_factor: 1.0,
-            wing_mass_kg: None,
+            wing_mass_override_kg: None,
             sigma_max_rad: 0.0,
             lift_scale: 1.0,
             drag_scale: 1.0,
