@@ -1,7 +1,7 @@
 //! The birds in `birds/`, the `wingbeat bird` allometry command that wrote them, and their cruise
 //! sweeps.
 
-use crate::util::{describe, wingbeat, wingbeat_ok};
+use crate::util::{TestCommand, wingbeat_ok};
 use std::path::{Path, PathBuf};
 use wingbeat::input::{load_bird, parse_bird};
 use wingbeat::physics::Bird;
@@ -149,14 +149,7 @@ fn bad_measurements_are_refused_naming_the_flag_and_an_existing_file_is_kept() {
         let mut args: Vec<&str> = base.to_vec();
         let i = args.iter().position(|a| *a == flag).unwrap();
         args[i + 1] = value;
-        let out = wingbeat(&args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
-        assert!(
-            stderr.contains(&format!("invalid value for {flag}")) && stderr.contains(allowed),
-            "{}",
-            describe(&args, &out)
-        );
+        TestCommand::new(&args).expect_failure(2, &[&format!("invalid value for {flag}"), allowed]);
     }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("kestrel.toml");
@@ -164,8 +157,7 @@ fn bad_measurements_are_refused_naming_the_flag_and_an_existing_file_is_kept() {
     let mut args: Vec<&str> = base.to_vec();
     let out_path = path.to_str().unwrap();
     args.extend(["--out", out_path]);
-    let out = wingbeat(&args);
-    assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+    TestCommand::new(&args).expect_failure(2, &["--out"]);
     assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep me");
     std::fs::remove_file(&path).unwrap();
     wingbeat_ok(&args);

@@ -1,6 +1,6 @@
 //! The `wingbeat` command: output, errors that name the flag, file and key, determinism.
 
-use crate::util::wingbeat;
+use crate::util::TestCommand;
 
 const STIFF_WING: [&str; 14] = [
     "eval",
@@ -28,13 +28,7 @@ fn eval_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
 
 #[test]
 fn eval_json_has_the_eval_vector_keys_and_values() {
-    let out = wingbeat(&eval_args(&["--json"]));
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json: serde_json::Value = TestCommand::new(&eval_args(&["--json"])).stdout_json();
     let close = |key: &str, i: Option<usize>, expected: f64| {
         let v = match i {
             Some(i) => json[key][i].as_f64().unwrap(),
@@ -50,13 +44,8 @@ fn eval_json_has_the_eval_vector_keys_and_values() {
     close("induced_velocity_mps", Some(1), -0.9115667560877945);
     close("disc_area_m2", None, 0.12867963509103794);
     close("power_w", None, 7.665556238947473);
-    let distributed = wingbeat(&eval_args(&["--json", "--power", "distributed"]));
-    assert!(
-        distributed.status.success(),
-        "{}",
-        String::from_utf8_lossy(&distributed.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&distributed.stdout).unwrap();
+    let json: serde_json::Value =
+        TestCommand::new(&eval_args(&["--json", "--power", "distributed"])).stdout_json();
     assert!((json["power_w"].as_f64().unwrap() - 13.97947610987087).abs() < 1e-5);
 }
 
@@ -64,14 +53,13 @@ fn eval_json_has_the_eval_vector_keys_and_values() {
 fn eval_human_output_and_trace() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("beat.csv");
-    let out = wingbeat(&eval_args(&[
+    let text = TestCommand::new(&eval_args(&[
         "--trace",
         trace.to_str().unwrap(),
         "--time-steps",
         "100",
-    ]));
-    assert!(out.status.success());
-    let text = String::from_utf8(out.stdout).unwrap();
+    ]))
+    .stdout();
     assert!(
         text.contains("mean power") && text.contains("7.66"),
         "{text}"
@@ -91,12 +79,7 @@ fn eval_human_output_and_trace() {
 }
 
 fn assert_refused(args: &[&str], needles: &[&str]) {
-    let out = wingbeat(args);
-    assert!(!out.status.success(), "{args:?} should fail");
-    let err = String::from_utf8_lossy(&out.stderr);
-    for needle in needles {
-        assert!(err.contains(needle), "{args:?}: `{needle}` not in: {err}");
-    }
+    TestCommand::new(args).expect_failure(2, needles);
 }
 
 #[test]
@@ -137,15 +120,7 @@ fn bad_solver_settings_are_refused_with_the_same_ranges_as_sweep_files() {
     ] {
         let args = solve(flag, value);
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        let out = wingbeat(&args);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{}",
-            crate::util::describe(&args, &out)
-        );
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(flag) && err.contains(range), "{err}");
+        TestCommand::new(&args).expect_failure(2, &[flag, range]);
     }
 }
 
@@ -198,22 +173,11 @@ fn bad_bird_and_polar_files_name_the_file_and_key() {
 #[test]
 fn solve_json_is_deterministic_and_complete() {
     let args = ["solve", "--speed", "13.6", "--starts", "0,17,242", "--json"];
-    let first = wingbeat(&args);
-    assert!(
-        first.status.success(),
-        "{}",
-        String::from_utf8_lossy(&first.stderr)
-    );
-    let second = wingbeat(&[
-        "solve",
-        "--speed",
-        "13.6",
-        "--starts",
-        "0,17,242",
-        "--json",
-        "--threads",
-        "1",
-    ]);
+    let first = TestCommand::new(&args).expect_success();
+    let second = TestCommand::new(&args)
+        .arg("--threads")
+        .arg("1")
+        .expect_success();
     assert_eq!(
         first.stdout, second.stdout,
         "same numbers whatever the thread count"
@@ -262,7 +226,7 @@ fn solve_options_are_validated() {
         &["solve", "--speed", "5", "--levels", "0"],
         &["levels", "1 to 9"],
     );
-    let fixed = wingbeat(&[
+    let json: serde_json::Value = TestCommand::new(&[
         "solve",
         "--speed",
         "16",
@@ -272,8 +236,8 @@ fn solve_options_are_validated() {
         "2",
         "--starts",
         "0,5",
-        "--json",
-    ]);
-    let json: serde_json::Value = serde_json::from_slice(&fixed.stdout).unwrap();
+    ])
+    .json()
+    .stdout_json();
     assert_eq!(json["runs"][0]["extension_amplitude"], 1.0);
 }

@@ -302,9 +302,9 @@ fn eval_and_solve_print_the_budget_under_its_own_names() {
 #[test]
 fn every_stored_solution_has_its_budget_in_the_views_the_export_and_after_an_upgrade() {
     let dir = tempfile::tempdir().unwrap();
-    let sweep = crate::sweep_runner::write_sweep(
+    let sweep = crate::util::write_sweep(
         dir.path(),
-        &crate::sweep_runner::FAST_SWEEP.replace("[model]", "[model]\npower = \"distributed\""),
+        &crate::util::FAST_SWEEP.replace("[model]", "[model]\npower = \"distributed\""),
     );
     let db = dir.path().join("budget.db");
     let db = db.to_str().unwrap();

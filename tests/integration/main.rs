@@ -9,6 +9,6 @@ mod optimiser;
 mod parameters;
 mod postgres;
 mod report;
+mod sweep;
 mod sweep_definitions;
-mod sweep_runner;
 mod util;

@@ -1,7 +1,7 @@
 //! Parameter axes: sweeps over the bird and the model (issue "Sweeps over the bird and the
 //! model"), checked against MODEL.md section 10's reference values.
 
-use crate::util::{describe, query_first, wingbeat, wingbeat_ok};
+use crate::util::{TestCommand, query_first, query_json, wingbeat_ok};
 use std::path::Path;
 use wingbeat::sweep::{SweepDefinition, Vary};
 
@@ -106,17 +106,12 @@ fn bad_axes_are_refused_with_the_key_and_nothing_is_written() {
         db.to_str().unwrap(),
     ]);
     let fingerprint = || {
-        String::from_utf8(
-            wingbeat_ok(&[
-                "query",
-                "SELECT (SELECT COUNT(*) FROM sweeps), (SELECT COUNT(*) FROM conditions), (SELECT COUNT(*) FROM jobs), (SELECT COUNT(*) FROM solutions)",
-                "--db",
-                db.to_str().unwrap(),
-                "--csv",
-            ])
-            .stdout,
+        TestCommand::query(
+            &db,
+            "SELECT (SELECT COUNT(*) FROM sweeps), (SELECT COUNT(*) FROM conditions), (SELECT COUNT(*) FROM jobs), (SELECT COUNT(*) FROM solutions)",
         )
-        .unwrap()
+        .arg("--csv")
+        .stdout()
     };
     let before = fingerprint();
     let cases: [(&str, &[&str]); 4] = [
@@ -165,12 +160,7 @@ fn bad_axes_are_refused_with_the_key_and_nothing_is_written() {
             "--db",
             db.to_str().unwrap(),
         ];
-        let out = wingbeat(&args);
-        assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        for part in expected {
-            assert!(stderr.contains(part), "`{part}` not in: {stderr}");
-        }
+        TestCommand::new(&args).expect_failure(2, expected);
         assert_eq!(fingerprint(), before, "{axis} changed the database");
     }
 }
@@ -222,21 +212,17 @@ fn a_changed_parameter_reaches_the_model_in_eval_and_in_a_sweep() {
         "--db",
         db.to_str().unwrap(),
     ]);
-    let out = wingbeat_ok(&[
-        "query",
+    let rows = query_json(
+        &db,
         "SELECT parameters, power_w FROM global_solutions ORDER BY condition_index",
-        "--db",
-        db.to_str().unwrap(),
-        "--json",
-    ]);
-    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    );
     // Axes come in the order of their names.
     let expected = [
         ("{}", 3.689),
         (r#"{"model.disc_area_scale":2.0}"#, 3.078),
         (r#"{"polar.drag_scale":2.0}"#, 4.707),
     ];
-    for (row, (parameters, watts)) in rows.as_array().unwrap().iter().zip(expected) {
+    for (row, (parameters, watts)) in rows.iter().zip(expected) {
         assert_eq!(row["parameters"], parameters);
         let power = row["power_w"].as_f64().unwrap();
         assert!(

@@ -2,8 +2,8 @@
 //! user, on a Unix socket in a temporary directory), one database per test. Where `initdb` is
 //! missing these tests say so and pass, except under `CI=true`, where they fail.
 
-use crate::sweep_runner::{FAST_SWEEP, reference, results_at, write_sweep};
-use crate::util::{describe, query_first, wingbeat, wingbeat_ok};
+use crate::util::{FAST_SWEEP, reference, results_at, write_sweep};
+use crate::util::{TestCommand, query_first, wingbeat_ok};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -153,19 +153,31 @@ fn runtime() -> tokio::runtime::Runtime {
         .unwrap()
 }
 
-fn spawn_worker(url: &str, extra: &[&str]) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_wingbeat"))
-        .args(["worker", "--db", url, "--threads", "1"])
-        .args(extra)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn worker")
+/// A running `wingbeat worker`, with its command for the failure message.
+struct Worker {
+    command: TestCommand,
+    child: std::process::Child,
 }
 
-fn wait_ok(child: std::process::Child, what: &str) {
-    let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "{}", describe(&[what], &out));
+fn spawn_worker(url: &str, extra: &[&str]) -> Worker {
+    let mut command = TestCommand::new(&["worker", "--db", url, "--threads", "1"]);
+    for arg in extra {
+        command = command.arg(arg);
+    }
+    let child = command.spawn();
+    Worker { command, child }
+}
+
+impl Worker {
+    /// Waits for the worker to end and returns what it did.
+    fn wait(self) -> (TestCommand, std::process::Output) {
+        (self.command, self.child.wait_with_output().unwrap())
+    }
+}
+
+fn wait_ok(worker: Worker) {
+    let (command, out) = worker.wait();
+    assert!(out.status.success(), "{}", command.describe(&out));
 }
 
 fn scalar(url: &str, sql: &str) -> i64 {
@@ -259,10 +271,10 @@ fn three_workers_one_killed_do_every_job_once_with_the_sqlite_results() {
     let others = [spawn_worker(&url, &[]), spawn_worker(&url, &[])];
     // Kill one as soon as it has committed work, in mid-run.
     wait_for_solutions(&url, 8);
-    victim.kill().unwrap();
-    victim.wait().unwrap();
+    victim.child.kill().unwrap();
+    victim.child.wait().unwrap();
     for worker in others {
-        wait_ok(worker, "worker");
+        wait_ok(worker);
     }
     assert_finished_once(&url);
     assert_eq!(&results_at(&url.parse().unwrap()), reference());
@@ -294,8 +306,7 @@ fn a_stale_runner_loses_its_jobs_and_its_late_commit_changes_nothing() {
             .await
             .unwrap();
     });
-    let worker = spawn_worker(&url, &["--stale-after", "30s"]);
-    wait_ok(worker, "worker --stale-after 30s");
+    wait_ok(spawn_worker(&url, &["--stale-after", "30s"]));
     assert_eq!(&results_at(&location), reference());
     // The ghost wakes and commits a made-up result for a job it held: nothing changes.
     let before = results_at(&location);
@@ -344,8 +355,14 @@ fn pulled_sqlite_copy_has_the_same_solutions_and_a_second_pull_changes_nothing()
     };
     pull("64 job rows changed, 64 solutions added");
     let view = "SELECT * FROM solutions_view ORDER BY sweep, condition_index, start_index";
-    let source = wingbeat_ok(&["query", view, "--db", &url, "--csv"]).stdout;
-    let copy = wingbeat_ok(&["query", view, "--db", local.to_str().unwrap(), "--csv"]).stdout;
+    let source = TestCommand::query(&url, view)
+        .arg("--csv")
+        .expect_success()
+        .stdout;
+    let copy = TestCommand::query(&local, view)
+        .arg("--csv")
+        .expect_success()
+        .stdout;
     // Equal but for the row ids, which each database gives its own.
     let without_ids = |csv: &[u8]| -> Vec<String> {
         String::from_utf8_lossy(csv)
@@ -424,7 +441,7 @@ fn the_sbatch_script_matches_its_golden_copy_and_refuses_passwords() {
         "--dry-run",
     ]);
     assert_eq!(String::from_utf8_lossy(&out.stdout), golden_script());
-    let refused = wingbeat(&[
+    let stderr = TestCommand::new(&[
         "slurm",
         "submit",
         smoke.to_str().unwrap(),
@@ -433,24 +450,14 @@ fn the_sbatch_script_matches_its_golden_copy_and_refuses_passwords() {
         "--workers",
         "2",
         "--dry-run",
-    ]);
-    assert_eq!(
-        refused.status.code(),
-        Some(2),
-        "{}",
-        describe(&["slurm"], &refused)
-    );
-    let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(
-        stderr.contains("~/.pgpass") && !stderr.contains("s3cret"),
-        "{stderr}"
-    );
-    let bad_time = wingbeat(&["worker", "--db", "x.db", "--max-time", "5x"]);
-    assert_eq!(bad_time.status.code(), Some(2));
+    ])
+    .expect_failure(2, &["~/.pgpass"]);
+    assert!(!stderr.contains("s3cret"), "{stderr}");
+    TestCommand::new(&["worker", "--db", "x.db", "--max-time", "5x"])
+        .expect_failure(2, &["--max-time"]);
     // A refused count names the flag it came from.
-    let no_threads = wingbeat(&["worker", "--db", "x.db", "--threads", "0"]);
-    assert_eq!(no_threads.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&no_threads.stderr).contains("--threads: 0"));
+    TestCommand::new(&["worker", "--db", "x.db", "--threads", "0"])
+        .expect_failure(2, &["--threads: 0"]);
 }
 
 #[test]
@@ -476,29 +483,22 @@ fn slurm_submit_runs_the_array_through_a_fake_sbatch() {
         .status()
         .unwrap();
     let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
-    let out = Command::new(env!("CARGO_BIN_EXE_wingbeat"))
-        .args([
-            "slurm",
-            "submit",
-            sweep.to_str().unwrap(),
-            "--db",
-            &url,
-            "--workers",
-            "2",
-            "--cpus-per-task",
-            "1",
-            "--time",
-            "00:20:00",
-        ])
-        .env("PATH", path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        describe(&["slurm", "submit"], &out)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("submitted job array 4242"));
+    let stdout = TestCommand::new(&[
+        "slurm",
+        "submit",
+        sweep.to_str().unwrap(),
+        "--db",
+        &url,
+        "--workers",
+        "2",
+        "--cpus-per-task",
+        "1",
+        "--time",
+        "00:20:00",
+    ])
+    .env("PATH", &path)
+    .stdout();
+    assert!(stdout.contains("submitted job array 4242"), "{stdout}");
     assert_eq!(&results_at(&url.parse().unwrap()), reference());
 }
 
@@ -562,15 +562,14 @@ fn sigterm_stops_a_worker_gracefully_and_another_finishes_the_sweep() {
     let worker = spawn_worker(&url, &[]);
     wait_for_solutions(&url, 1);
     // SAFETY: `kill` touches no memory of ours; the pid is our own live child's.
-    unsafe { libc::kill(worker.id() as i32, libc::SIGTERM) };
-    let out = worker.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(130),
+    unsafe { libc::kill(worker.child.id() as i32, libc::SIGTERM) };
+    let (command, out) = worker.wait();
+    assert_eq!(out.status.code(), Some(130), "{}", command.describe(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("SIGTERM"),
         "{}",
-        describe(&["worker"], &out)
+        command.describe(&out)
     );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("SIGTERM"));
     // Nothing left running, nothing lost: every done job has its solution.
     assert_eq!(
         scalar(&url, "SELECT COUNT(*) FROM jobs WHERE state = 'running'"),
@@ -582,6 +581,6 @@ fn sigterm_stops_a_worker_gracefully_and_another_finishes_the_sweep() {
         done < 256,
         "the worker was stopped before the end ({done} done)"
     );
-    wait_ok(spawn_worker(&url, &[]), "worker");
+    wait_ok(spawn_worker(&url, &[]));
     assert_finished_once(&url);
 }
