@@ -324,10 +324,10 @@ pub fn allometric_bird_file(
             }
             "hand_wing_ratio" => "the pigeon's (paper Table 1)",
             "air_density_kgpm3" | "kinematic_viscosity_m2ps" | "gravity_mps2" => {
-                "sea level (MODEL.md section 3)"
+                "sea level (docs/model.md section 3)"
             }
             "[planform]" => {
-                "the pigeon's shape (MODEL.md section 3), chords scaled to half the measured area"
+                "the pigeon's shape (docs/model.md section 3), chords scaled to half the measured area"
             }
             _ => return None,
         })

@@ -1,7 +1,8 @@
 //! `wingbeat-bench` (run by `scripts/bench`): single-core evaluations per second of the
-//! default model with `f64` and with five-direction dual numbers, solves per second and the
-//! wall time of a full 243-start condition at 13.6 m/s on 2 threads, and jobs written per second
-//! by the SQLite store.
+//! default model in both power modes with `f64` and with five-direction dual numbers, solves per
+//! second and the wall time of full 243-start conditions on 2 threads, and jobs written per
+//! second by the SQLite store. `--markdown FILE` also writes the results as the rows of a
+//! Markdown table (what `scripts/bench` puts into docs/speed.md and the README).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -28,7 +29,7 @@ fn time_per_call(rounds: usize, reps: usize, mut f: impl FnMut()) -> f64 {
 /// Expands the cruise sweep into a fresh database (a temporary SQLite file, or the PostgreSQL
 /// database `postgres`) and commits a synthetic result for every job in batches of 64, as the
 /// runner does: jobs written per second by the store alone.
-fn store_throughput(postgres: Option<&str>) {
+fn store_throughput(postgres: Option<&str>) -> f64 {
     use wingbeat::optimise::{RunReason, RunResult};
     use wingbeat::store::{JobOutcome, Location, Store};
     let dir = std::env::temp_dir().join(format!("wingbeat-bench-{}", std::process::id()));
@@ -43,7 +44,7 @@ fn store_throughput(postgres: Option<&str>) {
         .enable_all()
         .build()
         .expect("runtime");
-    runtime.block_on(async {
+    let rate = runtime.block_on(async {
         let store = Store::open(&db).await.expect("open");
         let begin = Instant::now();
         let expansion = store.expand(&definition.plan(), false).await.expect("expand");
@@ -91,8 +92,10 @@ fn store_throughput(postgres: Option<&str>) {
         let kind = if db.is_postgres() { "PostgreSQL" } else { "SQLite, WAL" };
         println!("store ({kind}), the cruise sweep's {} jobs:", definition.job_count());
         println!("  expansion {expand_s:.2} s; claiming and committing in batches of 64: {:.0} jobs written/s", written as f64 / commit_s);
+        written as f64 / commit_s
     });
     let _ = std::fs::remove_dir_all(&dir);
+    rate
 }
 
 /// Claims per second on a PostgreSQL queue: `clients` connections at once, each claiming one
@@ -163,44 +166,20 @@ fn main() {
     // `--model-only`: just the evaluation timings (for instruction counts).
     let model_only =
         args.iter().any(|a| a == "--model-only") || args.iter().any(|a| a == "--profile");
+    let markdown = args
+        .iter()
+        .position(|a| a == "--markdown")
+        .map(|i| args.get(i + 1).expect("--markdown FILE").clone());
+    // The table's rows: what, and its value.
+    let mut rows: Vec<(String, String)> = Vec::new();
     if !model_only {
-        store_throughput(None);
+        let rate = store_throughput(None);
+        rows.push((
+            "SQLite store: the cruise sweep's jobs claimed and committed in batches of 64".into(),
+            format!("{rate:.0} jobs/s"),
+        ));
     }
     let model = Model::pigeon();
-    let condition = FlightCondition::new(13.6, 0.0);
-    let wingbeat = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);
-    let x = wingbeat.to_array();
-    let dual = Wingbeat::<Gradient5>::seeded(x);
-    // `--profile f64|gradient [COUNT]`: only that evaluation, COUNT times or else over and over
-    // for 5 s (for `perf record`; a count gives `valgrind --tool=callgrind` a fixed workload).
-    if let Some(i) = args.iter().position(|a| a == "--profile") {
-        let count: Option<u64> = args.get(i + 2).and_then(|c| c.parse().ok());
-        let begin = Instant::now();
-        let mut calls = 0u64;
-        let more = |calls: u64| match count {
-            Some(n) => calls < n,
-            None => begin.elapsed().as_secs_f64() < 5.0,
-        };
-        match args.get(i + 1).map(String::as_str) {
-            Some("f64") => {
-                while more(calls) {
-                    black_box(model.evaluate(&condition, black_box(&wingbeat)).power_w);
-                    calls += 1;
-                }
-            }
-            Some("gradient") => {
-                while more(calls) {
-                    black_box(model.evaluate(&condition, black_box(&dual)).power_w.re);
-                    calls += 1;
-                }
-            }
-            _ => panic!("--profile f64|gradient [COUNT]"),
-        }
-        let elapsed = begin.elapsed().as_secs_f64();
-        println!("{calls} evaluations in {elapsed:.2} s");
-        return;
-    }
-    let rounds = if quick { 3 } else { 9 };
     let distributed = Model::new(
         model.bird().clone(),
         model.polar().clone(),
@@ -209,7 +188,47 @@ fn main() {
             ..ModelSettings::default()
         },
     );
-    println!("model evaluation, N=400, J=32, one core:");
+    let condition = FlightCondition::new(13.6, 0.0);
+    let wingbeat = Wingbeat::from_degrees(5.1, 36.0, 20.0, -10.0, 1.0);
+    let x = wingbeat.to_array();
+    let dual = Wingbeat::<Gradient5>::seeded(x);
+    // `--profile [distributed-]f64|[distributed-]gradient [COUNT]`: only that evaluation, COUNT
+    // times or else over and over for 5 s (for `perf record`; a count gives
+    // `valgrind --tool=callgrind` a fixed workload).
+    if let Some(i) = args.iter().position(|a| a == "--profile") {
+        let count: Option<u64> = args.get(i + 2).and_then(|c| c.parse().ok());
+        let begin = Instant::now();
+        let mut calls = 0u64;
+        let more = |calls: u64| match count {
+            Some(n) => calls < n,
+            None => begin.elapsed().as_secs_f64() < 5.0,
+        };
+        let what = args.get(i + 1).map(String::as_str).unwrap_or("");
+        let (model, kind) = match what.strip_prefix("distributed-") {
+            Some(kind) => (&distributed, kind),
+            None => (&model, what),
+        };
+        match kind {
+            "f64" => {
+                while more(calls) {
+                    black_box(model.evaluate(&condition, black_box(&wingbeat)).power_w);
+                    calls += 1;
+                }
+            }
+            "gradient" => {
+                while more(calls) {
+                    black_box(model.evaluate(&condition, black_box(&dual)).power_w.re);
+                    calls += 1;
+                }
+            }
+            _ => panic!("--profile [distributed-]f64|[distributed-]gradient [COUNT]"),
+        }
+        let elapsed = begin.elapsed().as_secs_f64();
+        println!("{calls} evaluations in {elapsed:.2} s");
+        return;
+    }
+    let rounds = if quick { 3 } else { 9 };
+    println!("model evaluation, N=400, J=32, one core (median of {rounds} rounds):");
     for (mode, model) in [("point", &model), ("distributed", &distributed)] {
         let f64_time = time_per_call(rounds, 300, || {
             black_box(model.evaluate(&condition, black_box(&wingbeat)).power_w);
@@ -227,6 +246,14 @@ fn main() {
             dual_time * 1e6,
             1.0 / dual_time
         );
+        rows.push((
+            format!("one evaluation, {mode} power, `f64`, one core"),
+            format!("{:.1} µs ({:.0}/s)", f64_time * 1e6, 1.0 / f64_time),
+        ));
+        rows.push((
+            format!("value + exact 5-direction gradient, {mode} power, one core"),
+            format!("{:.1} µs ({:.0}/s)", dual_time * 1e6, 1.0 / dual_time),
+        ));
     }
     let budget_time = time_per_call(rounds, 300, || {
         black_box(
@@ -239,7 +266,11 @@ fn main() {
         "  point       f64 value with its energy budget {:>8.1} us",
         budget_time * 1e6
     );
-    // The all-dual strip loop the fast kernel replaced (kept as the tests' reference).
+    rows.push((
+        "one evaluation with its energy budget, point power, `f64`".into(),
+        format!("{:.1} µs", budget_time * 1e6),
+    ));
+    // The all-dual strip loop the fast kernel is tested against.
     let reference = model.clone().with_reference_strip_loop();
     let reference_dual = Wingbeat::<ReferenceGradient5>::seeded(x);
     let reference_time = time_per_call(rounds, 30, || {
@@ -255,37 +286,55 @@ fn main() {
         reference_time * 1e6,
         1.0 / reference_time
     );
+    rows.push((
+        "the same gradient by the all-dual reference (the tests' reference)".into(),
+        format!("{:.0} µs", reference_time * 1e6),
+    ));
 
-    if model_only {
-        return;
-    }
-    let spec = ProblemSpec::default();
-    let settings = SolverSettings::default();
-    println!("full conditions, level flight, 243 starts, 2 threads:");
-    let speeds: &[f64] = if quick { &[13.6] } else { &[6.0, 13.6, 20.0] };
-    for (mode, model) in [("point", &model), ("distributed", &distributed)] {
-        for &speed in speeds {
-            let result = solve_condition(
-                model,
-                FlightCondition::new(speed, 0.0),
-                &spec,
-                &settings,
-                None,
-                2,
-            );
-            let (evaluations, passes) = result.work();
-            let converged = result.runs.iter().filter(|r| r.converged).count();
-            let runs = result.runs.len() as f64;
-            println!(
-                "  {mode:<11} {speed:>4} m/s: wall time {:.2} s, {:.1} solves/s, {:.1} evaluations per start ({:.1} value and {:.1} gradient passes), {:.1}% converged, global {:.7} W",
-                result.wall_time_s,
-                runs / result.wall_time_s,
-                evaluations as f64 / runs,
-                passes.value as f64 / runs,
-                passes.gradient as f64 / runs,
-                100.0 * converged as f64 / runs,
-                result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
-            );
+    if !model_only {
+        let spec = ProblemSpec::default();
+        let settings = SolverSettings::default();
+        println!("full conditions, level flight, 243 starts, 2 threads:");
+        let speeds: &[f64] = if quick { &[13.6] } else { &[6.0, 13.6, 20.0] };
+        for (mode, model) in [("point", &model), ("distributed", &distributed)] {
+            for &speed in speeds {
+                let result = solve_condition(
+                    model,
+                    FlightCondition::new(speed, 0.0),
+                    &spec,
+                    &settings,
+                    None,
+                    2,
+                );
+                let (evaluations, passes) = result.work();
+                let converged = result.runs.iter().filter(|r| r.converged).count();
+                let runs = result.runs.len() as f64;
+                println!(
+                    "  {mode:<11} {speed:>4} m/s: wall time {:.2} s, {:.1} solves/s, {:.1} evaluations per start ({:.1} value and {:.1} gradient passes), {:.1}% converged, global {:.7} W",
+                    result.wall_time_s,
+                    runs / result.wall_time_s,
+                    evaluations as f64 / runs,
+                    passes.value as f64 / runs,
+                    passes.gradient as f64 / runs,
+                    100.0 * converged as f64 / runs,
+                    result.global().map(|g| g.power_w).unwrap_or(f64::NAN)
+                );
+                rows.push((
+                    format!("243 starts at {speed} m/s, {mode} power, 2 threads"),
+                    format!(
+                        "{:.2} s ({:.0} solves/s; {converged} of 243 converged)",
+                        result.wall_time_s,
+                        runs / result.wall_time_s
+                    ),
+                ));
+            }
         }
+    }
+    if let Some(path) = markdown {
+        let text: String = rows
+            .iter()
+            .map(|(what, value)| format!("| {what} | {value} |\n"))
+            .collect();
+        std::fs::write(&path, text).expect("--markdown FILE");
     }
 }

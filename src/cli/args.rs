@@ -85,7 +85,7 @@ pub struct ModelArgs {
     /// Hand-wing circumduction at full flexion, degrees.
     #[arg(long, default_value_t = 0.0, value_name = "DEG")]
     pub sigma_max: f64,
-    /// Multiply the polar's tabulated lift coefficients (MODEL.md section 10).
+    /// Multiply the polar's tabulated lift coefficients (docs/model.md section 10).
     #[arg(long, default_value_t = 1.0, value_name = "X")]
     pub lift_scale: f64,
     /// Multiply the polar's tabulated drag coefficients.

@@ -377,7 +377,7 @@ pub fn run(command: SweepCommand) -> CliResult {
                     ids.extend(matching);
                 }
                 // A retry never repeats the failed computation: each job starts from its start
-                // point moved by its attempt count's perturbation (README "sweep retry").
+                // point moved by its attempt count's perturbation (docs/sweep-file.md, "Retrying").
                 let base = definition.solver;
                 let next = |previous: Option<SolverSettings>, attempts: i64| {
                     let last = previous.unwrap_or(base);

@@ -1,4 +1,4 @@
-//! Many starts per flight condition, the convergence test of MODEL.md section 8, and the
+//! Many starts per flight condition, the convergence test of docs/model.md section 8, and the
 //! classification of converged runs into global, near-global and local optima.
 
 use crate::optimise::problem::Feasibility;
@@ -79,7 +79,7 @@ pub struct RunResult {
     pub start_index: usize,
     /// Start point, user units `(f Hz, Phi deg, Theta deg, gamma deg, E)`.
     pub start: [f64; 5],
-    /// Whether the run converged (MODEL.md section 8).
+    /// Whether the run converged (docs/model.md section 8).
     pub converged: bool,
     /// Why it ended.
     pub reason: RunReason,
@@ -101,7 +101,7 @@ pub struct RunResult {
     /// of each run).
     pub evaluations: usize,
     /// The model's value passes among them, and its gradient passes (a point can take one of
-    /// each; README "Speed").
+    /// each; docs/optimiser.md).
     pub passes: Passes,
     /// Runs after the first (see [`solve_start`]).
     pub restarts: usize,
@@ -115,7 +115,7 @@ pub struct RunResult {
 /// [`Feasibility`]), and minimises power from that point.
 ///
 /// Failed runs stop in corners of the box where several bounds are active and the force balance
-/// cannot be met (README "Optimiser"); a run that starts feasible rarely falls back into one.
+/// cannot be met (docs/optimiser.md); a run that starts feasible rarely falls back into one.
 /// Deterministic: the result depends only on the inputs.
 pub fn solve_start(
     model: &Model,
@@ -207,7 +207,7 @@ impl RunResult {
     }
 }
 
-/// The verdict on one solver run, by MODEL.md section 8's definition.
+/// The verdict on one solver run, by docs/model.md section 8's definition.
 struct Verdict {
     reason: RunReason,
     detail: String,

@@ -30,7 +30,7 @@ pub struct SolverSettings {
     /// overshoot it by a few).
     pub max_evaluations: u32,
     /// Further runs for a start whose run did not converge, each from the last run's final
-    /// point pulled halfway toward the centre of the box (README "Optimiser" says why).
+    /// point pulled halfway toward the centre of the box (docs/optimiser.md says why).
     pub restarts: u32,
     /// 0: begin at the start point itself. `k > 0`: begin at the start point moved by the
     /// `k`-th deterministic pseudo-random offset (what `sweep retry` uses, so that a retry does
@@ -42,7 +42,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             // 1e-6 (basin's default) leaves optima 1e-6 relative low; 1e-10 matches a tight
-            // polish to about 1e-10 (README "Optimiser").
+            // polish to about 1e-10 (docs/optimiser.md).
             accuracy: 1e-10,
             max_evaluations: 400,
             restarts: 5,
@@ -158,8 +158,8 @@ const LAST_TRIAL: usize = 11;
 /// A value pass costs about half a gradient pass, which also gives the values, so a point
 /// should get both at once when it is accepted more often than not. Searches repeat: one that
 /// ended at trial 1 or 2 tends to end there again, or one later, and one that ended later tends
-/// to run long. Over the 2.9 million points evaluated on a quarter of the reproduction's grid,
-/// that is where acceptance exceeds one half (README "Speed" has the table).
+/// to run long; these are the cases where acceptance exceeds one half (docs/optimiser.md gives
+/// the counts).
 fn speculate_gradients(trial: usize, last_accepted: usize) -> bool {
     trial >= LAST_TRIAL
         || (last_accepted <= 3 && (trial == last_accepted || trial == last_accepted + 1))

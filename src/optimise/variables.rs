@@ -1,4 +1,4 @@
-//! The five optimisation variables, their bounds, fixed values and start grid (MODEL.md
+//! The five optimisation variables, their bounds, fixed values and start grid (docs/model.md
 //! section 8). Internal units are Hz, radians and fractions; user units are Hz, degrees and
 //! fractions, converted only here and at the edges.
 
@@ -111,7 +111,7 @@ impl Variable {
         }
     }
 
-    /// The paper's bounds (Table 2; the stroke-plane upper bound is MODEL.md's choice), user units.
+    /// The paper's bounds (Table 2; the stroke-plane upper bound is docs/model.md's choice), user units.
     pub fn default_bounds(self) -> (f64, f64) {
         match self {
             Self::Frequency => (3.0, 9.0),

@@ -1,11 +1,11 @@
 //! The power-optimal wingbeat as a [`ConstrainedProblem`]: minimise mean power subject to the
-//! force balance (MODEL.md section 8), over the free variables scaled to [0, 1], with power and
+//! force balance (docs/model.md section 8), over the free variables scaled to [0, 1], with power and
 //! forces scaled by the weight.
 
 use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
 use crate::optimise::variables::{ProblemSpec, Variable};
-use crate::physics::number::partials;
-use crate::physics::{Evaluation, FlightCondition, Gradient5, Model, Real, Wingbeat};
+use crate::physics::partials;
+use crate::physics::{Evaluation, FlightCondition, Gradient5, Model, ModelNumber, Wingbeat};
 
 /// One flight condition's optimisation problem.
 pub struct WingbeatProblem<'m> {
@@ -81,7 +81,11 @@ impl<'m> WingbeatProblem<'m> {
     /// Writes the values of `ev` into `out`, scaled (power and forces by the weight, the
     /// clearance by the wing length), and with `GRADIENTS` their gradients along the free
     /// variables.
-    fn fill<T: Real, const GRADIENTS: bool>(&self, ev: &Evaluation<T>, out: &mut PointValues) {
+    fn fill<T: ModelNumber, const GRADIENTS: bool>(
+        &self,
+        ev: &Evaluation<T>,
+        out: &mut PointValues,
+    ) {
         let n = self.free.len();
         let inv_weight = 1.0 / self.weight_n;
         let put = |value: &T, scale: f64, slot: &mut f64, gradient: &mut [f64]| {

@@ -3,10 +3,10 @@
 //! wingbeat frequency that sets the frequency bounds), and the body frontal area, each from the
 //! equation named beside it in [`EQUATIONS`].
 //!
-//! Conventions, chosen to match the model (MODEL.md section 3), where the wings hinge at the body's
+//! Conventions, chosen to match the model (docs/model.md section 3), where the wings hinge at the body's
 //! centre line: the wing length is half the span, and one wing's area is half the measured area
 //! of both wings (which, measured as Pennycuick 2008 describes, includes the root area between
-//! them). With the pigeon's span 0.64 m and area 0.0616 m² this returns MODEL.md's pigeon.
+//! them). With the pigeon's span 0.64 m and area 0.0616 m² this returns docs/model.md's pigeon.
 
 use crate::physics::bird::{BODY_DRAG_COEFFICIENT, BODY_MASS_KG, Bird, Planform};
 use crate::physics::limits::{Invalid, Limit};
@@ -154,7 +154,7 @@ impl Measurements {
         BODY_DRAG_COEFFICIENT.check("body_drag", self.body_drag_coefficient)
     }
 
-    /// The bird: wing length half the span, the pigeon's planform shape (MODEL.md section 3)
+    /// The bird: wing length half the span, the pigeon's planform shape (docs/model.md section 3)
     /// with its chords scaled to the measured area, the allometric wing mass, its centre and the
     /// body frontal area, the pigeon's hand : wing ratio and sea-level air.
     pub fn bird(&self) -> Result<Bird, Invalid> {
@@ -206,7 +206,7 @@ mod tests {
     use super::*;
 
     fn pigeon_measured() -> Measurements {
-        // MODEL.md's pigeon: span 2R = 0.64 m, both wings 2 x 0.0308 m^2.
+        // docs/model.md's pigeon: span 2R = 0.64 m, both wings 2 x 0.0308 m^2.
         let pigeon = Bird::pigeon();
         Measurements {
             name: "pigeon".into(),

@@ -1,8 +1,8 @@
-//! The bird, its air and its wing planform (MODEL.md section 3): data, with the pigeon built in.
+//! The bird, its air and its wing planform (docs/model.md section 3): data, with the pigeon built in.
 
 use crate::physics::limits::{Invalid, Limit};
 
-/// Chord against span fraction, linear between points (MODEL.md section 3).
+/// Chord against span fraction, linear between points (docs/model.md section 3).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Planform {
@@ -38,7 +38,7 @@ impl Planform {
     }
 }
 
-/// Every physical parameter of the bird and the air (paper Table 1, MODEL.md section 3).
+/// Every physical parameter of the bird and the air (paper Table 1, docs/model.md section 3).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Bird {
@@ -75,7 +75,7 @@ fn custom_bird_name() -> String {
 
 impl Bird {
     /// The pigeon, *Columba livia*, of the paper's Table 1 with the stand-in planform of
-    /// MODEL.md section 3, at sea level.
+    /// docs/model.md section 3, at sea level.
     pub fn pigeon() -> Self {
         Self {
             name: "pigeon (Columba livia)".to_string(),
@@ -186,7 +186,7 @@ mod tests {
     #[test]
     fn pigeon_wing_area_matches_model_md() {
         let pigeon = Bird::pigeon();
-        // MODEL.md: one wing about 0.0308 m^2.
+        // docs/model.md: one wing about 0.0308 m^2.
         let area = pigeon.planform.area_m2(pigeon.wing_length_m);
         assert!((area - 0.0308).abs() < 0.0005, "{area}");
         assert!((pigeon.planform.chord_at(0.13) - 0.110).abs() < 1e-12);

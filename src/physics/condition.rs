@@ -1,4 +1,4 @@
-//! The flight condition and the force the wings must supply (MODEL.md section 6).
+//! The flight condition and the force the wings must supply (docs/model.md section 6).
 
 use crate::physics::bird::Bird;
 use crate::physics::limits::{Invalid, Limit};

@@ -3,13 +3,15 @@
 //!
 //! num-dual's `DualSVec64<N>` (kept as the tests' independent reference) stores its derivative
 //! as an `Option` of a vector, so every operation first matches on two options and moves the
-//! larger value; in a gradient evaluation that per-step arithmetic was about a third of the time
-//! (README "Speed"). Here every number carries all `N` directions, so each operation is
-//! straight-line arithmetic over arrays that the compiler vectorises. Only the operations the
-//! model uses ([`Number`]) are written.
+//! larger value. Here every number carries all `N` directions, so each operation is
+//! straight-line arithmetic over arrays that the compiler vectorises (docs/speed.md compares
+//! the two). Only the operations the model uses ([`Number`]) are written.
 
 use crate::physics::number::Number;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// The gradient number type: a value and its derivatives along the five wingbeat variables.
+pub type Gradient5 = Dual<5>;
 
 /// A value and its derivatives along `N` directions.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,8 +40,8 @@ impl<const N: usize> Dual<N> {
     }
 }
 
-/// `f` of each derivative. A plain loop: `array::map` and `array::from_fn` were left as calls
-/// in the per-step code (seen in the profile).
+/// `f` of each derivative. A plain loop, which inlines: `array::map` and `array::from_fn` can be
+/// left as calls in the per-step code.
 #[inline(always)]
 fn each<const N: usize>(mut a: [f64; N], f: impl Fn(f64) -> f64) -> [f64; N] {
     for x in &mut a {

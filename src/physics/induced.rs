@@ -1,12 +1,12 @@
-//! The actuator disc (MODEL.md section 5): a uniform induced velocity from vector momentum
+//! The actuator disc (docs/model.md section 5): a uniform induced velocity from vector momentum
 //! theory on a disc of the area swept by both wings.
 
-use crate::physics::number::{Real, max_re};
+use crate::physics::number::{Number, max_re};
 
 /// Disc area `A = 2·max(Phi, 1°)·R²`, m² (two sectors of angle `2·Phi`; the floor keeps a zero
 /// amplitude finite).
 #[inline]
-pub fn disc_area_m2<T: Real>(elevation_amplitude: T, wing_length_m: f64) -> T {
+pub fn disc_area_m2<T: Number>(elevation_amplitude: T, wing_length_m: f64) -> T {
     let floor = T::constant(1f64.to_radians());
     max_re(elevation_amplitude, floor) * (2.0 * wing_length_m * wing_length_m)
 }
@@ -17,7 +17,7 @@ pub fn disc_area_m2<T: Real>(elevation_amplitude: T, wing_length_m: f64) -> T {
 /// `w ≥ 0` solves `w²·(V² + w² + 2·V·w·F̂x) = (|F|/(2·rho·A))²`. The root is found on the real
 /// parts by safeguarded Newton inside a bracket; one Newton step in `T` then carries the exact
 /// derivative (the implicit-function derivative at the root).
-pub fn induced_velocity<T: Real>(force: [T; 2], area: T, speed: f64, density: f64) -> [T; 2] {
+pub fn induced_velocity<T: Number>(force: [T; 2], area: T, speed: f64, density: f64) -> [T; 2] {
     let magnitude = (force[0] * force[0] + force[1] * force[1]).sqrt();
     if magnitude.re() == 0.0 {
         return [T::zero(), T::zero()];

@@ -20,10 +20,11 @@ pub(crate) mod strips;
 
 pub use bird::{Bird, Planform};
 pub use condition::FlightCondition;
+pub use dual::Gradient5;
 pub use model::{
-    EnergyBudget, Evaluation, InducedMode, Model, ModelSettings, PowerMode, Trace, TraceRow,
-    Wingbeat,
+    EnergyBudget, Evaluation, InducedMode, Model, ModelNumber, ModelSettings, PowerMode,
+    ReferenceGradient5, Trace, TraceRow, Wingbeat, partials, seed,
 };
-pub use number::{Gradient5, Number, Real, ReferenceGradient5};
+pub use number::Number;
 pub use polar::Polar;
 pub use strips::KernelVariant;

@@ -446,15 +446,15 @@ pub fn markdown(
     let _ = writeln!(md, "\n## Where and why the program differs\n");
     let _ = writeln!(
         md,
-        "- The aerofoil polar (NACA 6409, computed with a viscous section model) and the wing planform are stand-ins for the paper's lost tables (MODEL.md sections 3 and 4). They make the wing a little more efficient, so the minimum of the power curve comes out lower and at a higher speed than the paper's 5 W at 13.6 m/s; MODEL.md reports the same for an independent implementation."
+        "- The aerofoil polar (NACA 6409, computed with a viscous section model) and the wing planform are stand-ins for the paper's lost tables (docs/model.md sections 3 and 4). They make the wing a little more efficient, so the minimum of the power curve comes out lower and at a higher speed than the paper's 5 W at 13.6 m/s; docs/model.md reports the same for an independent implementation."
     );
     let _ = writeln!(
         md,
-        "- The induced velocity comes from the required force (MODEL.md section 5); at converged solutions this equals the paper's iterated value (tested)."
+        "- The induced velocity comes from the required force (docs/model.md section 5); at converged solutions this equals the paper's iterated value (tested)."
     );
     let _ = writeln!(
         md,
-        "- The stroke-plane upper bound (0°) and the disc area are MODEL.md's choices; the paper's values are lost. Time derivatives are analytic where the paper differenced positions."
+        "- The stroke-plane upper bound (0°) and the disc area are docs/model.md's choices; the paper's values are lost. Time derivatives are analytic where the paper differenced positions."
     );
     let _ = writeln!(
         md,

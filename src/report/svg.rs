@@ -1,5 +1,5 @@
 //! A small SVG chart writer: axes with ticks and units, points and lines, a legend. (plotters'
-//! SVG backend would need no font either; README "Figures and the paper" says why this one is
+//! SVG backend would need no font either; docs/architecture.md says why this one is
 //! kept: one `data-name` group per series, which the tests count against the database.)
 
 use std::fmt::Write;

@@ -119,7 +119,7 @@ impl Store {
         Ok(())
     }
 
-    /// A small pool (README "Cluster mode": connection budget). The password, if any, comes
+    /// A small pool (docs/cluster.md: the connection budget). The password, if any, comes
     /// from the URL, `PGPASSWORD` or `~/.pgpass` (sqlx reads both), never from a script.
     async fn postgres_pool(url: &str, read_only: bool) -> Result<PgPool, sqlx::Error> {
         let mut options: PgConnectOptions = url.parse()?;

@@ -1,5 +1,5 @@
 //! The parameters a sweep's grid may vary besides speed and climb: every numeric input of the
-//! bird, the model's options, the sensitivity scale factors (MODEL.md section 10) and the
+//! bird, the model's options, the sensitivity scale factors (docs/model.md section 10) and the
 //! problem's bounds. One list, so that the sweep file, its messages and the database agree.
 
 use crate::optimise::{ProblemSpec, Variable};

@@ -1,7 +1,7 @@
-//! Physical and numerical invariants of the wingbeat model (MODEL.md sections 2, 4, 5, 9).
+//! Physical and numerical invariants of the wingbeat model (docs/model.md sections 2, 4, 5, 9).
 
 use crate::util::uniform_sequence;
-use wingbeat::physics::number::partials;
+use wingbeat::physics::partials;
 use wingbeat::physics::{
     Bird, FlightCondition, Gradient5, Model, ModelSettings, Polar, ReferenceGradient5, Wingbeat,
 };

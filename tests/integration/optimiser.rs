@@ -256,7 +256,7 @@ fn six_metres_per_second_without_wing_mass_costs_about_8_7_watts() {
 
 #[test]
 fn minimum_power_cruise_is_lower_and_faster_than_the_papers_5_watts() {
-    // Paper: minimum 5 W at 13.6 m/s. MODEL.md's calibration: with the stand-in polar and
+    // Paper: minimum 5 W at 13.6 m/s. docs/model.md's calibration: with the stand-in polar and
     // planform an independent implementation finds under 4 W at about 15–16 m/s. Seen here
     // (32 starts): 3.73 W at 14, 3.69 W at 16 (the minimum of the four), 4.11 W at 18 m/s.
     let model = Model::pigeon();

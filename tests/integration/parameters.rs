@@ -1,5 +1,5 @@
 //! Parameter axes: sweeps over the bird and the model (issue "Sweeps over the bird and the
-//! model"), checked against MODEL.md section 10's reference values.
+//! model"), checked against docs/model.md section 10's reference values.
 
 use crate::util::{TestCommand, query_first, query_json, wingbeat_ok};
 use std::path::Path;
@@ -194,7 +194,7 @@ fn a_changed_parameter_reaches_the_model_in_eval_and_in_a_sweep() {
     assert!(power(&["--drag-scale", "2"]) > plain + 0.01);
     assert_eq!(power(&["--drag-scale", "1"]), plain);
 
-    // MODEL.md section 10's references: 32 starts at 16 m/s, least power 3.689 W unscaled,
+    // docs/model.md section 10's references: 32 starts at 16 m/s, least power 3.689 W unscaled,
     // 4.707 W with every drag coefficient doubled, 3.078 W with twice the disc area.
     let dir = tempfile::tempdir().unwrap();
     let sweep = dir.path().join("scales.toml");
@@ -227,7 +227,7 @@ fn a_changed_parameter_reaches_the_model_in_eval_and_in_a_sweep() {
         let power = row["power_w"].as_f64().unwrap();
         assert!(
             (power - watts).abs() < 6e-4,
-            "{parameters}: {power} W, MODEL.md {watts} W"
+            "{parameters}: {power} W, docs/model.md {watts} W"
         );
     }
     // Plain SQL can filter by a parameter (the bundled SQLite's json_extract).

@@ -3,7 +3,7 @@
 
 use super::Model;
 use super::kinematics::Step;
-use crate::physics::number::Real;
+use crate::physics::model::ModelNumber;
 use crate::physics::strips::Strip;
 
 impl Model {
@@ -12,7 +12,7 @@ impl Model {
     /// trailing-edge points (the point is chosen on real parts; its value carries derivatives).
     /// Returns that point `(span, x)` when it lowers `min_clearance` (for the gradient pass).
     #[inline(always)]
-    pub(super) fn hand_clearance<T: Real>(
+    pub(super) fn hand_clearance<T: ModelNumber>(
         &self,
         step: &Step<T>,
         sin_theta_hand: T,

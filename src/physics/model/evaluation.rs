@@ -1,9 +1,9 @@
 //! What goes into an evaluation (the five wingbeat variables) and what comes out of it: the
 //! forces and power, the energy budget, and one row per time step for traces.
 
-use crate::physics::number::Real;
+use crate::physics::model::ModelNumber;
 
-/// The five wingbeat variables (MODEL.md section 2), angles in radians.
+/// The five wingbeat variables (docs/model.md section 2), angles in radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wingbeat<T> {
     /// Wingbeat frequency `f`, Hz.
@@ -59,7 +59,7 @@ impl Wingbeat<f64> {
     }
 }
 
-impl<T: Real> Wingbeat<T> {
+impl<T: ModelNumber> Wingbeat<T> {
     /// Internal-unit variables `(f, Phi, Theta, gamma, E)` seeded as the five gradient
     /// directions, in that order (for `f64`, the plain values).
     pub fn seeded(x: [f64; 5]) -> Self {
@@ -89,13 +89,13 @@ pub struct Evaluation<T> {
     /// The same power with the wing mass set to zero (same kinematics and induced velocity), W.
     pub aerodynamic_power_w: T,
     /// The smallest lateral coordinate `y` of any hand strip's leading or trailing edge over the
-    /// beat, m: negative where the wing crosses the body's mid-plane (MODEL.md section 8).
+    /// beat, m: negative where the wing crosses the body's mid-plane (docs/model.md section 8).
     pub min_hand_clearance_m: T,
     /// Fixed-point iterations of the iterated induced-velocity mode (0 in the required mode).
     pub induced_iterations: usize,
 }
 
-impl<T: Real> Evaluation<T> {
+impl<T: ModelNumber> Evaluation<T> {
     /// Mean force minus required force, `[x, z]`, N.
     pub fn residual_n(&self) -> [T; 2] {
         [

@@ -26,7 +26,7 @@ use super::pass::{Pass, distributed_work, point_work, to_wind_axes};
 use super::{Model, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use crate::physics::dual::Dual;
-use crate::physics::number::Gradient5;
+use crate::physics::dual::Gradient5;
 use crate::physics::strips::{StepInputs, StripSums, strip_sums, sum};
 use std::f64::consts::PI;
 

@@ -5,8 +5,8 @@
 
 use super::Wingbeat;
 use crate::physics::condition::FlightCondition;
+use crate::physics::model::ModelNumber;
 use crate::physics::number::Number;
-use crate::physics::number::Real;
 use std::f64::consts::PI;
 
 /// What stays fixed over one beat: the wingbeat's amplitudes and rates, the stroke plane's
@@ -29,7 +29,7 @@ pub(super) struct Beat<T> {
     pub(super) air_wind_z: T,
 }
 
-/// The kinematics at one time step (MODEL.md section 2) with their analytic time derivatives.
+/// The kinematics at one time step (docs/model.md section 2) with their analytic time derivatives.
 pub(super) struct Step<T> {
     pub(super) phi: T,
     pub(super) phi_dot: T,
@@ -46,7 +46,7 @@ pub(super) struct Step<T> {
     pub(super) cos_theta: T,
 }
 
-impl<T: Real> Beat<T> {
+impl<T: ModelNumber> Beat<T> {
     #[inline(always)]
     pub(super) fn new(
         wingbeat: &Wingbeat<T>,
@@ -123,7 +123,7 @@ pub(super) struct QuarterTrig<T> {
     enabled: bool,
 }
 
-impl<T: Real> QuarterTrig<T> {
+impl<T: ModelNumber> QuarterTrig<T> {
     #[inline(always)]
     pub(super) fn new(phases: &[Phase]) -> Self {
         Self {

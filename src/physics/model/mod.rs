@@ -10,7 +10,7 @@
 //!   (`physics/strips.rs`) in the wing frame and rotated back once per time step (`pass.rs`);
 //! - time derivatives are analytic, and nothing is allocated per evaluation.
 //!
-//! The code is generic over [`Real`], so the same pass gives exact gradients with dual numbers.
+//! The code is generic over [`ModelNumber`], so the same pass gives exact gradients with dual numbers.
 //! [`Gradient5`] evaluations take a pass of their own with the per-step derivatives written out
 //! (`gradient.rs`); the generic dual pass remains for hand circumduction and as the reference
 //! it is tested against.
@@ -21,10 +21,12 @@ mod clearance;
 mod evaluation;
 mod gradient;
 mod kinematics;
+mod number;
 mod pass;
 mod settings;
 
 pub use evaluation::{EnergyBudget, Evaluation, TraceRow, Wingbeat};
+pub use number::{ModelNumber, ReferenceGradient5, partials, seed};
 pub(crate) use pass::Pass;
 pub use settings::{
     InducedMode, ModelSettings, NEGATIVE_WORK_FACTOR, PowerMode, SCALE, SIGMA_MAX_DEG, STRIPS,
@@ -34,7 +36,6 @@ pub use settings::{
 use crate::physics::bird::Bird;
 use crate::physics::condition::FlightCondition;
 use crate::physics::induced::{disc_area_m2, induced_velocity};
-use crate::physics::number::Real;
 use crate::physics::polar::Polar;
 use crate::physics::strips::{KernelVariant, Strip, StripColumns};
 use clearance::{clearance_candidates, hand_points};
@@ -171,7 +172,7 @@ impl Model {
     }
 
     /// Evaluates one wingbeat at one flight condition.
-    pub fn evaluate<T: Real>(
+    pub fn evaluate<T: ModelNumber>(
         &self,
         condition: &FlightCondition,
         wingbeat: &Wingbeat<T>,
@@ -189,7 +190,7 @@ impl Model {
     /// `mul_add`, one instruction here and a slow libm call without FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn evaluate_fma<T: Real>(
+    fn evaluate_fma<T: ModelNumber>(
         &self,
         condition: &FlightCondition,
         wingbeat: &Wingbeat<T>,
@@ -226,7 +227,7 @@ impl Model {
     /// The evaluation and its budget (whose profile dissipation is NaN unless `profile` or
     /// distributed power summed it); with `TRACE`, one row per time step into `rows`.
     #[inline(always)]
-    fn evaluate_with<T: Real, const TRACE: bool>(
+    fn evaluate_with<T: ModelNumber, const TRACE: bool>(
         &self,
         condition: &FlightCondition,
         wingbeat: &Wingbeat<T>,
@@ -269,7 +270,7 @@ impl Model {
     /// The paper's procedure: the disc carries the wings' own mean force. Fixed-point iteration
     /// from the required-force value, damped when a step does not shrink the change.
     #[inline(always)]
-    fn iterate_induced<T: Real>(
+    fn iterate_induced<T: ModelNumber>(
         &self,
         condition: &FlightCondition,
         wingbeat: &Wingbeat<T>,
@@ -312,6 +313,50 @@ impl Model {
 mod tests {
     use super::*;
     use crate::physics::Gradient5;
+
+    /// Every path of the evaluation on a small model (8 time steps, 20 strips: one whole block
+    /// of the kernel and one part-filled, and with circumduction a hand segment): the value,
+    /// budget, gradient, trace and reference passes agree. Small enough for Miri
+    /// (`scripts/miri`), which checks the kernel's unsafe code on every path it takes here.
+    #[test]
+    fn a_small_model_agrees_through_every_path() {
+        use crate::physics::ReferenceGradient5;
+        for (power, sigma_deg) in [(PowerMode::Point, 0.0), (PowerMode::Distributed, 20.0)] {
+            let settings = ModelSettings {
+                time_steps: 8,
+                strips: 20,
+                power,
+                sigma_max_rad: f64::to_radians(sigma_deg),
+                ..Default::default()
+            };
+            let model = Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
+            let reference = model.clone().with_reference_strip_loop();
+            let condition = FlightCondition::new(9.0, 20.0);
+            let x = [6.3, 1.1, 0.9, -0.6, 0.4];
+            let value = model.evaluate(&condition, &Wingbeat::from_array(x));
+            let (with_budget, budget) =
+                model.evaluate_with_budget(&condition, &Wingbeat::from_array(x));
+            let gradient = model.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(x));
+            let traced = model.trace(&condition, &Wingbeat::from_array(x));
+            let exact = reference.evaluate(&condition, &Wingbeat::<ReferenceGradient5>::seeded(x));
+            assert_eq!(value.power_w.to_bits(), with_budget.power_w.to_bits());
+            assert_eq!(value.power_w.to_bits(), gradient.power_w.re.to_bits());
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(1.0);
+            assert!(close(value.power_w, traced.evaluation.power_w), "{power:?}");
+            assert!(close(value.power_w, exact.power_w.re), "{power:?}");
+            assert!(close(
+                budget.aerodynamic_work_w,
+                traced.budget.aerodynamic_work_w
+            ));
+            assert!(close(budget.profile_power_w, traced.budget.profile_power_w));
+            for (fast, slow) in gradient.power_w.eps.iter().zip(exact.power_w.partials()) {
+                assert!(
+                    (fast - slow).abs() <= 1e-9 * slow.abs().max(1.0),
+                    "{power:?}"
+                );
+            }
+        }
+    }
 
     /// `Model::evaluate` runs dual numbers in its AVX2 and FMA build where the CPU has one; the
     /// plain build (libm's `fma`) must give the same bits, so that results do not depend on the

@@ -9,7 +9,7 @@
 use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
 use super::{Model, PowerMode, TraceRow, Wingbeat};
 use crate::physics::condition::FlightCondition;
-use crate::physics::number::Real;
+use crate::physics::model::ModelNumber;
 
 /// Per time step values that are the same for every strip of one wing segment.
 pub(super) struct Segment<T> {
@@ -64,7 +64,7 @@ impl Model {
     /// `rows` (one per time step). The profile dissipation is summed where `profile` asks for
     /// it, and always for distributed power, which is formed from it.
     #[inline(always)]
-    pub(super) fn blade_pass<T: Real, const TRACE: bool>(
+    pub(super) fn blade_pass<T: ModelNumber, const TRACE: bool>(
         &self,
         condition: &FlightCondition,
         wingbeat: &Wingbeat<T>,
@@ -141,7 +141,7 @@ impl Model {
 
     /// The arm's frame, and the hand's where it circumducts (then also `sigma`).
     #[inline(always)]
-    pub(super) fn segments<T: Real>(
+    pub(super) fn segments<T: ModelNumber>(
         &self,
         beat: &Beat<T>,
         step: &Step<T>,
@@ -177,7 +177,7 @@ impl Model {
     /// `profile`, its profile dissipation, from the strip kernel; from the reference loop for
     /// a reference model and for traces (which also take the angle at 3/4 span).
     #[inline(always)]
-    fn wing_load<T: Real, const TRACE: bool>(
+    fn wing_load<T: ModelNumber, const TRACE: bool>(
         &self,
         arm: &Segment<T>,
         hand: Option<&Segment<T>>,
@@ -225,7 +225,12 @@ impl Model {
     /// mass at `r_m·e` on the span axis, `r = Ry(gamma)·(0, y·cos phi, y·sin phi)` with
     /// `y = r_m·e`, and the aerodynamic work in the model's power mode.
     #[inline(always)]
-    fn step_power<T: Real>(&self, beat: &Beat<T>, step: &Step<T>, load: &WingLoad<T>) -> (T, T) {
+    fn step_power<T: ModelNumber>(
+        &self,
+        beat: &Beat<T>,
+        step: &Step<T>,
+        load: &WingLoad<T>,
+    ) -> (T, T) {
         let mass_span = self.bird.wing_mass_span_m;
         let rates = mass_point_rates(
             [
@@ -251,12 +256,15 @@ impl Model {
     /// `[s', s'', c', c'']` ([`mass_point_rates`]): `a·v` over the stroke plane, whose in-plane
     /// parts are `(s, c)` rotated by gamma.
     #[inline(always)]
-    pub(super) fn inertial_power<T: Real>(&self, [s_dot, s_ddot, c_dot, c_ddot]: [T; 4]) -> T {
+    pub(super) fn inertial_power<T: ModelNumber>(
+        &self,
+        [s_dot, s_ddot, c_dot, c_ddot]: [T; 4],
+    ) -> T {
         (s_ddot * s_dot + c_ddot * c_dot) * self.wing_mass_kg
     }
 
     /// The factor a step's power counts with in the beat's mean: 1 for positive work,
-    /// `-k_neg` for negative (MODEL.md section 7), so that `p·weight` is the cost `|p|` or
+    /// `-k_neg` for negative (docs/model.md section 7), so that `p·weight` is the cost `|p|` or
     /// `k_neg·|p|`.
     #[inline(always)]
     pub(super) fn work_weight(&self, power_w: f64) -> f64 {
@@ -268,7 +276,7 @@ impl Model {
     }
 
     /// The wing tip in wind axes, m (for traces).
-    fn tip_position<T: Real>(&self, arm: &Segment<T>, e: T) -> [f64; 3] {
+    fn tip_position<T: ModelNumber>(&self, arm: &Segment<T>, e: T) -> [f64; 3] {
         let r = &arm.rotation;
         let tip = self.bird.wing_length_m * e.re();
         [r[0][1].re() * tip, r[1][1].re() * tip, r[2][1].re() * tip]
@@ -277,7 +285,7 @@ impl Model {
     /// The strip loop in `T` throughout, each strip's force, and with `profile` its dissipation
     /// and work, formed from its own velocities: the reference the strip kernel is tested
     /// against, and the path of traces (which need per-strip values).
-    fn strip_loop<T: Real>(
+    fn strip_loop<T: ModelNumber>(
         &self,
         arm: &Segment<T>,
         hand: Option<&Segment<T>>,
@@ -350,7 +358,7 @@ impl Model {
     /// velocity `(phi_dot·cos theta, theta_dot, phi_dot·sin theta)` in that frame.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn segment<T: Real>(
+    pub(super) fn segment<T: ModelNumber>(
         &self,
         sin_gamma: T,
         cos_gamma: T,
@@ -395,7 +403,7 @@ impl Model {
 /// the velocity of its point mass, `v = (sin gamma·s', c', cos gamma·s')` from the in-plane
 /// rates ([`mass_point_rates`]).
 #[inline(always)]
-pub(super) fn point_work<T: Real>(
+pub(super) fn point_work<T: ModelNumber>(
     beat: &Beat<T>,
     [s_dot, _, c_dot, _]: [T; 4],
     force: [T; 3],
@@ -410,13 +418,13 @@ pub(super) fn point_work<T: Real>(
 /// force times the freestream-plus-induced velocity (`V·Fx - F·v_i`). One expression for the
 /// value and gradient passes (the same bits).
 #[inline(always)]
-pub(super) fn distributed_work<T: Real>(beat: &Beat<T>, force: [T; 3], profile: T) -> T {
+pub(super) fn distributed_work<T: ModelNumber>(beat: &Beat<T>, force: [T; 3], profile: T) -> T {
     profile - (force[0] * beat.air_wind_x + force[2] * beat.air_wind_z)
 }
 
 /// A segment's wing-frame force `(f_x, 0, f_z)` in wind axes: `F = R·f`.
 #[inline(always)]
-pub(super) fn to_wind_axes<T: Real>(segment: &Segment<T>, f: [T; 2]) -> [T; 3] {
+pub(super) fn to_wind_axes<T: ModelNumber>(segment: &Segment<T>, f: [T; 2]) -> [T; 3] {
     let r = &segment.rotation;
     [
         r[0][0] * f[0] + r[0][2] * f[1],

@@ -3,7 +3,7 @@
 
 use crate::physics::limits::{Invalid, Limit};
 
-/// How the actuation power is formed from the forces (MODEL.md section 7).
+/// How the actuation power is formed from the forces (docs/model.md section 7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PowerMode {
@@ -13,7 +13,7 @@ pub enum PowerMode {
     Distributed,
 }
 
-/// Which force the actuator disc carries (MODEL.md section 5).
+/// Which force the actuator disc carries (docs/model.md section 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum InducedMode {
@@ -43,7 +43,7 @@ impl InducedMode {
     }
 }
 
-/// Numerical and modelling options of a [`Model`].
+/// Numerical and modelling options of a [`Model`](super::Model).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModelSettings {
     /// Time points per wingbeat `N` (default 400).
@@ -61,7 +61,7 @@ pub struct ModelSettings {
     pub wing_mass_override_kg: Option<f64>,
     /// Hand-wing circumduction at full flexion, `sigma_max`, radians (default 0).
     pub sigma_max_rad: f64,
-    /// `polar.lift_scale`: multiplies the tabulated lift coefficients (MODEL.md section 10).
+    /// `polar.lift_scale`: multiplies the tabulated lift coefficients (docs/model.md section 10).
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub lift_scale: f64,
     /// `polar.drag_scale`: multiplies the tabulated drag coefficients.
@@ -95,7 +95,7 @@ pub const NEGATIVE_WORK_FACTOR: Limit = Limit::new(0.0, 1.0, "");
 pub const WING_MASS_OVERRIDE_KG: Limit = Limit::new(0.0, 100.0, "kg");
 /// Hand-wing circumduction at full flexion `sigma_max`, degrees.
 pub const SIGMA_MAX_DEG: Limit = Limit::new(-90.0, 90.0, "deg");
-/// Each of the sensitivity scale factors (MODEL.md section 10).
+/// Each of the sensitivity scale factors (docs/model.md section 10).
 pub const SCALE: Limit = Limit::new(0.1, 10.0, "");
 
 impl ModelSettings {

@@ -87,7 +87,7 @@ pub struct Polar {
 
 impl Polar {
     /// The same polar with the tabulated lift and drag coefficients multiplied by `lift` and
-    /// `drag` (MODEL.md section 10): the low-angle region scales and fades through the blend
+    /// `drag` (docs/model.md section 10): the low-angle region scales and fades through the blend
     /// bands; the trigonometric high-angle model is unchanged.
     pub fn scaled(&self, lift: f64, drag: f64) -> Self {
         Self {
@@ -125,7 +125,7 @@ impl Polar {
         self.sections.iter().map(|s| s.reynolds).collect()
     }
 
-    /// The high-angle trigonometric model at `alpha`: `(cl, cd)` ([`trigonometric`]).
+    /// The high-angle trigonometric model at `alpha`: `(cl, cd) = (1.64·sin 2α, 1.135 - 1.05·cos 2α)`.
     pub fn trig_model<T: Number>(alpha: T) -> (T, T) {
         let (s, c) = (alpha * 2.0).sin_cos();
         trigonometric::coefficients(s, c)
@@ -336,8 +336,9 @@ mod tests {
         }
         let polar = Polar::from_csv_str(&csv).unwrap();
         assert!(polar.lookup.is_none());
-        for i in 0..720 {
-            let alpha = -PI + 2.0 * PI * (i as f64 + 0.5) / 720.0;
+        let points = if cfg!(miri) { 24 } else { 720 };
+        for i in 0..points {
+            let alpha = -PI + 2.0 * PI * (i as f64 + 0.5) / points as f64;
             let (u_x, u_z) = ([-alpha.cos()], [alpha.sin()]);
             let velocity = BlockVelocity {
                 u_x: &u_x,

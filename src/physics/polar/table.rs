@@ -336,8 +336,8 @@ impl RowCubics for PlainCubics {
 
 /// With AVX2 and FMA: one 256-bit vector per power, so a strip's row is four aligned loads and
 /// its cubics three fused multiply-adds (the slopes two more). Written with intrinsics because
-/// the plain code, compiled for AVX2, was vectorised across strips instead, with four scalar
-/// loads and three inserts per vector of one power (slower than the transposes this replaced).
+/// the plain code, compiled for AVX2, is vectorised across strips instead, with four scalar
+/// loads and three inserts per vector of one power.
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Avx2Cubics(());
@@ -409,8 +409,7 @@ fn slot_origin(lo: f64, step: f64, slot: f64, last_slot: f64) -> f64 {
 
 /// A value on a 64-byte boundary: the strip kernel's scratch arrays are written and read as
 /// whole AVX-512 vectors, and a vector that straddles two cache lines costs two accesses (the
-/// stack gave them no better than 16-byte alignment, and `perf annotate` put a quarter of a
-/// gradient evaluation's kernel samples on such split stores).
+/// stack guarantees only 16-byte alignment).
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(C, align(64))]
 pub(crate) struct Aligned<T>(pub T);
@@ -572,7 +571,9 @@ mod tests {
             Polar::default_naca6409().scaled(1.2, 0.5),
         ] {
             assert!(polar.lookup.is_some());
-            for i in 0..7201 {
+            // Under Miri (slow), every 90th angle.
+            let every = if cfg!(miri) { 90 } else { 1 };
+            for i in (0..7201).step_by(every) {
                 let alpha = -PI + 2.0 * PI * i as f64 / 7200.0;
                 if alpha <= -PI {
                     continue;

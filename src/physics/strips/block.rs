@@ -289,8 +289,8 @@ impl Lanes {
     /// The sums of the first `L` lanes over their strips, each halving pairwise in a fixed
     /// order (the same in every compiled variant): `lane[i] + lane[i + 8]`, then `+ [i + 4]`,
     /// `+ [i + 2]`, `+ [i + 1]`. The halvings go lane by lane over whole arrays, so that they are
-    /// vertical vector additions (one lane's halving at a time was vectorised across lanes,
-    /// by shuffles: 5% of a gradient evaluation's instructions).
+    /// vertical vector additions (one lane's halving at a time would be vectorised across lanes,
+    /// by shuffles).
     ///
     /// # Safety
     /// A first block must have written every strip of the first `L` lanes.

@@ -178,7 +178,7 @@ impl StripColumns {
 /// Strips per block of the kernel: its per-strip scratch arrays live on the stack.
 pub(crate) const BLOCK: usize = 16;
 
-/// Sums the forces of strips `range` at one time step (MODEL.md section 4):
+/// Sums the forces of strips `range` at one time step (docs/model.md section 4):
 /// `u = air - omega × q`, `F = ½·rho·q²·s·(cl·l̂ + cd·d̂)` with `d̂ = u/q`, `l̂ = (d_z, 0, -d_x)`.
 ///
 /// Per block of strips, branch-free passes (they vectorise) form the relative velocity, its
@@ -274,7 +274,10 @@ mod tests {
                 }
             })
             .collect();
+        // Under Miri (slow), a few steps spread over the same angles.
+        let every = if cfg!(miri) { 40 } else { 1 };
         let steps = (0..200)
+            .step_by(every)
             .map(|k| {
                 let angle = 0.1 * k as f64;
                 StepInputs {
