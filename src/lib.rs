@@ -9,6 +9,8 @@
 //!   and knows nothing of sweep files;
 //! - `runner`: claims jobs from the store and solves them on a pool of threads;
 //! - `report`: figures and the paper comparison;
+//! - `commands`: the operations behind the commands as plain data (the command line and the
+//!   Python package both call them);
 //! - the `wingbeat` binary: the command line.
 
 #![warn(missing_docs)]
@@ -37,3 +39,6 @@ pub mod runner;
 
 #[cfg(feature = "runner")]
 pub mod report;
+
+#[cfg(feature = "runner")]
+pub mod commands;

@@ -4,8 +4,8 @@ use crate::cli::args::{ConditionArgs, ModelArgs, UsageError, flag_error};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
-use wingbeat::optimise::Variable;
-use wingbeat::physics::{TraceRow, Wingbeat};
+use wingbeat::commands;
+use wingbeat::physics::TraceRow;
 
 /// Evaluate one wingbeat: forces, induced velocity and power.
 #[derive(Debug, Args)]
@@ -46,55 +46,21 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         args.stroke_plane,
         args.extension_amplitude,
     ];
-    for (variable, value) in Variable::ALL.into_iter().zip(values) {
-        variable
-            .physical_limit()
-            .check(variable.name(), value)
-            .map_err(flag_error)?;
-    }
+    let wingbeat = commands::wingbeat_from_user(values).map_err(flag_error)?;
     let model = args.model.model()?;
-    let wingbeat = Wingbeat::from_degrees(
-        args.frequency,
-        args.elevation_amplitude,
-        args.pronation_amplitude,
-        args.stroke_plane,
-        args.extension_amplitude,
-    );
-    let trace = model.trace(&condition, &wingbeat);
-    let (ev, budget, rows) = (&trace.evaluation, &trace.budget, &trace.rows);
+    let (evaluation, budget) = commands::evaluate(&model, &condition, &wingbeat);
+    let (ev, budget) = (&evaluation, &budget);
     if let Some(path) = &args.trace {
-        write_trace(path, rows)
+        let rows = model.trace(&condition, &wingbeat).rows;
+        write_trace(path, &rows)
             .map_err(|e| UsageError(format!("--trace {}: cannot write: {e}", path.display())))?;
     }
     let settings = model.settings();
     let residual = ev.residual_n();
     let mut stdout = std::io::stdout().lock();
     if args.json {
-        let json = serde_json::json!({
-            "speed_mps": condition.speed_mps,
-            "climb_deg": args.condition.climb,
-            "frequency_hz": args.frequency,
-            "elevation_amplitude_deg": args.elevation_amplitude,
-            "pronation_amplitude_deg": args.pronation_amplitude,
-            "stroke_plane_deg": args.stroke_plane,
-            "extension_amplitude": args.extension_amplitude,
-            "power_mode": settings.power.name(),
-            "induced_mode": settings.induced.name(),
-            "required_force_n": ev.required_force_n,
-            "mean_force_n": ev.mean_force_n,
-            "residual_n": residual,
-            "induced_velocity_mps": ev.induced_velocity_mps,
-            "disc_area_m2": ev.disc_area_m2,
-            "power_w": ev.power_w,
-            "aerodynamic_power_w": ev.aerodynamic_power_w,
-            "inertial_power_w": ev.inertial_power_w(),
-            "min_hand_clearance_m": ev.min_hand_clearance_m,
-            "flight_power_w": budget.flight_power_w,
-            "induced_power_w": budget.induced_power_w,
-            "profile_power_w": budget.profile_power_w,
-            "aerodynamic_work_w": budget.aerodynamic_work_w,
-            "energy_deficit_w": budget.energy_deficit_w(),
-        });
+        let json =
+            commands::eval_json(&model, &condition, args.condition.climb, values, ev, budget);
         writeln!(stdout, "{}", serde_json::to_string_pretty(&json)?)?;
     } else {
         let w = model.bird().weight_n();
@@ -184,54 +150,23 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             }
         )?;
         if let Some(path) = &args.trace {
-            writeln!(stdout, "  trace: {} rows in {}", rows.len(), path.display())?;
+            writeln!(
+                stdout,
+                "  trace: {} rows in {}",
+                settings.time_steps,
+                path.display()
+            )?;
         }
     }
     Ok(())
 }
 
-/// The columns of `--trace`, in order.
-pub const TRACE_COLUMNS: [&str; 15] = [
-    "phase",
-    "elevation_deg",
-    "pronation_deg",
-    "stroke_plane_deg",
-    "extension",
-    "circumduction_deg",
-    "power_w",
-    "force_x_n",
-    "force_y_n",
-    "force_z_n",
-    "tip_x_m",
-    "tip_y_m",
-    "tip_z_m",
-    "alpha_three_quarter_span_deg",
-    "profile_power_w",
-];
-
-/// One CSV row per time step (the columns of [`TRACE_COLUMNS`]).
+/// One CSV row per time step (the columns of [`commands::TRACE_COLUMNS`]).
 fn write_trace(path: &std::path::Path, rows: &[TraceRow]) -> Result<(), csv::Error> {
     let mut out = csv::Writer::from_path(path)?;
-    out.write_record(TRACE_COLUMNS)?;
-    for r in rows {
-        let values = [
-            r.phase,
-            r.elevation_deg,
-            r.pronation_deg,
-            r.stroke_plane_deg,
-            r.extension,
-            r.circumduction_deg,
-            r.power_w,
-            r.force_n[0],
-            r.force_n[1],
-            r.force_n[2],
-            r.tip_m[0],
-            r.tip_m[1],
-            r.tip_m[2],
-            r.alpha_three_quarter_span_deg,
-            r.profile_power_w,
-        ];
-        out.write_record(values.map(|v| v.to_string()))?;
+    out.write_record(commands::TRACE_COLUMNS)?;
+    for row in rows {
+        out.write_record(commands::trace_values(row).map(|v| v.to_string()))?;
     }
     out.flush()?;
     Ok(())

@@ -4,9 +4,7 @@ use crate::cli::args::{ConditionArgs, ModelArgs, UsageError};
 use clap::Args;
 use std::io::Write;
 use wingbeat::optimise::variables::UNBOUNDED_FREQUENCY_CEILING_HZ;
-use wingbeat::optimise::{
-    ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable, solve_condition,
-};
+use wingbeat::optimise::{ConditionResult, ProblemSpec, SolverSettings, Variable, solve_condition};
 
 /// Problem options shared by `solve` and (as keys) sweep files.
 #[derive(Debug, Clone, Args)]
@@ -137,35 +135,6 @@ pub struct SolveArgs {
     json: bool,
 }
 
-/// One run as JSON, with the `solve --json` key names.
-pub fn run_json(run: &RunResult, class: Option<&str>) -> serde_json::Value {
-    let mut object = serde_json::json!({
-        "start_index": run.start_index,
-        "converged": run.converged,
-        "reason": run.reason.name(),
-        "power_w": run.power_w,
-        "class": class,
-        "iterations": run.iterations,
-        "evaluations": run.evaluations,
-        "value_passes": run.passes.value,
-        "gradient_passes": run.passes.gradient,
-        "residual_x_n": run.residual_n[0],
-        "residual_z_n": run.residual_n[1],
-        "flight_power_w": run.energy.flight_power_w,
-        "induced_power_w": run.energy.induced_power_w,
-        "profile_power_w": run.energy.profile_power_w,
-        "aerodynamic_work_w": run.energy.aerodynamic_work_w,
-        "energy_deficit_w": run.energy.energy_deficit_w(),
-    });
-    for v in Variable::ALL {
-        object[v.key()] = serde_json::json!(run.variables[v.index()]);
-    }
-    if !run.detail.is_empty() {
-        object["detail"] = serde_json::json!(run.detail);
-    }
-    object
-}
-
 fn print_human(result: &ConditionResult, out: &mut impl Write) -> std::io::Result<()> {
     writeln!(
         out,
@@ -265,19 +234,7 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
     );
     let mut stdout = std::io::stdout().lock();
     if args.json {
-        let runs: Vec<serde_json::Value> = result
-            .runs
-            .iter()
-            .zip(&result.classes)
-            .map(|(r, c)| run_json(r, c.map(|c| c.name())))
-            .collect();
-        let global = result.global().map(|g| run_json(g, Some("global")));
-        let json = serde_json::json!({
-            "speed_mps": result.speed_mps,
-            "climb_deg": args.condition.climb,
-            "global": global,
-            "runs": runs,
-        });
+        let json = wingbeat::commands::solve_json(&result, args.condition.climb);
         writeln!(stdout, "{}", serde_json::to_string_pretty(&json)?)?;
         eprintln!("wall time {:.2} s", result.wall_time_s);
     } else {

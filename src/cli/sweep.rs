@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use wingbeat::optimise::SolverSettings;
-use wingbeat::runner::{Progress, RunOptions, run_sweep};
+use wingbeat::runner::{Progress, RunOptions};
 use wingbeat::store::{Location, Store};
 use wingbeat::sweep::SweepDefinition;
 
@@ -207,9 +207,9 @@ async fn run_expanded(
         progress: progress_mode(),
         ..Default::default()
     };
-    let summary = run_sweep(store, definition, sweep_id, &options, stop).await?;
-    let status = store.status(Some(&definition.name)).await?;
-    let s = status.first().cloned().unwrap_or_default();
+    let report =
+        wingbeat::commands::run_expanded_sweep(store, definition, sweep_id, &options, stop).await?;
+    let (summary, s) = (&report.summary, &report.status);
     println!(
         "sweep `{}`: this run committed {} converged and {} failed jobs in {:.1} s; in the database: {} done, {} failed, {} pending, {}/{} conditions finished",
         definition.name,
@@ -524,21 +524,19 @@ fn write_csv(
 /// `wingbeat query`.
 pub fn query(args: QueryArgs) -> CliResult {
     runtime()?.block_on(async {
-        let store = Store::open_read_only(&args.db.db).await?;
-        let (columns, rows) = store.query_rows(&args.sql).await.map_err(|e| {
-            if e.is_read_only_refusal() {
-                anyhow::anyhow!(
-                    "query refused: the database is opened read-only and this statement writes ({e})"
-                )
-            } else {
-                anyhow::anyhow!("query failed: {e}")
-            }
-        })?;
+        let (columns, rows) = wingbeat::commands::read_only_query(&args.db.db, &args.sql).await?;
         let mut out = std::io::stdout().lock();
         if args.csv {
             write_csv(&columns, &rows, &mut out)?;
         } else if args.json {
-            let objects: Vec<serde_json::Value> = rows.iter().map(|r| serde_json::Value::Object(columns.iter().cloned().zip(r.iter().cloned()).collect())).collect();
+            let objects: Vec<serde_json::Value> = rows
+                .iter()
+                .map(|r| {
+                    serde_json::Value::Object(
+                        columns.iter().cloned().zip(r.iter().cloned()).collect(),
+                    )
+                })
+                .collect();
             writeln!(out, "{}", serde_json::to_string_pretty(&objects)?)?;
         } else {
             print_table(&columns, &rows, &mut out)?;

@@ -7,7 +7,8 @@ pub mod variables;
 pub mod wingbeat_problem;
 
 pub use multistart::{
-    ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_start,
+    ConditionResult, OptimumClass, RunReason, RunResult, solve_condition, solve_condition_until,
+    solve_start,
 };
 pub use problem::{ConstrainedProblem, PointValues};
 pub use slsqp::{Passes, Slsqp, SolverSettings};

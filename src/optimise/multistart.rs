@@ -414,6 +414,23 @@ pub fn solve_condition(
     starts: Option<&[usize]>,
     threads: usize,
 ) -> ConditionResult {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    solve_condition_until(model, condition, spec, settings, starts, threads, &never)
+        .expect("never stopped")
+}
+
+/// [`solve_condition`] that stops when `stop` is set: the starts not yet begun are skipped and
+/// the result is `None` (a caller that is interrupted, such as a Python session on Ctrl-C).
+pub fn solve_condition_until(
+    model: &Model,
+    condition: FlightCondition,
+    spec: &ProblemSpec,
+    settings: &SolverSettings,
+    starts: Option<&[usize]>,
+    threads: usize,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Option<ConditionResult> {
+    use std::sync::atomic::Ordering;
     let begin = std::time::Instant::now();
     let indices: Vec<usize> = match starts {
         Some(list) => list.to_vec(),
@@ -423,12 +440,16 @@ pub fn solve_condition(
         .num_threads(threads.max(1))
         .build()
         .expect("thread pool");
-    let runs: Vec<RunResult> = pool.install(|| {
+    let runs: Option<Vec<RunResult>> = pool.install(|| {
         indices
             .par_iter()
-            .map(|&i| solve_start(model, condition, spec, settings, i))
+            .map(|&i| {
+                (!stop.load(Ordering::Relaxed))
+                    .then(|| solve_start(model, condition, spec, settings, i))
+            })
             .collect()
     });
+    let runs = runs.filter(|_| !stop.load(Ordering::Relaxed))?;
     let classes = classify(
         &runs
             .iter()
@@ -436,12 +457,12 @@ pub fn solve_condition(
             .collect::<Vec<_>>(),
     );
     let optima = group_optima(&runs, &classes, spec);
-    ConditionResult {
+    Some(ConditionResult {
         speed_mps: condition.speed_mps,
         climb_deg: condition.climb_deg(),
         runs,
         classes,
         optima,
         wall_time_s: begin.elapsed().as_secs_f64(),
-    }
+    })
 }

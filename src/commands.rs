@@ -1,0 +1,265 @@
+//! The operations behind the commands, as plain data: the objects `eval --json` and
+//! `solve --json` print, the columns of a trace, a whole sweep run with its summary, and the
+//! read-only query. The command line and the Python package both call these, so what they give
+//! agrees to the bit, and the names of the arguments a refusal names come from one table.
+
+use crate::Result;
+use crate::error::Error;
+use crate::optimise::{ConditionResult, RunResult, Variable};
+use crate::physics::limits::Invalid;
+use crate::physics::{EnergyBudget, Evaluation, FlightCondition, Model, TraceRow, Wingbeat};
+use crate::runner::{RunOptions, RunSummary, run_sweep};
+use crate::store::{Location, Store, SweepStatus};
+use crate::sweep::SweepDefinition;
+use serde_json::{Value, json};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+/// The argument a setting's key is given as (`speed_mps` is `speed`, `wing_mass_kg` is
+/// `wing_mass`, ...): the command line writes it as a flag (`--wing-mass`), the Python package
+/// as a keyword argument (`wing_mass`).
+pub fn argument_name(key: &str) -> &str {
+    match key {
+        "speed_mps" => "speed",
+        "climb_deg" => "climb",
+        "wing_mass_kg" => "wing_mass",
+        "sigma_max_deg" => "sigma_max",
+        key => key,
+    }
+}
+
+/// The five variables from user units (Hz, degrees, fraction), each checked against its
+/// physical range under its bare name (`frequency`, `elevation_amplitude`, ...).
+pub fn wingbeat_from_user(values: [f64; 5]) -> std::result::Result<Wingbeat<f64>, Invalid> {
+    for (variable, value) in Variable::ALL.into_iter().zip(values) {
+        variable.physical_limit().check(variable.name(), value)?;
+    }
+    Ok(Wingbeat::from_degrees(
+        values[0], values[1], values[2], values[3], values[4],
+    ))
+}
+
+/// One wingbeat's evaluation and energy budget, by the fast path a solve uses (so `eval` at a
+/// stored solution's kinematics gives its stored power).
+pub fn evaluate(
+    model: &Model,
+    condition: &FlightCondition,
+    wingbeat: &Wingbeat<f64>,
+) -> (Evaluation<f64>, EnergyBudget) {
+    model.evaluate_with_budget(condition, wingbeat)
+}
+
+/// The object `eval --json` prints: the inputs (the climb angle and the `variables` in user
+/// units, as given), the forces, the power and its parts, and the energy budget.
+pub fn eval_json(
+    model: &Model,
+    condition: &FlightCondition,
+    climb_deg: f64,
+    variables: [f64; 5],
+    evaluation: &Evaluation<f64>,
+    budget: &EnergyBudget,
+) -> Value {
+    let settings = model.settings();
+    let mut object = json!({
+        "speed_mps": condition.speed_mps,
+        "climb_deg": climb_deg,
+        "power_mode": settings.power.name(),
+        "induced_mode": settings.induced.name(),
+        "required_force_n": evaluation.required_force_n,
+        "mean_force_n": evaluation.mean_force_n,
+        "residual_n": evaluation.residual_n(),
+        "induced_velocity_mps": evaluation.induced_velocity_mps,
+        "disc_area_m2": evaluation.disc_area_m2,
+        "power_w": evaluation.power_w,
+        "aerodynamic_power_w": evaluation.aerodynamic_power_w,
+        "inertial_power_w": evaluation.inertial_power_w(),
+        "min_hand_clearance_m": evaluation.min_hand_clearance_m,
+    });
+    for v in Variable::ALL {
+        object[v.key()] = json!(variables[v.index()]);
+    }
+    add_budget(&mut object, budget);
+    object
+}
+
+/// The budget's five keys on a JSON object.
+fn add_budget(object: &mut Value, budget: &EnergyBudget) {
+    object["flight_power_w"] = json!(budget.flight_power_w);
+    object["induced_power_w"] = json!(budget.induced_power_w);
+    object["profile_power_w"] = json!(budget.profile_power_w);
+    object["aerodynamic_work_w"] = json!(budget.aerodynamic_work_w);
+    object["energy_deficit_w"] = json!(budget.energy_deficit_w());
+}
+
+/// The columns of a trace (`eval --trace`, and the Python package's `trace`), in order.
+pub const TRACE_COLUMNS: [&str; 15] = [
+    "phase",
+    "elevation_deg",
+    "pronation_deg",
+    "stroke_plane_deg",
+    "extension",
+    "circumduction_deg",
+    "power_w",
+    "force_x_n",
+    "force_y_n",
+    "force_z_n",
+    "tip_x_m",
+    "tip_y_m",
+    "tip_z_m",
+    "alpha_three_quarter_span_deg",
+    "profile_power_w",
+];
+
+/// One trace row's values, in the order of [`TRACE_COLUMNS`].
+pub fn trace_values(row: &TraceRow) -> [f64; 15] {
+    [
+        row.phase,
+        row.elevation_deg,
+        row.pronation_deg,
+        row.stroke_plane_deg,
+        row.extension,
+        row.circumduction_deg,
+        row.power_w,
+        row.force_n[0],
+        row.force_n[1],
+        row.force_n[2],
+        row.tip_m[0],
+        row.tip_m[1],
+        row.tip_m[2],
+        row.alpha_three_quarter_span_deg,
+        row.profile_power_w,
+    ]
+}
+
+/// One run as `solve --json` prints it.
+pub fn run_json(run: &RunResult, class: Option<&str>) -> Value {
+    let mut object = json!({
+        "start_index": run.start_index,
+        "converged": run.converged,
+        "reason": run.reason.name(),
+        "power_w": run.power_w,
+        "class": class,
+        "iterations": run.iterations,
+        "evaluations": run.evaluations,
+        "value_passes": run.passes.value,
+        "gradient_passes": run.passes.gradient,
+        "residual_x_n": run.residual_n[0],
+        "residual_z_n": run.residual_n[1],
+    });
+    for v in Variable::ALL {
+        object[v.key()] = json!(run.variables[v.index()]);
+    }
+    add_budget(&mut object, &run.energy);
+    if !run.detail.is_empty() {
+        object["detail"] = json!(run.detail);
+    }
+    object
+}
+
+/// The object `solve --json` prints: the condition, the global run and every run.
+pub fn solve_json(result: &ConditionResult, climb_deg: f64) -> Value {
+    let runs: Vec<Value> = result
+        .runs
+        .iter()
+        .zip(&result.classes)
+        .map(|(r, c)| run_json(r, c.map(|c| c.name())))
+        .collect();
+    let global = result.global().map(|g| run_json(g, Some("global")));
+    json!({
+        "speed_mps": result.speed_mps,
+        "climb_deg": climb_deg,
+        "global": global,
+        "runs": runs,
+    })
+}
+
+/// What a sweep run did, with the sweep's state after it.
+#[derive(Debug, Clone)]
+pub struct SweepReport {
+    /// The sweep's name.
+    pub sweep: String,
+    /// Whether this run expanded it (it was not in the database).
+    pub expanded: bool,
+    /// What this run committed.
+    pub summary: RunSummary,
+    /// The sweep in the database after the run.
+    pub status: SweepStatus,
+}
+
+impl SweepReport {
+    /// The report as JSON (the Python package's `run_sweep` returns it).
+    pub fn to_json(&self) -> Value {
+        let s = &self.status;
+        json!({
+            "sweep": self.sweep,
+            "expanded": self.expanded,
+            "done_this_run": self.summary.done,
+            "failed_this_run": self.summary.failed,
+            "interrupted": self.summary.interrupted,
+            "wall_time_s": self.summary.wall_time_s,
+            "done": s.done,
+            "failed": s.failed,
+            "pending": s.pending + s.running,
+            "conditions": s.conditions,
+            "conditions_finished": s.conditions_finished,
+        })
+    }
+}
+
+/// `sweep run`: expands `definition` into `store` (or finds it expanded; `replace` discards a
+/// stored sweep of the same name from another definition), then [`run_expanded_sweep`].
+pub async fn run_sweep_definition(
+    store: &Store,
+    definition: &SweepDefinition,
+    replace: bool,
+    options: &RunOptions,
+    stop: Arc<AtomicBool>,
+) -> Result<SweepReport> {
+    let expansion = store.expand(&definition.plan(), replace).await?;
+    let mut report =
+        run_expanded_sweep(store, definition, expansion.sweep.id, options, stop).await?;
+    report.expanded = expansion.created;
+    Ok(report)
+}
+
+/// Solves every pending job of the expanded sweep `sweep_id` until none is left or `stop` is
+/// set, and reports what the run did and where the sweep stands.
+pub async fn run_expanded_sweep(
+    store: &Store,
+    definition: &SweepDefinition,
+    sweep_id: i64,
+    options: &RunOptions,
+    stop: Arc<AtomicBool>,
+) -> Result<SweepReport> {
+    let summary = run_sweep(store, definition, sweep_id, options, stop).await?;
+    let status = store
+        .status(Some(&definition.name))
+        .await?
+        .into_iter()
+        .next()
+        .unwrap_or_default();
+    Ok(SweepReport {
+        sweep: definition.name.clone(),
+        expanded: false,
+        summary,
+        status,
+    })
+}
+
+/// `query`: one statement on the database opened read-only, as column names and rows; a
+/// statement that writes is refused with a message that says so.
+pub async fn read_only_query(
+    location: &Location,
+    sql: &str,
+) -> Result<(Vec<String>, Vec<Vec<Value>>)> {
+    let store = Store::open_read_only(location).await?;
+    store.query_rows(sql).await.map_err(|e| {
+        Error::Store(if e.is_read_only_refusal() {
+            format!(
+                "query refused: the database is opened read-only and this statement writes ({e})"
+            )
+        } else {
+            format!("query failed: {e}")
+        })
+    })
+}
