@@ -28,6 +28,12 @@ pub fn argument_name(key: &str) -> &str {
     }
 }
 
+/// The message of a refused value, naming the `argument` it came from (a flag such as
+/// `--speed`, or a Python keyword argument such as `speed`).
+pub fn refusal(argument: &str, invalid: &Invalid) -> String {
+    format!("invalid value for {argument}: {}", invalid.message)
+}
+
 /// The five variables from user units (Hz, degrees, fraction), each checked against its
 /// physical range under its bare name (`frequency`, `elevation_amplitude`, ...).
 pub fn wingbeat_from_user(values: [f64; 5]) -> std::result::Result<Wingbeat<f64>, Invalid> {
@@ -49,8 +55,66 @@ pub fn evaluate(
     model.evaluate_with_budget(condition, wingbeat)
 }
 
-/// The object `eval --json` prints: the inputs (the climb angle and the `variables` in user
-/// units, as given), the forces, the power and its parts, and the energy budget.
+/// One value of an output object: a number, an `[x, z]` pair, or a name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Field {
+    /// A number.
+    Number(f64),
+    /// A pair `[x, z]`.
+    Pair([f64; 2]),
+    /// A name (a mode).
+    Text(&'static str),
+}
+
+/// The fields of the object `eval --json` prints, by key: the inputs (the climb angle and the
+/// `variables` in user units, as given), the forces, the power and its parts, and the energy
+/// budget. [`eval_json`] makes the object; the Python package makes its dict from the same list.
+pub fn eval_fields(
+    model: &Model,
+    condition: &FlightCondition,
+    climb_deg: f64,
+    variables: [f64; 5],
+    evaluation: &Evaluation<f64>,
+    budget: &EnergyBudget,
+) -> Vec<(&'static str, Field)> {
+    let settings = model.settings();
+    let mut fields = vec![
+        ("speed_mps", Field::Number(condition.speed_mps)),
+        ("climb_deg", Field::Number(climb_deg)),
+    ];
+    for v in Variable::ALL {
+        fields.push((v.key(), Field::Number(variables[v.index()])));
+    }
+    fields.extend([
+        ("power_mode", Field::Text(settings.power.name())),
+        ("induced_mode", Field::Text(settings.induced.name())),
+        ("required_force_n", Field::Pair(evaluation.required_force_n)),
+        ("mean_force_n", Field::Pair(evaluation.mean_force_n)),
+        ("residual_n", Field::Pair(evaluation.residual_n())),
+        (
+            "induced_velocity_mps",
+            Field::Pair(evaluation.induced_velocity_mps),
+        ),
+        ("disc_area_m2", Field::Number(evaluation.disc_area_m2)),
+        ("power_w", Field::Number(evaluation.power_w)),
+        (
+            "aerodynamic_power_w",
+            Field::Number(evaluation.aerodynamic_power_w),
+        ),
+        (
+            "inertial_power_w",
+            Field::Number(evaluation.inertial_power_w()),
+        ),
+        (
+            "min_hand_clearance_m",
+            Field::Number(evaluation.min_hand_clearance_m),
+        ),
+    ]);
+    fields.extend(budget_fields(budget).map(|(k, v)| (k, Field::Number(v))));
+    fields
+}
+
+/// The object `eval --json` prints ([`eval_fields`]).
 pub fn eval_json(
     model: &Model,
     condition: &FlightCondition,
@@ -59,36 +123,37 @@ pub fn eval_json(
     evaluation: &Evaluation<f64>,
     budget: &EnergyBudget,
 ) -> Value {
-    let settings = model.settings();
-    let mut object = json!({
-        "speed_mps": condition.speed_mps,
-        "climb_deg": climb_deg,
-        "power_mode": settings.power.name(),
-        "induced_mode": settings.induced.name(),
-        "required_force_n": evaluation.required_force_n,
-        "mean_force_n": evaluation.mean_force_n,
-        "residual_n": evaluation.residual_n(),
-        "induced_velocity_mps": evaluation.induced_velocity_mps,
-        "disc_area_m2": evaluation.disc_area_m2,
-        "power_w": evaluation.power_w,
-        "aerodynamic_power_w": evaluation.aerodynamic_power_w,
-        "inertial_power_w": evaluation.inertial_power_w(),
-        "min_hand_clearance_m": evaluation.min_hand_clearance_m,
-    });
-    for v in Variable::ALL {
-        object[v.key()] = json!(variables[v.index()]);
-    }
-    add_budget(&mut object, budget);
-    object
+    let fields = eval_fields(model, condition, climb_deg, variables, evaluation, budget);
+    let object: serde_json::Map<String, Value> = fields
+        .into_iter()
+        .map(|(key, field)| {
+            let value = match field {
+                Field::Number(x) => json!(x),
+                Field::Pair(p) => json!(p),
+                Field::Text(t) => json!(t),
+            };
+            (key.to_string(), value)
+        })
+        .collect();
+    Value::Object(object)
+}
+
+/// The energy budget's five keys and values.
+pub fn budget_fields(budget: &EnergyBudget) -> [(&'static str, f64); 5] {
+    [
+        ("flight_power_w", budget.flight_power_w),
+        ("induced_power_w", budget.induced_power_w),
+        ("profile_power_w", budget.profile_power_w),
+        ("aerodynamic_work_w", budget.aerodynamic_work_w),
+        ("energy_deficit_w", budget.energy_deficit_w()),
+    ]
 }
 
 /// The budget's five keys on a JSON object.
 fn add_budget(object: &mut Value, budget: &EnergyBudget) {
-    object["flight_power_w"] = json!(budget.flight_power_w);
-    object["induced_power_w"] = json!(budget.induced_power_w);
-    object["profile_power_w"] = json!(budget.profile_power_w);
-    object["aerodynamic_work_w"] = json!(budget.aerodynamic_work_w);
-    object["energy_deficit_w"] = json!(budget.energy_deficit_w());
+    for (key, value) in budget_fields(budget) {
+        object[key] = json!(value);
+    }
 }
 
 /// The columns of a trace (`eval --trace`, and the Python package's `trace`), in order.

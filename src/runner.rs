@@ -13,6 +13,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
+/// Solver threads of one run or solve: at least one, and no more than any machine this runs on
+/// has cores for.
+pub const THREADS: crate::physics::limits::Limit = crate::physics::limits::Limit::whole(1.0, 256.0);
+
 /// How progress is shown.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Progress {

@@ -22,14 +22,11 @@ impl std::error::Error for UsageError {}
 
 /// A refusal from a settings type's `validate()`, said of the flag that gave the value.
 pub fn flag_error(invalid: Invalid) -> UsageError {
-    let flag = match invalid.key.as_str() {
-        "wing_mass_kg" => "--wing-mass".to_string(),
-        "sigma_max_deg" => "--sigma-max".to_string(),
-        "speed_mps" => "--speed".to_string(),
-        "climb_deg" => "--climb".to_string(),
-        key => format!("--{}", key.replace('_', "-")),
-    };
-    UsageError(format!("invalid value for {flag}: {}", invalid.message))
+    let flag = format!(
+        "--{}",
+        wingbeat::commands::argument_name(&invalid.key).replace('_', "-")
+    );
+    UsageError(wingbeat::commands::refusal(&flag, &invalid))
 }
 
 /// `--accuracy`, `--restarts` and `--max-evaluations`, by the solver settings' own check.

@@ -125,13 +125,9 @@ pub struct ExportArgs {
 
 /// A thread count given by `flag` (`--workers`, `--threads`, `--cpus-per-task`): 1 to 256.
 pub fn check_threads(flag: &str, threads: usize) -> Result<(), UsageError> {
-    if (1..=256).contains(&threads) {
-        Ok(())
-    } else {
-        Err(UsageError(format!(
-            "invalid value for {flag}: {threads}; allowed 1 to 256"
-        )))
-    }
+    wingbeat::runner::THREADS
+        .check(flag, threads as f64)
+        .map_err(|e| UsageError(wingbeat::commands::refusal(flag, &e)))
 }
 
 /// First Ctrl-C (or SIGTERM, which SLURM sends before a time limit): stop taking jobs, finish
