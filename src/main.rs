@@ -12,6 +12,7 @@ fn main() {
     let cli = cli::Cli::parse();
     let result = match cli.command {
         cli::Command::Eval(args) => cli::eval::run(args),
+        cli::Command::Draw(args) => cli::draw::run(args),
         cli::Command::Solve(args) => cli::solve::run(args),
         cli::Command::Sweep(command) => cli::sweep::run(command),
         cli::Command::Query(args) => cli::sweep::query(args),

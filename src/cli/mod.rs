@@ -3,6 +3,7 @@
 pub mod args;
 pub mod bird;
 pub mod cluster;
+pub mod draw;
 pub mod eval;
 pub mod plot;
 pub mod solve;
@@ -19,6 +20,20 @@ pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
         .build()
 }
 
+/// The stored solution `id` of the database `db` (`--solution ID`), refused naming the flag
+/// where there is none.
+pub async fn stored_solution(
+    store: &wingbeat::store::Store,
+    id: i64,
+    db: &impl std::fmt::Display,
+) -> anyhow::Result<wingbeat::store::SolutionDetail> {
+    Ok(store.solution(id).await?.ok_or_else(|| {
+        args::UsageError(format!(
+            "invalid value for --solution: no solution {id} in {db}"
+        ))
+    })?)
+}
+
 /// Power-optimal wing kinematics of a flapping bird (after Parslew 2015).
 #[derive(Debug, Parser)]
 #[command(name = "wingbeat", version, about)]
@@ -32,6 +47,8 @@ pub struct Cli {
 pub enum Command {
     /// Evaluate one wingbeat: forces, induced velocity, power.
     Eval(eval::EvalArgs),
+    /// Draw both wings through the beat (SVG), or animate it.
+    Draw(draw::DrawArgs),
     /// Find the power-optimal wingbeat of one flight condition from many starts.
     Solve(solve::SolveArgs),
     /// Sweeps of many conditions, stored in SQLite: run, status, retry, list.

@@ -5,11 +5,14 @@ use crate::cli::runtime;
 use crate::cli::sweep::DbArgs;
 use anyhow::Context;
 use clap::Args;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use wingbeat::physics::FlightCondition;
+use wingbeat::report::figures::SolutionPoint;
 use wingbeat::report::figures::{
     SweepKind, climb_cost_figures, climb_figures, cruise_figures, load_solutions, solution_figures,
 };
+use wingbeat::report::modes::{self, Formulation};
 use wingbeat::report::paper;
 use wingbeat::report::svg::Chart;
 use wingbeat::report::{energy, sensitivity, species};
@@ -113,18 +116,14 @@ pub fn plot(args: PlotArgs) -> CliResult {
     runtime()?.block_on(async {
         let store = Store::open_read_only(&args.db.db).await?;
         if let Some(id) = args.solution {
-            let found = store.solution(id).await?.ok_or_else(|| {
-                UsageError(format!(
-                    "invalid value for --solution: no solution {id} in {}",
-                    args.db.db
-                ))
-            })?;
+            let found = crate::cli::stored_solution(&store, id, &args.db.db).await?;
             let definition = SweepDefinition::from_canonical_json(&found.definition_json)?;
             let s = &found.solution;
             let variables = s.variables();
             let condition = FlightCondition::new(s.speed_mps, s.climb_deg);
             let label = format!("solution-{id}");
-            let charts = solution_figures(&label, &definition.build_model(), &condition, variables);
+            let model = definition.model_for_parameters(&found.parameters)?;
+            let charts = solution_figures(&label, &model, &condition, variables);
             return write_charts(&args.out, &charts);
         }
         let name = args.name.expect("clap requires a name without --solution");
@@ -199,6 +198,63 @@ pub fn plot(args: PlotArgs) -> CliResult {
     })
 }
 
+/// The report's mode figures (the paper's figures 4 and 5g) from the `cruise` sweep and its
+/// distributed twin, where in the database, written to `figures`; returns the report's section
+/// on them (empty without `cruise`).
+async fn write_mode_figures(
+    store: &Store,
+    point: &HashMap<String, Vec<SolutionPoint>>,
+    distributed: &HashMap<String, Vec<SolutionPoint>>,
+    figures: &Path,
+) -> anyhow::Result<String> {
+    // The paper's sweeps have no parameter axes, so each sweep has one model.
+    let mut models = Vec::new();
+    for (name, sweeps, sweep) in [
+        ("point", point, "cruise".to_string()),
+        (
+            "distributed",
+            distributed,
+            energy::distributed_name("cruise"),
+        ),
+    ] {
+        let (Some(points), Some(stored)) = (
+            sweeps.get("cruise").filter(|p| !p.is_empty()),
+            store.find_sweep(&sweep).await?,
+        ) else {
+            continue;
+        };
+        let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
+        models.push((name, points, definition.build_model()));
+    }
+    if models.is_empty() {
+        return Ok(String::new());
+    }
+    let formulations: Vec<Formulation<'_>> = models
+        .iter()
+        .map(|(name, points, model)| Formulation {
+            name,
+            points,
+            model,
+        })
+        .collect();
+    std::fs::create_dir_all(figures).with_context(|| format!("{}", figures.display()))?;
+    for (file, svg) in [
+        (
+            modes::BY_SPEED_FIGURE,
+            modes::by_speed_figure(&formulations),
+        ),
+        (
+            modes::AT_MINIMUM_FIGURE,
+            modes::at_minimum_figure(&formulations),
+        ),
+    ] {
+        let path = figures.join(file);
+        std::fs::write(&path, svg).with_context(|| format!("{}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(modes::markdown(&formulations))
+}
+
 /// `wingbeat report`.
 pub fn report(args: ReportArgs) -> CliResult {
     runtime()?.block_on(async {
@@ -219,9 +275,10 @@ pub fn report(args: ReportArgs) -> CliResult {
                 };
                 text = paper::markdown(&sweeps, &coverage, &bird);
                 let distributed = energy::load_distributed_sweeps(&store).await?;
+                let figures = args.out.parent().unwrap_or(Path::new(".")).join("figures");
+                text += &write_mode_figures(&store, &sweeps, &distributed, &figures).await?;
                 if !distributed.is_empty() {
                     text += &energy::markdown(&sweeps, &distributed);
-                    let figures = args.out.parent().unwrap_or(Path::new(".")).join("figures");
                     write_charts(
                         &figures,
                         &[energy::power_curves_figure(&sweeps, &distributed, &bird)],

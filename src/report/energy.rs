@@ -5,6 +5,7 @@
 
 use crate::physics::Bird;
 use crate::report::figures::{BLUE, GREY, RED, SolutionPoint, climb_optima, globals};
+use crate::report::modes::{self, Mode};
 use crate::report::paper::{self, PAPER_SWEEPS};
 use crate::report::pennycuick;
 use crate::report::svg::{Chart, Series, Style};
@@ -47,6 +48,21 @@ fn minimum(points: &[SolutionPoint]) -> Option<&SolutionPoint> {
     globals(points)
         .into_iter()
         .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
+}
+
+/// Whether a mode is among the converged runs at the cruise sweep's minimum-power speed.
+fn mode_at_minimum(
+    sweeps: &HashMap<String, Vec<SolutionPoint>>,
+    mode: Mode,
+) -> Option<(bool, String)> {
+    let (v, found) = modes::at_minimum(sweeps.get("cruise")?, mode)?;
+    Some(match found {
+        Some(p) => (
+            true,
+            format!("at {v} m/s: {} [{}]", paper::describe(p), p.class),
+        ),
+        None => (false, format!("none at {v} m/s")),
+    })
 }
 
 /// One of the paper's conclusions, judged on one formulation's sweeps: `Some((holds, the
@@ -110,43 +126,11 @@ const CONCLUSIONS: [(&str, Judge); 11] = [
     ),
     (
         "A stiff-wing mode (E ≥ 0.95) is among the converged optima at the minimum-power speed",
-        |s| {
-            let points = s.get("cruise")?;
-            let v = minimum(points)?.speed_mps;
-            let best = points
-                .iter()
-                .filter(|p| p.speed_mps == v && p.variables[4] >= 0.95)
-                .min_by(|a, b| a.power_w.total_cmp(&b.power_w));
-            Some(match best {
-                Some(p) => (
-                    true,
-                    format!("at {v} m/s: {} [{}]", paper::describe(p), p.class),
-                ),
-                None => (false, format!("none at {v} m/s")),
-            })
-        },
+        |s| mode_at_minimum(s, Mode::StiffWing),
     ),
     (
         "A flex mode (0.3 ≤ E ≤ 0.7, above 8 Hz) is among the converged optima at the minimum-power speed",
-        |s| {
-            let points = s.get("cruise")?;
-            let v = minimum(points)?.speed_mps;
-            let best = points
-                .iter()
-                .filter(|p| {
-                    p.speed_mps == v
-                        && (0.3..=0.7).contains(&p.variables[4])
-                        && p.variables[0] > 8.0
-                })
-                .min_by(|a, b| a.power_w.total_cmp(&b.power_w));
-            Some(match best {
-                Some(p) => (
-                    true,
-                    format!("at {v} m/s: {} [{}]", paper::describe(p), p.class),
-                ),
-                None => (false, format!("none at {v} m/s")),
-            })
-        },
+        |s| mode_at_minimum(s, Mode::Flex),
     ),
     (
         "At low speed a flexed upstroke saves power: the free optimum beats the E = 1 control at or below 10 m/s",
@@ -161,7 +145,7 @@ const CONCLUSIONS: [(&str, Judge); 11] = [
         |s| {
             let hover = paper::at_speed(s.get("cruise")?, 0.0)?;
             Some((
-                hover.variables[4] >= 0.95 && hover.variables[1] >= 74.9,
+                modes::is_extended(hover) && modes::elevation_at_bound(hover),
                 paper::describe(hover),
             ))
         },
@@ -173,7 +157,7 @@ const CONCLUSIONS: [(&str, Judge); 11] = [
             let global = globals(points).into_iter().next()?;
             let flexed = points
                 .iter()
-                .filter(|p| p.variables[4] < 0.9 && p.variables[0] > 12.0)
+                .filter(|p| modes::is_flexed(p) && p.variables[0] > modes::HOVER_FLEX_CLAIM_HZ)
                 .min_by(|a, b| a.power_w.total_cmp(&b.power_w));
             Some(match flexed {
                 Some(f) => (
@@ -198,7 +182,7 @@ const CONCLUSIONS: [(&str, Judge); 11] = [
             let g = globals(s.get("climb")?);
             let extended = g
                 .iter()
-                .filter(|p| p.variables[4] >= 0.95 && p.variables[1] >= 74.9)
+                .filter(|p| modes::is_extended(p) && modes::elevation_at_bound(p))
                 .count();
             Some((
                 extended == g.len(),

@@ -1,8 +1,10 @@
 //! Figures and the comparison with the paper, from sweeps in the database.
 
 pub mod discretisation;
+pub mod drawing;
 pub mod energy;
 pub mod figures;
+pub mod modes;
 pub mod paper;
 pub mod pennycuick;
 pub mod sensitivity;

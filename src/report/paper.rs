@@ -5,6 +5,7 @@ use crate::physics::Bird;
 use crate::report::figures::{
     SolutionPoint, climb_optima, globals, load_solutions, stroke_plane_from_horizontal_deg,
 };
+use crate::report::modes::{self, Mode};
 use crate::report::pennycuick;
 use crate::store::{Store, StoreResult, SweepStatus};
 use std::collections::HashMap;
@@ -118,47 +119,31 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
         &["cruise-massless"],
         &|| at_speed(get("cruise-massless")?, 6.0).map(describe),
     );
-    let own_minimum = || {
-        power_curve(cruise())
-            .into_iter()
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|c| c.0)
-    };
-    let mode_at_minimum = |select: &dyn Fn(&SolutionPoint) -> bool, what: &str| -> Option<String> {
-        let v = own_minimum()?;
-        Some(
-            match cruise()
-                .iter()
-                .filter(|p| p.speed_mps == v && select(p))
-                .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
-            {
-                Some(best) => format!(
-                    "at {v} m/s (the program's minimum-power speed): {} [{}]",
-                    describe(best),
-                    best.class
-                ),
-                None => format!(
-                    "no converged run {what} at {v} m/s (the program's minimum-power speed)"
-                ),
-            },
-        )
+    let mode_at_minimum = |mode: Mode| -> Option<String> {
+        let (v, found) = modes::at_minimum(cruise(), mode)?;
+        Some(match found {
+            Some(best) => format!(
+                "at {v} m/s (the program's minimum-power speed): {} [{}]",
+                describe(best),
+                best.class
+            ),
+            None => format!(
+                "no converged run with {} at {v} m/s (the program's minimum-power speed)",
+                mode.rule()
+            ),
+        })
     };
     row(
         "Stiff-wing mode at the minimum-power speed",
         "5.1 Hz, Φ 36°, fully extended (E = 1)",
         &["cruise"],
-        &|| mode_at_minimum(&|p| p.variables[4] >= 0.95, "with E ≥ 0.95"),
+        &|| mode_at_minimum(Mode::StiffWing),
     );
     row(
         "Flex mode at the minimum-power speed",
         "wing flexed to about half length at mid-upstroke, more than 8 Hz",
         &["cruise"],
-        &|| {
-            mode_at_minimum(
-                &|p| (0.3..=0.7).contains(&p.variables[4]) && p.variables[0] > 8.0,
-                "with 0.3 ≤ E ≤ 0.7 above 8 Hz",
-            )
-        },
+        &|| mode_at_minimum(Mode::Flex),
     );
     row(
         "Mode switches with speed (jumps of the global solution)",
@@ -239,11 +224,11 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
             let global = globals(points).into_iter().next()?;
             // The paper's claim is about flexed upstrokes above 12 Hz; the cheapest flexed one
             // at any frequency is given beside it where it is another.
-            const CLAIM_HZ: f64 = 12.0;
+            const CLAIM_HZ: f64 = modes::HOVER_FLEX_CLAIM_HZ;
             let cheapest = |above_hz: f64| {
                 points
                     .iter()
-                    .filter(|p| p.variables[4] < 0.9 && p.variables[0] > above_hz)
+                    .filter(|p| modes::is_flexed(p) && p.variables[0] > above_hz)
                     .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
             };
             let extra = |f: &SolutionPoint| 100.0 * (f.power_w / global.power_w - 1.0);

@@ -220,7 +220,7 @@ pub fn markdown(definition: &SweepDefinition, free: &[Curve], control: &[Curve])
     // Elasticities per input.
     let _ = writeln!(
         md,
-        "\n| input | values | elasticity of the least power | elasticity of its speed | stiff-wing mode (E > 0.95) at the minimum |\n|---|---|---|---|---|"
+        "\n| input | values | elasticity of the least power | elasticity of its speed | stiff-wing mode (E ≥ 0.95) at the minimum |\n|---|---|---|---|---|"
     );
     for input in &inputs(free) {
         let curves: Vec<&Curve> = free
@@ -241,7 +241,7 @@ pub fn markdown(definition: &SweepDefinition, free: &[Curve], control: &[Curve])
             .iter()
             .filter_map(|c| {
                 let m = c.minimum()?;
-                (m.extension_amplitude > 0.95)
+                (m.extension_amplitude >= crate::report::modes::EXTENDED)
                     .then(|| format!("at {} = {}", input, c.parameter.as_ref().unwrap().1))
             })
             .collect();

@@ -100,7 +100,7 @@ fn format_tick(t: f64) -> String {
 }
 
 /// Text for XML character data and for attribute values in double quotes.
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

@@ -81,7 +81,7 @@ impl Store {
     pub async fn solution(&self, solution_id: i64) -> StoreResult<Option<SolutionDetail>> {
         let sql = "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \
              v.stroke_plane_deg, v.extension_amplitude, v.power_w, v.class, v.flight_power_w, v.induced_power_w, v.profile_power_w, \
-             v.aerodynamic_work_w, sw.definition_json FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
+             v.aerodynamic_work_w, sw.definition_json, v.parameters FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
              WHERE v.solution_id = $1";
         Ok(
             on_pool!(self, pool => sqlx::query_as(sql).bind(solution_id).fetch_optional(pool).await?),

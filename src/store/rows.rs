@@ -312,6 +312,8 @@ pub struct SolutionDetail {
     pub solution: SolutionRow,
     /// Canonical JSON of the sweep's definition.
     pub definition_json: String,
+    /// Its condition's parameter values (`{}`: the sweep's own).
+    pub parameters: String,
 }
 
 /// Column names and rows as JSON.

@@ -235,6 +235,22 @@ impl SweepDefinition {
         )
     }
 
+    /// The model a stored condition of this sweep was solved with, from its parameter values
+    /// (`conditions.parameters_json`; `{}` for the sweep's own).
+    pub fn model_for_parameters(
+        &self,
+        parameters_json: &str,
+    ) -> crate::Result<crate::physics::Model> {
+        let parameters = parse_parameters_json(parameters_json)?;
+        let variant = self.variant(&parameters).map_err(|e| {
+            crate::Error::Store(format!(
+                "parameters {parameters_json} of sweep `{}`: {e}",
+                self.name
+            ))
+        })?;
+        Ok(self.build_variant_model(&variant))
+    }
+
     /// Reads and validates the sweep file at `path` (bird and polar paths are relative to it).
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let text = read_text(path)?;

@@ -1,7 +1,7 @@
 //! Parameter axes: sweeps over the bird and the model (issue "Sweeps over the bird and the
 //! model"), checked against docs/model.md section 10's reference values.
 
-use crate::util::{TestCommand, query_first, query_json, wingbeat_ok};
+use crate::util::{TestCommand, query_first, query_json, sweep_run, wingbeat_ok};
 use std::path::Path;
 use wingbeat::sweep::{SweepDefinition, Vary};
 
@@ -98,13 +98,7 @@ fn bad_axes_are_refused_with_the_key_and_nothing_is_written() {
         "name = \"tiny\"\n[grid]\nspeed_mps = 10\nclimb_deg = 0\n[problem]\nlevels = 1\n[model]\ntime_steps = 100\nstrips = 8\n",
     )
     .unwrap();
-    wingbeat_ok(&[
-        "sweep",
-        "run",
-        good.to_str().unwrap(),
-        "--db",
-        db.to_str().unwrap(),
-    ]);
+    sweep_run(&good, &db);
     let fingerprint = || {
         TestCommand::query(
             &db,
@@ -205,13 +199,7 @@ fn a_changed_parameter_reaches_the_model_in_eval_and_in_a_sweep() {
     )
     .unwrap();
     let db = dir.path().join("scales.db");
-    wingbeat_ok(&[
-        "sweep",
-        "run",
-        sweep.to_str().unwrap(),
-        "--db",
-        db.to_str().unwrap(),
-    ]);
+    sweep_run(&sweep, &db);
     let rows = query_json(
         &db,
         "SELECT parameters, power_w FROM global_solutions ORDER BY condition_index",

@@ -154,4 +154,33 @@ fn figures_and_report_from_small_sweeps() {
         "coverage table"
     );
     assert!(text.contains("| 6 | ") && text.contains("| 14 | "));
+
+    // The modes drawn beside the report, and linked from it: one column per paper mode speed
+    // (at the nearest grid speed: 0 for 2.7, 6 for 6.4 and 9.1, 14 for 12.7 and 16.1), one per mode
+    // at the minimum-power speed, each column in the three views.
+    for (figure, columns) in [("modes-by-speed.svg", 5), ("modes-at-minimum.svg", 3)] {
+        assert!(
+            text.contains(&format!("(figures/{figure})")),
+            "the report links {figure}"
+        );
+        let svg = std::fs::read_to_string(figures.join(figure)).unwrap();
+        check_well_formed(&svg);
+        let document = roxmltree::Document::parse(&svg).unwrap();
+        let drawn = document
+            .descendants()
+            .filter(|n| n.has_tag_name("g") && n.attribute("class") == Some("mode"))
+            .count();
+        let missing =
+            svg.matches("none converged").count() + svg.matches("no converged run").count();
+        assert_eq!(drawn + 3 * missing, 3 * columns, "{figure}");
+    }
+    let by_speed = std::fs::read_to_string(figures.join("modes-by-speed.svg")).unwrap();
+    for (grid, paper) in [(0, "2.7"), (6, "9.1"), (14, "16.1")] {
+        let label = format!("{grid} m/s · point</text>");
+        let paper = format!("(the paper's {paper} m/s)");
+        assert!(
+            by_speed.contains(&label) && by_speed.contains(&paper),
+            "{label} {paper}"
+        );
+    }
 }

@@ -196,6 +196,14 @@ pub fn runtime() -> tokio::runtime::Runtime {
         .unwrap()
 }
 
+/// `wingbeat sweep run SWEEP --db DB`, which must succeed.
+pub fn sweep_run(sweep: &Path, db: &Path) -> Output {
+    TestCommand::new(&["sweep", "run"])
+        .arg(sweep)
+        .db(db)
+        .expect_success()
+}
+
 /// Writes sweep file text to `dir/fast.toml`.
 pub fn write_sweep(dir: &Path, text: &str) -> PathBuf {
     let path = dir.join("fast.toml");

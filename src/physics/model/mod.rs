@@ -23,11 +23,13 @@ mod gradient;
 mod kinematics;
 mod number;
 mod pass;
+mod pose;
 mod settings;
 
 pub use evaluation::{EnergyBudget, Evaluation, TraceRow, Wingbeat};
 pub use number::{ModelNumber, ReferenceGradient5, partials, seed};
 pub(crate) use pass::Pass;
+pub use pose::{StripPose, WingPose};
 pub use settings::{
     InducedMode, ModelSettings, NEGATIVE_WORK_FACTOR, PowerMode, SCALE, SIGMA_MAX_DEG, STRIPS,
     TIME_STEPS, WING_MASS_OVERRIDE_KG,

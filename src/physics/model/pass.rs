@@ -276,7 +276,7 @@ impl Model {
     }
 
     /// The wing tip in wind axes, m (for traces).
-    fn tip_position<T: ModelNumber>(&self, arm: &Segment<T>, e: T) -> [f64; 3] {
+    pub(super) fn tip_position<T: ModelNumber>(&self, arm: &Segment<T>, e: T) -> [f64; 3] {
         let r = &arm.rotation;
         let tip = self.bird.wing_length_m * e.re();
         [r[0][1].re() * tip, r[1][1].re() * tip, r[2][1].re() * tip]

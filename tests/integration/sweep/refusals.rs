@@ -1,7 +1,9 @@
 //! Bad input is refused with a message naming the file, the key and the range, and changes
 //! nothing; an old schema is refused by the read-only commands until `db upgrade`.
 
-use crate::util::{FAST_SWEEP, TestCommand, count, fingerprint, runtime, wingbeat_ok, write_sweep};
+use crate::util::{
+    FAST_SWEEP, TestCommand, count, fingerprint, runtime, sweep_run, wingbeat_ok, write_sweep,
+};
 use std::path::Path;
 
 #[test]
@@ -12,13 +14,7 @@ fn bad_input_is_refused_and_changes_nothing() {
         .replace("levels = 2", "levels = 1");
     let sweep = write_sweep(dir.path(), &tiny);
     let db = dir.path().join("w.db");
-    wingbeat_ok(&[
-        "sweep",
-        "run",
-        sweep.to_str().unwrap(),
-        "--db",
-        db.to_str().unwrap(),
-    ]);
+    sweep_run(&sweep, &db);
     let before = fingerprint(&db);
     let bad_cases: [(&str, String, &[&str]); 7] = [
         (

@@ -2,7 +2,7 @@
 //! nothing committed lost and nothing duplicated.
 
 use crate::util::{
-    TestCommand, assert_complete_and_unique, count, results, runtime, wingbeat_ok, write_sweep,
+    TestCommand, assert_complete_and_unique, count, results, runtime, sweep_run, write_sweep,
 };
 use std::path::Path;
 use std::process::{Child, Command, Output};
@@ -63,13 +63,7 @@ fn long_reference() -> &'static Vec<String> {
         let dir = tempfile::tempdir().unwrap();
         let sweep = write_sweep(dir.path(), LONG_SWEEP);
         let db = dir.path().join("reference.db");
-        wingbeat_ok(&[
-            "sweep",
-            "run",
-            sweep.to_str().unwrap(),
-            "--db",
-            db.to_str().unwrap(),
-        ]);
+        sweep_run(&sweep, &db);
         let r = results(&db);
         assert_eq!(r.len(), 256);
         r

@@ -1,6 +1,8 @@
 //! Retrying failed jobs, with recorded solver settings or from new perturbed starts.
 
-use crate::util::{FAST_SWEEP, assert_complete_and_unique, count, wingbeat_ok, write_sweep};
+use crate::util::{
+    FAST_SWEEP, assert_complete_and_unique, count, sweep_run, wingbeat_ok, write_sweep,
+};
 
 #[test]
 fn retry_reruns_failed_jobs_with_recorded_solver_settings() {
@@ -10,13 +12,7 @@ fn retry_reruns_failed_jobs_with_recorded_solver_settings() {
         &FAST_SWEEP.replace("strips = 16", "strips = 16\n[solver]\nmax_evaluations = 5"),
     );
     let db = dir.path().join("retry.db");
-    wingbeat_ok(&[
-        "sweep",
-        "run",
-        sweep.to_str().unwrap(),
-        "--db",
-        db.to_str().unwrap(),
-    ]);
+    sweep_run(&sweep, &db);
     let failed = count(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'failed'");
     assert!(
         failed > 32,

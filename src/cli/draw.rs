@@ -1,0 +1,202 @@
+//! `wingbeat draw`: both wings drawn through the beat from the model's own geometry, for given
+//! kinematics, a stored solution, or a condition's global solution.
+
+use crate::cli::args::{ModelArgs, UsageError, flag_error};
+use crate::cli::runtime;
+use crate::cli::sweep::DbArgs;
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+use wingbeat::commands;
+use wingbeat::physics::{FlightCondition, Model};
+use wingbeat::report::drawing::{self, Subject, View};
+use wingbeat::store::Store;
+use wingbeat::sweep::SweepDefinition;
+
+/// Draw both wings through the beat (SVG): for given kinematics (as `eval`), for a stored
+/// solution (`--solution ID`), or for a condition's global solution (`--sweep NAME --speed V`).
+#[derive(Debug, Args)]
+pub struct DrawArgs {
+    /// Flight speed, m/s (with the kinematics, or with --sweep).
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
+    speed: Option<f64>,
+    /// Climb angle, degrees.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "DEG",
+        allow_negative_numbers = true
+    )]
+    climb: f64,
+    /// Wingbeat frequency, Hz.
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
+    frequency: Option<f64>,
+    /// Elevation amplitude, degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    elevation_amplitude: Option<f64>,
+    /// Pronation amplitude, degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pronation_amplitude: Option<f64>,
+    /// Stroke-plane angle, degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    stroke_plane: Option<f64>,
+    /// Upstroke extension amplitude, 0 to 1.
+    #[arg(long, value_name = "E", allow_negative_numbers = true)]
+    extension_amplitude: Option<f64>,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Draw this stored solution (its `solution_id` in solutions_view), with its sweep's model.
+    #[arg(long, value_name = "ID", conflicts_with_all = ["sweep", "frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude"])]
+    solution: Option<i64>,
+    /// Draw this sweep's global solution at --speed (and --climb), with its model.
+    #[arg(long, value_name = "NAME", conflicts_with_all = ["frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude"])]
+    sweep: Option<String>,
+    #[command(flatten)]
+    db: DbArgs,
+    /// The SVG file to write.
+    #[arg(long, default_value = "wingbeat.svg", value_name = "FILE.svg")]
+    out: PathBuf,
+    /// Moments of the beat to draw.
+    #[arg(long, default_value_t = 8)]
+    phases: usize,
+    /// Views, comma-separated: front, side, top (default all three; with --animate front,side).
+    #[arg(long, value_delimiter = ',', value_name = "VIEWS")]
+    views: Option<Vec<String>>,
+    /// One looping animation of the whole beat (SMIL: it plays in a browser, no script).
+    #[arg(long)]
+    animate: bool,
+    /// With --animate: how many times slower than the real beat.
+    #[arg(long, default_value_t = 10.0, value_name = "K")]
+    slow: f64,
+}
+
+/// Moments a picture may draw.
+const PHASES: wingbeat::physics::limits::Limit = wingbeat::physics::limits::Limit::whole(1.0, 64.0);
+/// How much slower than the real beat an animation may play.
+const SLOW: wingbeat::physics::limits::Limit =
+    wingbeat::physics::limits::Limit::new(1.0, 10_000.0, "");
+
+/// `wingbeat draw`.
+pub fn run(args: DrawArgs) -> anyhow::Result<()> {
+    let check = |flag: &str, limit: wingbeat::physics::limits::Limit, value: f64| {
+        limit
+            .check(flag, value)
+            .map_err(|e| UsageError(commands::refusal(flag, &e)))
+    };
+    check("--phases", PHASES, args.phases as f64)?;
+    check("--slow", SLOW, args.slow)?;
+    let views: Vec<View> = match &args.views {
+        None if args.animate => vec![View::Front, View::Side],
+        None => View::ALL.to_vec(),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                View::parse(n).ok_or_else(|| {
+                    UsageError(format!(
+                        "invalid value for --views: `{n}`; allowed front, side, top"
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?,
+    };
+    let (model, condition, variables, origin) = subject_of(&args)?;
+    let wingbeat = commands::wingbeat_from_user(variables).map_err(flag_error)?;
+    let (evaluation, _) = commands::evaluate(&model, &condition, &wingbeat);
+    let caption = format!(
+        "{}{}, {} m/s, climb {}°: f {:.2} Hz, Φ {:.1}°, Θ {:.1}°, γ {:.1}°, E {:.2}; {:.2} W ({} power)",
+        model.bird().name,
+        origin,
+        condition.speed_mps,
+        condition.climb_deg(),
+        variables[0],
+        variables[1],
+        variables[2],
+        variables[3],
+        variables[4],
+        evaluation.power_w,
+        model.settings().power.name()
+    );
+    let subject = Subject {
+        model: &model,
+        wingbeat,
+        caption,
+    };
+    let svg = if args.animate {
+        drawing::animation(&subject, &views, args.slow, 48)
+    } else {
+        drawing::beat(&subject, args.phases, &views)
+    };
+    std::fs::write(&args.out, svg).with_context(|| format!("--out {}", args.out.display()))?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// The model, condition and kinematics (user units) to draw, and where they come from.
+fn subject_of(args: &DrawArgs) -> anyhow::Result<(Model, FlightCondition, [f64; 5], String)> {
+    if let Some(id) = args.solution {
+        return runtime()?.block_on(async {
+            let store = Store::open_read_only(&args.db.db).await?;
+            let found = crate::cli::stored_solution(&store, id, &args.db.db).await?;
+            let definition = SweepDefinition::from_canonical_json(&found.definition_json)?;
+            let model = definition.model_for_parameters(&found.parameters)?;
+            let s = &found.solution;
+            let origin = format!(" (solution {id} of `{}`, {})", found.sweep, s.class);
+            Ok((
+                model,
+                FlightCondition::new(s.speed_mps, s.climb_deg),
+                s.variables(),
+                origin,
+            ))
+        });
+    }
+    let speed = args
+        .speed
+        .ok_or_else(|| UsageError("--speed is required (or --solution ID)".to_string()))?;
+    let condition = FlightCondition::new(speed, args.climb);
+    condition.validate().map_err(flag_error)?;
+    if let Some(name) = &args.sweep {
+        return runtime()?.block_on(async {
+            let store = Store::open_read_only(&args.db.db).await?;
+            let stored = store
+                .find_sweep(name)
+                .await?
+                .ok_or_else(|| UsageError(format!("invalid value for --sweep: no sweep `{name}` in {}", args.db.db)))?;
+            let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
+            let globals = store.globals_with_parameters(name).await?;
+            let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+            let (parameters, global) = globals
+                .iter()
+                .find(|(_, g)| close(g.speed_mps, speed) && close(g.climb_deg, args.climb))
+                .ok_or_else(|| {
+                    let speeds: Vec<String> = globals
+                        .iter()
+                        .filter(|(_, g)| close(g.climb_deg, args.climb))
+                        .map(|(_, g)| g.speed_mps.to_string())
+                        .collect();
+                    UsageError(format!(
+                        "invalid value for --speed: sweep `{name}` has no global solution at {speed} m/s, climb {} deg; it has one at {}",
+                        args.climb,
+                        if speeds.is_empty() { "no speed at that climb angle".to_string() } else { format!("{} m/s", speeds.join(", ")) }
+                    ))
+                })?;
+            let model = definition.model_for_parameters(parameters)?;
+            Ok((model, condition, global.variables(), format!(" (global solution of `{name}`)")))
+        });
+    }
+    let flags = [
+        ("--frequency", args.frequency),
+        ("--elevation-amplitude", args.elevation_amplitude),
+        ("--pronation-amplitude", args.pronation_amplitude),
+        ("--stroke-plane", args.stroke_plane),
+        ("--extension-amplitude", args.extension_amplitude),
+    ];
+    let mut variables = [0.0; 5];
+    for (slot, (flag, value)) in variables.iter_mut().zip(flags) {
+        *slot = value.ok_or_else(|| {
+            UsageError(format!(
+                "{flag} is required: give the five variables, --solution ID, or --sweep NAME"
+            ))
+        })?;
+    }
+    Ok((args.model.model()?, condition, variables, String::new()))
+}
