@@ -12,7 +12,7 @@ fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-/// The commands that wrote the shipped bird files (README "Birds"), with their measurements.
+/// The commands that wrote the shipped bird files (docs/reproduction.md, "Other birds"), with their measurements.
 const SHIPPED: [(&str, &[&str]); 2] = [
     (
         "birds/jackdaw.toml",
