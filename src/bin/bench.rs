@@ -99,8 +99,9 @@ fn store_throughput(postgres: Option<&str>) -> f64 {
 }
 
 /// Claims per second on a PostgreSQL queue: `clients` connections at once, each claiming one
-/// job at a time until none is left (the claim alone: no solve, no commit).
-fn claims_per_second(url: &str, clients: usize) {
+/// job at a time until none is left (the claim alone: no solve, no commit). Returns the rate and
+/// whether every claim was distinct.
+fn claims_per_second(url: &str, clients: usize) -> (f64, bool) {
     use wingbeat::store::{ExpansionPlan, PlannedCondition, Store};
     let location: wingbeat::store::Location = url.parse().expect("--postgres URL");
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -150,26 +151,58 @@ fn claims_per_second(url: &str, clients: usize) {
             all.len() as f64 / seconds,
             distinct.len()
         );
-    });
+        (all.len() as f64 / seconds, distinct.len() == all.len())
+    })
+}
+
+/// Writes the table's rows (what, and its value) as Markdown, for `scripts/bench`.
+fn write_markdown(path: Option<&str>, rows: &[(String, String)]) {
+    if let Some(path) = path {
+        let text: String = rows
+            .iter()
+            .map(|(what, value)| format!("| {what} | {value} |\n"))
+            .collect();
+        std::fs::write(path, text).expect("--markdown FILE");
+    }
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
+    let markdown = args
+        .iter()
+        .position(|a| a == "--markdown")
+        .map(|i| args.get(i + 1).expect("--markdown FILE").clone());
     // `--postgres URL`: the store and queue measurements on that database, and nothing else.
     if let Some(i) = args.iter().position(|a| a == "--postgres") {
         let url = args.get(i + 1).expect("--postgres URL");
-        claims_per_second(url, 16);
-        store_throughput(Some(url));
+        let clients = 16;
+        let (claims, distinct) = claims_per_second(url, clients);
+        let rate = store_throughput(Some(url));
+        let rows = [
+            (
+                format!("PostgreSQL queue: single-job claims, {clients} clients at once"),
+                format!(
+                    "{claims:.0} claims/s, {}",
+                    if distinct {
+                        "every claim distinct"
+                    } else {
+                        "SOME CLAIMED TWICE"
+                    }
+                ),
+            ),
+            (
+                "PostgreSQL store: the cruise sweep's jobs claimed and committed in batches of 64"
+                    .to_string(),
+                format!("{rate:.0} jobs/s"),
+            ),
+        ];
+        write_markdown(markdown.as_deref(), &rows);
         return;
     }
     // `--model-only`: just the evaluation timings (for instruction counts).
     let model_only =
         args.iter().any(|a| a == "--model-only") || args.iter().any(|a| a == "--profile");
-    let markdown = args
-        .iter()
-        .position(|a| a == "--markdown")
-        .map(|i| args.get(i + 1).expect("--markdown FILE").clone());
     // The table's rows: what, and its value.
     let mut rows: Vec<(String, String)> = Vec::new();
     if !model_only {
@@ -330,11 +363,5 @@ fn main() {
             }
         }
     }
-    if let Some(path) = markdown {
-        let text: String = rows
-            .iter()
-            .map(|(what, value)| format!("| {what} | {value} |\n"))
-            .collect();
-        std::fs::write(&path, text).expect("--markdown FILE");
-    }
+    write_markdown(markdown.as_deref(), &rows);
 }
