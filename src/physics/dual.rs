@@ -13,6 +13,10 @@ use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 /// The gradient number type: a value and its derivatives along the five wingbeat variables.
 pub type Gradient5 = Dual<5>;
 
+/// A value and its derivatives along all eight wingbeat variables (the paper's five and the
+/// asymmetry's three), for problems that free the asymmetry.
+pub type Gradient8 = Dual<8>;
+
 /// A value and its derivatives along `N` directions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dual<const N: usize> {

@@ -20,10 +20,11 @@ pub(crate) mod strips;
 
 pub use bird::{Bird, Planform};
 pub use condition::FlightCondition;
-pub use dual::Gradient5;
+pub use dual::{Gradient5, Gradient8};
 pub use model::{
-    EnergyBudget, Evaluation, InducedMode, Model, ModelNumber, ModelSettings, PowerMode,
-    ReferenceGradient5, Trace, TraceRow, WakeMode, Wingbeat, partials, seed,
+    EnergyBudget, Evaluation, InducedMode, Model, ModelNumber, ModelSettings, PAPER_ASYMMETRY,
+    PowerMode, ReferenceGradient5, Trace, TraceRow, VARIABLE_COUNT, WakeMode, Wingbeat, partials,
+    seed,
 };
 pub use number::Number;
 pub use polar::{HighAngleOverride, HighAngleParameters, Polar};

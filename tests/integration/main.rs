@@ -1,5 +1,6 @@
 //! The integration tests, as one test binary: the crate is linked once instead of once per file.
 
+mod asymmetry;
 mod birds;
 mod cli;
 mod distributed_mass;

@@ -1,9 +1,20 @@
-//! What goes into an evaluation (the five wingbeat variables) and what comes out of it: the
-//! forces and power, the energy budget, and one row per time step for traces.
+//! What goes into an evaluation (the wingbeat's variables: the paper's five and the three of
+//! its asymmetry) and what comes out of it: the forces and power, the energy budget, and one
+//! row per time step for traces.
 
 use crate::physics::model::ModelNumber;
 
-/// The five wingbeat variables (docs/model.md section 2), angles in radians.
+/// How many wingbeat variables there are: the paper's five, then the elevation and pronation
+/// offsets and the downstroke's share of the beat.
+pub const VARIABLE_COUNT: usize = 8;
+
+/// The paper's values of the three asymmetry variables `(Phi0, Theta0, tau)`: no offsets, and
+/// a downstroke that takes half the beat.
+pub const PAPER_ASYMMETRY: [f64; 3] = [0.0, 0.0, 0.5];
+
+/// The wingbeat's variables (docs/model.md section 2), angles in radians: the paper's five,
+/// and the elevation and pronation offsets and the downstroke's share (the paper's 0, 0 and
+/// 1/2 unless set).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wingbeat<T> {
     /// Wingbeat frequency `f`, Hz.
@@ -16,6 +27,12 @@ pub struct Wingbeat<T> {
     pub stroke_plane: T,
     /// Upstroke extension amplitude `E` (wing length at mid-upstroke over full length).
     pub extension_amplitude: T,
+    /// Elevation offset `Phi0`, radians: the elevation about which the wing beats.
+    pub elevation_offset: T,
+    /// Pronation offset `Theta0`, radians: the pronation about which the wing twists.
+    pub pronation_offset: T,
+    /// The downstroke's share `tau` of the beat's period (0 < tau < 1).
+    pub downstroke_share: T,
 }
 
 impl Wingbeat<f64> {
@@ -33,7 +50,40 @@ impl Wingbeat<f64> {
             pronation_amplitude: pronation_amplitude_deg.to_radians(),
             stroke_plane: stroke_plane_deg.to_radians(),
             extension_amplitude,
+            elevation_offset: 0.0,
+            pronation_offset: 0.0,
+            downstroke_share: 0.5,
         }
+    }
+
+    /// The same wingbeat with the asymmetry `(Phi0, Theta0, tau)`, radians and fraction.
+    pub fn with_asymmetry(self, [phi0, theta0, tau]: [f64; 3]) -> Self {
+        Self {
+            elevation_offset: phi0,
+            pronation_offset: theta0,
+            downstroke_share: tau,
+            ..self
+        }
+    }
+
+    /// All eight variables, internal units, in the order of [`Wingbeat::from_variables`].
+    pub fn variables(&self) -> [f64; VARIABLE_COUNT] {
+        let [a, b, c, d, e] = self.to_array();
+        [
+            a,
+            b,
+            c,
+            d,
+            e,
+            self.elevation_offset,
+            self.pronation_offset,
+            self.downstroke_share,
+        ]
+    }
+
+    /// The wingbeat of all eight variables `(f, Phi, Theta, gamma, E, Phi0, Theta0, tau)`.
+    pub fn from_variables(x: [f64; VARIABLE_COUNT]) -> Self {
+        Self::from_array([x[0], x[1], x[2], x[3], x[4]]).with_asymmetry([x[5], x[6], x[7]])
     }
 
     /// The variables as an array in the paper's order `(f, Phi, Theta, gamma, E)`.
@@ -55,21 +105,52 @@ impl Wingbeat<f64> {
             pronation_amplitude: x[2],
             stroke_plane: x[3],
             extension_amplitude: x[4],
+            elevation_offset: 0.0,
+            pronation_offset: 0.0,
+            downstroke_share: 0.5,
         }
     }
 }
 
 impl<T: ModelNumber> Wingbeat<T> {
     /// Internal-unit variables `(f, Phi, Theta, gamma, E)` seeded as the five gradient
-    /// directions, in that order (for `f64`, the plain values).
+    /// directions, in that order (for `f64`, the plain values), with the paper's asymmetry.
     pub fn seeded(x: [f64; 5]) -> Self {
+        let [phi0, theta0, tau] = PAPER_ASYMMETRY;
+        Self::seeded_all([x[0], x[1], x[2], x[3], x[4], phi0, theta0, tau])
+    }
+
+    /// All eight internal-unit variables seeded as gradient directions `0..8`; a number with
+    /// fewer directions holds the later variables as constants.
+    pub fn seeded_all(x: [f64; VARIABLE_COUNT]) -> Self {
         Self {
             frequency_hz: T::variable(x[0], 0),
             elevation_amplitude: T::variable(x[1], 1),
             pronation_amplitude: T::variable(x[2], 2),
             stroke_plane: T::variable(x[3], 3),
             extension_amplitude: T::variable(x[4], 4),
+            elevation_offset: T::variable(x[5], 5),
+            pronation_offset: T::variable(x[6], 6),
+            downstroke_share: T::variable(x[7], 7),
         }
+    }
+
+    /// Whether the wingbeat has the paper's symmetry: no offsets and equal halves, with no
+    /// derivative along them (then the evaluation takes the paper's path, bit for bit).
+    pub fn is_symmetric(&self) -> bool {
+        !self.has_offsets() && self.has_even_halves()
+    }
+
+    /// Whether the downstroke takes half the beat, with no derivative along its share.
+    pub fn has_even_halves(&self) -> bool {
+        self.downstroke_share.re() == 0.5
+            && self.downstroke_share.partials().iter().all(|&d| d == 0.0)
+    }
+
+    /// Whether the wingbeat has elevation or pronation offsets (or derivatives along them).
+    pub fn has_offsets(&self) -> bool {
+        let moving = |x: &T| x.re() != 0.0 || x.partials().iter().any(|&d| d != 0.0);
+        moving(&self.elevation_offset) || moving(&self.pronation_offset)
     }
 }
 

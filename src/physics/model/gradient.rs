@@ -21,7 +21,7 @@
 //! Used for both power modes without hand circumduction; circumduction (two segments) keeps
 //! the generic dual-number pass.
 
-use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
+use super::kinematics::{Beat, Half, QuarterTrig, Step, mass_point_rates};
 use super::pass::{Pass, WakeDisc, distributed_work, point_work, to_wind_axes};
 use super::{Model, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
@@ -98,6 +98,9 @@ impl Model {
             pronation_amplitude: wingbeat.pronation_amplitude.re,
             stroke_plane: wingbeat.stroke_plane.re,
             extension_amplitude: wingbeat.extension_amplitude.re,
+            elevation_offset: 0.0,
+            pronation_offset: 0.0,
+            downstroke_share: 0.5,
         };
         let beat = Beat::new(&values, [induced[0].re, induced[1].re], condition);
         let mass_span = self.bird.wing_mass_span_m;
@@ -134,12 +137,12 @@ impl Model {
         let mut square_sum = 0.0;
         let mut d_square_sum = [0.0; 8];
 
-        let mut quarter_trig = QuarterTrig::new(&self.phase_table);
+        let mut quarter_trig = QuarterTrig::new(&self.phase_table, &beat);
         for (k, phase) in self.phase_table.iter().enumerate() {
             let (c, s) = (phase.cos_p, phase.sin_p);
             // Values: the generic code in `f64`.
             let trig = quarter_trig.get(&beat, k, phase);
-            let step: Step<f64> = beat.at(c, s, trig);
+            let step: Step<f64> = beat.at(c, s, trig, Half::of(s));
             let (arm, _, _) = self.segments(&beat, &step);
             let inputs = StepInputs {
                 air_x: arm.air_x,

@@ -9,24 +9,76 @@ use crate::physics::model::ModelNumber;
 use crate::physics::number::Number;
 use std::f64::consts::PI;
 
-/// What stays fixed over one beat: the wingbeat's amplitudes and rates, the stroke plane's
-/// sine and cosine, the air's velocity in wind axes.
+/// What stays fixed over one beat: the wingbeat's amplitudes, offsets and rates, the stroke
+/// plane's sine and cosine, the air's velocity in wind axes.
 pub(super) struct Beat<T> {
     pub(super) big_phi: T,
     pub(super) big_theta: T,
     pub(super) half_sum_e: T,
     pub(super) half_diff_e: T,
-    /// The amplitudes times the beat's angular frequency `w` and `w²` (products taken once per
-    /// beat, not per step).
-    pub(super) phi_w: T,
-    pub(super) phi_w2: T,
-    pub(super) theta_w: T,
-    pub(super) e_w: T,
-    pub(super) e_w2: T,
+    /// The amplitudes times each half's angular rate of phase `w_h` and `w_h²` (products
+    /// taken once per beat, not per step), indexed by [`Half`]. The phase runs at
+    /// `w_h = pi·f/tau` in the downstroke and `pi·f/(1 - tau)` in the upstroke, both
+    /// `w = 2·pi·f` with the paper's equal halves.
+    pub(super) phi_w: [T; 2],
+    pub(super) phi_w2: [T; 2],
+    pub(super) theta_w: [T; 2],
+    pub(super) e_w: [T; 2],
+    pub(super) e_w2: [T; 2],
+    /// The elevation and pronation offsets, and whether there are any (else the paper's
+    /// kinematics and its quarter-symmetric trigonometry, bit for bit).
+    pub(super) elevation_offset: T,
+    pub(super) pronation_offset: T,
+    pub(super) offsets: bool,
     pub(super) sin_gamma: T,
     pub(super) cos_gamma: T,
     pub(super) air_wind_x: T,
     pub(super) air_wind_z: T,
+}
+
+/// The half of the beat a time step is taken in: its phase rate is that half's. The two
+/// turning points, where the rates jump, are taken once in each half by an uneven beat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Half {
+    /// `0 ≤ p ≤ pi`: the elevation falls.
+    Down = 0,
+    /// `pi ≤ p ≤ 2·pi`.
+    Up = 1,
+}
+
+impl Half {
+    /// The half of phase `p` from `sin p`, a turning point in the downstroke.
+    #[inline(always)]
+    pub(super) fn of(sin_p: f64) -> Self {
+        if sin_p.is_sign_negative() {
+            Self::Up
+        } else {
+            Self::Down
+        }
+    }
+}
+
+/// Time fraction of the beat at phase fraction `p/(2·pi)` of a beat whose downstroke takes
+/// `tau` of it (the identity for `tau = 1/2`, by a path of its own for the bits).
+pub fn time_of_phase(phase_fraction: f64, tau: f64) -> f64 {
+    if tau == 0.5 {
+        phase_fraction
+    } else if phase_fraction <= 0.5 {
+        2.0 * tau * phase_fraction
+    } else {
+        tau + (1.0 - tau) * (2.0 * phase_fraction - 1.0)
+    }
+}
+
+/// The inverse of [`time_of_phase`]: the phase fraction at time fraction `time_fraction`.
+pub fn phase_of_time(time_fraction: f64, tau: f64) -> f64 {
+    if tau == 0.5 {
+        time_fraction
+    } else if time_fraction <= tau {
+        0.5 * time_fraction / tau
+    } else {
+        0.5 + 0.5 * (time_fraction - tau) / (1.0 - tau)
+    }
 }
 
 /// The kinematics at one time step (docs/model.md section 2) with their analytic time derivatives.
@@ -54,20 +106,34 @@ impl<T: ModelNumber> Beat<T> {
         condition: &FlightCondition,
     ) -> Self {
         let omega_beat = wingbeat.frequency_hz * (2.0 * PI);
-        let omega_beat2 = omega_beat * omega_beat;
+        // Each half's phase rate: `w/(2·tau)` and `w/(2·(1 - tau))`, `w` itself when even.
+        let omega = if wingbeat.is_symmetric() {
+            [omega_beat, omega_beat]
+        } else {
+            let tau = wingbeat.downstroke_share;
+            [
+                omega_beat / (tau * 2.0),
+                omega_beat / ((T::constant(1.0) - tau) * 2.0),
+            ]
+        };
+        let squared = omega.map(|w| w * w);
         let (sin_gamma, cos_gamma) = wingbeat.stroke_plane.sin_cos();
         let big_phi = wingbeat.elevation_amplitude;
+        let big_theta = wingbeat.pronation_amplitude;
         let half_diff_e = (T::constant(1.0) - wingbeat.extension_amplitude) * 0.5;
         Self {
             big_phi,
-            big_theta: wingbeat.pronation_amplitude,
+            big_theta,
             half_sum_e: (wingbeat.extension_amplitude + 1.0) * 0.5,
             half_diff_e,
-            phi_w: big_phi * omega_beat,
-            phi_w2: big_phi * omega_beat2,
-            theta_w: wingbeat.pronation_amplitude * omega_beat,
-            e_w: half_diff_e * omega_beat,
-            e_w2: half_diff_e * omega_beat2,
+            phi_w: omega.map(|w| big_phi * w),
+            phi_w2: squared.map(|w2| big_phi * w2),
+            theta_w: omega.map(|w| big_theta * w),
+            e_w: omega.map(|w| half_diff_e * w),
+            e_w2: squared.map(|w2| half_diff_e * w2),
+            elevation_offset: wingbeat.elevation_offset,
+            pronation_offset: wingbeat.pronation_offset,
+            offsets: wingbeat.has_offsets(),
             sin_gamma,
             cos_gamma,
             air_wind_x: induced[0] - condition.speed_mps,
@@ -79,34 +145,54 @@ impl<T: ModelNumber> Beat<T> {
     /// the signs that [`Beat::at`] restores (`phi = Phi·cos p` and `theta = Theta·sin p`, and
     /// sine is odd, cosine even). The same for the four steps `k`, `N/2 - k`, `N/2 + k`,
     /// `N - k` of the quarter-symmetric phase table, so it is computed once for the four
-    /// ([`QuarterTrig`]).
+    /// ([`QuarterTrig`]). With offsets, the step's own `[sin, cos]` of `phi` and `theta`.
     #[inline(always)]
     pub(super) fn trig(&self, cos_p: f64, sin_p: f64) -> [T; 4] {
+        if self.offsets {
+            let (sin_phi, cos_phi) = (self.elevation_offset + self.big_phi * cos_p).sin_cos();
+            let (sin_theta, cos_theta) = (self.pronation_offset + self.big_theta * sin_p).sin_cos();
+            return [sin_phi, cos_phi, sin_theta, cos_theta];
+        }
         let (sin_phi, cos_phi) = (self.big_phi * cos_p.abs()).sin_cos();
         let (sin_theta, cos_theta) = (self.big_theta * sin_p.abs()).sin_cos();
         [sin_phi, cos_phi, sin_theta, cos_theta]
     }
 
-    /// The kinematics at phase `p` from the phase table's `(cos p, sin p)` and the step's
-    /// [`Beat::trig`].
+    /// The kinematics at phase `p` in half `half` from the phase table's `(cos p, sin p)` and
+    /// the step's [`Beat::trig`].
     #[inline(always)]
-    pub(super) fn at(&self, cos_p: f64, sin_p: f64, trig: [T; 4]) -> Step<T> {
+    pub(super) fn at(&self, cos_p: f64, sin_p: f64, trig: [T; 4], half: Half) -> Step<T> {
         let [sin_phi, cos_phi, sin_theta, cos_theta] = trig;
-        let signed = |x: T, negative: bool| if negative { -x } else { x };
+        let h = half as usize;
+        let signed = |x: T, negative: bool| if negative && !self.offsets { -x } else { x };
+        let (phi, theta) = if self.offsets {
+            (
+                self.elevation_offset + self.big_phi * cos_p,
+                self.pronation_offset + self.big_theta * sin_p,
+            )
+        } else {
+            (self.big_phi * cos_p, self.big_theta * sin_p)
+        };
         Step {
-            phi: self.big_phi * cos_p,
-            phi_dot: -(self.phi_w * sin_p),
-            phi_ddot: -(self.phi_w2 * cos_p),
-            theta: self.big_theta * sin_p,
-            theta_dot: self.theta_w * cos_p,
+            phi,
+            phi_dot: -(self.phi_w[h] * sin_p),
+            phi_ddot: -(self.phi_w2[h] * cos_p),
+            theta,
+            theta_dot: self.theta_w[h] * cos_p,
             e: self.half_sum_e + self.half_diff_e * sin_p,
-            e_dot: self.e_w * cos_p,
-            e_ddot: -(self.e_w2 * sin_p),
+            e_dot: self.e_w[h] * cos_p,
+            e_ddot: -(self.e_w2[h] * sin_p),
             sin_phi: signed(sin_phi, cos_p.is_sign_negative()),
             cos_phi,
             sin_theta: signed(sin_theta, sin_p.is_sign_negative()),
             cos_theta,
         }
+    }
+
+    /// [`Beat::at`] with the step's own trigonometry, in the half `sin p` falls in.
+    #[inline(always)]
+    pub(super) fn at_phase(&self, cos_p: f64, sin_p: f64) -> Step<T> {
+        self.at(cos_p, sin_p, self.trig(cos_p, sin_p), Half::of(sin_p))
     }
 }
 
@@ -124,11 +210,14 @@ pub(super) struct QuarterTrig<T> {
 }
 
 impl<T: ModelNumber> QuarterTrig<T> {
+    /// The table of a beat over `phases`; none with offsets, whose steps do not mirror.
     #[inline(always)]
-    pub(super) fn new(phases: &[Phase]) -> Self {
+    pub(super) fn new(phases: &[Phase], beat: &Beat<T>) -> Self {
         Self {
             values: [[T::zero(); 4]; QUARTER_STEPS],
-            enabled: phases.len().is_multiple_of(4) && phases.len() / 4 < QUARTER_STEPS,
+            enabled: !beat.offsets
+                && phases.len().is_multiple_of(4)
+                && phases.len() / 4 < QUARTER_STEPS,
         }
     }
 
@@ -263,8 +352,10 @@ mod tests {
                 [Gradient5::constant(0.4), Gradient5::constant(-1.2)],
                 &condition,
             );
-            let (mut cached, mut cached_dual) =
-                (QuarterTrig::new(&phases), QuarterTrig::new(&phases));
+            let (mut cached, mut cached_dual) = (
+                QuarterTrig::new(&phases, &beat),
+                QuarterTrig::new(&phases, &beat_dual),
+            );
             assert_eq!(cached.enabled, n % 4 == 0 && n < 4 * QUARTER_STEPS);
             for (k, phase) in phases.iter().enumerate() {
                 let own = beat.trig(phase.cos_p, phase.sin_p);
@@ -278,7 +369,7 @@ mod tests {
                 let read_dual = cached_dual.get(&beat_dual, k, phase);
                 assert_eq!(own_dual, read_dual, "n {n}, step {k}");
                 // The signs restored: the step's own sine and cosine, to rounding.
-                let step = beat.at(phase.cos_p, phase.sin_p, read);
+                let step = beat.at(phase.cos_p, phase.sin_p, read, Half::of(phase.sin_p));
                 assert!((step.sin_phi - step.phi.sin()).abs() < 1e-15);
                 assert!((step.cos_phi - step.phi.cos()).abs() < 1e-15);
                 assert!((step.sin_theta - step.theta.sin()).abs() < 1e-15);
@@ -298,7 +389,7 @@ mod tests {
         let w = 2.0 * PI * wingbeat.frequency_hz;
         let at = |t: f64| {
             let (sin_p, cos_p) = (w * t).sin_cos();
-            beat.at(cos_p, sin_p, beat.trig(cos_p, sin_p))
+            beat.at_phase(cos_p, sin_p)
         };
         type Pick = fn(&Step<f64>) -> f64;
         // (what, value, its first derivative, its second derivative if the step has one)
@@ -344,5 +435,49 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn an_uneven_beats_rates_are_the_time_derivatives_of_its_values() {
+        // With offsets and a downstroke of 35% of the period, the phase runs at each half's
+        // own rate: the step's rates against central differences in time, inside each half.
+        let condition = FlightCondition::new(9.0, 10.0);
+        let tau = 0.35;
+        let wingbeat =
+            Wingbeat::from_degrees(6.3, 52.0, 31.0, -40.0, 0.35).with_asymmetry([0.3, -0.2, tau]);
+        let beat = Beat::new(&wingbeat, [0.4, -1.2], &condition);
+        let period = 1.0 / wingbeat.frequency_hz;
+        let at = |t: f64| {
+            let p = 2.0 * PI * phase_of_time(t / period, tau);
+            let (sin_p, cos_p) = p.sin_cos();
+            beat.at_phase(cos_p, sin_p)
+        };
+        for fraction in [0.05, 0.2, 0.3, 0.4, 0.6, 0.9] {
+            let t = fraction * period;
+            let step = at(t);
+            assert!((step.sin_phi - step.phi.sin()).abs() < 1e-15);
+            assert!((step.cos_theta - step.theta.cos()).abs() < 1e-15);
+            let h = period * 1e-6;
+            let rate = |f: fn(&Step<f64>) -> f64| (f(&at(t + h)) - f(&at(t - h))) / (2.0 * h);
+            let close = |a: f64, b: f64| (a - b).abs() < 1e-6 * b.abs().max(1.0);
+            assert!(close(rate(|s| s.phi), step.phi_dot), "phi' at {fraction}");
+            assert!(
+                close(rate(|s| s.phi_dot), step.phi_ddot),
+                "phi'' at {fraction}"
+            );
+            assert!(
+                close(rate(|s| s.theta), step.theta_dot),
+                "theta' at {fraction}"
+            );
+            assert!(close(rate(|s| s.e), step.e_dot), "e' at {fraction}");
+            assert!(close(rate(|s| s.e_dot), step.e_ddot), "e'' at {fraction}");
+            let expected_phi =
+                0.3 + 52f64.to_radians() * (2.0 * PI * phase_of_time(fraction, tau)).cos();
+            assert!((step.phi - expected_phi).abs() < 1e-15);
+        }
+        // The downstroke (the elevation falling) lasts tau of the period.
+        assert!(at(0.0).phi > at(0.5 * tau * period).phi);
+        assert!((at(tau * period).phi - (0.3 - 52f64.to_radians())).abs() < 1e-12);
+        assert!((time_of_phase(phase_of_time(0.7, tau), tau) - 0.7).abs() < 1e-15);
     }
 }

@@ -26,7 +26,9 @@ mod pass;
 mod pose;
 mod settings;
 
-pub use evaluation::{EnergyBudget, Evaluation, TraceRow, Wingbeat};
+pub use evaluation::{
+    EnergyBudget, Evaluation, PAPER_ASYMMETRY, TraceRow, VARIABLE_COUNT, Wingbeat,
+};
 pub use number::{ModelNumber, ReferenceGradient5, partials, seed};
 pub(crate) use pass::Pass;
 pub use pose::{StripPose, WingPose};

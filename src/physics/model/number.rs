@@ -6,7 +6,8 @@
 //! serves it.
 
 use crate::physics::atan2::fast_atan2;
-use crate::physics::dual::{Dual, Gradient5};
+use crate::physics::dual::{Dual, Gradient5, Gradient8};
+use crate::physics::model::evaluation::VARIABLE_COUNT;
 use crate::physics::number::Number;
 use crate::physics::polar::Polar;
 use crate::physics::strips::{StepInputs, StripColumns, step_quantity, strip_sums, sum};
@@ -22,10 +23,12 @@ pub trait ModelNumber: Number + kernel::Kernel + 'static {
     /// variant compiled for AVX2 and FMA where the CPU has them (their product rule is a fused
     /// multiply-add; `f64` evaluations gain nothing there).
     const HAS_DERIVATIVES: bool;
-    /// Variable `index` of the five wingbeat variables with value `x` (for `f64`, just `x`).
+    /// Variable `index` of the wingbeat variables with value `x` (for `f64`, and for an index
+    /// past the number's directions, the constant `x`).
     fn variable(x: f64, index: usize) -> Self;
-    /// The derivatives along the five variables (zeros for `f64` and for constants).
-    fn partials(&self) -> [f64; 5];
+    /// The derivatives along the wingbeat variables (zeros for `f64`, for constants and past
+    /// the number's directions).
+    fn partials(&self) -> [f64; VARIABLE_COUNT];
 }
 
 /// The per-type paths of the model's hot loop, behind [`ModelNumber`] (a sealed trait: public in a
@@ -138,21 +141,35 @@ mod kernel {
         }
     }
 
+    /// `atan2` of two dual numbers: the value from the fast real path, the derivative
+    /// `d(atan2) = (x·dy - y·dx)/(x² + y²)`.
+    #[inline(always)]
+    fn dual_attack_angle<const N: usize>(y: Dual<N>, x: Dual<N>) -> Dual<N> {
+        let (x0, y0) = (x.re, y.re);
+        let inv = 1.0 / (x0 * x0 + y0 * y0);
+        let (a, b) = (x0 * inv, y0 * inv);
+        let mut eps = y.eps;
+        for (e, dx) in eps.iter_mut().zip(x.eps) {
+            *e = *e * a - dx * b;
+        }
+        Dual {
+            re: fast_atan2(y0, x0),
+            eps,
+        }
+    }
+
+    /// The eight-direction number takes the generic pass.
+    impl Kernel for Gradient8 {
+        #[inline(always)]
+        fn attack_angle(y: Self, x: Self) -> Self {
+            dual_attack_angle(y, x)
+        }
+    }
+
     impl Kernel for Gradient5 {
         #[inline(always)]
         fn attack_angle(y: Self, x: Self) -> Self {
-            // Value from the fast real path; derivative d(atan2) = (x·dy - y·dx)/(x² + y²).
-            let (x0, y0) = (x.re, y.re);
-            let inv = 1.0 / (x0 * x0 + y0 * y0);
-            let (a, b) = (x0 * inv, y0 * inv);
-            let mut eps = y.eps;
-            for (e, dx) in eps.iter_mut().zip(x.eps) {
-                *e = *e * a - dx * b;
-            }
-            Self {
-                re: fast_atan2(y0, x0),
-                eps,
-            }
+            dual_attack_angle(y, x)
         }
 
         #[inline(always)]
@@ -165,7 +182,7 @@ mod kernel {
         ) -> Option<Pass<Self>> {
             // Not `bool::then` with a closure: the closure would not be inlined into the
             // caller's AVX2 and FMA build.
-            if model.has_gradient_pass() {
+            if model.has_gradient_pass() && wingbeat.is_symmetric() {
                 Some(model.gradient_blade_pass(condition, wingbeat, induced, profile))
             } else {
                 None
@@ -194,19 +211,42 @@ impl ModelNumber for f64 {
         x
     }
 
-    fn partials(&self) -> [f64; 5] {
-        [0.0; 5]
+    fn partials(&self) -> [f64; VARIABLE_COUNT] {
+        [0.0; VARIABLE_COUNT]
     }
+}
+
+/// The first `N` of the variables' derivatives, the rest zero.
+fn padded<const N: usize>(eps: &[f64; N]) -> [f64; VARIABLE_COUNT] {
+    let mut out = [0.0; VARIABLE_COUNT];
+    out[..N].copy_from_slice(eps);
+    out
 }
 
 impl ModelNumber for Gradient5 {
     const HAS_DERIVATIVES: bool = true;
 
     fn variable(x: f64, index: usize) -> Self {
+        if index < 5 {
+            Dual::variable(x, index)
+        } else {
+            Dual::constant(x)
+        }
+    }
+
+    fn partials(&self) -> [f64; VARIABLE_COUNT] {
+        padded(&self.eps)
+    }
+}
+
+impl ModelNumber for Gradient8 {
+    const HAS_DERIVATIVES: bool = true;
+
+    fn variable(x: f64, index: usize) -> Self {
         Dual::variable(x, index)
     }
 
-    fn partials(&self) -> [f64; 5] {
+    fn partials(&self) -> [f64; VARIABLE_COUNT] {
         self.eps
     }
 }
@@ -215,11 +255,15 @@ impl ModelNumber for ReferenceGradient5 {
     const HAS_DERIVATIVES: bool = true;
 
     fn variable(x: f64, index: usize) -> Self {
-        Self::from_re(x).derivative(index)
+        if index < 5 {
+            Self::from_re(x).derivative(index)
+        } else {
+            Self::from_re(x)
+        }
     }
 
-    fn partials(&self) -> [f64; 5] {
-        let mut out = [0.0; 5];
+    fn partials(&self) -> [f64; VARIABLE_COUNT] {
+        let mut out = [0.0; VARIABLE_COUNT];
         if let Some(eps) = self.eps.0.as_ref() {
             for (o, e) in out.iter_mut().zip(eps.iter()) {
                 *o = *e;
@@ -239,8 +283,9 @@ pub fn seed(x: f64, index: usize) -> Gradient5 {
     Gradient5::variable(x, index)
 }
 
-/// The five partial derivatives of a gradient number (zeros for a constant).
-pub fn partials<T: ModelNumber>(x: &T) -> [f64; 5] {
+/// The partial derivatives of a gradient number along the wingbeat variables (zeros for a
+/// constant and past the number's directions).
+pub fn partials<T: ModelNumber>(x: &T) -> [f64; VARIABLE_COUNT] {
     x.partials()
 }
 

@@ -6,7 +6,7 @@
 //!
 //! [`Gradient5`]: crate::physics::Gradient5
 
-use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
+use super::kinematics::{Beat, Half, QuarterTrig, Step, mass_point_rates, time_of_phase};
 use super::{Model, PowerMode, TraceRow, WakeMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use crate::physics::model::ModelNumber;
@@ -114,41 +114,52 @@ impl Model {
         );
         let mut square_sum = T::zero();
 
-        let mut quarter_trig = QuarterTrig::new(&self.phase_table);
+        let n = self.phase_table.len();
+        let halves = uneven_halves(wingbeat);
+        let tau = wingbeat.downstroke_share.re();
+        let mut quarter_trig = QuarterTrig::new(&self.phase_table, &beat);
         for (k, phase) in self.phase_table.iter().enumerate() {
             let trig = quarter_trig.get(&beat, k, phase);
-            let step = beat.at(phase.cos_p, phase.sin_p, trig);
-            let (arm, hand, sigma) = self.segments(&beat, &step);
-            let load = self.wing_load::<T, TRACE>(&arm, hand.as_ref(), step.e, profile);
-            force_sum[0] += load.force[0];
-            force_sum[1] += load.force[2];
-            if wake.is_some() {
-                square_sum += load.force[0] * load.force[0] + load.force[2] * load.force[2];
-            }
-            let (power, aerodynamic_power) = self.step_power(&beat, &step, &load);
-            power_sum += cost(power);
-            aero_power_sum += cost(aerodynamic_power);
-            work_sum += aerodynamic_power.re();
-            profile_sum += load.profile.re();
-            if self.first_hand_strip < self.strips.len() {
-                // The hand's pitch is theta - sigma (theta without circumduction).
-                let sin_theta_hand = hand.as_ref().unwrap_or(&arm).sin_pitch;
-                self.hand_clearance(&step, sin_theta_hand, &mut min_clearance);
-            }
-            if TRACE {
-                rows[k] = TraceRow {
-                    phase: k as f64 / self.phase_table.len() as f64,
-                    elevation_deg: step.phi.re().to_degrees(),
-                    pronation_deg: step.theta.re().to_degrees(),
-                    stroke_plane_deg: wingbeat.stroke_plane.re().to_degrees(),
-                    extension: step.e.re(),
-                    circumduction_deg: sigma.re().to_degrees(),
-                    power_w: power.re(),
-                    force_n: load.force.map(|f| f.re()),
-                    tip_m: self.tip_position(&arm, step.e),
-                    alpha_three_quarter_span_deg: load.alpha_probe_deg,
-                    profile_power_w: load.profile.re(),
+            let (nodes, count) = step_nodes(k, n, phase.sin_p, halves.as_ref());
+            for &(half, weight) in &nodes[..count] {
+                let weighted = |x: T| match weight {
+                    Some(w) => x * w,
+                    None => x,
                 };
+                let step = beat.at(phase.cos_p, phase.sin_p, trig, half);
+                let (arm, hand, sigma) = self.segments(&beat, &step);
+                let load = self.wing_load::<T, TRACE>(&arm, hand.as_ref(), step.e, profile);
+                force_sum[0] += weighted(load.force[0]);
+                force_sum[1] += weighted(load.force[2]);
+                if wake.is_some() {
+                    square_sum +=
+                        weighted(load.force[0] * load.force[0] + load.force[2] * load.force[2]);
+                }
+                let (power, aerodynamic_power) = self.step_power(&beat, &step, &load);
+                power_sum += weighted(cost(power));
+                aero_power_sum += weighted(cost(aerodynamic_power));
+                work_sum += weighted(aerodynamic_power).re();
+                profile_sum += weighted(load.profile).re();
+                if self.first_hand_strip < self.strips.len() {
+                    // The hand's pitch is theta - sigma (theta without circumduction).
+                    let sin_theta_hand = hand.as_ref().unwrap_or(&arm).sin_pitch;
+                    self.hand_clearance(&step, sin_theta_hand, &mut min_clearance);
+                }
+                if TRACE {
+                    rows[k] = TraceRow {
+                        phase: time_of_phase(k as f64 / n as f64, tau),
+                        elevation_deg: step.phi.re().to_degrees(),
+                        pronation_deg: step.theta.re().to_degrees(),
+                        stroke_plane_deg: wingbeat.stroke_plane.re().to_degrees(),
+                        extension: step.e.re(),
+                        circumduction_deg: sigma.re().to_degrees(),
+                        power_w: power.re(),
+                        force_n: load.force.map(|f| f.re()),
+                        tip_m: self.tip_position(&arm, step.e),
+                        alpha_three_quarter_span_deg: load.alpha_probe_deg,
+                        profile_power_w: load.profile.re(),
+                    };
+                }
             }
         }
 
@@ -467,6 +478,44 @@ impl Model {
     }
 }
 
+/// The weights of an uneven beat's steps in the two halves, relative to the even beat's
+/// `1/N`: `2·tau` and `2·(1 - tau)`, the time each step stands for (docs/model.md section 2).
+/// `None` for even halves, whose steps all weigh the same and take the paper's sums.
+#[inline(always)]
+fn uneven_halves<T: ModelNumber>(wingbeat: &Wingbeat<T>) -> Option<[T; 2]> {
+    if wingbeat.has_even_halves() {
+        return None;
+    }
+    let tau = wingbeat.downstroke_share;
+    Some([tau * 2.0, (T::constant(1.0) - tau) * 2.0])
+}
+
+/// The evaluations of phase step `k` of `n`: with even halves, one in the half `sin p` falls
+/// in and no weight; with uneven ones, an interior step in its half at that half's weight,
+/// and a turning point (`k = 0`, `k = n/2`) once in each half at half of each weight, so
+/// that each half is summed by the trapezoidal rule of its own rates.
+#[inline(always)]
+fn step_nodes<T: ModelNumber>(
+    k: usize,
+    n: usize,
+    sin_p: f64,
+    halves: Option<&[T; 2]>,
+) -> ([(Half, Option<T>); 2], usize) {
+    let Some(&[down, up]) = halves else {
+        return ([(Half::of(sin_p), None), (Half::Up, None)], 1);
+    };
+    if k == 0 || 2 * k == n {
+        (
+            [(Half::Down, Some(down * 0.5)), (Half::Up, Some(up * 0.5))],
+            2,
+        )
+    } else if 2 * k < n {
+        ([(Half::Down, Some(down)), (Half::Up, None)], 1)
+    } else {
+        ([(Half::Up, Some(up)), (Half::Up, None)], 1)
+    }
+}
+
 /// The paper's aerodynamic power (docs/model.md section 7): minus the wing's whole load times
 /// the velocity of its point mass, `v = (sin gamma·s', c', cos gamma·s')` from the in-plane
 /// rates ([`mass_point_rates`]).
@@ -517,7 +566,7 @@ mod tests {
         let w = 2.0 * PI * wingbeat.frequency_hz;
         let motion = |j: usize, t: f64| {
             let (sin_p, cos_p) = (w * t).sin_cos();
-            let step = beat.at(cos_p, sin_p, beat.trig(cos_p, sin_p));
+            let step = beat.at_phase(cos_p, sin_p);
             let (arm, _, _) = model.segments(&beat, &step);
             let strip = &model.strips[j];
             let q = [strip.control_x_m, step.e * strip.span_m, 0.0];

@@ -3,7 +3,7 @@
 //! in wind axes. The pitch axis is the quarter-chord line (docs/model.md section 3), so a strip's
 //! leading edge is `c/4` ahead of it and its trailing edge `3c/4` behind.
 
-use super::kinematics::Beat;
+use super::kinematics::{Beat, phase_of_time};
 use super::{Model, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use std::f64::consts::PI;
@@ -41,8 +41,9 @@ impl Model {
     /// rotation of each segment (circumduction included) applied to its own strips.
     pub fn pose(&self, wingbeat: &Wingbeat<f64>, phase: f64) -> WingPose {
         let beat = Beat::new(wingbeat, [0.0, 0.0], &FlightCondition::new(0.0, 0.0));
-        let (sin_p, cos_p) = (2.0 * PI * phase).sin_cos();
-        let step = beat.at(cos_p, sin_p, beat.trig(cos_p, sin_p));
+        let phase_fraction = phase_of_time(phase, wingbeat.downstroke_share);
+        let (sin_p, cos_p) = (2.0 * PI * phase_fraction).sin_cos();
+        let step = beat.at_phase(cos_p, sin_p);
         let (arm, hand, _) = self.segments(&beat, &step);
         let e = step.e;
         let place = |rotation: &[[f64; 3]; 3], x: f64, span: f64| -> [f64; 3] {
