@@ -5,11 +5,14 @@
 
 use crate::Result;
 use crate::input::InputError;
-use crate::optimise::{ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable};
+use crate::optimise::{
+    ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable, with_paper_asymmetry,
+};
 use crate::options::{ModelOptions, ProblemOptions, SolverOptions};
 use crate::physics::limits::Invalid;
 use crate::physics::{
-    Bird, EnergyBudget, Evaluation, FlightCondition, Model, Polar, TraceRow, Wingbeat,
+    Bird, EnergyBudget, Evaluation, FlightCondition, Model, Polar, TraceRow, VARIABLE_COUNT,
+    Wingbeat,
 };
 use crate::runner::{RunOptions, RunSummary, run_sweep};
 use crate::store::{Location, Store, SweepStatus};
@@ -18,14 +21,17 @@ use serde_json::{Value, json};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-/// The five variables from user units (Hz, degrees, fraction), each checked against its
-/// physical range under its key (`frequency_hz`, `elevation_amplitude_deg`, ...).
-pub fn wingbeat_from_user(values: [f64; 5]) -> std::result::Result<Wingbeat<f64>, Invalid> {
-    for (variable, value) in Variable::ALL.into_iter().zip(values) {
+/// The eight variables from user units (Hz, degrees, fraction; the paper's five then the
+/// asymmetry's three), each checked against its physical range under its key
+/// (`frequency_hz`, `elevation_amplitude_deg`, ...).
+pub fn wingbeat_from_user(
+    values: [f64; VARIABLE_COUNT],
+) -> std::result::Result<Wingbeat<f64>, Invalid> {
+    for (variable, value) in Variable::EVERY.into_iter().zip(values) {
         variable.physical_limit().check(variable.key(), value)?;
     }
-    Ok(Wingbeat::from_degrees(
-        values[0], values[1], values[2], values[3], values[4],
+    Ok(Wingbeat::from_variables(
+        Variable::EVERY.map(|v| v.from_user(values[v.index()])),
     ))
 }
 
@@ -109,7 +115,7 @@ pub fn eval_fields(
     model: &Model,
     condition: &FlightCondition,
     climb_deg: f64,
-    variables: [f64; 5],
+    variables: [f64; VARIABLE_COUNT],
     evaluation: &Evaluation<f64>,
     budget: &EnergyBudget,
 ) -> Vec<(&'static str, Field)> {
@@ -118,8 +124,13 @@ pub fn eval_fields(
         ("speed_mps", Field::Number(condition.speed_mps)),
         ("climb_deg", Field::Number(climb_deg)),
     ];
-    for v in Variable::ALL {
-        fields.push((v.key(), Field::Number(variables[v.index()])));
+    for v in Variable::EVERY {
+        // The asymmetry only where it is not the paper's.
+        if v.paper_value()
+            .is_none_or(|paper| variables[v.index()] != paper)
+        {
+            fields.push((v.key(), Field::Number(variables[v.index()])));
+        }
     }
     fields.extend([
         ("power_mode", Field::Text(settings.power.name())),
@@ -155,7 +166,7 @@ pub fn eval_json(
     model: &Model,
     condition: &FlightCondition,
     climb_deg: f64,
-    variables: [f64; 5],
+    variables: [f64; VARIABLE_COUNT],
     evaluation: &Evaluation<f64>,
     budget: &EnergyBudget,
 ) -> Value {
@@ -417,8 +428,8 @@ pub struct StoredWingbeat {
     pub model: Model,
     /// Its flight condition.
     pub condition: FlightCondition,
-    /// Its five variables, user units.
-    pub variables: [f64; 5],
+    /// Its eight variables, user units (the paper's five, then the asymmetry's three).
+    pub variables: [f64; VARIABLE_COUNT],
     /// Where it comes from: ` (solution 12 of `cruise`, global)`.
     pub origin: String,
 }
@@ -437,7 +448,7 @@ pub async fn stored_solution(store: &Store, id: i64) -> Result<StoredWingbeat> {
     Ok(StoredWingbeat {
         model: definition.model_for_parameters(&found.parameters)?,
         condition: FlightCondition::new(s.speed_mps, s.climb_deg),
-        variables: s.variables(),
+        variables: s.all_variables(),
         origin: format!(" (solution {id} of `{}`, {})", found.sweep, s.class),
     })
 }
@@ -475,7 +486,7 @@ pub async fn global_solution(
     Ok(StoredWingbeat {
         model: definition.model_for_parameters(parameters)?,
         condition: FlightCondition::new(speed_mps, climb_deg),
-        variables: global.variables(),
+        variables: global.all_variables(),
         origin: format!(" (global solution of `{sweep}`)"),
     })
 }
@@ -601,8 +612,14 @@ pub fn draw(wingbeat: &StoredWingbeat, request: &DrawRequest) -> Result<String> 
     let (model, condition, v) = (&wingbeat.model, &wingbeat.condition, wingbeat.variables);
     let beat = wingbeat_from_user(v).map_err(InputError::from)?;
     let (evaluation, _) = evaluate(model, condition, &beat);
+    // The asymmetry only where it is not the paper's.
+    let asymmetry = if v[5..] == with_paper_asymmetry([0.0; 5])[5..] {
+        String::new()
+    } else {
+        format!(", Φ0 {:.1}°, Θ0 {:.1}°, τ {:.2}", v[5], v[6], v[7])
+    };
     let caption = format!(
-        "{}{}, {} m/s, climb {}°: f {:.2} Hz, Φ {:.1}°, Θ {:.1}°, γ {:.1}°, E {:.2}; {:.2} W ({} power)",
+        "{}{}, {} m/s, climb {}°: f {:.2} Hz, Φ {:.1}°, Θ {:.1}°, γ {:.1}°, E {:.2}{asymmetry}; {:.2} W ({} power)",
         model.bird().name,
         wingbeat.origin,
         condition.speed_mps,

@@ -383,6 +383,11 @@ impl ProblemOptions {
         for b in &self.bounds {
             spec.lower[b.variable.index()] = b.lower;
             spec.upper[b.variable.index()] = b.upper;
+            // An asymmetry variable, fixed at the paper's value by default, is freed by its
+            // bounds (and fixed again by a `fix` of its own).
+            if b.variable.paper_value().is_some() {
+                spec.fixed[b.variable.index()] = None;
+            }
         }
         for f in &self.fix {
             spec.fixed[f.variable.index()] = Some(f.value);
@@ -489,7 +494,7 @@ pub struct Fixed {
 /// A variable by its key or bare name, refused with the keys allowed.
 fn variable_named(name: &str) -> Result<crate::optimise::Variable, String> {
     crate::optimise::Variable::parse(name).ok_or_else(|| {
-        let keys: Vec<&str> = crate::optimise::Variable::ALL
+        let keys: Vec<&str> = crate::optimise::Variable::EVERY
             .iter()
             .map(|v| v.key())
             .collect();

@@ -614,7 +614,7 @@ async fn solution_page(State(served): State<Served>, Path(id): Path<i64>) -> Pag
         },
     )?;
     let sweep = text(&row, "sweep");
-    let names = crate::optimise::Variable::ALL.map(|v| v.key());
+    let names = crate::optimise::Variable::EVERY.map(|v| v.key());
     let budget = [
         ("flight", number(&row, "flight_power_w")),
         ("induced", number(&row, "induced_power_w")),

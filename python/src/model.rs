@@ -84,7 +84,14 @@ pub(crate) fn model_provenance(model: &Model) -> serde_json::Value {
 fn wingbeat_at(
     values: [f64; INPUT_COLUMNS],
     row: Option<usize>,
-) -> Result<(FlightCondition, [f64; 5], Wingbeat<f64>), wingbeat::Error> {
+) -> Result<
+    (
+        FlightCondition,
+        [f64; wingbeat::physics::VARIABLE_COUNT],
+        Wingbeat<f64>,
+    ),
+    wingbeat::Error,
+> {
     let at_row = |e: wingbeat::physics::limits::Invalid| -> wingbeat::Error {
         let message = match row {
             Some(row) => format!("row {row}: {}", e.message),
@@ -94,7 +101,8 @@ fn wingbeat_at(
     };
     let condition = FlightCondition::new(values[0], values[1]);
     condition.validate().map_err(at_row)?;
-    let variables: [f64; 5] = values[2..].try_into().expect("five variables");
+    let five: [f64; 5] = values[2..].try_into().expect("five variables");
+    let variables = wingbeat::optimise::with_paper_asymmetry(five);
     let beat = commands::wingbeat_from_user(variables).map_err(at_row)?;
     Ok((condition, variables, beat))
 }

@@ -8,7 +8,8 @@ use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
 use wingbeat::commands;
-use wingbeat::physics::{FlightCondition, Model};
+use wingbeat::optimise::with_paper_asymmetry;
+use wingbeat::physics::{FlightCondition, Model, VARIABLE_COUNT};
 use wingbeat::store::Store;
 
 /// Draw both wings through the beat (SVG): for given kinematics (as `eval`), for a stored
@@ -90,7 +91,9 @@ pub fn run(args: DrawArgs) -> anyhow::Result<()> {
 }
 
 /// The model, condition and kinematics (user units) to draw, and where they come from.
-fn subject_of(args: &DrawArgs) -> anyhow::Result<(Model, FlightCondition, [f64; 5], String)> {
+fn subject_of(
+    args: &DrawArgs,
+) -> anyhow::Result<(Model, FlightCondition, [f64; VARIABLE_COUNT], String)> {
     let found = |w: commands::StoredWingbeat| (w.model, w.condition, w.variables, w.origin);
     if let Some(id) = args.solution {
         return Ok(found(runtime()?.block_on(Store::reading(
@@ -127,7 +130,7 @@ fn subject_of(args: &DrawArgs) -> anyhow::Result<(Model, FlightCondition, [f64; 
     Ok((
         commands::model(&args.model)?,
         condition,
-        variables,
+        with_paper_asymmetry(variables),
         String::new(),
     ))
 }

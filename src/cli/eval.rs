@@ -27,6 +27,25 @@ pub struct EvalArgs {
     /// Upstroke extension amplitude, 0 (fully flexed) to 1 (fully extended).
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     extension_amplitude: f64,
+    /// Elevation offset, degrees: the elevation the wing beats about (the paper's 0).
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        default_value_t = 0.0
+    )]
+    elevation_offset: f64,
+    /// Pronation offset, degrees (the paper's 0).
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        default_value_t = 0.0
+    )]
+    pronation_offset: f64,
+    /// The downstroke's share of the beat, 0.1 to 0.9 (the paper's 0.5).
+    #[arg(long, value_name = "TAU", default_value_t = 0.5)]
+    downstroke_share: f64,
     #[command(flatten)]
     model: wingbeat::options::ModelOptions,
     /// Print one JSON object instead of a table.
@@ -45,6 +64,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         args.pronation_amplitude,
         args.stroke_plane,
         args.extension_amplitude,
+        args.elevation_offset,
+        args.pronation_offset,
+        args.downstroke_share,
     ];
     let wingbeat = commands::wingbeat_from_user(values).map_err(flag_error)?;
     let model = commands::model(&args.model)?;

@@ -3,7 +3,7 @@
 use crate::cli::args::ConditionArgs;
 use clap::Args;
 use std::io::Write;
-use wingbeat::optimise::{ConditionResult, solve_condition};
+use wingbeat::optimise::{ConditionResult, solve_condition, with_paper_asymmetry};
 use wingbeat::options::{ModelOptions, ProblemOptions, SolverOptions};
 
 /// Find the power-optimal wingbeat of one flight condition.
@@ -45,6 +45,14 @@ fn print_human(result: &ConditionResult, out: &mut impl Write) -> std::io::Resul
                 "  frequency {:.4} Hz, elevation amplitude {:.3} deg, pronation amplitude {:.3} deg, stroke plane {:.3} deg, extension amplitude {:.4}",
                 g.variables[0], g.variables[1], g.variables[2], g.variables[3], g.variables[4]
             )?;
+            let v = &g.variables;
+            if v[5..] != with_paper_asymmetry([0.0; 5])[5..] {
+                writeln!(
+                    out,
+                    "  elevation offset {:.3} deg, pronation offset {:.3} deg, downstroke share {:.4}",
+                    v[5], v[6], v[7]
+                )?;
+            }
             writeln!(
                 out,
                 "  residual force x {:.2e} N, z {:.2e} N (start {})",

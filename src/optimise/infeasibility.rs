@@ -135,7 +135,7 @@ pub fn probe(
     let mut least = f64::INFINITY;
     for index in 0..spec.start_count() {
         let start_user = spec.start_point(index);
-        let start_internal = Variable::ALL.map(|v| v.from_user(start_user[v.index()]));
+        let start_internal = Variable::EVERY.map(|v| v.from_user(start_user[v.index()]));
         let x = problem.scaled(&start_internal);
         let (search, spent, _) = least_squares(&problem, spec, settings, &x);
         result.probed += 1;

@@ -6,7 +6,7 @@ use crate::optimise::problem::Feasibility;
 use crate::optimise::slsqp::{Passes, Slsqp, SolverOutcome, SolverSettings, SolverStatus};
 use crate::optimise::variables::{ProblemSpec, Variable};
 use crate::optimise::wingbeat_problem::WingbeatProblem;
-use crate::physics::{EnergyBudget, FlightCondition, Model, Wingbeat};
+use crate::physics::{EnergyBudget, FlightCondition, Model, VARIABLE_COUNT, Wingbeat};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -78,16 +78,20 @@ impl OptimumClass {
 pub struct RunResult {
     /// Index in the start grid.
     pub start_index: usize,
-    /// Start point, user units `(f Hz, Phi deg, Theta deg, gamma deg, E)`.
-    pub start: [f64; 5],
+    /// Start point, user units `(f Hz, Phi deg, Theta deg, gamma deg, E, Phi0 deg,
+    /// Theta0 deg, tau)` (written as the paper's five alone while the asymmetry is the
+    /// paper's).
+    #[serde(with = "crate::optimise::variables::eight::values")]
+    pub start: [f64; VARIABLE_COUNT],
     /// Whether the run converged (docs/model.md section 8).
     pub converged: bool,
     /// Why it ended.
     pub reason: RunReason,
     /// Detail from the solver (for example `non_descent_direction`), empty otherwise.
     pub detail: String,
-    /// Final point, user units.
-    pub variables: [f64; 5],
+    /// Final point, user units (written like `start`).
+    #[serde(with = "crate::optimise::variables::eight::values")]
+    pub variables: [f64; VARIABLE_COUNT],
     /// Mean power at the final point, W.
     pub power_w: f64,
     /// Mean force minus required force `[x, z]`, N.
@@ -130,7 +134,7 @@ pub fn solve_start(
 ) -> RunResult {
     let problem = WingbeatProblem::new(model, condition, spec);
     let start_user = spec.start_point(start_index);
-    let start_internal = Variable::ALL.map(|v| v.from_user(start_user[v.index()]));
+    let start_internal = Variable::EVERY.map(|v| v.from_user(start_user[v.index()]));
     let mut x = problem.scaled(&start_internal);
     if settings.perturbation > 0 {
         perturb(&mut x, start_index, settings.perturbation);
@@ -210,7 +214,7 @@ impl RunResult {
             converged: false,
             reason: RunReason::Panic,
             detail: message,
-            variables: [f64::NAN; 5],
+            variables: [f64::NAN; VARIABLE_COUNT],
             power_w: f64::NAN,
             residual_n: [f64::NAN; 2],
             min_hand_clearance_m: f64::NAN,
@@ -229,7 +233,7 @@ struct Verdict {
     reason: RunReason,
     detail: String,
     /// The final point, user units.
-    variables: [f64; 5],
+    variables: [f64; VARIABLE_COUNT],
     power_w: f64,
     residual_n: [f64; 2],
     min_hand_clearance_m: f64,
@@ -245,7 +249,7 @@ fn judge(
 ) -> Verdict {
     let internal = problem.physical(&outcome.x);
     // The same evaluation as the solver's value pass (the same bits), with its budget.
-    let (ev, energy) = model.evaluate_with_budget(&condition, &Wingbeat::from_array(internal));
+    let (ev, energy) = model.evaluate_with_budget(&condition, &Wingbeat::from_variables(internal));
     let residual = ev.residual_n();
     let weight = problem.weight_n();
     let balanced = residual
@@ -266,7 +270,7 @@ fn judge(
     Verdict {
         reason,
         detail,
-        variables: Variable::ALL.map(|v| v.to_user(internal[v.index()])),
+        variables: Variable::EVERY.map(|v| v.to_user(internal[v.index()])),
         power_w: ev.power_w,
         residual_n: residual,
         min_hand_clearance_m: ev.min_hand_clearance_m,
@@ -340,7 +344,7 @@ pub fn classify(powers: &[Option<f64>]) -> Vec<Option<OptimumClass>> {
 pub fn same_optimum(a: &RunResult, b: &RunResult, spec: &ProblemSpec) -> bool {
     let close_power = (a.power_w - b.power_w).abs() <= 1e-5 * a.power_w.abs().max(b.power_w.abs());
     close_power
-        && Variable::ALL.iter().all(|v| {
+        && Variable::EVERY.iter().all(|v| {
             let i = v.index();
             let width = (spec.upper[i] - spec.lower[i]).max(1e-12);
             (a.variables[i] - b.variables[i]).abs() <= 1e-3 * width

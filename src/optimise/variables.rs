@@ -1,11 +1,12 @@
-//! The five optimisation variables, their bounds, fixed values and start grid (docs/model.md
-//! section 8). Internal units are Hz, radians and fractions; user units are Hz, degrees and
+//! The optimisation variables (the paper's five and the beat's asymmetry), their bounds, fixed
+//! values and start grid (docs/model.md section 8). Internal units are Hz, radians and fractions; user units are Hz, degrees and
 //! fractions, converted only here and at the edges.
 
+use crate::physics::VARIABLE_COUNT;
 use crate::physics::limits::{Invalid, Limit};
 use serde::{Deserialize, Serialize};
 
-/// One of the five wingbeat variables, in the paper's order.
+/// One of the wingbeat variables: the paper's five in its order, then the asymmetry's three.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Variable {
     /// Wingbeat frequency `f`.
@@ -18,6 +19,12 @@ pub enum Variable {
     StrokePlane,
     /// Upstroke extension amplitude `E`.
     ExtensionAmplitude,
+    /// Elevation offset `Phi0` (fixed at the paper's 0 unless freed).
+    ElevationOffset,
+    /// Pronation offset `Theta0` (fixed at the paper's 0 unless freed).
+    PronationOffset,
+    /// The downstroke's share `tau` of the period (fixed at the paper's 1/2 unless freed).
+    DownstrokeShare,
 }
 
 /// A variable is written as its key with its unit (`frequency_hz`), as in the database.
@@ -28,13 +35,33 @@ impl Serialize for Variable {
 }
 
 impl Variable {
-    /// All five, in the order `(f, Phi, Theta, gamma, E)`.
+    /// The paper's five, in the order `(f, Phi, Theta, gamma, E)`.
     pub const ALL: [Variable; 5] = [
         Variable::Frequency,
         Variable::ElevationAmplitude,
         Variable::PronationAmplitude,
         Variable::StrokePlane,
         Variable::ExtensionAmplitude,
+    ];
+
+    /// The asymmetry's three, `(Phi0, Theta0, tau)`: each fixed at the paper's value unless a
+    /// problem gives it bounds.
+    pub const ASYMMETRY: [Variable; 3] = [
+        Variable::ElevationOffset,
+        Variable::PronationOffset,
+        Variable::DownstrokeShare,
+    ];
+
+    /// All eight, the paper's five then the asymmetry's three.
+    pub const EVERY: [Variable; VARIABLE_COUNT] = [
+        Variable::Frequency,
+        Variable::ElevationAmplitude,
+        Variable::PronationAmplitude,
+        Variable::StrokePlane,
+        Variable::ExtensionAmplitude,
+        Variable::ElevationOffset,
+        Variable::PronationOffset,
+        Variable::DownstrokeShare,
     ];
 
     /// Position in the variable array.
@@ -50,6 +77,9 @@ impl Variable {
             "pronation_amplitude_deg",
             "stroke_plane_deg",
             "extension_amplitude",
+            "elevation_offset_deg",
+            "pronation_offset_deg",
+            "downstroke_share",
         ][self.index()]
     }
 
@@ -61,12 +91,15 @@ impl Variable {
             "pronation_amplitude",
             "stroke_plane",
             "extension_amplitude",
+            "elevation_offset",
+            "pronation_offset",
+            "downstroke_share",
         ][self.index()]
     }
 
     /// Parses either the bare name or the name with its unit.
     pub fn parse(text: &str) -> Option<Self> {
-        Self::ALL
+        Self::EVERY
             .into_iter()
             .find(|v| v.name() == text || v.key() == text)
     }
@@ -75,7 +108,11 @@ impl Variable {
     pub fn is_angle(self) -> bool {
         matches!(
             self,
-            Self::ElevationAmplitude | Self::PronationAmplitude | Self::StrokePlane
+            Self::ElevationAmplitude
+                | Self::PronationAmplitude
+                | Self::StrokePlane
+                | Self::ElevationOffset
+                | Self::PronationOffset
         )
     }
 
@@ -101,7 +138,7 @@ impl Variable {
     pub fn unit(self) -> &'static str {
         match self {
             Self::Frequency => "Hz",
-            Self::ExtensionAmplitude => "",
+            Self::ExtensionAmplitude | Self::DownstrokeShare => "",
             _ => "deg",
         }
     }
@@ -115,10 +152,15 @@ impl Variable {
             Self::PronationAmplitude => Limit::new(0.0, 180.0, "deg"),
             Self::StrokePlane => Limit::new(-180.0, 90.0, "deg"),
             Self::ExtensionAmplitude => Limit::new(0.0, 1.0, ""),
+            Self::ElevationOffset | Self::PronationOffset => Limit::new(-90.0, 90.0, "deg"),
+            // A half of a tenth of the beat runs its phase five times as fast as the paper's.
+            Self::DownstrokeShare => Limit::new(0.1, 0.9, ""),
         }
     }
 
     /// The paper's bounds (Table 2; the stroke-plane upper bound is docs/model.md's choice), user units.
+    /// The asymmetry's are this program's: offsets of ±30° and a downstroke of 30–70% of the
+    /// beat, which hold the range pigeons are measured in (docs/model.md section 8).
     pub fn default_bounds(self) -> (f64, f64) {
         match self {
             Self::Frequency => (3.0, 9.0),
@@ -126,8 +168,31 @@ impl Variable {
             Self::PronationAmplitude => (0.0, 90.0),
             Self::StrokePlane => (-90.0, 0.0),
             Self::ExtensionAmplitude => (0.0, 1.0),
+            Self::ElevationOffset | Self::PronationOffset => (-30.0, 30.0),
+            Self::DownstrokeShare => (0.3, 0.7),
         }
     }
+
+    /// The value the paper fixes an asymmetry variable at, user units (`None` for the paper's
+    /// own five, free by default).
+    pub fn paper_value(self) -> Option<f64> {
+        match self {
+            Self::ElevationOffset | Self::PronationOffset => Some(0.0),
+            Self::DownstrokeShare => Some(0.5),
+            _ => None,
+        }
+    }
+}
+
+/// The paper's five of the eight variables (what the store's job rows keep of a start: its
+/// asymmetry follows from the definition and the start's index).
+pub fn paper_five(x: [f64; VARIABLE_COUNT]) -> [f64; 5] {
+    [x[0], x[1], x[2], x[3], x[4]]
+}
+
+/// The eight variables of the paper's five with the paper's asymmetry, user units.
+pub fn with_paper_asymmetry(x: [f64; 5]) -> [f64; VARIABLE_COUNT] {
+    Variable::EVERY.map(|v| v.paper_value().unwrap_or_else(|| x[v.index()]))
 }
 
 /// The frequency ceiling used when a problem asks for none (`frequency_ceiling = "none"`): far
@@ -159,12 +224,18 @@ impl SobolStarts {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemSpec {
-    /// Lower bounds, user units, in the order `(f, Phi, Theta, gamma, E)`.
-    pub lower: [f64; 5],
+    /// Lower bounds, user units, in the order of [`Variable::EVERY`] (stored as the paper's
+    /// five alone while the asymmetry's are the defaults, so that the paper's definitions keep
+    /// their hashes).
+    #[serde(with = "eight::lower")]
+    pub lower: [f64; VARIABLE_COUNT],
     /// Upper bounds, user units.
-    pub upper: [f64; 5],
-    /// Fixed values, user units (`None` where the variable is free).
-    pub fixed: [Option<f64>; 5],
+    #[serde(with = "eight::upper")]
+    pub upper: [f64; VARIABLE_COUNT],
+    /// Fixed values, user units (`None` where the variable is free; the asymmetry's are fixed
+    /// at the paper's values unless freed).
+    #[serde(with = "eight::fixed")]
+    pub fixed: [Option<f64>; VARIABLE_COUNT],
     /// Whether the wing-intersection constraint is imposed.
     pub intersection: bool,
     /// Start levels per free variable (3 gives the paper's 3⁵ = 243 starts).
@@ -178,11 +249,11 @@ pub struct ProblemSpec {
 
 impl Default for ProblemSpec {
     fn default() -> Self {
-        let bounds = Variable::ALL.map(Variable::default_bounds);
+        let bounds = Variable::EVERY.map(Variable::default_bounds);
         Self {
             lower: bounds.map(|b| b.0),
             upper: bounds.map(|b| b.1),
-            fixed: [None; 5],
+            fixed: Variable::EVERY.map(Variable::paper_value),
             intersection: false,
             levels: 3,
             sobol: None,
@@ -196,7 +267,7 @@ impl ProblemSpec {
     /// Keys are as in a sweep file's `[problem]` table: `bounds.<variable>`, `fix.<variable>`,
     /// `levels`, `fix`.
     pub fn validate(&self) -> Result<(), Invalid> {
-        for v in Variable::ALL {
+        for v in Variable::EVERY {
             let i = v.index();
             let limit = v.physical_limit();
             for (what, value) in [
@@ -253,7 +324,7 @@ impl ProblemSpec {
 
     /// The free variables, in order.
     pub fn free_variables(&self) -> Vec<Variable> {
-        Variable::ALL
+        Variable::EVERY
             .into_iter()
             .filter(|v| self.fixed[v.index()].is_none())
             .collect()
@@ -272,9 +343,9 @@ impl ProblemSpec {
     /// `lo + (hi - lo)·l/(L - 1)` (the middle for one level) in mixed radix with the extension
     /// amplitude fastest; in a Sobol design free variable `d` (in order) takes
     /// `lo + (hi - lo)·s(index, d, seed)`.
-    pub fn start_point(&self, index: usize) -> [f64; 5] {
+    pub fn start_point(&self, index: usize) -> [f64; VARIABLE_COUNT] {
         let free = self.free_variables();
-        let mut point = [0.0; 5];
+        let mut point = [0.0; VARIABLE_COUNT];
         if let Some(sobol) = self.sobol {
             for (dimension, v) in free.iter().enumerate() {
                 let i = v.index();
@@ -289,7 +360,7 @@ impl ProblemSpec {
         } else {
             self.grid_point(index, &free, &mut point);
         }
-        for v in Variable::ALL {
+        for v in Variable::EVERY {
             if let Some(value) = self.fixed[v.index()] {
                 point[v.index()] = value;
             }
@@ -297,7 +368,21 @@ impl ProblemSpec {
         point
     }
 
-    fn grid_point(&self, index: usize, free: &[Variable], point: &mut [f64; 5]) {
+    /// Whether any asymmetry variable is free or fixed off the paper's value.
+    pub fn has_asymmetry(&self) -> bool {
+        Variable::ASYMMETRY
+            .iter()
+            .any(|v| self.fixed[v.index()] != v.paper_value())
+    }
+
+    /// Whether any asymmetry variable is free (then gradients take eight directions).
+    pub fn frees_asymmetry(&self) -> bool {
+        Variable::ASYMMETRY
+            .iter()
+            .any(|v| self.fixed[v.index()].is_none())
+    }
+
+    fn grid_point(&self, index: usize, free: &[Variable], point: &mut [f64; VARIABLE_COUNT]) {
         let levels = self.levels;
         let mut rest = index;
         for v in free.iter().rev() {
@@ -310,6 +395,84 @@ impl ProblemSpec {
                 level as f64 / (levels - 1) as f64
             };
             point[i] = self.lower[i] + (self.upper[i] - self.lower[i]) * fraction;
+        }
+    }
+}
+
+/// Serialises the eight variables' bounds or fixed values as the paper's five while the
+/// asymmetry's three are their defaults (so that a definition without asymmetry is stored as
+/// before), else all eight; reads either, the missing three their defaults.
+pub(crate) mod eight {
+    use super::{VARIABLE_COUNT, Variable};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    fn write<T: Copy + PartialEq + Serialize, S: Serializer>(
+        values: &[T; VARIABLE_COUNT],
+        defaults: [T; VARIABLE_COUNT],
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        if values[5..] == defaults[5..] {
+            values[..5].serialize(serializer)
+        } else {
+            values.serialize(serializer)
+        }
+    }
+
+    fn read<'de, T: Copy + Deserialize<'de>, D: Deserializer<'de>>(
+        deserializer: D,
+        mut defaults: [T; VARIABLE_COUNT],
+    ) -> Result<[T; VARIABLE_COUNT], D::Error> {
+        let values = Vec::<T>::deserialize(deserializer)?;
+        if values.len() != 5 && values.len() != VARIABLE_COUNT {
+            return Err(serde::de::Error::invalid_length(
+                values.len(),
+                &"the paper's five variables or all eight",
+            ));
+        }
+        defaults[..values.len()].copy_from_slice(&values);
+        Ok(defaults)
+    }
+
+    macro_rules! field {
+        ($name:ident, $t:ty, $defaults:expr) => {
+            pub mod $name {
+                use super::*;
+                pub fn serialize<S: Serializer>(
+                    values: &[$t; VARIABLE_COUNT],
+                    serializer: S,
+                ) -> Result<S::Ok, S::Error> {
+                    write(values, $defaults, serializer)
+                }
+                pub fn deserialize<'de, D: Deserializer<'de>>(
+                    deserializer: D,
+                ) -> Result<[$t; VARIABLE_COUNT], D::Error> {
+                    read(deserializer, $defaults)
+                }
+            }
+        };
+    }
+
+    field!(lower, f64, Variable::EVERY.map(|v| v.default_bounds().0));
+    field!(upper, f64, Variable::EVERY.map(|v| v.default_bounds().1));
+    field!(
+        fixed,
+        Option<f64>,
+        Variable::EVERY.map(Variable::paper_value)
+    );
+
+    /// A wingbeat's values, user units, written only: the tail's defaults are the paper's
+    /// asymmetry (the first five are never compared).
+    pub mod values {
+        use super::*;
+        pub fn serialize<S: Serializer>(
+            values: &[f64; VARIABLE_COUNT],
+            serializer: S,
+        ) -> Result<S::Ok, S::Error> {
+            write(
+                values,
+                super::super::with_paper_asymmetry([f64::NAN; 5]),
+                serializer,
+            )
         }
     }
 }

@@ -5,7 +5,9 @@
 use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
 use crate::optimise::variables::{ProblemSpec, Variable};
 use crate::physics::partials;
-use crate::physics::{Evaluation, FlightCondition, Gradient5, Model, ModelNumber, Wingbeat};
+use crate::physics::{
+    Evaluation, FlightCondition, Gradient5, Gradient8, Model, ModelNumber, VARIABLE_COUNT, Wingbeat,
+};
 
 /// One flight condition's optimisation problem.
 pub struct WingbeatProblem<'m> {
@@ -13,9 +15,11 @@ pub struct WingbeatProblem<'m> {
     condition: FlightCondition,
     free: Vec<Variable>,
     /// Lower bounds and spans in internal units (Hz, radians).
-    lower: [f64; 5],
-    span: [f64; 5],
-    fixed: [Option<f64>; 5],
+    lower: [f64; VARIABLE_COUNT],
+    span: [f64; VARIABLE_COUNT],
+    fixed: [Option<f64>; VARIABLE_COUNT],
+    /// Whether an asymmetry variable is free: then gradients take eight directions.
+    frees_asymmetry: bool,
     intersection: bool,
     weight_n: f64,
 }
@@ -23,10 +27,10 @@ pub struct WingbeatProblem<'m> {
 impl<'m> WingbeatProblem<'m> {
     /// The problem of `spec` (assumed valid) at `condition`.
     pub fn new(model: &'m Model, condition: FlightCondition, spec: &ProblemSpec) -> Self {
-        let mut lower = [0.0; 5];
-        let mut span = [0.0; 5];
-        let mut fixed = [None; 5];
-        for v in Variable::ALL {
+        let mut lower = [0.0; VARIABLE_COUNT];
+        let mut span = [0.0; VARIABLE_COUNT];
+        let mut fixed = [None; VARIABLE_COUNT];
+        for v in Variable::EVERY {
             let i = v.index();
             lower[i] = v.from_user(spec.lower[i]);
             span[i] = v.from_user(spec.upper[i]) - lower[i];
@@ -39,6 +43,7 @@ impl<'m> WingbeatProblem<'m> {
             lower,
             span,
             fixed,
+            frees_asymmetry: spec.frees_asymmetry(),
             intersection: spec.intersection,
             weight_n: model.bird().weight_n(),
         }
@@ -49,10 +54,10 @@ impl<'m> WingbeatProblem<'m> {
         self.weight_n
     }
 
-    /// Internal-unit variables `(f, Phi, Theta, gamma, E)` of scaled point `x`.
-    pub fn physical(&self, x: &[f64]) -> [f64; 5] {
-        let mut out = [0.0; 5];
-        for v in Variable::ALL {
+    /// Internal-unit variables (in the order of [`Variable::EVERY`]) of scaled point `x`.
+    pub fn physical(&self, x: &[f64]) -> [f64; VARIABLE_COUNT] {
+        let mut out = [0.0; VARIABLE_COUNT];
+        for v in Variable::EVERY {
             let i = v.index();
             out[i] = self.fixed[i].unwrap_or(self.lower[i]);
         }
@@ -64,7 +69,7 @@ impl<'m> WingbeatProblem<'m> {
     }
 
     /// Scaled point of internal-unit variables (free ones only).
-    pub fn scaled(&self, physical: &[f64; 5]) -> Vec<f64> {
+    pub fn scaled(&self, physical: &[f64; VARIABLE_COUNT]) -> Vec<f64> {
         self.free
             .iter()
             .map(|v| {
@@ -141,14 +146,22 @@ impl ConstrainedProblem for WingbeatProblem<'_> {
     }
 
     fn evaluate(&self, x: &[f64], out: &mut PointValues) {
-        let wingbeat = Wingbeat::<Gradient5>::seeded(self.physical(x));
-        let ev = self.model.evaluate(&self.condition, &wingbeat);
-        self.fill::<_, true>(&ev, out);
+        let physical = self.physical(x);
+        if self.frees_asymmetry {
+            let wingbeat = Wingbeat::<Gradient8>::seeded_all(physical);
+            let ev = self.model.evaluate(&self.condition, &wingbeat);
+            self.fill::<_, true>(&ev, out);
+        } else {
+            // The paper's five directions; a fixed asymmetry rides along as constants.
+            let wingbeat = Wingbeat::<Gradient5>::seeded_all(physical);
+            let ev = self.model.evaluate(&self.condition, &wingbeat);
+            self.fill::<_, true>(&ev, out);
+        }
     }
 
     /// The `f64` path: the dual path's values to the bit (tested), at about half the cost.
     fn evaluate_values(&self, x: &[f64], out: &mut PointValues) -> Filled {
-        let wingbeat = Wingbeat::from_array(self.physical(x));
+        let wingbeat = Wingbeat::from_variables(self.physical(x));
         let ev = self.model.evaluate(&self.condition, &wingbeat);
         self.fill::<_, false>(&ev, out);
         Filled::Values

@@ -14,8 +14,8 @@ pub struct SolutionPoint {
     pub speed_mps: f64,
     /// Climb angle, degrees.
     pub climb_deg: f64,
-    /// The five variables, user units.
-    pub variables: [f64; 5],
+    /// The eight variables, user units (the paper's five, then the asymmetry's three).
+    pub variables: [f64; crate::physics::VARIABLE_COUNT],
     /// Mean power, W.
     pub power_w: f64,
     /// `global`, `near_global` or `local`.
@@ -73,7 +73,7 @@ pub async fn load_solutions(store: &Store, sweep: &str) -> StoreResult<Vec<Solut
         .map(|r| SolutionPoint {
             speed_mps: r.speed_mps,
             climb_deg: r.climb_deg,
-            variables: r.variables(),
+            variables: r.all_variables(),
             power_w: r.power_w,
             energy: r.energy.budget(),
             class: r.class,
@@ -105,6 +105,9 @@ fn labelled(variable: Option<Variable>) -> (&'static str, &'static str) {
         Some(Variable::ExtensionAmplitude) => {
             ("extension_amplitude", "upstroke extension amplitude")
         }
+        Some(Variable::ElevationOffset) => ("elevation_offset_deg", "elevation offset (deg)"),
+        Some(Variable::PronationOffset) => ("pronation_offset_deg", "pronation offset (deg)"),
+        Some(Variable::DownstrokeShare) => ("downstroke_share", "downstroke share of the beat"),
     }
 }
 
@@ -337,10 +340,12 @@ pub fn solution_figures(
     label: &str,
     model: &Model,
     condition: &FlightCondition,
-    variables_user: [f64; 5],
+    variables_user: [f64; crate::physics::VARIABLE_COUNT],
 ) -> Vec<(String, Chart)> {
-    let internal = Variable::ALL.map(|v| v.from_user(variables_user[v.index()]));
-    let rows = model.trace(condition, &Wingbeat::from_array(internal)).rows;
+    let internal = Variable::EVERY.map(|v| v.from_user(variables_user[v.index()]));
+    let rows = model
+        .trace(condition, &Wingbeat::from_variables(internal))
+        .rows;
     let path = |f: &dyn Fn(&TraceRow) -> (f64, f64), name: &str, colour: &'static str| {
         let mut points: Vec<(f64, f64)> = rows.iter().map(f).collect();
         if let Some(first) = points.first().copied() {

@@ -78,7 +78,7 @@ impl Mode {
 
     /// Whether a run is of this mode.
     pub fn admits(self, p: &SolutionPoint) -> bool {
-        let [frequency, _, _, _, extension] = p.variables;
+        let [frequency, _, _, _, extension, ..] = p.variables;
         match self {
             Mode::StiffWing => is_extended(p),
             Mode::Flex => (0.3..=0.7).contains(&extension) && frequency > 8.0,

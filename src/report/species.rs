@@ -91,6 +91,9 @@ mod tests {
             power_w,
             class: "global".into(),
             energy: Default::default(),
+            elevation_offset_deg: 0.0,
+            pronation_offset_deg: 0.0,
+            downstroke_share: 0.5,
         };
         let species = Species {
             sweep: "s".into(),

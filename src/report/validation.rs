@@ -782,7 +782,13 @@ mod tests {
         SolutionPoint {
             speed_mps,
             climb_deg: 0.0,
-            variables: [frequency_hz, 40.0, 10.0, -20.0, 0.5],
+            variables: crate::optimise::with_paper_asymmetry([
+                frequency_hz,
+                40.0,
+                10.0,
+                -20.0,
+                0.5,
+            ]),
             power_w,
             class: "global".into(),
             energy: None,

@@ -65,6 +65,9 @@ struct SolutionRecord {
     profile_power_w: Option<f64>,
     aerodynamic_work_w: Option<f64>,
     energy_deficit_w: Option<f64>,
+    elevation_offset_deg: f64,
+    pronation_offset_deg: f64,
+    downstroke_share: f64,
 }
 
 #[derive(sqlx::FromRow)]
@@ -102,7 +105,8 @@ const JOBS_SQL: &str = "SELECT c.condition_index, j.start_index, j.start_frequen
 const SOLUTIONS_SQL: &str = "SELECT c.condition_index, j.start_index, s.frequency_hz, s.elevation_amplitude_deg, \
      s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude, s.power_w, s.residual_x_n, s.residual_z_n, \
      s.min_hand_clearance_m, s.iterations, s.evaluations, s.flight_power_w, s.induced_power_w, s.profile_power_w, \
-     s.aerodynamic_work_w, s.energy_deficit_w FROM solutions s JOIN jobs j ON j.id = s.job_id \
+     s.aerodynamic_work_w, s.energy_deficit_w, s.elevation_offset_deg, s.pronation_offset_deg, s.downstroke_share \
+     FROM solutions s JOIN jobs j ON j.id = s.job_id \
      JOIN conditions c ON c.id = s.condition_id JOIN sweeps sw ON sw.id = c.sweep_id WHERE sw.name = $1 \
      ORDER BY c.condition_index, j.start_index";
 
@@ -160,8 +164,10 @@ macro_rules! pull_solutions {
             changed += sqlx::query(
                 "INSERT INTO solutions (job_id, condition_id, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
                  stroke_plane_deg, extension_amplitude, power_w, residual_x_n, residual_z_n, min_hand_clearance_m, iterations, evaluations, \
-                 flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, energy_deficit_w) \
-                 SELECT j.id, c.id, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19 FROM conditions c \
+                 flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, energy_deficit_w, \
+                 elevation_offset_deg, pronation_offset_deg, downstroke_share) \
+                 SELECT j.id, c.id, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21, $22 \
+                 FROM conditions c \
                  JOIN jobs j ON j.condition_id = c.id AND j.start_index = $3 \
                  WHERE c.sweep_id = $1 AND c.condition_index = $2 ON CONFLICT (job_id) DO NOTHING",
             )
@@ -184,6 +190,9 @@ macro_rules! pull_solutions {
             .bind(s.profile_power_w)
             .bind(s.aerodynamic_work_w)
             .bind(s.energy_deficit_w)
+            .bind(s.elevation_offset_deg)
+            .bind(s.pronation_offset_deg)
+            .bind(s.downstroke_share)
             .execute(&mut *$tx)
             .await?
             .rows_affected();

@@ -88,8 +88,10 @@ macro_rules! insert_solution {
         sqlx::query(
             "INSERT INTO solutions (job_id, condition_id, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
              stroke_plane_deg, extension_amplitude, power_w, residual_x_n, residual_z_n, min_hand_clearance_m, iterations, evaluations, \
-             flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, energy_deficit_w) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18) ON CONFLICT (job_id) DO NOTHING",
+             flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, energy_deficit_w, \
+             elevation_offset_deg, pronation_offset_deg, downstroke_share) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21) \
+             ON CONFLICT (job_id) DO NOTHING",
         )
         .bind(o.job_id)
         .bind(o.condition_id)
@@ -109,6 +111,9 @@ macro_rules! insert_solution {
         .bind(run.energy.profile_power_w)
         .bind(run.energy.aerodynamic_work_w)
         .bind(run.energy.energy_deficit_w())
+        .bind(v[Variable::ElevationOffset.index()])
+        .bind(v[Variable::PronationOffset.index()])
+        .bind(v[Variable::DownstrokeShare.index()])
         .execute(&mut *$tx)
         .await?;
     }};

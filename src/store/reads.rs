@@ -57,7 +57,8 @@ impl Store {
     /// Every converged run of a sweep, with its class, in condition and start order.
     pub async fn solutions(&self, sweep: &str) -> StoreResult<Vec<SolutionRow>> {
         let sql = "SELECT speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, \
-             extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index";
+             extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, \
+             elevation_offset_deg, pronation_offset_deg, downstroke_share FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index";
         Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?))
     }
 
@@ -75,7 +76,8 @@ impl Store {
             solution: SolutionRow,
         }
         let sql = "SELECT parameters, speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
-             stroke_plane_deg, extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
+             stroke_plane_deg, extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, \
+             elevation_offset_deg, pronation_offset_deg, downstroke_share FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
         let rows: Vec<Row> =
             on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?);
         Ok(rows
@@ -88,7 +90,8 @@ impl Store {
     pub async fn solution(&self, solution_id: i64) -> StoreResult<Option<SolutionDetail>> {
         let sql = "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \
              v.stroke_plane_deg, v.extension_amplitude, v.power_w, v.class, v.flight_power_w, v.induced_power_w, v.profile_power_w, \
-             v.aerodynamic_work_w, sw.definition_json, v.parameters FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
+             v.aerodynamic_work_w, v.elevation_offset_deg, v.pronation_offset_deg, v.downstroke_share, sw.definition_json, \
+             v.parameters FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
              WHERE v.solution_id = $1";
         Ok(
             on_pool!(self, pool => sqlx::query_as(sql).bind(solution_id).fetch_optional(pool).await?),

@@ -265,6 +265,12 @@ pub struct SolutionRow {
     /// Its energy budget.
     #[sqlx(flatten)]
     pub energy: StoredBudget,
+    /// Elevation offset, degrees (the paper's 0 unless the problem set or freed it).
+    pub elevation_offset_deg: f64,
+    /// Pronation offset, degrees.
+    pub pronation_offset_deg: f64,
+    /// The downstroke's share of the beat (the paper's 1/2).
+    pub downstroke_share: f64,
 }
 
 /// A stored solution's energy budget: NULL in a database stored before the budget existed,
@@ -326,7 +332,7 @@ impl UnbudgetedSolution {
 }
 
 impl SolutionRow {
-    /// The five variables in user units, in the order of `Variable::ALL`.
+    /// The paper's five variables in user units, in the order of `Variable::ALL`.
     pub fn variables(&self) -> [f64; 5] {
         [
             self.frequency_hz,
@@ -334,6 +340,21 @@ impl SolutionRow {
             self.pronation_amplitude_deg,
             self.stroke_plane_deg,
             self.extension_amplitude,
+        ]
+    }
+
+    /// All eight variables in user units, in the order of `Variable::EVERY`.
+    pub fn all_variables(&self) -> [f64; crate::physics::VARIABLE_COUNT] {
+        let [f, phi, theta, gamma, e] = self.variables();
+        [
+            f,
+            phi,
+            theta,
+            gamma,
+            e,
+            self.elevation_offset_deg,
+            self.pronation_offset_deg,
+            self.downstroke_share,
         ]
     }
 }

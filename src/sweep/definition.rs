@@ -3,6 +3,7 @@
 //! error names the file, the key (and its line) and what is allowed.
 
 use crate::input::InputError;
+use crate::optimise::variables::paper_five;
 use crate::optimise::{ProblemSpec, SolverSettings};
 use crate::physics::limits::Invalid;
 use crate::physics::{Bird, FlightCondition, ModelSettings, Polar};
@@ -171,7 +172,7 @@ impl SweepDefinition {
                         None => {
                             start_sets.push(StartSet::new(
                                 (0..problem.start_count())
-                                    .map(|i| problem.start_point(i))
+                                    .map(|i| paper_five(problem.start_point(i)))
                                     .collect(),
                             ));
                             problems.push(problem);

@@ -169,3 +169,163 @@ fn the_offsets_set_the_beats_mean_angles_and_the_share_its_timing() {
         );
     }
 }
+
+/// A problem that frees all three asymmetry variables within their default bounds.
+fn freed() -> wingbeat::optimise::ProblemSpec {
+    let mut spec = wingbeat::optimise::ProblemSpec::default();
+    for v in wingbeat::optimise::Variable::ASYMMETRY {
+        spec.fixed[v.index()] = None;
+    }
+    spec
+}
+
+#[test]
+fn the_problems_eight_direction_gradients_match_differences_of_its_values() {
+    use wingbeat::optimise::problem::PointValues;
+    use wingbeat::optimise::{ConstrainedProblem, WingbeatProblem};
+    let model = Model::pigeon();
+    let spec = freed();
+    let problem = WingbeatProblem::new(&model, FlightCondition::new(10.0, 0.0), &spec);
+    assert_eq!(problem.dimension(), 8);
+    let x = [0.45, 0.6, 0.35, 0.55, 0.4, 0.62, 0.3, 0.7];
+    let mut exact = PointValues::zeros(8, 2, 0);
+    problem.evaluate(&x, &mut exact);
+    for k in 0..8 {
+        let at = |delta: f64| {
+            let mut y = x;
+            y[k] += delta;
+            let mut out = PointValues::zeros(8, 2, 0);
+            problem.evaluate_values(&y, &mut out);
+            (out.objective, out.equalities.clone())
+        };
+        let h = 1e-6;
+        let ((p_plus, e_plus), (p_minus, e_minus)) = (at(h), at(-h));
+        let slope = (p_plus - p_minus) / (2.0 * h);
+        let exact_slope = exact.objective_gradient[k];
+        assert!(
+            (slope - exact_slope).abs() < 1e-5 * exact_slope.abs().max(0.1),
+            "power along {k}: {exact_slope} vs {slope}"
+        );
+        for axis in 0..2 {
+            let slope = (e_plus[axis] - e_minus[axis]) / (2.0 * h);
+            let exact_slope = exact.equality_jacobian[axis * 8 + k];
+            assert!(
+                (slope - exact_slope).abs() < 1e-5 * exact_slope.abs().max(0.1),
+                "force {axis} along {k}: {exact_slope} vs {slope}"
+            );
+        }
+    }
+}
+
+#[test]
+fn freeing_the_asymmetry_finds_at_least_the_papers_optimum_and_stores_in_the_paper_form_otherwise()
+{
+    use wingbeat::optimise::variables::SobolStarts;
+    use wingbeat::optimise::{OptimumClass, ProblemSpec, SolverSettings, solve_condition};
+    let model = Model::pigeon();
+    let condition = FlightCondition::new(10.0, 0.0);
+    let global = |spec: &ProblemSpec| {
+        let result = solve_condition(&model, condition, spec, &SolverSettings::default(), None, 2);
+        let i = result
+            .classes
+            .iter()
+            .position(|c| *c == Some(OptimumClass::Global))
+            .expect("a global run");
+        result.runs[i].clone()
+    };
+    let sobol = Some(SobolStarts { count: 64, seed: 0 });
+    let paper = global(&ProblemSpec {
+        sobol,
+        ..ProblemSpec::default()
+    });
+    let free = global(&ProblemSpec { sobol, ..freed() });
+    // The paper's beat lies inside the freed box, so the freed optimum is no worse.
+    assert!(
+        free.power_w <= paper.power_w * (1.0 + 1e-6),
+        "freed {} W against the paper's {} W",
+        free.power_w,
+        paper.power_w
+    );
+    assert_eq!(paper.variables[5..], [0.0, 0.0, 0.5]);
+    for (i, (lo, hi)) in [(5, (-30.0, 30.0)), (6, (-30.0, 30.0)), (7, (0.3, 0.7))] {
+        assert!(
+            (lo..=hi).contains(&free.variables[i]),
+            "{:?}",
+            free.variables
+        );
+    }
+    // The paper's definition is written as its five variables alone (its hash unchanged);
+    // a freed one writes eight and reads back the same.
+    let text = serde_json::to_string(&ProblemSpec::default()).unwrap();
+    assert!(
+        text.contains(r#""lower":[3.0,0.0,0.0,-90.0,0.0]"#),
+        "{text}"
+    );
+    assert!(
+        text.contains(r#""fixed":[null,null,null,null,null]"#),
+        "{text}"
+    );
+    let spec = ProblemSpec { sobol, ..freed() };
+    let text = serde_json::to_string(&spec).unwrap();
+    assert!(text.contains(r#""fixed":[null,null,null,null,null,null,null,null]"#));
+    assert_eq!(serde_json::from_str::<ProblemSpec>(&text).unwrap(), spec);
+    let paper_text = serde_json::to_string(&ProblemSpec::default()).unwrap();
+    assert_eq!(
+        serde_json::from_str::<ProblemSpec>(&paper_text).unwrap(),
+        ProblemSpec::default()
+    );
+}
+
+#[test]
+fn a_sweep_frees_the_asymmetry_by_its_bounds_stores_it_and_draws_it() {
+    use crate::util::{TestCommand, query_json, sweep_run, write_sweep};
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("a.db");
+    let sweep = write_sweep(
+        dir.path(),
+        r#"name = "uneven"
+[grid]
+speed_mps = [10]
+climb_deg = 0
+[problem]
+start_design = "sobol"
+sobol_starts = 8
+bounds = { downstroke_share = [0.35, 0.65], elevation_offset_deg = [-20, 20] }
+fix = { elevation_offset_deg = 5 }
+[model]
+time_steps = 200
+strips = 16
+"#,
+    );
+    sweep_run(&sweep, &db);
+    let rows = query_json(
+        &db,
+        "SELECT solution_id, elevation_offset_deg, pronation_offset_deg, downstroke_share FROM global_solutions",
+    );
+    let row = &rows[0];
+    // Freed by its bounds, the share moves; fixed again, the offset stays at its value; the
+    // pronation offset, never named, stays at the paper's 0.
+    assert_eq!(row["elevation_offset_deg"], 5.0);
+    assert_eq!(row["pronation_offset_deg"], 0.0);
+    let share = row["downstroke_share"].as_f64().unwrap();
+    assert!((0.35..=0.65).contains(&share) && share != 0.5, "{share}");
+    let id = row["solution_id"].as_i64().unwrap().to_string();
+    let svg = dir.path().join("beat.svg");
+    TestCommand::new(&["draw", "--solution", &id])
+        .db(&db)
+        .arg("--out")
+        .arg(&svg)
+        .expect_success();
+    let drawn = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawn.contains("Φ0 5.0°"), "the caption names the asymmetry");
+    assert!(drawn.contains(&format!("τ {share:.2}")));
+    // Bounds outside the physical range are refused by key and range.
+    let bad = write_sweep(
+        dir.path(),
+        "name = \"bad\"\n[grid]\nspeed_mps = [10]\nclimb_deg = 0\n[problem]\nbounds = { downstroke_share = [0.05, 0.5] }\n",
+    );
+    TestCommand::new(&["sweep", "run"])
+        .arg(&bad)
+        .db(&db)
+        .expect_failure(2, &["bounds.downstroke_share", "0.1 to 0.9"]);
+}

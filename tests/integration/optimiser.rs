@@ -6,7 +6,7 @@ use wingbeat::optimise::problem::{Feasibility, Filled};
 use wingbeat::optimise::slsqp::{Passes, SolverOutcome};
 use wingbeat::optimise::{
     ConstrainedProblem, OptimumClass, PointValues, ProblemSpec, Slsqp, SolverSettings, Variable,
-    solve_condition, solve_start,
+    paper_five, solve_condition, solve_start, with_paper_asymmetry,
 };
 use wingbeat::physics::{
     Bird, FlightCondition, InducedMode, Model, ModelSettings, Polar, Wingbeat,
@@ -379,20 +379,18 @@ fn results_do_not_depend_on_the_number_of_threads() {
 
 #[test]
 fn fixed_variables_and_start_numbering() {
-    let spec = ProblemSpec {
-        fixed: [None, None, None, None, Some(0.25)],
-        ..Default::default()
-    };
+    let mut spec = ProblemSpec::default();
+    spec.fixed[4] = Some(0.25);
     assert_eq!(spec.start_count(), 81);
     let full = ProblemSpec::default();
     assert_eq!(full.start_count(), 243);
     // i = 81·l_f + 27·l_Phi + 9·l_Theta + 3·l_gamma + l_E.
-    assert_eq!(full.start_point(0), [3.0, 0.0, 0.0, -90.0, 0.0]);
-    assert_eq!(full.start_point(242), [9.0, 75.0, 90.0, 0.0, 1.0]);
-    assert_eq!(
-        full.start_point(81 + 2 * 27 + 1),
-        [6.0, 75.0, 0.0, -90.0, 0.5]
-    );
+    let start = |i| paper_five(full.start_point(i));
+    assert_eq!(start(0), [3.0, 0.0, 0.0, -90.0, 0.0]);
+    assert_eq!(start(242), [9.0, 75.0, 90.0, 0.0, 1.0]);
+    assert_eq!(start(81 + 2 * 27 + 1), [6.0, 75.0, 0.0, -90.0, 0.5]);
+    // The asymmetry rides along at the paper's values.
+    assert_eq!(full.start_point(7)[5..], [0.0, 0.0, 0.5]);
     let run = solve_start(
         &Model::pigeon(),
         FlightCondition::new(13.6, 0.0),
@@ -401,10 +399,8 @@ fn fixed_variables_and_start_numbering() {
         40,
     );
     assert_eq!(run.variables[4], 0.25);
-    let bad = ProblemSpec {
-        upper: [9.0, 75.0, 90.0, 0.0, 1.5],
-        ..Default::default()
-    };
+    let mut bad = ProblemSpec::default();
+    bad.upper[4] = 1.5;
     let err = bad.validate().unwrap_err();
     assert_eq!(err.key, "bounds.extension_amplitude");
     assert!(err.message.contains("physical range 0 to 1"), "{err}");
@@ -511,7 +507,7 @@ fn value_passes_leave_every_solver_iterate_unchanged() {
             FlightCondition::new(speed, 0.0),
             &spec,
         );
-        let start = problem.scaled(&[5.0, 0.6, 0.3, -0.4, 0.5]);
+        let start = problem.scaled(&with_paper_asymmetry([5.0, 0.6, 0.3, -0.4, 0.5]));
         let solver = Slsqp::new(SolverSettings::default());
         let lazy = Counted::<_, true> {
             inner: &problem,
@@ -554,7 +550,7 @@ fn global_of(result: &wingbeat::optimise::ConditionResult) -> (f64, [f64; 5]) {
         .iter()
         .position(|c| *c == Some(OptimumClass::Global))
         .expect("a global run");
-    (result.runs[i].power_w, result.runs[i].variables)
+    (result.runs[i].power_w, paper_five(result.runs[i].variables))
 }
 
 #[test]
@@ -566,7 +562,7 @@ fn sobol_starts_are_seeded_space_filling_and_keep_fixed_variables() {
     };
     let spec = sobol(64, 0);
     assert_eq!(spec.start_count(), 64);
-    let points: Vec<[f64; 5]> = (0..64).map(|i| spec.start_point(i)).collect();
+    let points: Vec<[f64; 8]> = (0..64).map(|i| spec.start_point(i)).collect();
     // Reproducible, distinct from another seed's, inside the box, and space-filling: each
     // variable's range split in 64 holds one of the 64 points in each slice (the first 2^k
     // points of a scrambled Sobol sequence stratify every variable in 2^k slices).

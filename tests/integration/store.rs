@@ -505,7 +505,9 @@ fn a_condition_marked_infeasible_is_revived_by_a_start_that_converges() {
             alias_climbs_deg: Vec::new(),
         }],
         start_sets: vec![StartSet::new(
-            (0..32).map(|i| spec.start_point(i)).collect(),
+            (0..32)
+                .map(|i| wingbeat::optimise::paper_five(spec.start_point(i)))
+                .collect(),
         )],
     };
     let outcome = |job: &wingbeat::store::ClaimedJob, converged: bool| {

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
-use wingbeat::optimise::{RunReason, RunResult};
+use wingbeat::optimise::{RunReason, RunResult, with_paper_asymmetry};
 use wingbeat::store::{JobOutcome, Location, Store};
 
 /// The rows this measurement adds to the table.
@@ -343,11 +343,11 @@ fn postgres_size(location: &Location) -> f64 {
 fn made_up_run(start_index: usize) -> RunResult {
     RunResult {
         start_index,
-        start: [0.0; 5],
+        start: with_paper_asymmetry([0.0; 5]),
         converged: true,
         reason: RunReason::Converged,
         detail: String::new(),
-        variables: [5.0, 40.0, 10.0, -10.0, 0.5],
+        variables: with_paper_asymmetry([5.0, 40.0, 10.0, -10.0, 0.5]),
         power_w: 4.0,
         residual_n: [1e-9, -1e-9],
         min_hand_clearance_m: 0.01,

@@ -8,7 +8,7 @@ mod envelope;
 
 use std::hint::black_box;
 use std::time::Instant;
-use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition};
+use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition, with_paper_asymmetry};
 use wingbeat::physics::{
     FlightCondition, Gradient5, Model, ModelSettings, PowerMode, ReferenceGradient5, Wingbeat,
 };
@@ -66,11 +66,11 @@ fn store_throughput(postgres: Option<&str>) -> f64 {
                     condition_id: j.condition_id,
                     run: RunResult {
                         start_index: j.start_index,
-                        start: [0.0; 5],
+                        start: with_paper_asymmetry([0.0; 5]),
                         converged: j.start_index % 4 != 0,
                         reason: if j.start_index % 4 != 0 { RunReason::Converged } else { RunReason::Infeasible },
                         detail: String::new(),
-                        variables: [5.0, 40.0, 10.0, -10.0, 0.5],
+                        variables: with_paper_asymmetry([5.0, 40.0, 10.0, -10.0, 0.5]),
                         power_w: 4.0 + j.start_index as f64 * 1e-3,
                         residual_n: [1e-9, -1e-9],
                         min_hand_clearance_m: 0.01,
