@@ -329,7 +329,7 @@ impl ProblemOptions {
             key: "bounds",
             flag: "bound",
             value: "NAME=LO:HI",
-            doc: "Variables' bounds, user units, by variable (frequency_hz = [3, 9.4]).",
+            doc: "Variables' bounds, user units, by variable (frequency_hz = [3, 9.4]); bounds free an asymmetry variable (elevation_offset_deg, pronation_offset_deg, downstroke_share), fixed at the paper's 0, 0 and 0.5 otherwise.",
             axis: None,
         },
         OptionKey {

@@ -10,7 +10,8 @@ use std::hint::black_box;
 use std::time::Instant;
 use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition, with_paper_asymmetry};
 use wingbeat::physics::{
-    FlightCondition, Gradient5, Model, ModelSettings, PowerMode, ReferenceGradient5, Wingbeat,
+    FlightCondition, Gradient5, Gradient8, Model, ModelSettings, PowerMode, ReferenceGradient5,
+    Wingbeat,
 };
 
 /// Median of `rounds` timings of `reps` calls, seconds per call.
@@ -230,6 +231,7 @@ fn main() {
     let rounds = if quick { 3 } else { 9 };
     rows.extend(evaluation_rows(rounds, &model, &distributed));
     rows.extend(ingredient_rows(rounds, &model));
+    rows.extend(asymmetry_rows(rounds, &model));
     if !model_only {
         rows.extend(solve_rows(quick, &model, &distributed));
     }
@@ -418,6 +420,96 @@ fn ingredient_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
         );
         rows.push((
             format!("value + gradient with {name}, relative to the paper's model (6 m/s)"),
+            format!("{ratio:.2}×"),
+        ));
+    }
+    rows
+}
+
+/// What the beat's asymmetry costs (docs/model.md sections 2 and 8), relative to the paper's
+/// beat at the 6 m/s optimum: the value alone (its offsets compute every step's trigonometry,
+/// its uneven halves take two more steps), the five-direction gradient with the asymmetry fixed
+/// off the paper's (the generic pass), and the eight-direction gradient with it free.
+fn asymmetry_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
+    let condition = FlightCondition::new(6.0, 0.0);
+    let paper = Wingbeat::from_degrees(9.0, 75.0, 75.0, -77.0, 1.0);
+    let uneven = paper.with_asymmetry([5f64.to_radians(), 5f64.to_radians(), 0.55]);
+    let time = |f: &dyn Fn()| time_per_call(rounds, 60, f);
+    let value = |w: &Wingbeat<f64>| {
+        time(&|| {
+            black_box(model.evaluate(&condition, black_box(w)).power_w);
+        })
+    };
+    let paper_gradient = Wingbeat::<Gradient5>::seeded(paper.to_array());
+    let fixed_gradient = Wingbeat::<Gradient5>::seeded_all(uneven.variables());
+    let free_gradient = Wingbeat::<Gradient8>::seeded_all(uneven.variables());
+    // Each case: its name, the paper's beat's time and the asymmetric beat's, per call.
+    type Timing<'a> = Box<dyn Fn() -> f64 + 'a>;
+    let cases: [(&str, Timing, Timing); 3] = [
+        (
+            "one evaluation (`f64`) of an asymmetric beat (offsets 5° and 5°, downstroke 0.55)",
+            Box::new(|| value(&paper)),
+            Box::new(|| value(&uneven)),
+        ),
+        (
+            "value + 5-direction gradient of that beat, its asymmetry fixed",
+            Box::new(|| {
+                time(&|| {
+                    black_box(
+                        model
+                            .evaluate(&condition, black_box(&paper_gradient))
+                            .power_w
+                            .re,
+                    );
+                })
+            }),
+            Box::new(|| {
+                time(&|| {
+                    black_box(
+                        model
+                            .evaluate(&condition, black_box(&fixed_gradient))
+                            .power_w
+                            .re,
+                    );
+                })
+            }),
+        ),
+        (
+            "value + 8-direction gradient of that beat, its asymmetry free",
+            Box::new(|| {
+                time(&|| {
+                    black_box(
+                        model
+                            .evaluate(&condition, black_box(&paper_gradient))
+                            .power_w
+                            .re,
+                    );
+                })
+            }),
+            Box::new(|| {
+                time(&|| {
+                    black_box(
+                        model
+                            .evaluate(&condition, black_box(&free_gradient))
+                            .power_w
+                            .re,
+                    );
+                })
+            }),
+        ),
+    ];
+    println!("the beat's asymmetry at 6 m/s, relative to the paper's symmetric beat:");
+    let mut rows = Vec::new();
+    for (name, base, own) in &cases {
+        let (paper, own) = (base(), own());
+        let ratio = own / paper;
+        println!(
+            "  {name:<80} {ratio:.3}x ({:.1} us against {:.1} us)",
+            own * 1e6,
+            paper * 1e6
+        );
+        rows.push((
+            format!("{name}, relative to the paper's beat"),
             format!("{ratio:.2}×"),
         ));
     }
