@@ -385,7 +385,7 @@ async fn load_species(
         let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
         let level = definition.climbs_deg.iter().all(|&c| c == 0.0);
         let plain = definition.model == ModelSettings::default()
-            && definition.problem.fixed.iter().all(Option::is_none)
+            && definition.problem.fixed == crate::optimise::ProblemSpec::default().fixed
             && definition.parameters.is_empty();
         // The validation's paper column is the pigeon's cruise again, on fewer speeds.
         let validation = validation::is_validation_sweep(&stored.name);

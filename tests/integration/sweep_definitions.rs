@@ -233,6 +233,21 @@ fn validation_sweeps_switch_on_what_their_names_say() {
                 "{name}"
             );
             assert_eq!(high_angle == paper_high_angle, !on("high-angle"), "{name}");
+            // The asymmetry, free only in its own configuration (by Sobol starts).
+            assert_eq!(
+                sweep.problem.frees_asymmetry(),
+                configuration.key == "asymmetry",
+                "{name}"
+            );
+            assert_eq!(
+                sweep.problem.free_variables().len(),
+                if configuration.key == "asymmetry" {
+                    8
+                } else {
+                    5
+                },
+                "{name}"
+            );
         }
     }
 }
