@@ -225,25 +225,16 @@ fn dual_gradients_match_central_differences_of(model: &Model) {
             partials(&ev.mean_force_n[0]),
             partials(&ev.mean_force_n[1]),
         ];
-        for i in 0..5 {
-            let h = 1e-6 * x[i].abs().max(0.1);
-            let at = |delta: f64| {
-                let mut y = x;
-                y[i] += delta;
+        crate::util::assert_matches_central_differences(
+            x,
+            &exact,
+            ev.power_w.re,
+            |y| {
                 let e = model.evaluate(&condition, &Wingbeat::from_array(y));
                 [e.power_w, e.mean_force_n[0], e.mean_force_n[1]]
-            };
-            let (plus, minus) = (at(h), at(-h));
-            for q in 0..3 {
-                let numeric = (plus[q] - minus[q]) / (2.0 * h);
-                let scale = exact[q][i].abs().max(1e-2 * [ev.power_w.re, 4.0, 4.0][q]);
-                assert!(
-                    (numeric - exact[q][i]).abs() < 1e-4 * scale,
-                    "quantity {q}, variable {i} at {x:?}: dual {} vs difference {numeric}",
-                    exact[q][i]
-                );
-            }
-        }
+            },
+            &format!("{x:?}"),
+        );
     }
 }
 

@@ -299,3 +299,34 @@ pub fn fingerprint(db: &Path) -> Vec<String> {
     }
     out
 }
+
+/// Asserts that exact derivatives `exact[q][i]` of the three quantities (power, mean force x
+/// and z) along each variable `i` of `x` match central differences of `at`, the quantities'
+/// values at a point, to 1e-4 of their size (for the forces at least 0.04 N, for the power 1%
+/// of `power_w`); `context` names the case in a failure.
+pub fn assert_matches_central_differences<const N: usize>(
+    x: [f64; N],
+    exact: &[[f64; 8]; 3],
+    power_w: f64,
+    at: impl Fn([f64; N]) -> [f64; 3],
+    context: &str,
+) {
+    for i in 0..N {
+        let h = 1e-6 * x[i].abs().max(0.1);
+        let shifted = |delta: f64| {
+            let mut y = x;
+            y[i] += delta;
+            at(y)
+        };
+        let (plus, minus) = (shifted(h), shifted(-h));
+        for q in 0..3 {
+            let numeric = (plus[q] - minus[q]) / (2.0 * h);
+            let scale = exact[q][i].abs().max(1e-2 * [power_w, 4.0, 4.0][q]);
+            assert!(
+                (numeric - exact[q][i]).abs() < 1e-4 * scale,
+                "{context}: quantity {q}, variable {i}: dual {} vs difference {numeric}",
+                exact[q][i]
+            );
+        }
+    }
+}

@@ -434,68 +434,39 @@ fn asymmetry_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
     let condition = FlightCondition::new(6.0, 0.0);
     let paper = Wingbeat::from_degrees(9.0, 75.0, 75.0, -77.0, 1.0);
     let uneven = paper.with_asymmetry([5f64.to_radians(), 5f64.to_radians(), 0.55]);
-    let time = |f: &dyn Fn()| time_per_call(rounds, 60, f);
-    let value = |w: &Wingbeat<f64>| {
-        time(&|| {
-            black_box(model.evaluate(&condition, black_box(w)).power_w);
+    // One call's time of an evaluation of `wingbeat` in its own number type.
+    fn per_call<T: wingbeat::physics::ModelNumber>(
+        rounds: usize,
+        model: &Model,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+    ) -> f64 {
+        time_per_call(rounds, 60, || {
+            black_box(model.evaluate(condition, black_box(wingbeat)).power_w.re());
         })
-    };
+    }
     let paper_gradient = Wingbeat::<Gradient5>::seeded(paper.to_array());
     let fixed_gradient = Wingbeat::<Gradient5>::seeded_all(uneven.variables());
     let free_gradient = Wingbeat::<Gradient8>::seeded_all(uneven.variables());
     // Each case: its name, the paper's beat's time and the asymmetric beat's, per call.
     type Timing<'a> = Box<dyn Fn() -> f64 + 'a>;
+    let on = |w| per_call(rounds, model, &condition, w);
+    let on_gradient = |w| per_call(rounds, model, &condition, w);
     let cases: [(&str, Timing, Timing); 3] = [
         (
             "one evaluation (`f64`) of an asymmetric beat (offsets 5° and 5°, downstroke 0.55)",
-            Box::new(|| value(&paper)),
-            Box::new(|| value(&uneven)),
+            Box::new(|| on(&paper)),
+            Box::new(|| on(&uneven)),
         ),
         (
             "value + 5-direction gradient of that beat, its asymmetry fixed",
-            Box::new(|| {
-                time(&|| {
-                    black_box(
-                        model
-                            .evaluate(&condition, black_box(&paper_gradient))
-                            .power_w
-                            .re,
-                    );
-                })
-            }),
-            Box::new(|| {
-                time(&|| {
-                    black_box(
-                        model
-                            .evaluate(&condition, black_box(&fixed_gradient))
-                            .power_w
-                            .re,
-                    );
-                })
-            }),
+            Box::new(|| on_gradient(&paper_gradient)),
+            Box::new(|| on_gradient(&fixed_gradient)),
         ),
         (
             "value + 8-direction gradient of that beat, its asymmetry free",
-            Box::new(|| {
-                time(&|| {
-                    black_box(
-                        model
-                            .evaluate(&condition, black_box(&paper_gradient))
-                            .power_w
-                            .re,
-                    );
-                })
-            }),
-            Box::new(|| {
-                time(&|| {
-                    black_box(
-                        model
-                            .evaluate(&condition, black_box(&free_gradient))
-                            .power_w
-                            .re,
-                    );
-                })
-            }),
+            Box::new(|| on_gradient(&paper_gradient)),
+            Box::new(|| per_call(rounds, model, &condition, &free_gradient)),
         ),
     ];
     println!("the beat's asymmetry at 6 m/s, relative to the paper's symmetric beat:");
