@@ -320,3 +320,53 @@ strips = 16
         .db(&db)
         .expect_failure(2, &["bounds.downstroke_share", "0.1 to 0.9"]);
 }
+
+#[test]
+fn the_fast_gradient_pass_of_a_fixed_asymmetry_is_the_generic_passs() {
+    // Five directions with the asymmetry as constants take the hand-derived pass: its value is
+    // the value pass's to the bit, its derivatives the eight-direction generic pass's first
+    // five to rounding, at hover, slow and cruise speeds, and with the time-resolved wake.
+    let with =
+        |settings: ModelSettings| Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
+    let models = [
+        Model::pigeon(),
+        with(ModelSettings {
+            power: PowerMode::Distributed,
+            wake: wingbeat::physics::WakeMode::TimeResolved,
+            ..Default::default()
+        }),
+    ];
+    for model in models {
+        for (speed, climb) in [(0.0, 0.0), (6.0, 0.0), (15.0, 20.0)] {
+            let condition = FlightCondition::new(speed, climb);
+            let value = model.evaluate(&condition, &Wingbeat::from_variables(ASYMMETRIC));
+            let fast = model.evaluate(&condition, &Wingbeat::<Gradient5>::seeded_all(ASYMMETRIC));
+            let wide = model.evaluate(&condition, &Wingbeat::<Gradient8>::seeded_all(ASYMMETRIC));
+            assert_eq!(
+                value.power_w.to_bits(),
+                fast.power_w.re.to_bits(),
+                "{speed} m/s"
+            );
+            for (a, b) in [
+                (value.mean_force_n[0], fast.mean_force_n[0].re),
+                (value.mean_force_n[1], fast.mean_force_n[1].re),
+                (value.min_hand_clearance_m, fast.min_hand_clearance_m.re),
+            ] {
+                assert_eq!(a.to_bits(), b.to_bits(), "{speed} m/s");
+            }
+            for (f, g) in [
+                (fast.power_w, wide.power_w),
+                (fast.mean_force_n[0], wide.mean_force_n[0]),
+                (fast.mean_force_n[1], wide.mean_force_n[1]),
+                (fast.min_hand_clearance_m, wide.min_hand_clearance_m),
+            ] {
+                for (a, b) in partials(&f).iter().zip(&partials(&g)[..5]) {
+                    assert!(
+                        (a - b).abs() <= 1e-9 * a.abs().max(1.0),
+                        "{speed} m/s: {a} vs {b}"
+                    );
+                }
+            }
+        }
+    }
+}

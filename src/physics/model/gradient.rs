@@ -21,8 +21,10 @@
 //! Used for both power modes without hand circumduction; circumduction (two segments) keeps
 //! the generic dual-number pass.
 
-use super::kinematics::{Beat, Half, QuarterTrig, Step, mass_point_rates};
-use super::pass::{Pass, WakeDisc, distributed_work, point_work, to_wind_axes};
+use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
+use super::pass::{
+    Pass, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes, uneven_halves,
+};
 use super::{Model, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use crate::physics::dual::Dual;
@@ -98,9 +100,10 @@ impl Model {
             pronation_amplitude: wingbeat.pronation_amplitude.re,
             stroke_plane: wingbeat.stroke_plane.re,
             extension_amplitude: wingbeat.extension_amplitude.re,
-            elevation_offset: 0.0,
-            pronation_offset: 0.0,
-            downstroke_share: 0.5,
+            // Constants in five directions: an asymmetry rides along as the values it has.
+            elevation_offset: wingbeat.elevation_offset.re,
+            pronation_offset: wingbeat.pronation_offset.re,
+            downstroke_share: wingbeat.downstroke_share.re,
         };
         let beat = Beat::new(&values, [induced[0].re, induced[1].re], condition);
         let mass_span = self.bird.wing_mass_span_m;
@@ -112,6 +115,17 @@ impl Model {
         let big_theta = values.pronation_amplitude;
         let kappa = 2.0 * PI; // dw/df
         let w = values.frequency_hz * kappa;
+        // Each half's phase rate and its slope in f: `w` and `kappa` with even halves, else
+        // over `2·tau` and `2·(1 - tau)` (docs/model.md section 2); the steps' weights.
+        let tau = values.downstroke_share;
+        let (rates, slopes) = if values.has_even_halves() {
+            ([w, w], [kappa, kappa])
+        } else {
+            let halves = [tau * 2.0, (1.0 - tau) * 2.0];
+            (halves.map(|h| w / h), halves.map(|h| kappa / h))
+        };
+        let halves = uneven_halves(&values);
+        let n = self.phase_table.len();
         let (sin_g, cos_g) = (beat.sin_gamma, beat.cos_gamma);
         let (air_wx, air_wz) = (beat.air_wind_x, beat.air_wind_z);
         let air_across = sin_g * air_wx + cos_g * air_wz;
@@ -140,168 +154,175 @@ impl Model {
         let mut quarter_trig = QuarterTrig::new(&self.phase_table, &beat);
         for (k, phase) in self.phase_table.iter().enumerate() {
             let (c, s) = (phase.cos_p, phase.sin_p);
-            // Values: the generic code in `f64`.
             let trig = quarter_trig.get(&beat, k, phase);
-            let step: Step<f64> = beat.at(c, s, trig, Half::of(s));
-            let (arm, _, _) = self.segments(&beat, &step);
-            let inputs = StepInputs {
-                air_x: arm.air_x,
-                air_z: arm.air_z,
-                omega: arm.omega,
-                extension: step.e,
-            };
-            let sums: StripSums = if profile {
-                strip_sums::<true, true>(&self.polar, &self.columns, 0..n_strips, &inputs)
-            } else {
-                strip_sums::<true, false>(&self.polar, &self.columns, 0..n_strips, &inputs)
-            };
-            let force = to_wind_axes(&arm, sums.force);
-            force_sum[0] += force[0];
-            force_sum[1] += force[2];
+            // A turning point of an uneven beat twice, once in each half (see `step_nodes`);
+            // every sum weighs its step by `wt` (1 with even halves: the paper's bits).
+            let (nodes, count) = step_nodes(k, n, s, halves.as_ref());
+            for &(half, weight) in &nodes[..count] {
+                let wt = weight.unwrap_or(1.0);
+                let (w, kappa) = (rates[half as usize], slopes[half as usize]);
+                // Values: the generic code in `f64`.
+                let step: Step<f64> = beat.at(c, s, trig, half);
+                let (arm, _, _) = self.segments(&beat, &step);
+                let inputs = StepInputs {
+                    air_x: arm.air_x,
+                    air_z: arm.air_z,
+                    omega: arm.omega,
+                    extension: step.e,
+                };
+                let sums: StripSums = if profile {
+                    strip_sums::<true, true>(&self.polar, &self.columns, 0..n_strips, &inputs)
+                } else {
+                    strip_sums::<true, false>(&self.polar, &self.columns, 0..n_strips, &inputs)
+                };
+                let force = to_wind_axes(&arm, sums.force);
+                force_sum[0] += force[0] * wt;
+                force_sum[1] += force[2] * wt;
 
-            // The step's kinematics' derivatives: phi = Phi·cos p, theta = Theta·sin p,
-            // e = (1 + E)/2 + (1 - E)/2·sin p, the rates with w = 2·pi·f.
-            let (sin_phi, cos_phi, phi_dot) = (step.sin_phi, step.cos_phi, step.phi_dot);
-            let d_sin_phi = cos_phi * c; // in Phi
-            let d_cos_phi = -sin_phi * c;
-            let d_phi_dot = [-big_phi * kappa * s, -w * s]; // in f, Phi
-            let d_phi_ddot = [-2.0 * big_phi * w * kappa * c, -w * w * c];
-            let d_theta_dot = [big_theta * kappa * c, w * c]; // in f, Theta
-            let d_e = 0.5 * (1.0 - s); // in E
-            let d_e_dot = [beat.half_diff_e * kappa * c, -0.5 * w * c]; // in f, E
-            let d_e_ddot = [-2.0 * beat.half_diff_e * w * kappa * s, 0.5 * w * w * s];
-            let (sin_t, cos_t) = (arm.sin_pitch, arm.cos_pitch);
-            let [r0, r1, r2] = arm.rotation;
-            let [o_x, _, o_z] = arm.omega;
-            let e = step.e;
+                // The step's kinematics' derivatives: phi = Phi·cos p, theta = Theta·sin p,
+                // e = (1 + E)/2 + (1 - E)/2·sin p, the rates with w = 2·pi·f.
+                let (sin_phi, cos_phi, phi_dot) = (step.sin_phi, step.cos_phi, step.phi_dot);
+                let d_sin_phi = cos_phi * c; // in Phi
+                let d_cos_phi = -sin_phi * c;
+                let d_phi_dot = [-big_phi * kappa * s, -w * s]; // in f, Phi
+                let d_phi_ddot = [-2.0 * big_phi * w * kappa * c, -w * w * c];
+                let d_theta_dot = [big_theta * kappa * c, w * c]; // in f, Theta
+                let d_e = 0.5 * (1.0 - s); // in E
+                let d_e_dot = [beat.half_diff_e * kappa * c, -0.5 * w * c]; // in f, E
+                let d_e_ddot = [-2.0 * beat.half_diff_e * w * kappa * s, 0.5 * w * w * s];
+                let (sin_t, cos_t) = (arm.sin_pitch, arm.cos_pitch);
+                let [r0, r1, r2] = arm.rotation;
+                let [o_x, _, o_z] = arm.omega;
+                let e = step.e;
 
-            // The strip forces (wing frame) and the profile dissipation through the kernel's
-            // partials in its inputs: the air in the wing frame, omega_z·e and omega_x·e,
-            // omega_y and e, where omega = (phi' cos theta, theta', phi' sin theta). Only the
-            // lanes an input moves in.
-            let d_air_x_phi = c * r1[0] * air_across;
-            let d_air_z_phi = c * r1[2] * air_across;
-            let d_air_x_gamma = r2[0].mul_add(air_wx, -(r0[0] * air_wz));
-            let d_air_z_gamma = r2[2].mul_add(air_wx, -(r0[2] * air_wz));
-            let mut d_wing = [[0.0; 8]; 3];
-            for (d, p) in d_wing.iter_mut().zip(&sums.partials).take(quantities) {
-                let [p_ax, p_az, p_oze, p_oxe, p_oy, p_e] = *p;
-                // d(omega_z·e, omega_x·e) along phi' and along theta.
-                let along_phi_dot = e * p_oze.mul_add(sin_t, p_oxe * cos_t);
-                let along_theta = e * s * p_oze.mul_add(o_x, -(p_oxe * o_z));
-                let d_air_theta = s * p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
-                d[F] = along_phi_dot.mul_add(d_phi_dot[0], p_oy * d_theta_dot[0]);
-                d[PHI] = along_phi_dot
-                    .mul_add(d_phi_dot[1], p_ax.mul_add(d_air_x_phi, p_az * d_air_z_phi));
-                d[THETA] = p_oy.mul_add(d_theta_dot[1], along_theta + d_air_theta);
-                d[GAMMA] = p_ax.mul_add(d_air_x_gamma, p_az * d_air_z_gamma);
-                d[EXT] = p_oze.mul_add(o_z, p_oxe.mul_add(o_x, p_e)) * d_e;
-                d[AIR_X] = p_ax.mul_add(r0[0], p_az * r0[2]);
-                d[AIR_Z] = p_ax.mul_add(r2[0], p_az * r2[2]);
-            }
-
-            // The force in wind axes, F_i = R_i·f: the kernel's part, then the frame's.
-            let [f_x, f_z] = sums.force;
-            let mut d_force = [[0.0; 8]; 3];
-            for (d_f, r) in d_force.iter_mut().zip([r0, r1, r2]) {
-                for (l, d) in d_f.iter_mut().enumerate() {
-                    *d = r[0].mul_add(d_wing[0][l], r[2] * d_wing[1][l]);
+                // The strip forces (wing frame) and the profile dissipation through the kernel's
+                // partials in its inputs: the air in the wing frame, omega_z·e and omega_x·e,
+                // omega_y and e, where omega = (phi' cos theta, theta', phi' sin theta). Only the
+                // lanes an input moves in.
+                let d_air_x_phi = c * r1[0] * air_across;
+                let d_air_z_phi = c * r1[2] * air_across;
+                let d_air_x_gamma = r2[0].mul_add(air_wx, -(r0[0] * air_wz));
+                let d_air_z_gamma = r2[2].mul_add(air_wx, -(r0[2] * air_wz));
+                let mut d_wing = [[0.0; 8]; 3];
+                for (d, p) in d_wing.iter_mut().zip(&sums.partials).take(quantities) {
+                    let [p_ax, p_az, p_oze, p_oxe, p_oy, p_e] = *p;
+                    // d(omega_z·e, omega_x·e) along phi' and along theta.
+                    let along_phi_dot = e * p_oze.mul_add(sin_t, p_oxe * cos_t);
+                    let along_theta = e * s * p_oze.mul_add(o_x, -(p_oxe * o_z));
+                    let d_air_theta = s * p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
+                    d[F] = along_phi_dot.mul_add(d_phi_dot[0], p_oy * d_theta_dot[0]);
+                    d[PHI] = along_phi_dot
+                        .mul_add(d_phi_dot[1], p_ax.mul_add(d_air_x_phi, p_az * d_air_z_phi));
+                    d[THETA] = p_oy.mul_add(d_theta_dot[1], along_theta + d_air_theta);
+                    d[GAMMA] = p_ax.mul_add(d_air_x_gamma, p_az * d_air_z_gamma);
+                    d[EXT] = p_oze.mul_add(o_z, p_oxe.mul_add(o_x, p_e)) * d_e;
+                    d[AIR_X] = p_ax.mul_add(r0[0], p_az * r0[2]);
+                    d[AIR_Z] = p_ax.mul_add(r2[0], p_az * r2[2]);
                 }
-                d_f[THETA] += s * r[0].mul_add(f_z, -(r[2] * f_x));
-            }
-            let m2 = [
-                sin_g.mul_add(r0[0], cos_g * r2[0]),
-                sin_g.mul_add(r0[2], cos_g * r2[2]),
-            ];
-            d_force[0][PHI] += c * sin_g * force[1];
-            d_force[1][PHI] -= c * m2[0].mul_add(f_x, m2[1] * f_z);
-            d_force[2][PHI] += c * cos_g * force[1];
-            d_force[0][GAMMA] += force[2];
-            d_force[2][GAMMA] -= force[0];
-            for (sum, i) in d_force_sum.iter_mut().zip([0, 2]) {
-                for (a, d) in sum.iter_mut().zip(&d_force[i]) {
-                    *a += d;
-                }
-            }
-            if wake.is_some() {
-                // The generic pass's arithmetic, for its bits.
-                square_sum += force[0] * force[0] + force[2] * force[2];
-                axpy(2.0 * force[0], &d_force[0], &mut d_square_sum);
-                axpy(2.0 * force[2], &d_force[2], &mut d_square_sum);
-            }
 
-            // The power: the point mass's rates in dual numbers over (f, Phi, E), whose values
-            // are the generic pass's.
-            let fpe = |re: f64, d: [f64; 3]| Dual::<3> { re, eps: d };
-            let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
-                [
-                    fpe(e * mass_span, [0.0, 0.0, d_e * mass_span]),
-                    fpe(
-                        step.e_dot * mass_span,
-                        [d_e_dot[0] * mass_span, 0.0, d_e_dot[1] * mass_span],
-                    ),
-                    fpe(
-                        step.e_ddot * mass_span,
-                        [d_e_ddot[0] * mass_span, 0.0, d_e_ddot[1] * mass_span],
-                    ),
-                ],
-                fpe(sin_phi, [0.0, d_sin_phi, 0.0]),
-                fpe(cos_phi, [0.0, d_cos_phi, 0.0]),
-                fpe(phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0]),
-                fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0]),
-            );
-            let rates = [s_dot.re, s_ddot.re, c_dot.re, c_ddot.re];
-            let aerodynamic_power = if distributed {
-                distributed_work(&beat, force, sums.profile)
-            } else {
-                point_work(&beat, rates, force)
-            };
-            let power = self.inertial_power(rates) + aerodynamic_power;
-            let power_weight = self.work_weight(power);
-            let aero_weight = self.work_weight(aerodynamic_power);
-            power_sum += power * power_weight;
-            aero_power_sum += aerodynamic_power * aero_weight;
-            work_sum += aerodynamic_power;
-            profile_sum += sums.profile;
-            let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
-            let mut d_aero = [0.0; 8];
-            if distributed {
-                // The profile dissipation less F·(air in wind axes): the force's lanes, and
-                // the air's own two.
-                d_aero = d_wing[sum::PROFILE];
-                axpy(-air_wx, &d_force[0], &mut d_aero);
-                axpy(-air_wz, &d_force[2], &mut d_aero);
-                d_aero[AIR_X] -= force[0];
-                d_aero[AIR_Z] -= force[2];
-            } else {
-                // -F·v with v = (sin gamma·s', c', cos gamma·s').
-                let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
-                for (d_f, v) in d_force.iter().zip(velocity) {
-                    axpy(-v, d_f, &mut d_aero);
+                // The force in wind axes, F_i = R_i·f: the kernel's part, then the frame's.
+                let [f_x, f_z] = sums.force;
+                let mut d_force = [[0.0; 8]; 3];
+                for (d_f, r) in d_force.iter_mut().zip([r0, r1, r2]) {
+                    for (l, d) in d_f.iter_mut().enumerate() {
+                        *d = r[0].mul_add(d_wing[0][l], r[2] * d_wing[1][l]);
+                    }
+                    d_f[THETA] += s * r[0].mul_add(f_z, -(r[2] * f_x));
                 }
-                let along = sin_g.mul_add(force[0], cos_g * force[2]);
+                let m2 = [
+                    sin_g.mul_add(r0[0], cos_g * r2[0]),
+                    sin_g.mul_add(r0[2], cos_g * r2[2]),
+                ];
+                d_force[0][PHI] += c * sin_g * force[1];
+                d_force[1][PHI] -= c * m2[0].mul_add(f_x, m2[1] * f_z);
+                d_force[2][PHI] += c * cos_g * force[1];
+                d_force[0][GAMMA] += force[2];
+                d_force[2][GAMMA] -= force[0];
+                for (sum, i) in d_force_sum.iter_mut().zip([0, 2]) {
+                    for (a, d) in sum.iter_mut().zip(&d_force[i]) {
+                        *a += d * wt;
+                    }
+                }
+                if wake.is_some() {
+                    // The generic pass's arithmetic, for its bits.
+                    square_sum += (force[0] * force[0] + force[2] * force[2]) * wt;
+                    axpy(2.0 * force[0] * wt, &d_force[0], &mut d_square_sum);
+                    axpy(2.0 * force[2] * wt, &d_force[2], &mut d_square_sum);
+                }
+
+                // The power: the point mass's rates in dual numbers over (f, Phi, E), whose values
+                // are the generic pass's.
+                let fpe = |re: f64, d: [f64; 3]| Dual::<3> { re, eps: d };
+                let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
+                    [
+                        fpe(e * mass_span, [0.0, 0.0, d_e * mass_span]),
+                        fpe(
+                            step.e_dot * mass_span,
+                            [d_e_dot[0] * mass_span, 0.0, d_e_dot[1] * mass_span],
+                        ),
+                        fpe(
+                            step.e_ddot * mass_span,
+                            [d_e_ddot[0] * mass_span, 0.0, d_e_ddot[1] * mass_span],
+                        ),
+                    ],
+                    fpe(sin_phi, [0.0, d_sin_phi, 0.0]),
+                    fpe(cos_phi, [0.0, d_cos_phi, 0.0]),
+                    fpe(phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0]),
+                    fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0]),
+                );
+                let rates = [s_dot.re, s_ddot.re, c_dot.re, c_ddot.re];
+                let aerodynamic_power = if distributed {
+                    distributed_work(&beat, force, sums.profile)
+                } else {
+                    point_work(&beat, rates, force)
+                };
+                let power = self.inertial_power(rates) + aerodynamic_power;
+                let power_weight = self.work_weight(power);
+                let aero_weight = self.work_weight(aerodynamic_power);
+                power_sum += power * power_weight * wt;
+                aero_power_sum += aerodynamic_power * aero_weight * wt;
+                work_sum += aerodynamic_power * wt;
+                profile_sum += sums.profile * wt;
+                let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
+                let mut d_aero = [0.0; 8];
+                if distributed {
+                    // The profile dissipation less F·(air in wind axes): the force's lanes, and
+                    // the air's own two.
+                    d_aero = d_wing[sum::PROFILE];
+                    axpy(-air_wx, &d_force[0], &mut d_aero);
+                    axpy(-air_wz, &d_force[2], &mut d_aero);
+                    d_aero[AIR_X] -= force[0];
+                    d_aero[AIR_Z] -= force[2];
+                } else {
+                    // -F·v with v = (sin gamma·s', c', cos gamma·s').
+                    let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
+                    for (d_f, v) in d_force.iter().zip(velocity) {
+                        axpy(-v, d_f, &mut d_aero);
+                    }
+                    let along = sin_g.mul_add(force[0], cos_g * force[2]);
+                    for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
+                        d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
+                    }
+                    d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
+                }
+                axpy(aero_weight * wt, &d_aero, &mut d_aero_power_sum);
+                axpy(power_weight * wt, &d_aero, &mut d_power_sum);
                 for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
-                    d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
+                    d_power_sum[lane] += power_weight * wt * inertial.eps[l];
                 }
-                d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
-            }
-            axpy(aero_weight, &d_aero, &mut d_aero_power_sum);
-            axpy(power_weight, &d_aero, &mut d_power_sum);
-            for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
-                d_power_sum[lane] += power_weight * inertial.eps[l];
-            }
 
-            let least = if has_hand {
-                self.hand_clearance(&step, sin_t, &mut min_clearance)
-            } else {
-                None
-            };
-            if let Some((span, x)) = least {
-                // y = e·cos phi·span + sin phi·sin theta·x at the step's least point.
-                d_min_clearance = [0.0; 8];
-                d_min_clearance[EXT] = d_e * cos_phi * span;
-                d_min_clearance[PHI] = (e * d_cos_phi).mul_add(span, d_sin_phi * sin_t * x);
-                d_min_clearance[THETA] = sin_phi * cos_t * s * x;
+                let least = if has_hand {
+                    self.hand_clearance(&step, sin_t, &mut min_clearance)
+                } else {
+                    None
+                };
+                if let Some((span, x)) = least {
+                    // y = e·cos phi·span + sin phi·sin theta·x at the step's least point.
+                    d_min_clearance = [0.0; 8];
+                    d_min_clearance[EXT] = d_e * cos_phi * span;
+                    d_min_clearance[PHI] = (e * d_cos_phi).mul_add(span, d_sin_phi * sin_t * x);
+                    d_min_clearance[THETA] = sin_phi * cos_t * s * x;
+                }
             }
         }
 

@@ -182,7 +182,8 @@ mod kernel {
         ) -> Option<Pass<Self>> {
             // Not `bool::then` with a closure: the closure would not be inlined into the
             // caller's AVX2 and FMA build.
-            if model.has_gradient_pass() && wingbeat.is_symmetric() {
+            // Five directions carry no derivative along the asymmetry, so the pass covers any.
+            if model.has_gradient_pass() {
                 Some(model.gradient_blade_pass(condition, wingbeat, induced, profile))
             } else {
                 None

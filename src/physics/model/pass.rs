@@ -482,7 +482,7 @@ impl Model {
 /// `1/N`: `2·tau` and `2·(1 - tau)`, the time each step stands for (docs/model.md section 2).
 /// `None` for even halves, whose steps all weigh the same and take the paper's sums.
 #[inline(always)]
-fn uneven_halves<T: ModelNumber>(wingbeat: &Wingbeat<T>) -> Option<[T; 2]> {
+pub(super) fn uneven_halves<T: ModelNumber>(wingbeat: &Wingbeat<T>) -> Option<[T; 2]> {
     if wingbeat.has_even_halves() {
         return None;
     }
@@ -495,7 +495,7 @@ fn uneven_halves<T: ModelNumber>(wingbeat: &Wingbeat<T>) -> Option<[T; 2]> {
 /// and a turning point (`k = 0`, `k = n/2`) once in each half at half of each weight, so
 /// that each half is summed by the trapezoidal rule of its own rates.
 #[inline(always)]
-fn step_nodes<T: ModelNumber>(
+pub(super) fn step_nodes<T: ModelNumber>(
     k: usize,
     n: usize,
     sin_p: f64,
