@@ -6,7 +6,7 @@
 use crate::Result;
 use crate::input::InputError;
 use crate::optimise::{
-    ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable, with_paper_asymmetry,
+    ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable, has_paper_asymmetry,
 };
 use crate::options::{ModelOptions, ProblemOptions, SolverOptions};
 use crate::physics::limits::Invalid;
@@ -613,7 +613,7 @@ pub fn draw(wingbeat: &StoredWingbeat, request: &DrawRequest) -> Result<String> 
     let beat = wingbeat_from_user(v).map_err(InputError::from)?;
     let (evaluation, _) = evaluate(model, condition, &beat);
     // The asymmetry only where it is not the paper's.
-    let asymmetry = if v[5..] == with_paper_asymmetry([0.0; 5])[5..] {
+    let asymmetry = if has_paper_asymmetry(&v) {
         String::new()
     } else {
         format!(", Φ0 {:.1}°, Θ0 {:.1}°, τ {:.2}", v[5], v[6], v[7])

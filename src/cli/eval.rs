@@ -79,103 +79,120 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         write_trace(path, &rows)
             .map_err(|e| UsageError(format!("--trace {}: cannot write: {e}", path.display())))?;
     }
-    let settings = model.settings();
-    let residual = ev.residual_n();
     let mut stdout = std::io::stdout().lock();
     if args.json {
         let json =
             commands::eval_json(&model, &condition, args.condition.climb, values, ev, budget);
         writeln!(stdout, "{}", serde_json::to_string_pretty(&json)?)?;
     } else {
-        let w = model.bird().weight_n();
-        let (n, j) = settings.discretisation();
-        writeln!(
-            stdout,
-            "{} at {} m/s, climb {} deg ({} power, {} induced velocity, N={n}, J={j})",
-            model.bird().name,
-            condition.speed_mps,
+        print_table(
+            &mut stdout,
+            &model,
+            &condition,
             args.condition.climb,
-            settings.power.name(),
-            settings.induced.name(),
-        )?;
-        writeln!(
-            stdout,
-            "                          x (along path)   z (normal)"
-        )?;
-        writeln!(
-            stdout,
-            "  required force     N  {:>14.6} {:>12.6}",
-            ev.required_force_n[0], ev.required_force_n[1]
-        )?;
-        writeln!(
-            stdout,
-            "  mean force         N  {:>14.6} {:>12.6}",
-            ev.mean_force_n[0], ev.mean_force_n[1]
-        )?;
-        writeln!(
-            stdout,
-            "  residual           N  {:>14.6} {:>12.6}   ({:.2e}, {:.2e} of the weight)",
-            residual[0],
-            residual[1],
-            residual[0] / w,
-            residual[1] / w
-        )?;
-        writeln!(
-            stdout,
-            "  induced velocity m/s  {:>14.6} {:>12.6}",
-            ev.induced_velocity_mps[0], ev.induced_velocity_mps[1]
-        )?;
-        writeln!(stdout, "  disc area         m2  {:>14.6}", ev.disc_area_m2)?;
-        writeln!(stdout, "  mean power         W  {:>14.6}", ev.power_w)?;
-        writeln!(
-            stdout,
-            "    aerodynamic      W  {:>14.6}   (the same beat with a massless wing)",
-            ev.aerodynamic_power_w
-        )?;
-        writeln!(
-            stdout,
-            "    inertial         W  {:>14.6}   (the rest)",
-            ev.inertial_power_w()
-        )?;
-        writeln!(
-            stdout,
-            "  energy budget      W                 (both wings, means over the beat)"
-        )?;
-        writeln!(
-            stdout,
-            "    flight           W  {:>14.6}   (V·Fx: body drag and climb)",
-            budget.flight_power_w
-        )?;
-        writeln!(
-            stdout,
-            "    induced          W  {:>14.6}   (-F·v_i)",
-            budget.induced_power_w
-        )?;
-        writeln!(
-            stdout,
-            "    profile          W  {:>14.6}   (Σ F_j·U_j)",
-            budget.profile_power_w
-        )?;
-        writeln!(
-            stdout,
-            "    aerodynamic work W  {:>14.6}   (signed mean of the {} power's aerodynamic part)",
-            budget.aerodynamic_work_w,
-            settings.power.name()
-        )?;
-        writeln!(
-            stdout,
-            "    energy deficit   W  {:>14.6}   (flight + induced + profile - work{})",
-            budget.energy_deficit_w(),
-            if settings.power == wingbeat::physics::PowerMode::Point {
-                ": what the point-mass power leaves out"
-            } else {
-                ": zero to rounding"
-            }
+            ev,
+            budget,
         )?;
         if let Some(path) = &args.trace {
             writeln!(stdout, "  trace: {traced} rows in {}", path.display())?;
         }
     }
+    Ok(())
+}
+
+/// The evaluation as the human-readable table of `eval` without `--json`.
+fn print_table(
+    out: &mut impl Write,
+    model: &wingbeat::physics::Model,
+    condition: &wingbeat::physics::FlightCondition,
+    climb_deg: f64,
+    ev: &wingbeat::physics::Evaluation<f64>,
+    budget: &wingbeat::physics::EnergyBudget,
+) -> std::io::Result<()> {
+    let settings = model.settings();
+    let residual = ev.residual_n();
+    let w = model.bird().weight_n();
+    let (n, j) = settings.discretisation();
+    writeln!(
+        out,
+        "{} at {} m/s, climb {} deg ({} power, {} induced velocity, N={n}, J={j})",
+        model.bird().name,
+        condition.speed_mps,
+        climb_deg,
+        settings.power.name(),
+        settings.induced.name(),
+    )?;
+    writeln!(out, "                          x (along path)   z (normal)")?;
+    writeln!(
+        out,
+        "  required force     N  {:>14.6} {:>12.6}",
+        ev.required_force_n[0], ev.required_force_n[1]
+    )?;
+    writeln!(
+        out,
+        "  mean force         N  {:>14.6} {:>12.6}",
+        ev.mean_force_n[0], ev.mean_force_n[1]
+    )?;
+    writeln!(
+        out,
+        "  residual           N  {:>14.6} {:>12.6}   ({:.2e}, {:.2e} of the weight)",
+        residual[0],
+        residual[1],
+        residual[0] / w,
+        residual[1] / w
+    )?;
+    writeln!(
+        out,
+        "  induced velocity m/s  {:>14.6} {:>12.6}",
+        ev.induced_velocity_mps[0], ev.induced_velocity_mps[1]
+    )?;
+    writeln!(out, "  disc area         m2  {:>14.6}", ev.disc_area_m2)?;
+    writeln!(out, "  mean power         W  {:>14.6}", ev.power_w)?;
+    writeln!(
+        out,
+        "    aerodynamic      W  {:>14.6}   (the same beat with a massless wing)",
+        ev.aerodynamic_power_w
+    )?;
+    writeln!(
+        out,
+        "    inertial         W  {:>14.6}   (the rest)",
+        ev.inertial_power_w()
+    )?;
+    writeln!(
+        out,
+        "  energy budget      W                 (both wings, means over the beat)"
+    )?;
+    writeln!(
+        out,
+        "    flight           W  {:>14.6}   (V·Fx: body drag and climb)",
+        budget.flight_power_w
+    )?;
+    writeln!(
+        out,
+        "    induced          W  {:>14.6}   (-F·v_i)",
+        budget.induced_power_w
+    )?;
+    writeln!(
+        out,
+        "    profile          W  {:>14.6}   (Σ F_j·U_j)",
+        budget.profile_power_w
+    )?;
+    writeln!(
+        out,
+        "    aerodynamic work W  {:>14.6}   (signed mean of the {} power's aerodynamic part)",
+        budget.aerodynamic_work_w,
+        settings.power.name()
+    )?;
+    writeln!(
+        out,
+        "    energy deficit   W  {:>14.6}   (flight + induced + profile - work{})",
+        budget.energy_deficit_w(),
+        if settings.power == wingbeat::physics::PowerMode::Point {
+            ": what the point-mass power leaves out"
+        } else {
+            ": zero to rounding"
+        }
+    )?;
     Ok(())
 }
 

@@ -3,7 +3,7 @@
 use crate::cli::args::ConditionArgs;
 use clap::Args;
 use std::io::Write;
-use wingbeat::optimise::{ConditionResult, solve_condition, with_paper_asymmetry};
+use wingbeat::optimise::{ConditionResult, has_paper_asymmetry, solve_condition};
 use wingbeat::options::{ModelOptions, ProblemOptions, SolverOptions};
 
 /// Find the power-optimal wingbeat of one flight condition.
@@ -46,7 +46,7 @@ fn print_human(result: &ConditionResult, out: &mut impl Write) -> std::io::Resul
                 g.variables[0], g.variables[1], g.variables[2], g.variables[3], g.variables[4]
             )?;
             let v = &g.variables;
-            if v[5..] != with_paper_asymmetry([0.0; 5])[5..] {
+            if !has_paper_asymmetry(v) {
                 writeln!(
                     out,
                     "  elevation offset {:.3} deg, pronation offset {:.3} deg, downstroke share {:.4}",

@@ -14,5 +14,5 @@ pub use multistart::{
 };
 pub use problem::{ConstrainedProblem, PointValues};
 pub use slsqp::{Passes, Slsqp, SolverSettings};
-pub use variables::{ProblemSpec, Variable, paper_five, with_paper_asymmetry};
+pub use variables::{ProblemSpec, Variable, has_paper_asymmetry, paper_five, with_paper_asymmetry};
 pub use wingbeat_problem::WingbeatProblem;

@@ -195,6 +195,14 @@ pub fn with_paper_asymmetry(x: [f64; 5]) -> [f64; VARIABLE_COUNT] {
     Variable::EVERY.map(|v| v.paper_value().unwrap_or_else(|| x[v.index()]))
 }
 
+/// Whether the eight variables `values` (user units) have the paper's asymmetry: no offsets
+/// and a downstroke of half the beat.
+pub fn has_paper_asymmetry(values: &[f64; VARIABLE_COUNT]) -> bool {
+    Variable::ASYMMETRY
+        .iter()
+        .all(|&v| v.paper_value() == Some(values[v.index()]))
+}
+
 /// The frequency ceiling used when a problem asks for none (`frequency_ceiling = "none"`): far
 /// above any bird's wingbeat so that it never binds, but finite so that the variables can be
 /// scaled to [0, 1].
@@ -366,13 +374,6 @@ impl ProblemSpec {
             }
         }
         point
-    }
-
-    /// Whether any asymmetry variable is free or fixed off the paper's value.
-    pub fn has_asymmetry(&self) -> bool {
-        Variable::ASYMMETRY
-            .iter()
-            .any(|v| self.fixed[v.index()] != v.paper_value())
     }
 
     /// Whether any asymmetry variable is free (then gradients take eight directions).

@@ -546,11 +546,7 @@ fn quantity_table(
 /// The beat's asymmetry against speed, for each curve whose optima have any (the others keep
 /// the paper's 0°, 0° and 0.5).
 fn asymmetry_tables(md: &mut String, curves: &[&Curve]) {
-    let paper = |p: &SolutionPoint| {
-        Variable::ASYMMETRY
-            .iter()
-            .all(|&v| v.paper_value() == Some(p.value(v)))
-    };
+    let paper = |p: &SolutionPoint| crate::optimise::has_paper_asymmetry(&p.variables);
     for curve in curves.iter().filter(|c| !c.globals.iter().all(paper)) {
         let _ = writeln!(
             md,

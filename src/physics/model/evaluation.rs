@@ -135,12 +135,6 @@ impl<T: ModelNumber> Wingbeat<T> {
         }
     }
 
-    /// Whether the wingbeat has the paper's symmetry: no offsets and equal halves, with no
-    /// derivative along them (then the evaluation takes the paper's path, bit for bit).
-    pub fn is_symmetric(&self) -> bool {
-        !self.has_offsets() && self.has_even_halves()
-    }
-
     /// Whether the downstroke takes half the beat, with no derivative along its share.
     pub fn has_even_halves(&self) -> bool {
         self.downstroke_share.re() == 0.5

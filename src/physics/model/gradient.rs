@@ -31,7 +31,6 @@ use crate::physics::dual::Dual;
 use crate::physics::dual::Gradient5;
 use crate::physics::number::Number;
 use crate::physics::strips::{StepInputs, StripSums, strip_sums, sum};
-use std::f64::consts::PI;
 
 /// Derivative lanes: the five variables, then the air velocity in wind axes (x, z).
 const F: usize = 0;
@@ -113,17 +112,8 @@ impl Model {
         // Per-beat constants of the derivatives.
         let big_phi = values.elevation_amplitude;
         let big_theta = values.pronation_amplitude;
-        let kappa = 2.0 * PI; // dw/df
-        let w = values.frequency_hz * kappa;
-        // Each half's phase rate and its slope in f: `w` and `kappa` with even halves, else
-        // over `2·tau` and `2·(1 - tau)` (docs/model.md section 2); the steps' weights.
-        let tau = values.downstroke_share;
-        let (rates, slopes) = if values.has_even_halves() {
-            ([w, w], [kappa, kappa])
-        } else {
-            let halves = [tau * 2.0, (1.0 - tau) * 2.0];
-            (halves.map(|h| w / h), halves.map(|h| kappa / h))
-        };
+        // The steps' weights of an uneven beat (each half's rate and its slope in f are the
+        // beat's).
         let halves = uneven_halves(&values);
         let n = self.phase_table.len();
         let (sin_g, cos_g) = (beat.sin_gamma, beat.cos_gamma);
@@ -160,7 +150,8 @@ impl Model {
             let (nodes, count) = step_nodes(k, n, s, halves.as_ref());
             for &(half, weight) in &nodes[..count] {
                 let wt = weight.unwrap_or(1.0);
-                let (w, kappa) = (rates[half as usize], slopes[half as usize]);
+                // This half's phase rate `w` and its slope in f, `kappa = dw/df`.
+                let (w, kappa) = (beat.omega[half as usize], beat.omega_per_hz[half as usize]);
                 // Values: the generic code in `f64`.
                 let step: Step<f64> = beat.at(c, s, trig, half);
                 let (arm, _, _) = self.segments(&beat, &step);

@@ -20,6 +20,9 @@ pub(super) struct Beat<T> {
     /// taken once per beat, not per step), indexed by [`Half`]. The phase runs at
     /// `w_h = pi·f/tau` in the downstroke and `pi·f/(1 - tau)` in the upstroke, both
     /// `w = 2·pi·f` with the paper's equal halves.
+    pub(super) omega: [T; 2],
+    /// Each half's `dw_h/df` (for the hand-derived gradient pass).
+    pub(super) omega_per_hz: [T; 2],
     pub(super) phi_w: [T; 2],
     pub(super) phi_w2: [T; 2],
     pub(super) theta_w: [T; 2],
@@ -105,16 +108,19 @@ impl<T: ModelNumber> Beat<T> {
         induced: [T; 2],
         condition: &FlightCondition,
     ) -> Self {
-        let omega_beat = wingbeat.frequency_hz * (2.0 * PI);
-        // Each half's phase rate: `w/(2·tau)` and `w/(2·(1 - tau))`, `w` itself when even.
-        let omega = if wingbeat.is_symmetric() {
-            [omega_beat, omega_beat]
+        let kappa = 2.0 * PI;
+        let omega_beat = wingbeat.frequency_hz * kappa;
+        // Each half's phase rate and its slope in `f`: `w/(2·tau)` and `w/(2·(1 - tau))`,
+        // `w = 2·pi·f` itself when even.
+        let (omega, omega_per_hz) = if wingbeat.has_even_halves() {
+            ([omega_beat; 2], [T::constant(kappa); 2])
         } else {
             let tau = wingbeat.downstroke_share;
-            [
-                omega_beat / (tau * 2.0),
-                omega_beat / ((T::constant(1.0) - tau) * 2.0),
-            ]
+            let halves = [tau * 2.0, (T::constant(1.0) - tau) * 2.0];
+            (
+                halves.map(|h| omega_beat / h),
+                halves.map(|h| T::constant(kappa) / h),
+            )
         };
         let squared = omega.map(|w| w * w);
         let (sin_gamma, cos_gamma) = wingbeat.stroke_plane.sin_cos();
@@ -127,6 +133,8 @@ impl<T: ModelNumber> Beat<T> {
             half_sum_e: (wingbeat.extension_amplitude + 1.0) * 0.5,
             half_diff_e,
             phi_w: omega.map(|w| big_phi * w),
+            omega,
+            omega_per_hz,
             phi_w2: squared.map(|w2| big_phi * w2),
             theta_w: omega.map(|w| big_theta * w),
             e_w: omega.map(|w| half_diff_e * w),
