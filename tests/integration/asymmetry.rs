@@ -60,8 +60,9 @@ fn the_symmetric_beat_is_the_papers_bit_for_bit_and_the_asymmetry_tends_to_it() 
     for model in models() {
         let fast = model.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(paper));
         let value = model.evaluate(&condition, &Wingbeat::from_array(paper));
-        // The eight-direction number at the paper's asymmetry takes the generic pass, whose
-        // derivatives along the five agree with the fast pass's to rounding.
+        // The eight-direction number at the paper's asymmetry sums the uneven halves' way (the
+        // turning points once in each half), and its derivatives along the five agree with the
+        // five-direction pass's to rounding.
         let mut all = [0.0; 8];
         all[..5].copy_from_slice(&paper);
         all[7] = 0.5;
@@ -322,10 +323,13 @@ strips = 16
 }
 
 #[test]
-fn the_fast_gradient_pass_of_a_fixed_asymmetry_is_the_generic_passs() {
-    // Five directions with the asymmetry as constants take the hand-derived pass: its value is
-    // the value pass's to the bit, its derivatives the eight-direction generic pass's first
-    // five to rounding, at hover, slow and cruise speeds, and with the time-resolved wake.
+fn the_fast_gradient_passes_of_an_asymmetry_are_the_reference_passs() {
+    // The hand-derived pass in five directions (the asymmetry fixed) and in eight (free, the
+    // offsets' and the share's lanes added): values the value pass's to the bit, derivatives
+    // the all-dual reference pass's in eight directions to rounding. In both power
+    // formulations, with the iterated induced velocity, the time-resolved wake, elastic storage
+    // and negative work; at hover, slow and cruise speeds; at an asymmetry and, freed, at the
+    // paper's values.
     let with =
         |settings: ModelSettings| Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
     let models = [
@@ -335,38 +339,62 @@ fn the_fast_gradient_pass_of_a_fixed_asymmetry_is_the_generic_passs() {
             wake: wingbeat::physics::WakeMode::TimeResolved,
             ..Default::default()
         }),
+        with(ModelSettings {
+            induced: wingbeat::physics::InducedMode::Iterated,
+            elastic_storage: 0.08,
+            negative_work_factor: 0.5,
+            ..Default::default()
+        }),
     ];
+    let mut paper = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5];
+    paper[..5].copy_from_slice(&ASYMMETRIC[..5]);
     for model in models {
-        for (speed, climb) in [(0.0, 0.0), (6.0, 0.0), (15.0, 20.0)] {
-            let condition = FlightCondition::new(speed, climb);
-            let value = model.evaluate(&condition, &Wingbeat::from_variables(ASYMMETRIC));
-            let fast = model.evaluate(&condition, &Wingbeat::<Gradient5>::seeded_all(ASYMMETRIC));
-            let wide = model.evaluate(&condition, &Wingbeat::<Gradient8>::seeded_all(ASYMMETRIC));
-            assert_eq!(
-                value.power_w.to_bits(),
-                fast.power_w.re.to_bits(),
-                "{speed} m/s"
-            );
-            for (a, b) in [
-                (value.mean_force_n[0], fast.mean_force_n[0].re),
-                (value.mean_force_n[1], fast.mean_force_n[1].re),
-                (value.min_hand_clearance_m, fast.min_hand_clearance_m.re),
-            ] {
-                assert_eq!(a.to_bits(), b.to_bits(), "{speed} m/s");
-            }
-            for (f, g) in [
-                (fast.power_w, wide.power_w),
-                (fast.mean_force_n[0], wide.mean_force_n[0]),
-                (fast.mean_force_n[1], wide.mean_force_n[1]),
-                (fast.min_hand_clearance_m, wide.min_hand_clearance_m),
-            ] {
-                for (a, b) in partials(&f).iter().zip(&partials(&g)[..5]) {
-                    assert!(
-                        (a - b).abs() <= 1e-9 * a.abs().max(1.0),
-                        "{speed} m/s: {a} vs {b}"
-                    );
+        let reference = model.clone().with_reference_strip_loop();
+        for x in [ASYMMETRIC, paper] {
+            for (speed, climb) in [(0.0, 0.0), (6.0, 0.0), (15.0, 20.0)] {
+                let condition = FlightCondition::new(speed, climb);
+                let at = format!("{speed} m/s at {x:?}");
+                let value = model.evaluate(&condition, &Wingbeat::from_variables(x));
+                let fixed = model.evaluate(&condition, &Wingbeat::<Gradient5>::seeded_all(x));
+                let free = model.evaluate(&condition, &Wingbeat::<Gradient8>::seeded_all(x));
+                let exact = reference.evaluate(&condition, &Wingbeat::<Gradient8>::seeded_all(x));
+                for (((v, f), g), e) in outputs(&value)
+                    .iter()
+                    .zip(&outputs(&fixed))
+                    .zip(&outputs(&free))
+                    .zip(&outputs(&exact))
+                {
+                    assert_eq!(v.to_bits(), f.re.to_bits(), "{at}");
+                    // A free share at one half takes the uneven halves' quadrature (the
+                    // turning points once in each half): the same sum to rounding.
+                    if x == ASYMMETRIC {
+                        assert_eq!(v.to_bits(), g.re.to_bits(), "{at}");
+                    }
+                    assert!((g.re - e.re).abs() <= 1e-10 * e.re.abs().max(1.0), "{at}");
+                    let exact = partials(e);
+                    for (i, (a, b)) in partials(g).iter().zip(&exact).enumerate() {
+                        assert!(
+                            (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+                            "{at}, variable {i}: {a} vs {b}"
+                        );
+                    }
+                    for (a, b) in partials(f).iter().zip(&exact[..5]) {
+                        assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{at}: {a} vs {b}");
+                    }
                 }
             }
         }
     }
+}
+
+/// The outputs the gradient passes are compared by: the power, its aerodynamic part, the mean
+/// force and the hand clearance.
+fn outputs<T: Copy>(e: &wingbeat::physics::Evaluation<T>) -> [T; 5] {
+    [
+        e.power_w,
+        e.aerodynamic_power_w,
+        e.mean_force_n[0],
+        e.mean_force_n[1],
+        e.min_hand_clearance_m,
+    ]
 }

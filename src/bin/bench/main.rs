@@ -429,7 +429,7 @@ fn ingredient_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
 /// What the beat's asymmetry costs (docs/model.md sections 2 and 8), relative to the paper's
 /// beat at the 6 m/s optimum: the value alone (its offsets compute every step's trigonometry,
 /// its uneven halves take two more steps), the five-direction gradient with the asymmetry fixed
-/// off the paper's (the generic pass), and the eight-direction gradient with it free.
+/// off the paper's, and the eight-direction gradient with it free (both the hand-derived pass).
 fn asymmetry_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
     let condition = FlightCondition::new(6.0, 0.0);
     let paper = Wingbeat::from_degrees(9.0, 75.0, 75.0, -77.0, 1.0);

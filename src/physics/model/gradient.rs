@@ -1,22 +1,29 @@
-//! The blade pass of a [`Gradient5`] evaluation with hand-derived per-step derivatives.
+//! The blade pass of a [`Gradient5`] or [`Gradient8`] evaluation with hand-derived per-step
+//! derivatives.
 //!
-//! The generic pass carries all five derivative directions through every per-step operation
-//! (the kinematics, the wing's frame, the chain rule of the strip kernel's partials, the forces
-//! in wind axes, the power). Yet each step's quantities depend on one or two variables at a time (the elevation only on
-//! `Phi`, the pronation only on `Theta`, the extension only on `E`, the rates on those and on
-//! `f`), and the frame's derivatives are the frame itself rearranged: with
-//! `R = Ry(gamma)·Rx(phi)·Ry(theta)` the rows `R0, R1, R2` have
+//! The generic pass carries every derivative direction through every per-step operation (the
+//! kinematics, the wing's frame, the chain rule of the strip kernel's partials, the forces in
+//! wind axes, the power). Yet each step's quantities depend on one or two variables at a time
+//! (the elevation only on `Phi` and `Phi0`, the pronation only on `Theta` and `Theta0`, the
+//! extension only on `E`, the rates on those and on each half's phase rate), and the frame's
+//! derivatives are the frame itself rearranged: with `R = Ry(gamma)·Rx(phi)·Ry(theta)` the rows
+//! `R0, R1, R2` have
 //! - `dR/dgamma = (R2, 0, -R0)`,
 //! - `dR/dphi = (sin gamma·R1, -m2, cos gamma·R1)` with `m2 = sin gamma·R0 + cos gamma·R2`,
 //! - `dR/dtheta`: each row `r` becomes `(-r_z, 0, r_x)`.
 //!
 //! So here every value is computed by the generic code in `f64` (the same bits as the value
 //! pass, which the solver's value passes rely on), and the derivatives by the formulas below in
-//! seven lanes: the five variables and the two components of the air's velocity in wind axes
-//! (which carry the induced velocity's own derivatives, in either induced-velocity mode). They
-//! are chained with the variables' and the induced velocity's derivative vectors once per beat.
-//! Checked against the all-dual reference pass (num-dual) to 1e-10 in
-//! `tests/integration/model_invariants.rs`, like every gradient.
+//! lanes: the five variables and the two components of the air's velocity in wind axes (which
+//! carry the induced velocity's own derivatives, in either induced-velocity mode), and for eight
+//! directions the offsets and the downstroke's share `tau`. An offset's lane is its amplitude's
+//! positional part without the `cos p` or `sin p` (the rates do not move with it). Every rate is
+//! a power of the half's phase rate `w_h` (`pi·f/tau`, `pi·f/(1 - tau)`) times what `f` and
+//! `tau` leave alone, so a step's slope in `tau` is its slope in `f` times
+//! `(dw_h/dtau)/(dw_h/df)`, and the sums add the weights' own slopes. The lanes are chained with
+//! the variables' and the induced velocity's derivative vectors once per beat. Checked against
+//! the all-dual reference pass (num-dual) to 1e-10 in `tests/integration/model_invariants.rs`,
+//! like every gradient, and for eight directions in `tests/integration/asymmetry.rs`.
 //!
 //! Used for both power modes without hand circumduction; circumduction (two segments) keeps
 //! the generic dual-number pass.
@@ -25,14 +32,17 @@ use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
 use super::pass::{
     Pass, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes, uneven_halves,
 };
-use super::{Model, PowerMode, Wingbeat};
+use super::{Model, ModelNumber, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use crate::physics::dual::Dual;
-use crate::physics::dual::Gradient5;
+#[cfg(doc)]
+use crate::physics::dual::{Gradient5, Gradient8};
 use crate::physics::number::Number;
 use crate::physics::strips::{StepInputs, StripSums, strip_sums, sum};
 
-/// Derivative lanes: the five variables, then the air velocity in wind axes (x, z).
+/// Derivative lanes: the five variables, then the air velocity in wind axes (x, z); with a
+/// free asymmetry ([`Gradient8`]) also the offsets and the downstroke's share. The paper's
+/// five directions take `L = 8` lanes (the eighth padding), eight take `L = 10`.
 const F: usize = 0;
 const PHI: usize = 1;
 const THETA: usize = 2;
@@ -40,13 +50,16 @@ const GAMMA: usize = 3;
 const EXT: usize = 4;
 const AIR_X: usize = 5;
 const AIR_Z: usize = 6;
-
-/// One quantity's derivatives in the lanes above (the eighth lane is padding).
-type Directions = [f64; 8];
+/// `d/dPhi0`, the slope along the elevation itself (`phi = Phi0 + Phi·cos p`).
+const PHI0: usize = 7;
+/// `d/dTheta0`, the slope along the pronation itself.
+const THETA0: usize = 8;
+/// `d/dtau`: through each half's phase rate and each step's weight.
+const TAU: usize = 9;
 
 /// `y += a·x` over the lanes.
 #[inline(always)]
-fn axpy(a: f64, x: &Directions, y: &mut Directions) {
+fn axpy<const L: usize>(a: f64, x: &[f64; L], y: &mut [f64; L]) {
     for (y, x) in y.iter_mut().zip(x) {
         *y = a.mul_add(*x, *y);
     }
@@ -57,16 +70,16 @@ fn axpy(a: f64, x: &Directions, y: &mut Directions) {
 /// pass's sums `Σf` and `Σ|f|²` over one wing's steps with their lanes, `scale` the steps'
 /// weight (both wings, so the mean square is `2·scale·Σ|f|²`).
 #[inline(always)]
-fn wake_charge(
+fn wake_charge<const L: usize>(
     disc: &WakeDisc<Dual<3>>,
     scale: f64,
-    (force_sum, d_force_sum): ([f64; 2], &[Directions; 2]),
-    (square_sum, d_square_sum): (f64, &Directions),
-) -> (f64, Directions) {
+    (force_sum, d_force_sum): ([f64; 2], &[[f64; L]; 2]),
+    (square_sum, d_square_sum): (f64, &[f64; L]),
+) -> (f64, [f64; L]) {
     let k = disc.per_square_force;
     let mean = [force_sum[0] * scale, force_sum[1] * scale];
     let excess = square_sum * (2.0 * scale) - (mean[0] * mean[0] + mean[1] * mean[1]);
-    let mut lanes = [0.0; 8];
+    let mut lanes = [0.0; L];
     axpy(2.0 * scale * k.re, d_square_sum, &mut lanes);
     axpy(-2.0 * mean[0] * scale * k.re, &d_force_sum[0], &mut lanes);
     axpy(-2.0 * mean[1] * scale * k.re, &d_force_sum[1], &mut lanes);
@@ -82,29 +95,39 @@ impl Model {
         self.settings.sigma_max_rad == 0.0 && !self.reference
     }
 
-    /// The blade pass of [`Model::blade_pass`] for [`Gradient5`], its per-step derivatives
-    /// written out (see the module's documentation), with `profile` the profile dissipation's
-    /// sum too. Values are the generic pass's to the bit.
+    /// The blade pass of [`Model::blade_pass`] for a gradient of `N` directions ([`Gradient5`]
+    /// or [`Gradient8`]), its per-step derivatives written out (see the module's
+    /// documentation) in `L` lanes, with `M = 3` or `4` the point mass's directions (f, Phi, E
+    /// and with a free asymmetry Phi0), and `profile` the profile dissipation's sum too. Values
+    /// are the generic pass's to the bit.
     #[inline(always)]
-    pub(crate) fn gradient_blade_pass(
+    pub(crate) fn gradient_blade_pass<const N: usize, const L: usize, const M: usize>(
         &self,
         condition: &FlightCondition,
-        wingbeat: &Wingbeat<Gradient5>,
-        induced: [Gradient5; 2],
+        wingbeat: &Wingbeat<Dual<N>>,
+        induced: [Dual<N>; 2],
         profile: bool,
-    ) -> Pass<Gradient5> {
+    ) -> Pass<Dual<N>>
+    where
+        Dual<N>: ModelNumber,
+    {
+        // The asymmetry's lanes exist (a constant, so every branch on it folds).
+        let asymmetric = L > TAU;
         let values = Wingbeat {
             frequency_hz: wingbeat.frequency_hz.re,
             elevation_amplitude: wingbeat.elevation_amplitude.re,
             pronation_amplitude: wingbeat.pronation_amplitude.re,
             stroke_plane: wingbeat.stroke_plane.re,
             extension_amplitude: wingbeat.extension_amplitude.re,
-            // Constants in five directions: an asymmetry rides along as the values it has.
             elevation_offset: wingbeat.elevation_offset.re,
             pronation_offset: wingbeat.pronation_offset.re,
             downstroke_share: wingbeat.downstroke_share.re,
         };
-        let beat = Beat::new(&values, [induced[0].re, induced[1].re], condition);
+        let mut beat = Beat::new(&values, [induced[0].re, induced[1].re], condition);
+        // A free asymmetry at the paper's values takes the generic pass's path: the offsets'
+        // own trigonometry, the uneven halves' quadrature (the same rates to the bit).
+        beat.offsets = wingbeat.has_offsets();
+        let halves = uneven_halves(wingbeat).map(|h| h.map(|x| x.re));
         let mass_span = self.bird.wing_mass_span_m;
         let n_strips = self.strips.len();
         let has_hand = self.first_hand_strip < n_strips;
@@ -112,9 +135,12 @@ impl Model {
         // Per-beat constants of the derivatives.
         let big_phi = values.elevation_amplitude;
         let big_theta = values.pronation_amplitude;
-        // The steps' weights of an uneven beat (each half's rate and its slope in f are the
-        // beat's).
-        let halves = uneven_halves(&values);
+        // Each half's `d ln(w_h)/dtau`, its weight's too (`2·tau` and `2·(1 - tau)`): every
+        // rate is a power of `w_h` times what tau leaves alone, so a step's slope in tau is
+        // `rho_h = -f·sigma_h` times its slope in f (the f lane holds only the rates'), plus the
+        // weight's.
+        let tau = values.downstroke_share;
+        let sigma = [1.0 / tau, -1.0 / (1.0 - tau)];
         let n = self.phase_table.len();
         let (sin_g, cos_g) = (beat.sin_gamma, beat.cos_gamma);
         let (air_wx, air_wz) = (beat.air_wind_x, beat.air_wind_z);
@@ -128,10 +154,10 @@ impl Model {
         let mut work_sum = 0.0;
         let mut profile_sum = 0.0;
         let mut min_clearance = f64::INFINITY;
-        let mut d_force_sum = [[0.0; 8]; 2];
-        let mut d_power_sum = [0.0; 8];
-        let mut d_aero_power_sum = [0.0; 8];
-        let mut d_min_clearance = [0.0; 8];
+        let mut d_force_sum = [[0.0; L]; 2];
+        let mut d_power_sum = [0.0; L];
+        let mut d_aero_power_sum = [0.0; L];
+        let mut d_min_clearance = [0.0; L];
         // The time-resolved wake: its disc's `1/(2·rho·A·|U|)` with its slopes in Phi and the
         // air's two components, and the sum of the forces' squares with its lanes.
         let wake = self.wake_disc(
@@ -139,7 +165,7 @@ impl Model {
             [Dual::variable(air_wx, 1), Dual::variable(air_wz, 2)],
         );
         let mut square_sum = 0.0;
-        let mut d_square_sum = [0.0; 8];
+        let mut d_square_sum = [0.0; L];
 
         let mut quarter_trig = QuarterTrig::new(&self.phase_table, &beat);
         for (k, phase) in self.phase_table.iter().enumerate() {
@@ -150,8 +176,12 @@ impl Model {
             let (nodes, count) = step_nodes(k, n, s, halves.as_ref());
             for &(half, weight) in &nodes[..count] {
                 let wt = weight.unwrap_or(1.0);
+                let h = half as usize;
                 // This half's phase rate `w` and its slope in f, `kappa = dw/df`.
-                let (w, kappa) = (beat.omega[half as usize], beat.omega_per_hz[half as usize]);
+                let (w, kappa) = (beat.omega[h], beat.omega_per_hz[h]);
+                let rho = -values.frequency_hz * sigma[h];
+                // The weight's slope in tau (none with even halves, whose tau is fixed).
+                let d_wt = if weight.is_some() { wt * sigma[h] } else { 0.0 };
                 // Values: the generic code in `f64`.
                 let step: Step<f64> = beat.at(c, s, trig, half);
                 let (arm, _, _) = self.segments(&beat, &step);
@@ -170,8 +200,8 @@ impl Model {
                 force_sum[0] += force[0] * wt;
                 force_sum[1] += force[2] * wt;
 
-                // The step's kinematics' derivatives: phi = Phi·cos p, theta = Theta·sin p,
-                // e = (1 + E)/2 + (1 - E)/2·sin p, the rates with w = 2·pi·f.
+                // The step's kinematics' derivatives: phi = Phi0 + Phi·cos p, theta = Theta0 +
+                // Theta·sin p, e = (1 + E)/2 + (1 - E)/2·sin p, the rates with the half's w.
                 let (sin_phi, cos_phi, phi_dot) = (step.sin_phi, step.cos_phi, step.phi_dot);
                 let d_sin_phi = cos_phi * c; // in Phi
                 let d_cos_phi = -sin_phi * c;
@@ -189,12 +219,15 @@ impl Model {
                 // The strip forces (wing frame) and the profile dissipation through the kernel's
                 // partials in its inputs: the air in the wing frame, omega_z·e and omega_x·e,
                 // omega_y and e, where omega = (phi' cos theta, theta', phi' sin theta). Only the
-                // lanes an input moves in.
+                // lanes an input moves in; the offsets' lanes are the amplitudes' positional
+                // parts without their `cos p` and `sin p`.
                 let d_air_x_phi = c * r1[0] * air_across;
                 let d_air_z_phi = c * r1[2] * air_across;
+                let d_air_x_phi0 = r1[0] * air_across;
+                let d_air_z_phi0 = r1[2] * air_across;
                 let d_air_x_gamma = r2[0].mul_add(air_wx, -(r0[0] * air_wz));
                 let d_air_z_gamma = r2[2].mul_add(air_wx, -(r0[2] * air_wz));
-                let mut d_wing = [[0.0; 8]; 3];
+                let mut d_wing = [[0.0; L]; 3];
                 for (d, p) in d_wing.iter_mut().zip(&sums.partials).take(quantities) {
                     let [p_ax, p_az, p_oze, p_oxe, p_oy, p_e] = *p;
                     // d(omega_z·e, omega_x·e) along phi' and along theta.
@@ -209,58 +242,89 @@ impl Model {
                     d[EXT] = p_oze.mul_add(o_z, p_oxe.mul_add(o_x, p_e)) * d_e;
                     d[AIR_X] = p_ax.mul_add(r0[0], p_az * r0[2]);
                     d[AIR_Z] = p_ax.mul_add(r2[0], p_az * r2[2]);
+                    if asymmetric {
+                        d[PHI0] = p_ax.mul_add(d_air_x_phi0, p_az * d_air_z_phi0);
+                        d[THETA0] = e * p_oze.mul_add(o_x, -(p_oxe * o_z))
+                            + p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
+                        d[TAU] = rho * d[F];
+                    }
                 }
 
                 // The force in wind axes, F_i = R_i·f: the kernel's part, then the frame's.
                 let [f_x, f_z] = sums.force;
-                let mut d_force = [[0.0; 8]; 3];
+                let mut d_force = [[0.0; L]; 3];
                 for (d_f, r) in d_force.iter_mut().zip([r0, r1, r2]) {
                     for (l, d) in d_f.iter_mut().enumerate() {
                         *d = r[0].mul_add(d_wing[0][l], r[2] * d_wing[1][l]);
                     }
-                    d_f[THETA] += s * r[0].mul_add(f_z, -(r[2] * f_x));
+                    let along_theta = r[0].mul_add(f_z, -(r[2] * f_x));
+                    d_f[THETA] += s * along_theta;
+                    if asymmetric {
+                        d_f[THETA0] += along_theta;
+                    }
                 }
                 let m2 = [
                     sin_g.mul_add(r0[0], cos_g * r2[0]),
                     sin_g.mul_add(r0[2], cos_g * r2[2]),
                 ];
+                let along_m2 = m2[0].mul_add(f_x, m2[1] * f_z);
                 d_force[0][PHI] += c * sin_g * force[1];
-                d_force[1][PHI] -= c * m2[0].mul_add(f_x, m2[1] * f_z);
+                d_force[1][PHI] -= c * along_m2;
                 d_force[2][PHI] += c * cos_g * force[1];
+                if asymmetric {
+                    d_force[0][PHI0] += sin_g * force[1];
+                    d_force[1][PHI0] -= along_m2;
+                    d_force[2][PHI0] += cos_g * force[1];
+                }
                 d_force[0][GAMMA] += force[2];
                 d_force[2][GAMMA] -= force[0];
                 for (sum, i) in d_force_sum.iter_mut().zip([0, 2]) {
                     for (a, d) in sum.iter_mut().zip(&d_force[i]) {
                         *a += d * wt;
                     }
+                    if asymmetric {
+                        sum[TAU] += d_wt * force[i];
+                    }
                 }
                 if wake.is_some() {
                     // The generic pass's arithmetic, for its bits.
-                    square_sum += (force[0] * force[0] + force[2] * force[2]) * wt;
+                    let square = force[0] * force[0] + force[2] * force[2];
+                    square_sum += square * wt;
                     axpy(2.0 * force[0] * wt, &d_force[0], &mut d_square_sum);
                     axpy(2.0 * force[2] * wt, &d_force[2], &mut d_square_sum);
+                    if asymmetric {
+                        d_square_sum[TAU] += d_wt * square;
+                    }
                 }
 
-                // The power: the point mass's rates in dual numbers over (f, Phi, E), whose values
-                // are the generic pass's.
-                let fpe = |re: f64, d: [f64; 3]| Dual::<3> { re, eps: d };
+                // The power: the point mass's rates in dual numbers over (f, Phi, E) and with a
+                // free asymmetry Phi0, whose values are the generic pass's.
+                let fpe = |re: f64, d: [f64; 4]| {
+                    let mut eps = [0.0; M];
+                    for (e, x) in eps.iter_mut().zip(d) {
+                        *e = x;
+                    }
+                    Dual::<M> { re, eps }
+                };
                 let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
                     [
-                        fpe(e * mass_span, [0.0, 0.0, d_e * mass_span]),
+                        fpe(e * mass_span, [0.0, 0.0, d_e * mass_span, 0.0]),
                         fpe(
                             step.e_dot * mass_span,
-                            [d_e_dot[0] * mass_span, 0.0, d_e_dot[1] * mass_span],
+                            [d_e_dot[0] * mass_span, 0.0, d_e_dot[1] * mass_span, 0.0],
                         ),
                         fpe(
                             step.e_ddot * mass_span,
-                            [d_e_ddot[0] * mass_span, 0.0, d_e_ddot[1] * mass_span],
+                            [d_e_ddot[0] * mass_span, 0.0, d_e_ddot[1] * mass_span, 0.0],
                         ),
                     ],
-                    fpe(sin_phi, [0.0, d_sin_phi, 0.0]),
-                    fpe(cos_phi, [0.0, d_cos_phi, 0.0]),
-                    fpe(phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0]),
-                    fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0]),
+                    fpe(sin_phi, [0.0, d_sin_phi, 0.0, cos_phi]),
+                    fpe(cos_phi, [0.0, d_cos_phi, 0.0, -sin_phi]),
+                    fpe(phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0, 0.0]),
+                    fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0, 0.0]),
                 );
+                // The point mass's lanes in the pass's lanes.
+                let mass_lanes = [F, PHI, EXT, PHI0];
                 let rates = [s_dot.re, s_ddot.re, c_dot.re, c_ddot.re];
                 let aerodynamic_power = if distributed {
                     distributed_work(&beat, force, sums.profile)
@@ -275,7 +339,7 @@ impl Model {
                 work_sum += aerodynamic_power * wt;
                 profile_sum += sums.profile * wt;
                 let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
-                let mut d_aero = [0.0; 8];
+                let mut d_aero = [0.0; L];
                 if distributed {
                     // The profile dissipation less F·(air in wind axes): the force's lanes, and
                     // the air's own two.
@@ -291,15 +355,22 @@ impl Model {
                         axpy(-v, d_f, &mut d_aero);
                     }
                     let along = sin_g.mul_add(force[0], cos_g * force[2]);
-                    for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
+                    for (l, lane) in mass_lanes.into_iter().enumerate().take(M) {
                         d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
                     }
                     d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
                 }
+                if asymmetric {
+                    d_aero[TAU] = rho * d_aero[F];
+                }
                 axpy(aero_weight * wt, &d_aero, &mut d_aero_power_sum);
                 axpy(power_weight * wt, &d_aero, &mut d_power_sum);
-                for (l, lane) in [F, PHI, EXT].into_iter().enumerate() {
+                for (l, lane) in mass_lanes.into_iter().enumerate().take(M) {
                     d_power_sum[lane] += power_weight * wt * inertial.eps[l];
+                }
+                if asymmetric {
+                    d_power_sum[TAU] += power_weight * (wt * rho * inertial.eps[0] + d_wt * power);
+                    d_aero_power_sum[TAU] += aero_weight * d_wt * aerodynamic_power;
                 }
 
                 let least = if has_hand {
@@ -309,32 +380,44 @@ impl Model {
                 };
                 if let Some((span, x)) = least {
                     // y = e·cos phi·span + sin phi·sin theta·x at the step's least point.
-                    d_min_clearance = [0.0; 8];
+                    d_min_clearance = [0.0; L];
                     d_min_clearance[EXT] = d_e * cos_phi * span;
                     d_min_clearance[PHI] = (e * d_cos_phi).mul_add(span, d_sin_phi * sin_t * x);
                     d_min_clearance[THETA] = sin_phi * cos_t * s * x;
+                    if asymmetric {
+                        d_min_clearance[PHI0] = (-e * sin_phi).mul_add(span, cos_phi * sin_t * x);
+                        d_min_clearance[THETA0] = sin_phi * cos_t * x;
+                    }
                 }
             }
         }
 
         // Chained with the variables' and the induced velocity's derivatives.
-        let directions = [
-            wingbeat.frequency_hz.eps,
-            wingbeat.elevation_amplitude.eps,
-            wingbeat.pronation_amplitude.eps,
-            wingbeat.stroke_plane.eps,
-            wingbeat.extension_amplitude.eps,
-            induced[0].eps,
-            induced[1].eps,
+        let mut directions = [[0.0; N]; L];
+        let inputs = [
+            (F, wingbeat.frequency_hz),
+            (PHI, wingbeat.elevation_amplitude),
+            (THETA, wingbeat.pronation_amplitude),
+            (GAMMA, wingbeat.stroke_plane),
+            (EXT, wingbeat.extension_amplitude),
+            (AIR_X, induced[0]),
+            (AIR_Z, induced[1]),
+            (PHI0, wingbeat.elevation_offset),
+            (THETA0, wingbeat.pronation_offset),
+            (TAU, wingbeat.downstroke_share),
         ];
-        let chained = |re: f64, d: &Directions, scale: f64| {
-            let mut eps = [0.0; 5];
-            for (&dl, dir) in d.iter().zip(&directions) {
+        let lanes = if asymmetric { TAU + 1 } else { AIR_Z + 1 };
+        for (lane, x) in inputs.into_iter().take(lanes) {
+            directions[lane] = x.eps;
+        }
+        let chained = |re: f64, d: &[f64; L], scale: f64| {
+            let mut eps = [0.0; N];
+            for (&dl, dir) in d.iter().zip(&directions).take(lanes) {
                 for (e, &x) in eps.iter_mut().zip(dir) {
                     *e = (dl * scale).mul_add(x, *e);
                 }
             }
-            Gradient5 { re, eps }
+            Dual::<N> { re, eps }
         };
         let scale = 2.0 / self.phase_table.len() as f64;
         let wake = match wake {
@@ -347,7 +430,7 @@ impl Model {
                 );
                 chained(charge, &lanes, 1.0)
             }
-            None => Gradient5::zero(),
+            None => Dual::<N>::zero(),
         };
         Pass {
             mean_force: [

@@ -11,11 +11,12 @@
 //! - time derivatives are analytic, and nothing is allocated per evaluation.
 //!
 //! The code is generic over [`ModelNumber`], so the same pass gives exact gradients with dual numbers.
-//! [`Gradient5`] evaluations take a pass of their own with the per-step derivatives written out
-//! (`gradient.rs`); the generic dual pass remains for hand circumduction and as the reference
-//! it is tested against.
+//! [`Gradient5`] and [`Gradient8`] evaluations take a pass of their own with the per-step
+//! derivatives written out (`gradient.rs`); the generic dual pass remains for hand
+//! circumduction and as the reference it is tested against.
 //!
 //! [`Gradient5`]: crate::physics::Gradient5
+//! [`Gradient8`]: crate::physics::Gradient8
 
 mod clearance;
 mod evaluation;

@@ -1,7 +1,8 @@
 //! The number types a model evaluates in ([`ModelNumber`]): plain `f64` for speed, or a
 //! forward-mode dual number for exact gradients with respect to the five variables, the project's
-//! own [`Gradient5`] (fast) or num-dual's `DualSVec64<5>` ([`ReferenceGradient5`], the
-//! independent reference the tests check it against). Each is a [`Number`] with the model's
+//! own [`Gradient5`] (fast; [`Gradient8`] with the asymmetry's three too) or num-dual's
+//! `DualSVec64<5>` ([`ReferenceGradient5`], the independent reference the tests check it
+//! against). Each is a [`Number`] with the model's
 //! per-type paths (a sealed trait): how the strip kernel's sums reach it, and which blade pass
 //! serves it.
 
@@ -16,8 +17,8 @@ use std::ops::Range;
 
 /// A real number or a dual number over `f64`: what [`crate::physics::Model::evaluate`] is
 /// written over. Branches in the model are taken on the real part, so the derivative is that of
-/// the branch taken (exact wherever the model is smooth). Implemented for `f64`, [`Gradient5`]
-/// and [`ReferenceGradient5`] (sealed: the strip kernel's per-type paths are internal).
+/// the branch taken (exact wherever the model is smooth). Implemented for `f64`, [`Gradient5`],
+/// [`Gradient8`] and [`ReferenceGradient5`] (sealed: the strip kernel's per-type paths are internal).
 pub trait ModelNumber: Number + kernel::Kernel + 'static {
     /// Whether the number carries derivatives. Evaluations in such numbers run in the model's
     /// variant compiled for AVX2 and FMA where the CPU has them (their product rule is a fused
@@ -95,8 +96,8 @@ mod kernel {
             ]
         }
 
-        /// The blade pass of a type that has one of its own (for [`Gradient5`], the pass with
-        /// hand-derived per-step derivatives where the model's settings allow it); `None`
+        /// The blade pass of a type that has one of its own (for [`Gradient5`] and
+        /// [`Gradient8`], the pass with hand-derived per-step derivatives where the model's settings allow it); `None`
         /// takes the generic pass.
         #[inline(always)]
         fn gradient_pass(
@@ -158,38 +159,41 @@ mod kernel {
         }
     }
 
-    /// The eight-direction number takes the generic pass.
-    impl Kernel for Gradient8 {
-        #[inline(always)]
-        fn attack_angle(y: Self, x: Self) -> Self {
-            dual_attack_angle(y, x)
-        }
-    }
+    /// The project's dual numbers: the fast `atan2`, and the hand-derived pass in `$lanes`
+    /// lanes with `$mass` point-mass directions (`Model::gradient_blade_pass`) where the
+    /// model's settings allow it. Five directions carry no derivative along the asymmetry, so
+    /// their pass covers any fixed one; eight take the asymmetry's three lanes too.
+    macro_rules! dual_kernel {
+        ($number:ty, $directions:literal, $lanes:literal, $mass:literal) => {
+            impl Kernel for $number {
+                #[inline(always)]
+                fn attack_angle(y: Self, x: Self) -> Self {
+                    dual_attack_angle(y, x)
+                }
 
-    impl Kernel for Gradient5 {
-        #[inline(always)]
-        fn attack_angle(y: Self, x: Self) -> Self {
-            dual_attack_angle(y, x)
-        }
-
-        #[inline(always)]
-        fn gradient_pass(
-            model: &Model,
-            condition: &FlightCondition,
-            wingbeat: &Wingbeat<Self>,
-            induced: [Self; 2],
-            profile: bool,
-        ) -> Option<Pass<Self>> {
-            // Not `bool::then` with a closure: the closure would not be inlined into the
-            // caller's AVX2 and FMA build.
-            // Five directions carry no derivative along the asymmetry, so the pass covers any.
-            if model.has_gradient_pass() {
-                Some(model.gradient_blade_pass(condition, wingbeat, induced, profile))
-            } else {
-                None
+                #[inline(always)]
+                fn gradient_pass(
+                    model: &Model,
+                    condition: &FlightCondition,
+                    wingbeat: &Wingbeat<Self>,
+                    induced: [Self; 2],
+                    profile: bool,
+                ) -> Option<Pass<Self>> {
+                    // Not `bool::then` with a closure: the closure would not be inlined into
+                    // the caller's AVX2 and FMA build.
+                    if model.has_gradient_pass() {
+                        Some(model.gradient_blade_pass::<$directions, $lanes, $mass>(
+                            condition, wingbeat, induced, profile,
+                        ))
+                    } else {
+                        None
+                    }
+                }
             }
-        }
+        };
     }
+    dual_kernel!(Gradient5, 5, 8, 3);
+    dual_kernel!(Gradient8, 8, 10, 4);
 
     impl Kernel for ReferenceGradient5 {
         #[inline(always)]
