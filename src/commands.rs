@@ -108,14 +108,29 @@ pub enum Field {
     Text(&'static str),
 }
 
+/// Which of the eight variables an output of the wingbeats `rows` (user units) shows: the
+/// paper's five always, each of the asymmetry's where some row's is not the paper's.
+pub fn shown_variables<'a>(
+    rows: impl IntoIterator<Item = &'a [f64; VARIABLE_COUNT]>,
+) -> [bool; VARIABLE_COUNT] {
+    let mut shown = Variable::EVERY.map(|v| v.paper_value().is_none());
+    for row in rows {
+        for v in Variable::ASYMMETRY {
+            shown[v.index()] |= v.paper_value() != Some(row[v.index()]);
+        }
+    }
+    shown
+}
+
 /// The fields of the object `eval --json` prints, by key: the inputs (the climb angle and the
-/// `variables` in user units, as given), the forces, the power and its parts, and the energy
-/// budget. [`eval_json`] makes the object; the Python package makes its dict from the same list.
+/// `variables` in user units, as given, those `shown` of them: [`shown_variables`]), the
+/// forces, the power and its parts, and the energy budget. [`eval_json`] makes the object; the
+/// Python package makes its dicts and tables from the same list.
 pub fn eval_fields(
     model: &Model,
     condition: &FlightCondition,
-    climb_deg: f64,
-    variables: [f64; VARIABLE_COUNT],
+    (climb_deg, variables): (f64, [f64; VARIABLE_COUNT]),
+    shown: &[bool; VARIABLE_COUNT],
     evaluation: &Evaluation<f64>,
     budget: &EnergyBudget,
 ) -> Vec<(&'static str, Field)> {
@@ -125,10 +140,7 @@ pub fn eval_fields(
         ("climb_deg", Field::Number(climb_deg)),
     ];
     for v in Variable::EVERY {
-        // The asymmetry only where it is not the paper's.
-        if v.paper_value()
-            .is_none_or(|paper| variables[v.index()] != paper)
-        {
+        if shown[v.index()] {
             fields.push((v.key(), Field::Number(variables[v.index()])));
         }
     }
@@ -170,7 +182,14 @@ pub fn eval_json(
     evaluation: &Evaluation<f64>,
     budget: &EnergyBudget,
 ) -> Value {
-    let fields = eval_fields(model, condition, climb_deg, variables, evaluation, budget);
+    let fields = eval_fields(
+        model,
+        condition,
+        (climb_deg, variables),
+        &shown_variables([&variables]),
+        evaluation,
+        budget,
+    );
     let object: serde_json::Map<String, Value> = fields
         .into_iter()
         .map(|(key, field)| {
@@ -243,8 +262,8 @@ pub fn trace_values(row: &TraceRow) -> [f64; 15] {
     ]
 }
 
-/// One run as `solve --json` prints it.
-pub fn run_json(run: &RunResult, class: Option<&str>) -> Value {
+/// One run as `solve --json` prints it, with the variables `shown` ([`shown_variables`]).
+pub fn run_json(run: &RunResult, class: Option<&str>, shown: &[bool; VARIABLE_COUNT]) -> Value {
     let mut object = json!({
         "start_index": run.start_index,
         "converged": run.converged,
@@ -258,8 +277,10 @@ pub fn run_json(run: &RunResult, class: Option<&str>) -> Value {
         "residual_x_n": run.residual_n[0],
         "residual_z_n": run.residual_n[1],
     });
-    for v in Variable::ALL {
-        object[v.key()] = json!(run.variables[v.index()]);
+    for v in Variable::EVERY {
+        if shown[v.index()] {
+            object[v.key()] = json!(run.variables[v.index()]);
+        }
     }
     add_budget(&mut object, &run.energy);
     if !run.detail.is_empty() {
@@ -268,15 +289,17 @@ pub fn run_json(run: &RunResult, class: Option<&str>) -> Value {
     object
 }
 
-/// The object `solve --json` prints: the condition, the global run and every run.
+/// The object `solve --json` prints: the condition, the global run and every run (each with
+/// the asymmetry's keys where some run's is not the paper's).
 pub fn solve_json(result: &ConditionResult, climb_deg: f64) -> Value {
+    let shown = shown_variables(result.runs.iter().map(|r| &r.variables));
     let runs: Vec<Value> = result
         .runs
         .iter()
         .zip(&result.classes)
-        .map(|(r, c)| run_json(r, c.map(|c| c.name())))
+        .map(|(r, c)| run_json(r, c.map(|c| c.name()), &shown))
         .collect();
-    let global = result.global().map(|g| run_json(g, Some("global")));
+    let global = result.global().map(|g| run_json(g, Some("global"), &shown));
     json!({
         "speed_mps": result.speed_mps,
         "climb_deg": climb_deg,

@@ -376,6 +376,18 @@ fn _wingbeat(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|v| v.key())
             .collect::<Vec<_>>(),
     )?;
+    m.add(
+        "ASYMMETRY",
+        wingbeat::optimise::Variable::ASYMMETRY
+            .iter()
+            .map(|v| {
+                (
+                    v.key(),
+                    v.paper_value().expect("the asymmetry's paper value"),
+                )
+            })
+            .collect::<Vec<_>>(),
+    )?;
     m.add("OPTIONS", option_table(py)?)?;
     m.add("DEPRECATED_NAMES", wingbeat::options::deprecated_names())?;
     m.add("__version__", wingbeat::store::PROGRAM_VERSION)?;

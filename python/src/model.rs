@@ -8,14 +8,14 @@ use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 use std::sync::{Arc, Mutex};
 use wingbeat::commands::{self, Field};
 use wingbeat::input::InputError;
-use wingbeat::physics::{FlightCondition, Model, ModelSettings, Wingbeat};
+use wingbeat::physics::{FlightCondition, Model, ModelSettings, VARIABLE_COUNT, Wingbeat};
 
 /// The option sets a model-taking call accepts.
 pub(crate) const MODEL_SETS: &[&str] = &["model"];
 
-/// Columns of a wingbeat table, in the order Python packs them: the condition, then the five
-/// variables (`wingbeat.KINEMATICS`).
-const INPUT_COLUMNS: usize = 7;
+/// Columns of a wingbeat table, in the order Python packs them: the condition, then the eight
+/// variables (`wingbeat.KINEMATICS`, then `wingbeat.ASYMMETRY`).
+const INPUT_COLUMNS: usize = 2 + VARIABLE_COUNT;
 
 /// The model of `options`, built once per bird, polar and settings and kept (a few of them), so
 /// that a loop of evaluations does not rebuild it.
@@ -101,10 +101,26 @@ fn wingbeat_at(
     };
     let condition = FlightCondition::new(values[0], values[1]);
     condition.validate().map_err(at_row)?;
-    let five: [f64; 5] = values[2..].try_into().expect("five variables");
-    let variables = wingbeat::optimise::with_paper_asymmetry(five);
+    let variables = variables_of(&values);
     let beat = commands::wingbeat_from_user(variables).map_err(at_row)?;
     Ok((condition, variables, beat))
+}
+
+/// The eight variables of a table's row.
+fn variables_of(values: &[f64; INPUT_COLUMNS]) -> [f64; VARIABLE_COUNT] {
+    values[2..].try_into().expect("eight variables")
+}
+
+/// A table's row: the condition and the eight variables.
+fn row_of(
+    speed_mps: f64,
+    climb_deg: f64,
+    variables: [f64; VARIABLE_COUNT],
+) -> [f64; INPUT_COLUMNS] {
+    let mut values = [speed_mps; INPUT_COLUMNS];
+    values[1] = climb_deg;
+    values[2..].copy_from_slice(&variables);
+    values
 }
 
 /// `evaluate` of one wingbeat: `eval --json`'s object as a dict.
@@ -114,20 +130,19 @@ pub(crate) fn evaluate<'py>(
     py: Python<'py>,
     speed_mps: f64,
     climb_deg: f64,
-    variables: [f64; 5],
+    variables: [f64; VARIABLE_COUNT],
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Py<PyAny>> {
     let options = call_options(options, MODEL_SETS)?;
-    let mut values = [speed_mps, climb_deg, 0.0, 0.0, 0.0, 0.0, 0.0];
-    values[2..].copy_from_slice(&variables);
+    let values = row_of(speed_mps, climb_deg, variables);
     let (condition, variables, beat) = wingbeat_at(values, None).map_err(raised)?;
     let model = model_of(&options)?;
     let (evaluation, budget) = commands::evaluate(&model, &condition, &beat);
     let fields = commands::eval_fields(
         &model,
         &condition,
-        climb_deg,
-        variables,
+        (climb_deg, variables),
+        &commands::shown_variables([&variables]),
         &evaluation,
         &budget,
     );
@@ -156,7 +171,7 @@ pub(crate) fn evaluate<'py>(
 }
 
 /// The rows of a packed table: `INPUT_COLUMNS` columns of `rows` native-endian doubles each,
-/// one after another (what `numpy.ndarray.tobytes` gives of a 7 × n array).
+/// one after another (what `numpy.ndarray.tobytes` gives of a 10 × n array).
 fn unpack(table: &[u8], rows: usize) -> PyResult<Vec<[f64; INPUT_COLUMNS]>> {
     if table.len() != rows * INPUT_COLUMNS * 8 {
         return Err(failure(format!(
@@ -239,6 +254,9 @@ pub(crate) fn evaluate_table<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(Py<PyAny>, Py<PyAny>)> {
     let (inputs, model, threads) = table_work(table, rows, threads, options)?;
+    // Every row has the same columns: an asymmetry's where any row has one.
+    let variables: Vec<_> = inputs.iter().map(variables_of).collect();
+    let shown = commands::shown_variables(&variables);
     let evaluated = py
         .detach(|| {
             in_parallel(&inputs, threads, |row, values| {
@@ -247,8 +265,8 @@ pub(crate) fn evaluate_table<'py>(
                 Ok(commands::eval_fields(
                     &model,
                     &condition,
-                    values[1],
-                    variables,
+                    (values[1], variables),
+                    &shown,
                     &evaluation,
                     &budget,
                 ))
@@ -348,7 +366,7 @@ pub(crate) fn draw<'py>(
     py: Python<'py>,
     speed_mps: f64,
     climb_deg: f64,
-    variables: [f64; 5],
+    variables: [f64; VARIABLE_COUNT],
     phases: usize,
     views: Option<Vec<String>>,
     animate: bool,
@@ -356,8 +374,7 @@ pub(crate) fn draw<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<String> {
     let options = call_options(options, MODEL_SETS)?;
-    let mut values = [speed_mps, climb_deg, 0.0, 0.0, 0.0, 0.0, 0.0];
-    values[2..].copy_from_slice(&variables);
+    let values = row_of(speed_mps, climb_deg, variables);
     let (condition, variables, _) = wingbeat_at(values, None).map_err(raised)?;
     let model = model_of(&options)?;
     let wingbeat = commands::StoredWingbeat {
@@ -453,8 +470,8 @@ pub(crate) fn rust_loop_seconds<'py>(
             let fields = commands::eval_fields(
                 &model,
                 &condition,
-                values[1],
-                variables,
+                (values[1], variables),
+                &commands::shown_variables([&variables]),
                 &evaluation,
                 &budget,
             );

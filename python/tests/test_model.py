@@ -26,7 +26,12 @@ def cli_args(beat, **model):
     """The command line's flags for `beat` and the model options."""
     args = []
     for key, value in {**beat, **model}.items():
-        flag = wingbeat.OPTIONS[key]["flag"] if key in wingbeat.OPTIONS else "--" + BARE.get(key, key).replace("_", "-")
+        if key in wingbeat.OPTIONS:
+            flag = wingbeat.OPTIONS[key]["flag"]
+        elif key in wingbeat.ASYMMETRY:
+            flag = "--" + key.removesuffix("_deg").replace("_", "-")
+        else:
+            flag = "--" + BARE.get(key, key).replace("_", "-")
         args += [flag, value]
     return args
 
@@ -257,3 +262,55 @@ def test_draw_is_the_command_lines_drawing_and_shows_in_jupyter(cli, tmp_path):
     assert out.read_text() == svg
     with pytest.raises(wingbeat.InputError, match="phases"):
         wingbeat.draw(**STIFF_WING, phases=0)
+
+
+ASYMMETRIC = dict(elevation_offset_deg=8, pronation_offset_deg=-5, downstroke_share=0.42)
+
+
+@pytest.mark.parametrize("model", [{}, {"power": "distributed"}])
+def test_the_asymmetry_is_taken_by_keyword_as_eval_takes_its_flags(cli_json, model):
+    # The paper's values where not given; given, the command line's numbers to the bit, and the
+    # result carries the asymmetry's keys where it is not the paper's.
+    assert wingbeat.PAPER_ASYMMETRY == dict(elevation_offset_deg=0, pronation_offset_deg=0, downstroke_share=0.5)
+    paper = wingbeat.evaluate(**STIFF_WING, **model)
+    assert not set(wingbeat.ASYMMETRY) & set(paper)
+    assert wingbeat.evaluate(**STIFF_WING, **wingbeat.PAPER_ASYMMETRY, **model) == paper
+    ours = wingbeat.evaluate(**STIFF_WING, **ASYMMETRIC, **model)
+    assert ours == cli_json("eval", *cli_args({**STIFF_WING, **ASYMMETRIC}, **model))
+    assert {k: ours[k] for k in wingbeat.ASYMMETRY} == ASYMMETRIC
+    assert ours["power_w"] != paper["power_w"]
+    share_only = wingbeat.evaluate(**STIFF_WING, downstroke_share=0.6, **model)
+    assert [k for k in wingbeat.ASYMMETRY if k in share_only] == ["downstroke_share"]
+
+
+def test_an_array_of_asymmetries_is_a_table_of_the_scalar_results():
+    shares = np.array([0.4, 0.5, 0.6])
+    table = wingbeat.evaluate(**STIFF_WING, downstroke_share=shares, elevation_offset_deg=[0, 5, 10])
+    # Every row has the columns of the asymmetry any row has (the paper's share among them).
+    assert list(table["downstroke_share"]) == list(shares)
+    assert "pronation_offset_deg" not in table
+    for i, share in enumerate(shares):
+        one = wingbeat.evaluate(**STIFF_WING, downstroke_share=share, elevation_offset_deg=5 * i)
+        assert table["power_w"][i] == one["power_w"]
+    assert "downstroke_share" not in wingbeat.evaluate(**{**STIFF_WING, "speed_mps": [6, 13.6]})
+    with pytest.raises(wingbeat.InputError, match="downstroke_share") as refused:
+        wingbeat.evaluate(**STIFF_WING, downstroke_share=[0.5, 0.95])
+    assert "row 1" in str(refused.value) and "0.1 to 0.9" in str(refused.value)
+    with pytest.raises(wingbeat.InputError, match="elevation_offset_deg") as refused:
+        wingbeat.evaluate(**STIFF_WING, elevation_offset_deg=120)
+    assert "-90 to 90 deg" in str(refused.value)
+
+
+def test_the_trace_and_the_drawing_follow_the_asymmetry(cli, tmp_path):
+    frame = wingbeat.trace(**STIFF_WING, **ASYMMETRIC, time_steps=100)
+    path = tmp_path / "beat.csv"
+    cli("eval", *cli_args({**STIFF_WING, **ASYMMETRIC}, time_steps=100), "--trace", path)
+    table = np.genfromtxt(path, delimiter=",", names=True)
+    for name in wingbeat.TRACE_COLUMNS:
+        np.testing.assert_array_equal(np.asarray(frame[name]), table[name], err_msg=name)
+    elevation = np.asarray(frame["elevation_deg"])
+    assert abs((elevation.max() + elevation.min()) / 2 - 8) < 1e-6
+    svg = wingbeat.draw(**STIFF_WING, **ASYMMETRIC, phases=4)
+    out = tmp_path / "beat.svg"
+    cli("draw", *cli_args({**STIFF_WING, **ASYMMETRIC}), "--phases", 4, "--out", out)
+    assert out.read_text() == svg and "Φ0 8.0°" in svg

@@ -114,3 +114,18 @@ def test_ctrl_c_interrupts_a_solve_within_a_second_and_returns_nothing_partial()
     with pytest.raises(KeyboardInterrupt, match="nothing partial is returned"):
         wingbeat.solve(speed_mps=[10, 20], levels=3, threads=1)
     assert time.perf_counter() - begin < 0.3 + 1.0
+
+
+def test_a_freed_asymmetry_feeds_back_into_evaluate_and_draw():
+    # A problem that frees the share carries it in its runs; the optimum re-evaluates to its
+    # stored power with the same keys.
+    solution = wingbeat.solve(speed_mps=10, bounds={"downstroke_share": [0.35, 0.65]},
+                              start_design="sobol", sobol_starts=4)
+    best = solution.best
+    assert best is not None and "downstroke_share" in best and "elevation_offset_deg" not in best
+    beat = {k: best[k] for k in ("speed_mps", *wingbeat.KINEMATICS, *wingbeat.ASYMMETRY) if k in best}
+    beat["speed_mps"] = 10
+    again = wingbeat.evaluate(**beat)
+    assert abs(again["power_w"] - best["power_w"]) <= 1e-9 * best["power_w"]
+    assert again["downstroke_share"] == best["downstroke_share"]
+    assert f"τ {best['downstroke_share']:.2f}" in wingbeat.draw(**beat, phases=2)

@@ -58,6 +58,7 @@ _wingbeat.register_exceptions(Error, InputError, DatabaseError, ConflictError)
 __version__: str = _wingbeat.__version__
 
 __all__ = [
+    "ASYMMETRY",
     "Bird",
     "ConflictError",
     "DatabaseError",
@@ -65,6 +66,7 @@ __all__ = [
     "InputError",
     "KINEMATICS",
     "OPTIONS",
+    "PAPER_ASYMMETRY",
     "Polar",
     "SVG",
     "Sweep",
@@ -84,6 +86,13 @@ __all__ = [
 
 #: The five kinematic variables' keys, in order: what a run carries and ``evaluate`` takes.
 KINEMATICS: tuple = tuple(_wingbeat.KINEMATICS)
+#: The beat's asymmetry, each key's value in the paper's symmetric beat: the elevation and
+#: pronation offsets (degrees) and the downstroke's share of the period. ``evaluate``,
+#: ``trace`` and ``draw`` take them by keyword (the paper's values where not given), and a run
+#: carries those a problem freed.
+PAPER_ASYMMETRY: Dict[str, float] = dict(_wingbeat.ASYMMETRY)
+#: The asymmetry's keys, in order.
+ASYMMETRY: tuple = tuple(PAPER_ASYMMETRY)
 #: The columns of a trace, in order.
 TRACE_COLUMNS: tuple = tuple(_wingbeat.TRACE_COLUMNS)
 #: Every option by key: its set (``model``, ``problem``, ``solver``), command-line flag, doc and
@@ -92,8 +101,10 @@ OPTIONS: Dict[str, Dict[str, Any]] = {o["key"]: o for o in _wingbeat.OPTIONS}
 #: Names of the previous release, still taken with a ``DeprecationWarning``: old -> new.
 DEPRECATED_NAMES: Dict[str, str] = dict(_wingbeat.DEPRECATED_NAMES)
 
-#: What ``evaluate``, ``trace`` and ``draw`` take to name a wingbeat.
-_WINGBEAT_KEYS = ("speed_mps", "climb_deg") + KINEMATICS
+#: What ``evaluate``, ``trace`` and ``draw`` take to name a wingbeat (the asymmetry's keys
+#: optional).
+_WINGBEAT_KEYS = ("speed_mps", "climb_deg") + KINEMATICS + ASYMMETRY
+_REQUIRED_KEYS = ("speed_mps", "climb_deg") + KINEMATICS
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -148,11 +159,16 @@ def _is_scalar(value: Any) -> bool:
 
 
 def _wingbeat_table(values: Dict[str, Any]) -> tuple:
-    """The wingbeats `values` name (scalars and arrays broadcast): `(packed, rows, scalar)`,
-    packed as the native side reads it (seven columns of doubles, one after another)."""
-    missing = [k for k in _WINGBEAT_KEYS if values.get(k) is None]
+    """The wingbeats `values` name (scalars and arrays broadcast; the asymmetry the paper's
+    where not given): `(packed, rows, scalar)`, packed as the native side reads it (ten columns
+    of doubles, one after another)."""
+    missing = [k for k in _REQUIRED_KEYS if values.get(k) is None]
     if missing:
-        raise InputError(f"missing {', '.join(missing)}: a wingbeat needs {', '.join(_WINGBEAT_KEYS)}")
+        raise InputError(f"missing {', '.join(missing)}: a wingbeat needs {', '.join(_REQUIRED_KEYS)}")
+    values = dict(values)
+    for key, paper in PAPER_ASYMMETRY.items():
+        if values.get(key) is None:
+            values[key] = paper
     scalar = all(_is_scalar(values[k]) for k in _WINGBEAT_KEYS)
     try:
         columns = np.broadcast_arrays(*(np.asarray(values[k], dtype=float) for k in _WINGBEAT_KEYS))
@@ -163,6 +179,12 @@ def _wingbeat_table(values: Dict[str, Any]) -> tuple:
         raise InputError(f"invalid value for the wingbeat: {error}") from None
     table = np.ascontiguousarray(np.stack([c.ravel() for c in columns]), dtype=np.float64)
     return table.tobytes(), table.shape[1], scalar
+
+
+def _variables(values: Dict[str, Any]) -> list:
+    """One wingbeat's eight variables as floats, the asymmetry the paper's where not given."""
+    return [float(values[k]) for k in KINEMATICS] + [
+        float(PAPER_ASYMMETRY[k] if values.get(k) is None else values[k]) for k in ASYMMETRY]
 
 
 def _columns(packed: Mapping[str, bytes]) -> Dict[str, np.ndarray]:
@@ -230,6 +252,9 @@ def evaluate(
     extension_amplitude: Any = None,
     climb_deg: Any = 0.0,
     *,
+    elevation_offset_deg: Any = None,
+    pronation_offset_deg: Any = None,
+    downstroke_share: Any = None,
     threads: int = 2,
     **options: Any,
 ) -> Any:
@@ -238,8 +263,10 @@ def evaluate(
     Scalars give one :class:`Result` (``eval --json``'s keys). Arrays or pandas columns for any
     argument broadcast and give a DataFrame with one row per wingbeat (a :class:`Table` of
     arrays without pandas; pairs such as ``residual_n`` become ``residual_x_n`` and
-    ``residual_z_n``), computed on ``threads`` cores. ``options`` are the model's keywords
-    (``power``, ``induced``, ``bird``, ``polar``, ...; ``wingbeat.OPTIONS``).
+    ``residual_z_n``), computed on ``threads`` cores. The beat's asymmetry
+    (``elevation_offset_deg``, ``pronation_offset_deg``, ``downstroke_share``) is the paper's
+    where not given, and a result carries its keys where it is not. ``options`` are the model's
+    keywords (``power``, ``induced``, ``bird``, ``polar``, ...; ``wingbeat.OPTIONS``).
     """
     values, arguments = _wingbeat_arguments("evaluate", locals(), options)
     model = _options(arguments)
@@ -247,7 +274,7 @@ def evaluate(
     provenance = _provenance(model)
     if scalar:
         one = _wingbeat.evaluate(float(values["speed_mps"]), float(values["climb_deg"]),
-                                 [float(values[k]) for k in KINEMATICS], model)
+                                 _variables(values), model)
         return Result._made(one, provenance)
     numbers, text = _wingbeat.evaluate_table(packed, rows, threads, model)
     columns: Dict[str, Any] = _columns(numbers)
@@ -265,12 +292,15 @@ def trace(
     extension_amplitude: Any = None,
     climb_deg: Any = 0.0,
     *,
+    elevation_offset_deg: Any = None,
+    pronation_offset_deg: Any = None,
+    downstroke_share: Any = None,
     threads: int = 2,
     **options: Any,
 ) -> Any:
     """The wingbeat through its cycle: one row per time step with ``TRACE_COLUMNS`` (angles,
     the tip's path, the angle of attack, the profile power), as a DataFrame (a :class:`Table`
-    without pandas). Arrays give every wingbeat's rows one after another, with a ``wingbeat``
+    without pandas). The wingbeat is given as ``evaluate`` takes it. Arrays give every wingbeat's rows one after another, with a ``wingbeat``
     column numbering the wingbeats from 0."""
     values, arguments = _wingbeat_arguments("trace", locals(), options)
     model = _options(arguments)
@@ -387,6 +417,9 @@ def draw(
     extension_amplitude: Optional[float] = None,
     climb_deg: float = 0.0,
     *,
+    elevation_offset_deg: Optional[float] = None,
+    pronation_offset_deg: Optional[float] = None,
+    downstroke_share: Optional[float] = None,
     phases: int = 8,
     views: Optional[Sequence[str]] = None,
     animate: bool = False,
@@ -406,7 +439,7 @@ def draw(
     values, arguments = _wingbeat_arguments("draw", locals(), options)
     view_list = None if views is None else [str(v) for v in views]
     if solution is not None or sweep is not None:
-        given = [k for k in KINEMATICS if values[k] is not None]
+        given = [k for k in KINEMATICS + ASYMMETRY if values[k] is not None]
         if given or arguments:
             raise InputError(f"invalid value for {(given + list(arguments))[0]}: a stored "
                              "solution is drawn with its own kinematics and model")
@@ -416,7 +449,7 @@ def draw(
                                          animate, slow))
     _wingbeat_table(values)  # names what is missing
     return SVG(_wingbeat.draw(float(values["speed_mps"]), float(values["climb_deg"]),
-                              [float(values[k]) for k in KINEMATICS], phases, view_list,
+                              _variables(values), phases, view_list,
                               animate, slow, _options(arguments)))
 
 

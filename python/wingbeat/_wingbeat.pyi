@@ -5,6 +5,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 TRACE_COLUMNS: List[str]
 KINEMATICS: List[str]
+ASYMMETRY: List[Tuple[str, float]]
 OPTIONS: List[Dict[str, Any]]
 DEPRECATED_NAMES: List[Tuple[str, str]]
 __version__: str

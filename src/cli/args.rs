@@ -50,3 +50,36 @@ impl ConditionArgs {
         Ok(condition)
     }
 }
+
+/// The beat's asymmetry flags of a given wingbeat (`eval`, `draw`): each the paper's value
+/// where not given.
+#[derive(Debug, Clone, Args)]
+pub struct AsymmetryArgs {
+    /// Elevation offset, degrees: the elevation the wing beats about (the paper's 0).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub elevation_offset: Option<f64>,
+    /// Pronation offset, degrees (the paper's 0).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub pronation_offset: Option<f64>,
+    /// The downstroke's share of the beat, 0.1 to 0.9 (the paper's 0.5).
+    #[arg(long, value_name = "TAU")]
+    pub downstroke_share: Option<f64>,
+}
+
+impl AsymmetryArgs {
+    /// The eight variables (user units) of the paper's five `five` and these flags.
+    pub fn variables(&self, five: [f64; 5]) -> [f64; wingbeat::physics::VARIABLE_COUNT] {
+        let mut variables = wingbeat::optimise::with_paper_asymmetry(five);
+        let given = [
+            self.elevation_offset,
+            self.pronation_offset,
+            self.downstroke_share,
+        ];
+        for (variable, value) in wingbeat::optimise::Variable::ASYMMETRY.iter().zip(given) {
+            if let Some(value) = value {
+                variables[variable.index()] = value;
+            }
+        }
+        variables
+    }
+}

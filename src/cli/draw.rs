@@ -1,14 +1,13 @@
 //! `wingbeat draw`: both wings drawn through the beat from the model's own geometry, for given
 //! kinematics, a stored solution, or a condition's global solution.
 
-use crate::cli::args::{UsageError, flag_error};
+use crate::cli::args::{AsymmetryArgs, UsageError, flag_error};
 use crate::cli::runtime;
 use crate::cli::sweep::DbArgs;
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
 use wingbeat::commands;
-use wingbeat::optimise::with_paper_asymmetry;
 use wingbeat::physics::{FlightCondition, Model, VARIABLE_COUNT};
 use wingbeat::store::Store;
 
@@ -43,12 +42,14 @@ pub struct DrawArgs {
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     extension_amplitude: Option<f64>,
     #[command(flatten)]
+    asymmetry: AsymmetryArgs,
+    #[command(flatten)]
     model: wingbeat::options::ModelOptions,
     /// Draw this stored solution (its `solution_id` in solutions_view), with its sweep's model.
-    #[arg(long, value_name = "ID", conflicts_with_all = ["sweep", "frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude"])]
+    #[arg(long, value_name = "ID", conflicts_with_all = ["sweep", "frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude", "elevation_offset", "pronation_offset", "downstroke_share"])]
     solution: Option<i64>,
     /// Draw this sweep's global solution at --speed (and --climb), with its model.
-    #[arg(long, value_name = "NAME", conflicts_with_all = ["frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude"])]
+    #[arg(long, value_name = "NAME", conflicts_with_all = ["frequency", "elevation_amplitude", "pronation_amplitude", "stroke_plane", "extension_amplitude", "elevation_offset", "pronation_offset", "downstroke_share"])]
     sweep: Option<String>,
     #[command(flatten)]
     db: DbArgs,
@@ -130,7 +131,7 @@ fn subject_of(
     Ok((
         commands::model(&args.model)?,
         condition,
-        with_paper_asymmetry(variables),
+        args.asymmetry.variables(variables),
         String::new(),
     ))
 }

@@ -1,6 +1,6 @@
 //! `wingbeat eval`: one wingbeat at one flight condition.
 
-use crate::cli::args::{ConditionArgs, UsageError, flag_error};
+use crate::cli::args::{AsymmetryArgs, ConditionArgs, UsageError, flag_error};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
@@ -27,25 +27,8 @@ pub struct EvalArgs {
     /// Upstroke extension amplitude, 0 (fully flexed) to 1 (fully extended).
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     extension_amplitude: f64,
-    /// Elevation offset, degrees: the elevation the wing beats about (the paper's 0).
-    #[arg(
-        long,
-        value_name = "DEG",
-        allow_negative_numbers = true,
-        default_value_t = 0.0
-    )]
-    elevation_offset: f64,
-    /// Pronation offset, degrees (the paper's 0).
-    #[arg(
-        long,
-        value_name = "DEG",
-        allow_negative_numbers = true,
-        default_value_t = 0.0
-    )]
-    pronation_offset: f64,
-    /// The downstroke's share of the beat, 0.1 to 0.9 (the paper's 0.5).
-    #[arg(long, value_name = "TAU", default_value_t = 0.5)]
-    downstroke_share: f64,
+    #[command(flatten)]
+    asymmetry: AsymmetryArgs,
     #[command(flatten)]
     model: wingbeat::options::ModelOptions,
     /// Print one JSON object instead of a table.
@@ -58,16 +41,13 @@ pub struct EvalArgs {
 
 pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let condition = args.condition.condition()?;
-    let values = [
+    let values = args.asymmetry.variables([
         args.frequency,
         args.elevation_amplitude,
         args.pronation_amplitude,
         args.stroke_plane,
         args.extension_amplitude,
-        args.elevation_offset,
-        args.pronation_offset,
-        args.downstroke_share,
-    ];
+    ]);
     let wingbeat = commands::wingbeat_from_user(values).map_err(flag_error)?;
     let model = commands::model(&args.model)?;
     let (evaluation, budget) = commands::evaluate(&model, &condition, &wingbeat);
