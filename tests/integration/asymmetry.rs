@@ -172,6 +172,58 @@ fn freed() -> wingbeat::optimise::ProblemSpec {
 }
 
 #[test]
+fn two_hundred_and_forty_three_sobol_starts_find_the_global_optimum_over_eight_variables() {
+    // The validation's design (243 Sobol starts over the eight variables, seed 0) against one
+    // of 729 starts with another seed, at the cruise bench condition: the same optimum, power
+    // to 1e-6 and every variable to 1e-3 of its range. (At 6 m/s 243 starts of seeds 0 and 7
+    // and 1024 of seed 1 agree too; docs/model.md section 8.)
+    use wingbeat::optimise::variables::SobolStarts;
+    use wingbeat::optimise::{OptimumClass, SolverSettings, Variable, solve_condition};
+    let model = Model::pigeon();
+    let condition = FlightCondition::new(13.6, 0.0);
+    let global = |count: usize, seed: u32| {
+        let spec = wingbeat::optimise::ProblemSpec {
+            sobol: Some(SobolStarts { count, seed }),
+            ..freed()
+        };
+        let result = solve_condition(
+            &model,
+            condition,
+            &spec,
+            &SolverSettings::default(),
+            None,
+            2,
+        );
+        assert!(result.runs.iter().all(|r| r.converged), "{count} starts");
+        let i = result
+            .classes
+            .iter()
+            .position(|c| *c == Some(OptimumClass::Global))
+            .expect("a global run");
+        (spec, result.runs[i].clone())
+    };
+    let (spec, design) = global(243, 0);
+    let (_, reference) = global(729, 1);
+    assert!(
+        (design.power_w / reference.power_w - 1.0).abs() < 1e-6,
+        "243 starts {} W, 729 starts {} W",
+        design.power_w,
+        reference.power_w
+    );
+    for v in Variable::EVERY {
+        let range = spec.upper[v.index()] - spec.lower[v.index()];
+        let (a, b) = (design.variables[v.index()], reference.variables[v.index()]);
+        assert!((a - b).abs() < 1e-3 * range, "{v:?}: {a} against {b}");
+    }
+    // The asymmetry is used: the optimum is not the paper's symmetric beat.
+    assert!(
+        (design.variables[7] - 0.5).abs() > 0.05,
+        "{:?}",
+        design.variables
+    );
+}
+
+#[test]
 fn the_problems_eight_direction_gradients_match_differences_of_its_values() {
     use wingbeat::optimise::problem::PointValues;
     use wingbeat::optimise::{ConstrainedProblem, WingbeatProblem};
