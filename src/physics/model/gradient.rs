@@ -30,7 +30,7 @@
 
 use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
 use super::pass::{
-    Pass, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes, uneven_halves,
+    Pass, Segment, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes, uneven_halves,
 };
 use super::{Model, ModelNumber, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
@@ -89,6 +89,300 @@ fn wake_charge<const L: usize>(
     (excess * k.re, lanes)
 }
 
+/// The point mass's directions in the pass's lanes: f, Phi, E and, with a free asymmetry, Phi0.
+const MASS_LANES: [usize; 4] = [F, PHI, EXT, PHI0];
+
+/// One step's kinematics' slopes, with `phi = Phi0 + Phi·cos p`, `theta = Theta0 + Theta·sin p`,
+/// `e = (1 + E)/2 + (1 - E)/2·sin p` and the rates at the half's phase rate `w` (its slope in f
+/// `kappa`). The offsets' slopes are the positional parts without the `cos p` or `sin p`.
+#[derive(Clone, Copy)]
+struct StepSlopes {
+    /// `cos p` and `sin p`.
+    c: f64,
+    s: f64,
+    /// `sin phi` and `cos phi` in Phi.
+    d_sin_phi: f64,
+    d_cos_phi: f64,
+    /// `phi'` and `phi''` in (f, Phi).
+    d_phi_dot: [f64; 2],
+    d_phi_ddot: [f64; 2],
+    /// `theta'` in (f, Theta).
+    d_theta_dot: [f64; 2],
+    /// `e` in E, `e'` and `e''` in (f, E).
+    d_e: f64,
+    d_e_dot: [f64; 2],
+    d_e_ddot: [f64; 2],
+    /// A step's slope in tau per unit of its slope in f, `(dw_h/dtau)/(dw_h/df)`.
+    rho: f64,
+}
+
+impl StepSlopes {
+    #[inline(always)]
+    fn new(beat: &Beat<f64>, step: &Step<f64>, (c, s): (f64, f64), half: usize, rho: f64) -> Self {
+        let (w, kappa) = (beat.omega[half], beat.omega_per_hz[half]);
+        let (big_phi, big_theta, half_diff_e) = (beat.big_phi, beat.big_theta, beat.half_diff_e);
+        Self {
+            c,
+            s,
+            d_sin_phi: step.cos_phi * c,
+            d_cos_phi: -step.sin_phi * c,
+            d_phi_dot: [-big_phi * kappa * s, -w * s],
+            d_phi_ddot: [-2.0 * big_phi * w * kappa * c, -w * w * c],
+            d_theta_dot: [big_theta * kappa * c, w * c],
+            d_e: 0.5 * (1.0 - s),
+            d_e_dot: [half_diff_e * kappa * c, -0.5 * w * c],
+            d_e_ddot: [-2.0 * half_diff_e * w * kappa * s, 0.5 * w * w * s],
+            rho,
+        }
+    }
+}
+
+/// The strip forces' (wing frame) and the profile dissipation's lanes, through the kernel's
+/// partials in its inputs: the air in the wing frame, `omega_z·e` and `omega_x·e`, `omega_y`
+/// and `e`, where `omega = (phi' cos theta, theta', phi' sin theta)`. Only the lanes an input
+/// moves in; `air` is the air in wind axes `(x, z)` and its component across the stroke plane.
+#[inline(always)]
+fn wing_lanes<const L: usize>(
+    sums: &StripSums,
+    quantities: usize,
+    arm: &Segment<f64>,
+    e: f64,
+    slopes: &StepSlopes,
+    (air_wx, air_wz, air_across): (f64, f64, f64),
+) -> [[f64; L]; 3] {
+    let StepSlopes {
+        c,
+        s,
+        d_phi_dot,
+        d_theta_dot,
+        d_e,
+        rho,
+        ..
+    } = *slopes;
+    let (sin_t, cos_t) = (arm.sin_pitch, arm.cos_pitch);
+    let [r0, r1, r2] = arm.rotation;
+    let [o_x, _, o_z] = arm.omega;
+    let d_air_x_phi = c * r1[0] * air_across;
+    let d_air_z_phi = c * r1[2] * air_across;
+    let d_air_x_phi0 = r1[0] * air_across;
+    let d_air_z_phi0 = r1[2] * air_across;
+    let d_air_x_gamma = r2[0].mul_add(air_wx, -(r0[0] * air_wz));
+    let d_air_z_gamma = r2[2].mul_add(air_wx, -(r0[2] * air_wz));
+    let mut d_wing = [[0.0; L]; 3];
+    for (d, p) in d_wing.iter_mut().zip(&sums.partials).take(quantities) {
+        let [p_ax, p_az, p_oze, p_oxe, p_oy, p_e] = *p;
+        // d(omega_z·e, omega_x·e) along phi' and along theta.
+        let along_phi_dot = e * p_oze.mul_add(sin_t, p_oxe * cos_t);
+        let along_theta = e * s * p_oze.mul_add(o_x, -(p_oxe * o_z));
+        let d_air_theta = s * p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
+        d[F] = along_phi_dot.mul_add(d_phi_dot[0], p_oy * d_theta_dot[0]);
+        d[PHI] = along_phi_dot.mul_add(d_phi_dot[1], p_ax.mul_add(d_air_x_phi, p_az * d_air_z_phi));
+        d[THETA] = p_oy.mul_add(d_theta_dot[1], along_theta + d_air_theta);
+        d[GAMMA] = p_ax.mul_add(d_air_x_gamma, p_az * d_air_z_gamma);
+        d[EXT] = p_oze.mul_add(o_z, p_oxe.mul_add(o_x, p_e)) * d_e;
+        d[AIR_X] = p_ax.mul_add(r0[0], p_az * r0[2]);
+        d[AIR_Z] = p_ax.mul_add(r2[0], p_az * r2[2]);
+        if L > TAU {
+            d[PHI0] = p_ax.mul_add(d_air_x_phi0, p_az * d_air_z_phi0);
+            d[THETA0] = e * p_oze.mul_add(o_x, -(p_oxe * o_z))
+                + p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
+            d[TAU] = rho * d[F];
+        }
+    }
+    d_wing
+}
+
+/// The lanes of the force in wind axes, `F_i = R_i·f` (`force`) from the wing frame's `f`
+/// (`wing_force`, lanes `d_wing`): the kernel's part, then the frame's, for the stroke plane's
+/// `(sin gamma, cos gamma)`.
+#[inline(always)]
+fn force_lanes<const L: usize>(
+    d_wing: &[[f64; L]; 3],
+    arm: &Segment<f64>,
+    (wing_force, force): ([f64; 2], [f64; 3]),
+    (sin_g, cos_g): (f64, f64),
+    slopes: &StepSlopes,
+) -> [[f64; L]; 3] {
+    let (c, s) = (slopes.c, slopes.s);
+    let [r0, r1, r2] = arm.rotation;
+    let [f_x, f_z] = wing_force;
+    let mut d_force = [[0.0; L]; 3];
+    for (d_f, r) in d_force.iter_mut().zip([r0, r1, r2]) {
+        for (l, d) in d_f.iter_mut().enumerate() {
+            *d = r[0].mul_add(d_wing[0][l], r[2] * d_wing[1][l]);
+        }
+        let along_theta = r[0].mul_add(f_z, -(r[2] * f_x));
+        d_f[THETA] += s * along_theta;
+        if L > TAU {
+            d_f[THETA0] += along_theta;
+        }
+    }
+    let m2 = [
+        sin_g.mul_add(r0[0], cos_g * r2[0]),
+        sin_g.mul_add(r0[2], cos_g * r2[2]),
+    ];
+    let along_m2 = m2[0].mul_add(f_x, m2[1] * f_z);
+    d_force[0][PHI] += c * sin_g * force[1];
+    d_force[1][PHI] -= c * along_m2;
+    d_force[2][PHI] += c * cos_g * force[1];
+    if L > TAU {
+        d_force[0][PHI0] += sin_g * force[1];
+        d_force[1][PHI0] -= along_m2;
+        d_force[2][PHI0] += cos_g * force[1];
+    }
+    d_force[0][GAMMA] += force[2];
+    d_force[2][GAMMA] -= force[0];
+    d_force
+}
+
+/// The point mass's in-plane rates `[s', s'', c', c'']` in dual numbers over [`MASS_LANES`]'
+/// first `M`, whose values are the generic pass's.
+#[inline(always)]
+fn mass_point<const M: usize>(
+    step: &Step<f64>,
+    slopes: &StepSlopes,
+    mass_span: f64,
+) -> [Dual<M>; 4] {
+    let lanes = |re: f64, d: [f64; 4]| {
+        let mut eps = [0.0; M];
+        for (e, x) in eps.iter_mut().zip(d) {
+            *e = x;
+        }
+        Dual::<M> { re, eps }
+    };
+    let (sin_phi, cos_phi) = (step.sin_phi, step.cos_phi);
+    let StepSlopes {
+        d_sin_phi,
+        d_cos_phi,
+        d_phi_dot,
+        d_phi_ddot,
+        d_e,
+        d_e_dot,
+        d_e_ddot,
+        ..
+    } = *slopes;
+    mass_point_rates(
+        [
+            lanes(step.e * mass_span, [0.0, 0.0, d_e * mass_span, 0.0]),
+            lanes(
+                step.e_dot * mass_span,
+                [d_e_dot[0] * mass_span, 0.0, d_e_dot[1] * mass_span, 0.0],
+            ),
+            lanes(
+                step.e_ddot * mass_span,
+                [d_e_ddot[0] * mass_span, 0.0, d_e_ddot[1] * mass_span, 0.0],
+            ),
+        ],
+        lanes(sin_phi, [0.0, d_sin_phi, 0.0, cos_phi]),
+        lanes(cos_phi, [0.0, d_cos_phi, 0.0, -sin_phi]),
+        lanes(step.phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0, 0.0]),
+        lanes(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0, 0.0]),
+    )
+}
+
+/// The lanes of a step's aerodynamic power: in distributed power the profile dissipation less
+/// `F·(air in wind axes)`; in point power `-F·v` with `v = (sin gamma·s', c', cos gamma·s')`
+/// from the point mass's rates `[s', c']`.
+#[inline(always)]
+fn aerodynamic_lanes<const L: usize, const M: usize>(
+    distributed: bool,
+    (d_wing, d_force): (&[[f64; L]; 3], &[[f64; L]; 3]),
+    force: [f64; 3],
+    [s_dot, c_dot]: [Dual<M>; 2],
+    beat: &Beat<f64>,
+    rho: f64,
+) -> [f64; L] {
+    let (sin_g, cos_g) = (beat.sin_gamma, beat.cos_gamma);
+    let mut d_aero = [0.0; L];
+    if distributed {
+        d_aero = d_wing[sum::PROFILE];
+        axpy(-beat.air_wind_x, &d_force[0], &mut d_aero);
+        axpy(-beat.air_wind_z, &d_force[2], &mut d_aero);
+        d_aero[AIR_X] -= force[0];
+        d_aero[AIR_Z] -= force[2];
+    } else {
+        let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
+        for (d_f, v) in d_force.iter().zip(velocity) {
+            axpy(-v, d_f, &mut d_aero);
+        }
+        let along = sin_g.mul_add(force[0], cos_g * force[2]);
+        for (l, lane) in MASS_LANES.into_iter().enumerate().take(M) {
+            d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
+        }
+        d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
+    }
+    if L > TAU {
+        d_aero[TAU] = rho * d_aero[F];
+    }
+    d_aero
+}
+
+/// The lanes of the hand clearance `y = e·cos phi·span + sin phi·sin theta·x` at a step's
+/// least point `(span, x)`.
+#[inline(always)]
+fn clearance_lanes<const L: usize>(
+    (span, x): (f64, f64),
+    step: &Step<f64>,
+    slopes: &StepSlopes,
+    arm: &Segment<f64>,
+) -> [f64; L] {
+    let (sin_phi, cos_phi, e) = (step.sin_phi, step.cos_phi, step.e);
+    let (sin_t, cos_t) = (arm.sin_pitch, arm.cos_pitch);
+    let mut d = [0.0; L];
+    d[EXT] = slopes.d_e * cos_phi * span;
+    d[PHI] = (e * slopes.d_cos_phi).mul_add(span, slopes.d_sin_phi * sin_t * x);
+    d[THETA] = sin_phi * cos_t * slopes.s * x;
+    if L > TAU {
+        d[PHI0] = (-e * sin_phi).mul_add(span, cos_phi * sin_t * x);
+        d[THETA0] = sin_phi * cos_t * x;
+    }
+    d
+}
+
+/// The pass's lanes chained with the variables' and the induced velocity's derivatives, once
+/// per beat: each lane's input's `N` directions.
+struct Chain<const N: usize, const L: usize> {
+    directions: [[f64; N]; L],
+    /// The lanes in use: seven, or ten with the asymmetry's.
+    lanes: usize,
+}
+
+impl<const N: usize, const L: usize> Chain<N, L> {
+    #[inline(always)]
+    fn new(wingbeat: &Wingbeat<Dual<N>>, induced: [Dual<N>; 2]) -> Self {
+        let mut directions = [[0.0; N]; L];
+        let inputs = [
+            (F, wingbeat.frequency_hz),
+            (PHI, wingbeat.elevation_amplitude),
+            (THETA, wingbeat.pronation_amplitude),
+            (GAMMA, wingbeat.stroke_plane),
+            (EXT, wingbeat.extension_amplitude),
+            (AIR_X, induced[0]),
+            (AIR_Z, induced[1]),
+            (PHI0, wingbeat.elevation_offset),
+            (THETA0, wingbeat.pronation_offset),
+            (TAU, wingbeat.downstroke_share),
+        ];
+        let lanes = if L > TAU { TAU + 1 } else { AIR_Z + 1 };
+        for (lane, x) in inputs.into_iter().take(lanes) {
+            directions[lane] = x.eps;
+        }
+        Self { directions, lanes }
+    }
+
+    /// The number of value `re` whose lanes are `d` times `scale`.
+    #[inline(always)]
+    fn of(&self, re: f64, d: &[f64; L], scale: f64) -> Dual<N> {
+        let mut eps = [0.0; N];
+        for (&dl, dir) in d.iter().zip(&self.directions).take(self.lanes) {
+            for (e, &x) in eps.iter_mut().zip(dir) {
+                *e = (dl * scale).mul_add(x, *e);
+            }
+        }
+        Dual::<N> { re, eps }
+    }
+}
+
 impl Model {
     /// Whether [`Model::gradient_blade_pass`] covers this model's settings.
     pub(crate) fn has_gradient_pass(&self) -> bool {
@@ -132,9 +426,6 @@ impl Model {
         let n_strips = self.strips.len();
         let has_hand = self.first_hand_strip < n_strips;
 
-        // Per-beat constants of the derivatives.
-        let big_phi = values.elevation_amplitude;
-        let big_theta = values.pronation_amplitude;
         // Each half's `d ln(w_h)/dtau`, its weight's too (`2·tau` and `2·(1 - tau)`): every
         // rate is a power of `w_h` times what tau leaves alone, so a step's slope in tau is
         // `rho_h = -f·sigma_h` times its slope in f (the f lane holds only the rates'), plus the
@@ -144,7 +435,7 @@ impl Model {
         let n = self.phase_table.len();
         let (sin_g, cos_g) = (beat.sin_gamma, beat.cos_gamma);
         let (air_wx, air_wz) = (beat.air_wind_x, beat.air_wind_z);
-        let air_across = sin_g * air_wx + cos_g * air_wz;
+        let air = (air_wx, air_wz, sin_g * air_wx + cos_g * air_wz);
 
         let distributed = self.settings.power == PowerMode::Distributed;
         let quantities = if profile { 3 } else { 2 };
@@ -161,7 +452,7 @@ impl Model {
         // The time-resolved wake: its disc's `1/(2·rho·A·|U|)` with its slopes in Phi and the
         // air's two components, and the sum of the forces' squares with its lanes.
         let wake = self.wake_disc(
-            Dual::<3>::variable(big_phi, 0),
+            Dual::<3>::variable(values.elevation_amplitude, 0),
             [Dual::variable(air_wx, 1), Dual::variable(air_wz, 2)],
         );
         let mut square_sum = 0.0;
@@ -177,8 +468,6 @@ impl Model {
             for &(half, weight) in &nodes[..count] {
                 let wt = weight.unwrap_or(1.0);
                 let h = half as usize;
-                // This half's phase rate `w` and its slope in f, `kappa = dw/df`.
-                let (w, kappa) = (beat.omega[h], beat.omega_per_hz[h]);
                 let rho = -values.frequency_hz * sigma[h];
                 // The weight's slope in tau (none with even halves, whose tau is fixed).
                 let d_wt = if weight.is_some() { wt * sigma[h] } else { 0.0 };
@@ -200,84 +489,10 @@ impl Model {
                 force_sum[0] += force[0] * wt;
                 force_sum[1] += force[2] * wt;
 
-                // The step's kinematics' derivatives: phi = Phi0 + Phi·cos p, theta = Theta0 +
-                // Theta·sin p, e = (1 + E)/2 + (1 - E)/2·sin p, the rates with the half's w.
-                let (sin_phi, cos_phi, phi_dot) = (step.sin_phi, step.cos_phi, step.phi_dot);
-                let d_sin_phi = cos_phi * c; // in Phi
-                let d_cos_phi = -sin_phi * c;
-                let d_phi_dot = [-big_phi * kappa * s, -w * s]; // in f, Phi
-                let d_phi_ddot = [-2.0 * big_phi * w * kappa * c, -w * w * c];
-                let d_theta_dot = [big_theta * kappa * c, w * c]; // in f, Theta
-                let d_e = 0.5 * (1.0 - s); // in E
-                let d_e_dot = [beat.half_diff_e * kappa * c, -0.5 * w * c]; // in f, E
-                let d_e_ddot = [-2.0 * beat.half_diff_e * w * kappa * s, 0.5 * w * w * s];
-                let (sin_t, cos_t) = (arm.sin_pitch, arm.cos_pitch);
-                let [r0, r1, r2] = arm.rotation;
-                let [o_x, _, o_z] = arm.omega;
-                let e = step.e;
-
-                // The strip forces (wing frame) and the profile dissipation through the kernel's
-                // partials in its inputs: the air in the wing frame, omega_z·e and omega_x·e,
-                // omega_y and e, where omega = (phi' cos theta, theta', phi' sin theta). Only the
-                // lanes an input moves in; the offsets' lanes are the amplitudes' positional
-                // parts without their `cos p` and `sin p`.
-                let d_air_x_phi = c * r1[0] * air_across;
-                let d_air_z_phi = c * r1[2] * air_across;
-                let d_air_x_phi0 = r1[0] * air_across;
-                let d_air_z_phi0 = r1[2] * air_across;
-                let d_air_x_gamma = r2[0].mul_add(air_wx, -(r0[0] * air_wz));
-                let d_air_z_gamma = r2[2].mul_add(air_wx, -(r0[2] * air_wz));
-                let mut d_wing = [[0.0; L]; 3];
-                for (d, p) in d_wing.iter_mut().zip(&sums.partials).take(quantities) {
-                    let [p_ax, p_az, p_oze, p_oxe, p_oy, p_e] = *p;
-                    // d(omega_z·e, omega_x·e) along phi' and along theta.
-                    let along_phi_dot = e * p_oze.mul_add(sin_t, p_oxe * cos_t);
-                    let along_theta = e * s * p_oze.mul_add(o_x, -(p_oxe * o_z));
-                    let d_air_theta = s * p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
-                    d[F] = along_phi_dot.mul_add(d_phi_dot[0], p_oy * d_theta_dot[0]);
-                    d[PHI] = along_phi_dot
-                        .mul_add(d_phi_dot[1], p_ax.mul_add(d_air_x_phi, p_az * d_air_z_phi));
-                    d[THETA] = p_oy.mul_add(d_theta_dot[1], along_theta + d_air_theta);
-                    d[GAMMA] = p_ax.mul_add(d_air_x_gamma, p_az * d_air_z_gamma);
-                    d[EXT] = p_oze.mul_add(o_z, p_oxe.mul_add(o_x, p_e)) * d_e;
-                    d[AIR_X] = p_ax.mul_add(r0[0], p_az * r0[2]);
-                    d[AIR_Z] = p_ax.mul_add(r2[0], p_az * r2[2]);
-                    if asymmetric {
-                        d[PHI0] = p_ax.mul_add(d_air_x_phi0, p_az * d_air_z_phi0);
-                        d[THETA0] = e * p_oze.mul_add(o_x, -(p_oxe * o_z))
-                            + p_az.mul_add(arm.air_x, -(p_ax * arm.air_z));
-                        d[TAU] = rho * d[F];
-                    }
-                }
-
-                // The force in wind axes, F_i = R_i·f: the kernel's part, then the frame's.
-                let [f_x, f_z] = sums.force;
-                let mut d_force = [[0.0; L]; 3];
-                for (d_f, r) in d_force.iter_mut().zip([r0, r1, r2]) {
-                    for (l, d) in d_f.iter_mut().enumerate() {
-                        *d = r[0].mul_add(d_wing[0][l], r[2] * d_wing[1][l]);
-                    }
-                    let along_theta = r[0].mul_add(f_z, -(r[2] * f_x));
-                    d_f[THETA] += s * along_theta;
-                    if asymmetric {
-                        d_f[THETA0] += along_theta;
-                    }
-                }
-                let m2 = [
-                    sin_g.mul_add(r0[0], cos_g * r2[0]),
-                    sin_g.mul_add(r0[2], cos_g * r2[2]),
-                ];
-                let along_m2 = m2[0].mul_add(f_x, m2[1] * f_z);
-                d_force[0][PHI] += c * sin_g * force[1];
-                d_force[1][PHI] -= c * along_m2;
-                d_force[2][PHI] += c * cos_g * force[1];
-                if asymmetric {
-                    d_force[0][PHI0] += sin_g * force[1];
-                    d_force[1][PHI0] -= along_m2;
-                    d_force[2][PHI0] += cos_g * force[1];
-                }
-                d_force[0][GAMMA] += force[2];
-                d_force[2][GAMMA] -= force[0];
+                let slopes = StepSlopes::new(&beat, &step, (c, s), h, rho);
+                let d_wing = wing_lanes::<L>(&sums, quantities, &arm, step.e, &slopes, air);
+                let d_force =
+                    force_lanes(&d_wing, &arm, (sums.force, force), (sin_g, cos_g), &slopes);
                 for (sum, i) in d_force_sum.iter_mut().zip([0, 2]) {
                     for (a, d) in sum.iter_mut().zip(&d_force[i]) {
                         *a += d * wt;
@@ -297,34 +512,8 @@ impl Model {
                     }
                 }
 
-                // The power: the point mass's rates in dual numbers over (f, Phi, E) and with a
-                // free asymmetry Phi0, whose values are the generic pass's.
-                let fpe = |re: f64, d: [f64; 4]| {
-                    let mut eps = [0.0; M];
-                    for (e, x) in eps.iter_mut().zip(d) {
-                        *e = x;
-                    }
-                    Dual::<M> { re, eps }
-                };
-                let [s_dot, s_ddot, c_dot, c_ddot] = mass_point_rates(
-                    [
-                        fpe(e * mass_span, [0.0, 0.0, d_e * mass_span, 0.0]),
-                        fpe(
-                            step.e_dot * mass_span,
-                            [d_e_dot[0] * mass_span, 0.0, d_e_dot[1] * mass_span, 0.0],
-                        ),
-                        fpe(
-                            step.e_ddot * mass_span,
-                            [d_e_ddot[0] * mass_span, 0.0, d_e_ddot[1] * mass_span, 0.0],
-                        ),
-                    ],
-                    fpe(sin_phi, [0.0, d_sin_phi, 0.0, cos_phi]),
-                    fpe(cos_phi, [0.0, d_cos_phi, 0.0, -sin_phi]),
-                    fpe(phi_dot, [d_phi_dot[0], d_phi_dot[1], 0.0, 0.0]),
-                    fpe(step.phi_ddot, [d_phi_ddot[0], d_phi_ddot[1], 0.0, 0.0]),
-                );
-                // The point mass's lanes in the pass's lanes.
-                let mass_lanes = [F, PHI, EXT, PHI0];
+                // The power, its values the generic pass's.
+                let [s_dot, s_ddot, c_dot, c_ddot] = mass_point::<M>(&step, &slopes, mass_span);
                 let rates = [s_dot.re, s_ddot.re, c_dot.re, c_ddot.re];
                 let aerodynamic_power = if distributed {
                     distributed_work(&beat, force, sums.profile)
@@ -339,33 +528,17 @@ impl Model {
                 work_sum += aerodynamic_power * wt;
                 profile_sum += sums.profile * wt;
                 let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
-                let mut d_aero = [0.0; L];
-                if distributed {
-                    // The profile dissipation less F·(air in wind axes): the force's lanes, and
-                    // the air's own two.
-                    d_aero = d_wing[sum::PROFILE];
-                    axpy(-air_wx, &d_force[0], &mut d_aero);
-                    axpy(-air_wz, &d_force[2], &mut d_aero);
-                    d_aero[AIR_X] -= force[0];
-                    d_aero[AIR_Z] -= force[2];
-                } else {
-                    // -F·v with v = (sin gamma·s', c', cos gamma·s').
-                    let velocity = [sin_g * s_dot.re, c_dot.re, cos_g * s_dot.re];
-                    for (d_f, v) in d_force.iter().zip(velocity) {
-                        axpy(-v, d_f, &mut d_aero);
-                    }
-                    let along = sin_g.mul_add(force[0], cos_g * force[2]);
-                    for (l, lane) in mass_lanes.into_iter().enumerate().take(M) {
-                        d_aero[lane] -= along.mul_add(s_dot.eps[l], force[1] * c_dot.eps[l]);
-                    }
-                    d_aero[GAMMA] -= s_dot.re * cos_g.mul_add(force[0], -(sin_g * force[2]));
-                }
-                if asymmetric {
-                    d_aero[TAU] = rho * d_aero[F];
-                }
+                let d_aero = aerodynamic_lanes(
+                    distributed,
+                    (&d_wing, &d_force),
+                    force,
+                    [s_dot, c_dot],
+                    &beat,
+                    rho,
+                );
                 axpy(aero_weight * wt, &d_aero, &mut d_aero_power_sum);
                 axpy(power_weight * wt, &d_aero, &mut d_power_sum);
-                for (l, lane) in mass_lanes.into_iter().enumerate().take(M) {
+                for (l, lane) in MASS_LANES.into_iter().enumerate().take(M) {
                     d_power_sum[lane] += power_weight * wt * inertial.eps[l];
                 }
                 if asymmetric {
@@ -374,51 +547,17 @@ impl Model {
                 }
 
                 let least = if has_hand {
-                    self.hand_clearance(&step, sin_t, &mut min_clearance)
+                    self.hand_clearance(&step, arm.sin_pitch, &mut min_clearance)
                 } else {
                     None
                 };
-                if let Some((span, x)) = least {
-                    // y = e·cos phi·span + sin phi·sin theta·x at the step's least point.
-                    d_min_clearance = [0.0; L];
-                    d_min_clearance[EXT] = d_e * cos_phi * span;
-                    d_min_clearance[PHI] = (e * d_cos_phi).mul_add(span, d_sin_phi * sin_t * x);
-                    d_min_clearance[THETA] = sin_phi * cos_t * s * x;
-                    if asymmetric {
-                        d_min_clearance[PHI0] = (-e * sin_phi).mul_add(span, cos_phi * sin_t * x);
-                        d_min_clearance[THETA0] = sin_phi * cos_t * x;
-                    }
+                if let Some(point) = least {
+                    d_min_clearance = clearance_lanes(point, &step, &slopes, &arm);
                 }
             }
         }
 
-        // Chained with the variables' and the induced velocity's derivatives.
-        let mut directions = [[0.0; N]; L];
-        let inputs = [
-            (F, wingbeat.frequency_hz),
-            (PHI, wingbeat.elevation_amplitude),
-            (THETA, wingbeat.pronation_amplitude),
-            (GAMMA, wingbeat.stroke_plane),
-            (EXT, wingbeat.extension_amplitude),
-            (AIR_X, induced[0]),
-            (AIR_Z, induced[1]),
-            (PHI0, wingbeat.elevation_offset),
-            (THETA0, wingbeat.pronation_offset),
-            (TAU, wingbeat.downstroke_share),
-        ];
-        let lanes = if asymmetric { TAU + 1 } else { AIR_Z + 1 };
-        for (lane, x) in inputs.into_iter().take(lanes) {
-            directions[lane] = x.eps;
-        }
-        let chained = |re: f64, d: &[f64; L], scale: f64| {
-            let mut eps = [0.0; N];
-            for (&dl, dir) in d.iter().zip(&directions).take(lanes) {
-                for (e, &x) in eps.iter_mut().zip(dir) {
-                    *e = (dl * scale).mul_add(x, *e);
-                }
-            }
-            Dual::<N> { re, eps }
-        };
+        let chain = Chain::<N, L>::new(wingbeat, induced);
         let scale = 2.0 / self.phase_table.len() as f64;
         let wake = match wake {
             Some(disc) => {
@@ -428,18 +567,18 @@ impl Model {
                     (force_sum, &d_force_sum),
                     (square_sum, &d_square_sum),
                 );
-                chained(charge, &lanes, 1.0)
+                chain.of(charge, &lanes, 1.0)
             }
             None => Dual::<N>::zero(),
         };
         Pass {
             mean_force: [
-                chained(force_sum[0] * scale, &d_force_sum[0], scale),
-                chained(force_sum[1] * scale, &d_force_sum[1], scale),
+                chain.of(force_sum[0] * scale, &d_force_sum[0], scale),
+                chain.of(force_sum[1] * scale, &d_force_sum[1], scale),
             ],
-            power: chained(power_sum * scale, &d_power_sum, scale) + wake,
-            aerodynamic_power: chained(aero_power_sum * scale, &d_aero_power_sum, scale) + wake,
-            min_clearance: chained(min_clearance, &d_min_clearance, 1.0),
+            power: chain.of(power_sum * scale, &d_power_sum, scale) + wake,
+            aerodynamic_power: chain.of(aero_power_sum * scale, &d_aero_power_sum, scale) + wake,
+            min_clearance: chain.of(min_clearance, &d_min_clearance, 1.0),
             aerodynamic_work: work_sum * scale,
             profile: if profile {
                 profile_sum * scale
