@@ -11,16 +11,19 @@ use wingbeat::physics::{
 /// period.
 const ASYMMETRIC: [f64; 8] = [6.3, 0.9, 0.6, -0.5, 0.45, 0.2, -0.12, 0.4];
 
+/// The pigeon with the built-in polar under `settings`.
+fn pigeon_with(settings: ModelSettings) -> Model {
+    Model::new(Bird::pigeon(), Polar::default_naca6409(), settings)
+}
+
 fn models() -> [Model; 3] {
-    let with =
-        |settings: ModelSettings| Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
     [
         Model::pigeon(),
-        with(ModelSettings {
+        pigeon_with(ModelSettings {
             power: PowerMode::Distributed,
             ..Default::default()
         }),
-        with(ModelSettings {
+        pigeon_with(ModelSettings {
             sigma_max_rad: 20f64.to_radians(),
             wake: wingbeat::physics::WakeMode::TimeResolved,
             ..Default::default()
@@ -100,14 +103,10 @@ fn an_uneven_beat_converges_at_second_order_in_time_steps() {
     let condition = FlightCondition::new(9.0, 0.0);
     let wingbeat = Wingbeat::from_variables(ASYMMETRIC);
     let force = |n: usize| {
-        let model = Model::new(
-            Bird::pigeon(),
-            Polar::default_naca6409(),
-            ModelSettings {
-                time_steps: n,
-                ..Default::default()
-            },
-        );
+        let model = pigeon_with(ModelSettings {
+            time_steps: n,
+            ..Default::default()
+        });
         model.evaluate(&condition, &wingbeat).mean_force_n[1]
     };
     let (coarse, middle, fine, finest) = (force(100), force(200), force(400), force(3200));
@@ -178,7 +177,7 @@ fn two_hundred_and_forty_three_sobol_starts_find_the_global_optimum_over_eight_v
     // to 1e-6 and every variable to 1e-3 of its range. (At 6 m/s 243 starts of seeds 0 and 7
     // and 1024 of seed 1 agree too; docs/model.md section 8.)
     use wingbeat::optimise::variables::SobolStarts;
-    use wingbeat::optimise::{OptimumClass, SolverSettings, Variable, solve_condition};
+    use wingbeat::optimise::{SolverSettings, Variable, solve_condition};
     let model = Model::pigeon();
     let condition = FlightCondition::new(13.6, 0.0);
     let global = |count: usize, seed: u32| {
@@ -195,12 +194,7 @@ fn two_hundred_and_forty_three_sobol_starts_find_the_global_optimum_over_eight_v
             2,
         );
         assert!(result.runs.iter().all(|r| r.converged), "{count} starts");
-        let i = result
-            .classes
-            .iter()
-            .position(|c| *c == Some(OptimumClass::Global))
-            .expect("a global run");
-        (spec, result.runs[i].clone())
+        (spec, result.global().expect("a global run").clone())
     };
     let (spec, design) = global(243, 0);
     let (_, reference) = global(729, 1);
@@ -265,17 +259,12 @@ fn the_problems_eight_direction_gradients_match_differences_of_its_values() {
 fn freeing_the_asymmetry_finds_at_least_the_papers_optimum_and_stores_in_the_paper_form_otherwise()
 {
     use wingbeat::optimise::variables::SobolStarts;
-    use wingbeat::optimise::{OptimumClass, ProblemSpec, SolverSettings, solve_condition};
+    use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_condition};
     let model = Model::pigeon();
     let condition = FlightCondition::new(10.0, 0.0);
     let global = |spec: &ProblemSpec| {
         let result = solve_condition(&model, condition, spec, &SolverSettings::default(), None, 2);
-        let i = result
-            .classes
-            .iter()
-            .position(|c| *c == Some(OptimumClass::Global))
-            .expect("a global run");
-        result.runs[i].clone()
+        result.global().expect("a global run").clone()
     };
     let sobol = Some(SobolStarts { count: 64, seed: 0 });
     let paper = global(&ProblemSpec {
@@ -382,16 +371,14 @@ fn the_fast_gradient_passes_of_an_asymmetry_are_the_reference_passs() {
     // formulations, with the iterated induced velocity, the time-resolved wake, elastic storage
     // and negative work; at hover, slow and cruise speeds; at an asymmetry and, freed, at the
     // paper's values.
-    let with =
-        |settings: ModelSettings| Model::new(Bird::pigeon(), Polar::default_naca6409(), settings);
     let models = [
         Model::pigeon(),
-        with(ModelSettings {
+        pigeon_with(ModelSettings {
             power: PowerMode::Distributed,
             wake: wingbeat::physics::WakeMode::TimeResolved,
             ..Default::default()
         }),
-        with(ModelSettings {
+        pigeon_with(ModelSettings {
             induced: wingbeat::physics::InducedMode::Iterated,
             elastic_storage: 0.08,
             negative_work_factor: 0.5,

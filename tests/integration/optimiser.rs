@@ -545,12 +545,8 @@ fn value_passes_leave_every_solver_iterate_unchanged() {
 
 /// The global run of a solved condition: its power and variables.
 fn global_of(result: &wingbeat::optimise::ConditionResult) -> (f64, [f64; 5]) {
-    let i = result
-        .classes
-        .iter()
-        .position(|c| *c == Some(OptimumClass::Global))
-        .expect("a global run");
-    (result.runs[i].power_w, paper_five(result.runs[i].variables))
+    let global = result.global().expect("a global run");
+    (global.power_w, paper_five(global.variables))
 }
 
 #[test]

@@ -450,23 +450,22 @@ fn asymmetry_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
     let free_gradient = Wingbeat::<Gradient8>::seeded_all(uneven.variables());
     // Each case: its name, the paper's beat's time and the asymmetric beat's, per call.
     type Timing<'a> = Box<dyn Fn() -> f64 + 'a>;
-    let on = |w| per_call(rounds, model, &condition, w);
-    let on_gradient = |w| per_call(rounds, model, &condition, w);
+    let c = &condition;
     let cases: [(&str, Timing, Timing); 3] = [
         (
             "one evaluation (`f64`) of an asymmetric beat (offsets 5° and 5°, downstroke 0.55)",
-            Box::new(|| on(&paper)),
-            Box::new(|| on(&uneven)),
+            Box::new(|| per_call(rounds, model, c, &paper)),
+            Box::new(|| per_call(rounds, model, c, &uneven)),
         ),
         (
             "value + 5-direction gradient of that beat, its asymmetry fixed",
-            Box::new(|| on_gradient(&paper_gradient)),
-            Box::new(|| on_gradient(&fixed_gradient)),
+            Box::new(|| per_call(rounds, model, c, &paper_gradient)),
+            Box::new(|| per_call(rounds, model, c, &fixed_gradient)),
         ),
         (
             "value + 8-direction gradient of that beat, its asymmetry free",
-            Box::new(|| on_gradient(&paper_gradient)),
-            Box::new(|| per_call(rounds, model, &condition, &free_gradient)),
+            Box::new(|| per_call(rounds, model, c, &paper_gradient)),
+            Box::new(|| per_call(rounds, model, c, &free_gradient)),
         ),
     ];
     println!("the beat's asymmetry at 6 m/s, relative to the paper's symmetric beat:");

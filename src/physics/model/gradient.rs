@@ -28,9 +28,9 @@
 //! Used for both power modes without hand circumduction; circumduction (two segments) keeps
 //! the generic dual-number pass.
 
-use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates};
+use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates, uneven_halves};
 use super::pass::{
-    Pass, Segment, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes, uneven_halves,
+    Pass, Segment, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes,
 };
 use super::{Model, ModelNumber, PowerMode, Wingbeat};
 use crate::physics::condition::FlightCondition;

@@ -61,6 +61,18 @@ impl Half {
     }
 }
 
+/// The weights of an uneven beat's steps in the two halves, relative to the even beat's
+/// `1/N`: `2·tau` and `2·(1 - tau)`, the time each step stands for (docs/model.md section 2).
+/// `None` for even halves, whose steps all weigh the same and take the paper's sums.
+#[inline(always)]
+pub(super) fn uneven_halves<T: ModelNumber>(wingbeat: &Wingbeat<T>) -> Option<[T; 2]> {
+    if wingbeat.has_even_halves() {
+        return None;
+    }
+    let tau = wingbeat.downstroke_share;
+    Some([tau * 2.0, (T::constant(1.0) - tau) * 2.0])
+}
+
 /// Time fraction of the beat at phase fraction `p/(2·pi)` of a beat whose downstroke takes
 /// `tau` of it (the identity for `tau = 1/2`, by a path of its own for the bits).
 pub fn time_of_phase(phase_fraction: f64, tau: f64) -> f64 {
@@ -112,15 +124,12 @@ impl<T: ModelNumber> Beat<T> {
         let omega_beat = wingbeat.frequency_hz * kappa;
         // Each half's phase rate and its slope in `f`: `w/(2·tau)` and `w/(2·(1 - tau))`,
         // `w = 2·pi·f` itself when even.
-        let (omega, omega_per_hz) = if wingbeat.has_even_halves() {
-            ([omega_beat; 2], [T::constant(kappa); 2])
-        } else {
-            let tau = wingbeat.downstroke_share;
-            let halves = [tau * 2.0, (T::constant(1.0) - tau) * 2.0];
-            (
+        let (omega, omega_per_hz) = match uneven_halves(wingbeat) {
+            None => ([omega_beat; 2], [T::constant(kappa); 2]),
+            Some(halves) => (
                 halves.map(|h| omega_beat / h),
                 halves.map(|h| T::constant(kappa) / h),
-            )
+            ),
         };
         let squared = omega.map(|w| w * w);
         let (sin_gamma, cos_gamma) = wingbeat.stroke_plane.sin_cos();

@@ -6,7 +6,9 @@
 //!
 //! [`Gradient5`]: crate::physics::Gradient5
 
-use super::kinematics::{Beat, Half, QuarterTrig, Step, mass_point_rates, time_of_phase};
+use super::kinematics::{
+    Beat, Half, QuarterTrig, Step, mass_point_rates, time_of_phase, uneven_halves,
+};
 use super::{Model, PowerMode, TraceRow, WakeMode, Wingbeat};
 use crate::physics::condition::FlightCondition;
 use crate::physics::model::ModelNumber;
@@ -476,18 +478,6 @@ impl Model {
             cos_pitch: cos_theta,
         }
     }
-}
-
-/// The weights of an uneven beat's steps in the two halves, relative to the even beat's
-/// `1/N`: `2·tau` and `2·(1 - tau)`, the time each step stands for (docs/model.md section 2).
-/// `None` for even halves, whose steps all weigh the same and take the paper's sums.
-#[inline(always)]
-pub(super) fn uneven_halves<T: ModelNumber>(wingbeat: &Wingbeat<T>) -> Option<[T; 2]> {
-    if wingbeat.has_even_halves() {
-        return None;
-    }
-    let tau = wingbeat.downstroke_share;
-    Some([tau * 2.0, (T::constant(1.0) - tau) * 2.0])
 }
 
 /// The evaluations of phase step `k` of `n`: with even halves, one in the half `sin p` falls
