@@ -158,6 +158,11 @@ def _is_scalar(value: Any) -> bool:
     return np.ndim(value) == 0
 
 
+def _with_paper_asymmetry(values: Dict[str, Any]) -> Dict[str, Any]:
+    """`values` with each asymmetry key the paper's value where not given."""
+    return {**values, **{k: paper for k, paper in PAPER_ASYMMETRY.items() if values.get(k) is None}}
+
+
 def _wingbeat_table(values: Dict[str, Any]) -> tuple:
     """The wingbeats `values` name (scalars and arrays broadcast; the asymmetry the paper's
     where not given): `(packed, rows, scalar)`, packed as the native side reads it (ten columns
@@ -165,10 +170,7 @@ def _wingbeat_table(values: Dict[str, Any]) -> tuple:
     missing = [k for k in _REQUIRED_KEYS if values.get(k) is None]
     if missing:
         raise InputError(f"missing {', '.join(missing)}: a wingbeat needs {', '.join(_REQUIRED_KEYS)}")
-    values = dict(values)
-    for key, paper in PAPER_ASYMMETRY.items():
-        if values.get(key) is None:
-            values[key] = paper
+    values = _with_paper_asymmetry(values)
     scalar = all(_is_scalar(values[k]) for k in _WINGBEAT_KEYS)
     try:
         columns = np.broadcast_arrays(*(np.asarray(values[k], dtype=float) for k in _WINGBEAT_KEYS))
@@ -183,8 +185,8 @@ def _wingbeat_table(values: Dict[str, Any]) -> tuple:
 
 def _variables(values: Dict[str, Any]) -> list:
     """One wingbeat's eight variables as floats, the asymmetry the paper's where not given."""
-    return [float(values[k]) for k in KINEMATICS] + [
-        float(PAPER_ASYMMETRY[k] if values.get(k) is None else values[k]) for k in ASYMMETRY]
+    filled = _with_paper_asymmetry(values)
+    return [float(filled[k]) for k in KINEMATICS + ASYMMETRY]
 
 
 def _columns(packed: Mapping[str, bytes]) -> Dict[str, np.ndarray]:
