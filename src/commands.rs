@@ -400,7 +400,10 @@ pub async fn read_only_query(
         store
             .refuse_if_damaged(crate::store::QUERY_CHECK_LIMIT_BYTES)
             .await?;
-        Ok(store.read_only_query(sql, params, usize::MAX).await?.0)
+        Ok(store
+            .read_only_query(sql, params, crate::store::ReadLimits::NONE)
+            .await?
+            .0)
     })
     .await
     .map_err(|e: crate::Error| e.at(location))
@@ -466,13 +469,21 @@ pub async fn stored_solution(store: &Store, id: i64) -> Result<StoredWingbeat> {
             id,
             database: store.location().to_string(),
         })?;
+    wingbeat_of(&found)
+}
+
+/// A stored solution's wingbeat with the model its sweep solved it with.
+pub fn wingbeat_of(found: &crate::store::SolutionDetail) -> Result<StoredWingbeat> {
     let definition = SweepDefinition::from_canonical_json(&found.definition_json)?;
     let s = &found.solution;
     Ok(StoredWingbeat {
         model: definition.model_for_parameters(&found.parameters)?,
         condition: FlightCondition::new(s.speed_mps, s.climb_deg),
         variables: s.all_variables(),
-        origin: format!(" (solution {id} of `{}`, {})", found.sweep, s.class),
+        origin: format!(
+            " (solution {} of `{}`, {})",
+            s.solution_id, found.sweep, s.class
+        ),
     })
 }
 

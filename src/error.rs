@@ -33,6 +33,10 @@ pub enum Error {
     /// The solver could not be run as asked.
     #[error("{0}")]
     Solver(String),
+    /// The page's server could not learn its address, or stopped (`wingbeat serve`).
+    #[cfg(feature = "runner")]
+    #[error("the page's server: {0}")]
+    Server(std::io::Error),
 }
 
 /// A result with the library's [`Error`].

@@ -15,10 +15,15 @@ pub struct ServeArgs {
     /// The address to bind; a non-loopback one needs --allow-remote.
     #[arg(long, default_value = "127.0.0.1")]
     bind: IpAddr,
-    /// Allow a non-loopback --bind (the page has no authentication).
+    /// Allow a non-loopback --bind: anyone who can reach the port and has the printed
+    /// address's token can read the whole database.
     #[arg(long)]
     allow_remote: bool,
 }
+
+/// The most memory SQLite may take in the server's process (`sqlite3_hard_heap_limit64`): a
+/// query that needs more fails alone, with SQLite's "out of memory", and the pages go on.
+const SQLITE_HEAP_LIMIT_BYTES: i64 = 512 * 1024 * 1024;
 
 pub fn run(args: ServeArgs) -> CliResult {
     let listen = wingbeat::serve::Listen {
@@ -30,11 +35,28 @@ pub fn run(args: ServeArgs) -> CliResult {
         .worker_threads(2)
         .enable_all()
         .build()?;
-    runtime.block_on(wingbeat::serve::serve(&args.db.db, listen, |address| {
-        println!(
-            "serving {} read only at http://{address}/ (Ctrl-C stops)",
-            args.db.db
+    if args.allow_remote {
+        eprintln!(
+            "warning: --allow-remote: anyone who can reach port {} of this machine and has the \
+             address below, with its token, can read the whole database; the token is its only \
+             protection, so share the address only with those who may read it",
+            args.port
         );
-    }))?;
+    }
+    // SAFETY: called before any SQLite connection of this process is opened; the call only
+    // sets a number of SQLite's, which every later allocation reads under SQLite's own mutex.
+    unsafe { libsqlite3_sys::sqlite3_hard_heap_limit64(SQLITE_HEAP_LIMIT_BYTES) };
+    runtime.block_on(wingbeat::serve::serve(
+        &args.db.db,
+        listen,
+        None,
+        |serving| {
+            println!(
+                "serving {} read only at {} (Ctrl-C stops)",
+                args.db.db,
+                serving.url()
+            );
+        },
+    ))?;
     Ok(())
 }

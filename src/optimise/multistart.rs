@@ -342,12 +342,22 @@ pub fn classify(powers: &[Option<f64>]) -> Vec<Option<OptimumClass>> {
 /// Whether two runs reached the same optimum: variables within 0.1% of the bounds' widths and
 /// power within 1e-5 relative.
 pub fn same_optimum(a: &RunResult, b: &RunResult, spec: &ProblemSpec) -> bool {
-    let close_power = (a.power_w - b.power_w).abs() <= 1e-5 * a.power_w.abs().max(b.power_w.abs());
+    same_point((&a.variables, a.power_w), (&b.variables, b.power_w), spec)
+}
+
+/// [`same_optimum`] of two optima given by their variables (user units, in the order of
+/// `Variable::EVERY`) and power: the one rule, for stored solutions as for runs.
+pub fn same_point(
+    (a, a_power_w): (&[f64; VARIABLE_COUNT], f64),
+    (b, b_power_w): (&[f64; VARIABLE_COUNT], f64),
+    spec: &ProblemSpec,
+) -> bool {
+    let close_power = (a_power_w - b_power_w).abs() <= 1e-5 * a_power_w.abs().max(b_power_w.abs());
     close_power
         && Variable::EVERY.iter().all(|v| {
             let i = v.index();
             let width = (spec.upper[i] - spec.lower[i]).max(1e-12);
-            (a.variables[i] - b.variables[i]).abs() <= 1e-3 * width
+            (a[i] - b[i]).abs() <= 1e-3 * width
         })
 }
 

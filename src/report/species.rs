@@ -94,6 +94,7 @@ mod tests {
             elevation_offset_deg: 0.0,
             pronation_offset_deg: 0.0,
             downstroke_share: 0.5,
+            ..Default::default()
         };
         let species = Species {
             sweep: "s".into(),

@@ -175,7 +175,7 @@ impl Store {
              WHERE EXISTS (SELECT 1 FROM jobs j WHERE j.runner_id = r.id AND j.sweep_id = $1 AND j.state = 'running')",
             self.now_sql()
         );
-        let holders: Vec<RunnerRow> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep.id).fetch_all(pool).await?);
+        let holders: Vec<RunnerHealth> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep.id).fetch_all(pool).await?);
         for r in holders {
             let gone = r.host == host && !queue::process_alive(r.pid);
             if gone || r.age_ms > stale_after.as_millis() as i64 {

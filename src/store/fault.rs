@@ -26,8 +26,13 @@ pub enum StorageFault {
     ConnectionLost,
     /// A statement ran longer than its time limit (a read-only query's).
     TimedOut {
-        /// The limit, s.
-        limit_s: u64,
+        /// The limit, ms.
+        limit_ms: u64,
+    },
+    /// A value of a read-only query was larger than [`super::VALUE_LIMIT_BYTES`].
+    TooBig {
+        /// The limit, bytes.
+        limit_bytes: usize,
     },
     /// The database's schema is older than this program's.
     SchemaTooOld {
@@ -125,6 +130,22 @@ impl StorageError {
         self.location.as_deref().unwrap_or("the database")
     }
 
+    /// The database as a command's `--db` argument: its location, quoted for a shell where it
+    /// needs it, or `PATH` where the failure was never placed (the caller's own message names
+    /// the database then).
+    fn db_argument(&self) -> String {
+        match &self.location {
+            None => "PATH".to_string(),
+            Some(l)
+                if l.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "/._-:@+=,".contains(c)) =>
+            {
+                l.clone()
+            }
+            Some(l) => format!("'{}'", l.replace('\'', "'\\''")),
+        }
+    }
+
     fn detail_suffix(&self) -> String {
         if self.detail.is_empty() {
             String::new()
@@ -181,8 +202,10 @@ impl fmt::Display for StorageError {
             }
             StorageFault::Malformed => write!(
                 f,
-                "{db}: the database is damaged{}, and no command reads or writes a damaged file; run `wingbeat db check --db {db}` to see what is wrong",
-                self.detail_suffix()
+                "{db}: the database is damaged{}, and no command writes to a damaged file; run `wingbeat db check --db {}` to see what is wrong, and `wingbeat db pull --from {} --into RESCUED.db` to copy every row that can still be read",
+                self.detail_suffix(),
+                self.db_argument(),
+                self.db_argument()
             ),
             StorageFault::Locked { waited_s } => write!(
                 f,
@@ -196,13 +219,20 @@ impl fmt::Display for StorageError {
                 self.detail_suffix(),
                 self.kept()
             ),
-            StorageFault::TimedOut { limit_s } => write!(
+            StorageFault::TimedOut { limit_ms } => write!(
                 f,
-                "{db}: the query ran longer than its limit of {limit_s} s and was cancelled; narrow it (a WHERE clause or a LIMIT)"
+                "{db}: the query ran longer than its limit of {} s and was cancelled; narrow it (a WHERE clause or a LIMIT)",
+                seconds(*limit_ms)
+            ),
+            StorageFault::TooBig { limit_bytes } => write!(
+                f,
+                "{db}: the query made a value larger than the limit of {} MB on one value, and was cancelled; read a part of it (substr) or its length",
+                limit_bytes / (1024 * 1024)
             ),
             StorageFault::SchemaTooOld { applied, needed } => write!(
                 f,
-                "{db}: its schema is at migration {applied} of {needed}, older than this program's; run `wingbeat db upgrade --db {db}` once to upgrade it"
+                "{db}: its schema is at migration {applied} of {needed}, older than this program's; run `wingbeat db upgrade --db {}` once to upgrade it",
+                self.db_argument()
             ),
             StorageFault::SchemaTooNew { known, found } => write!(
                 f,
@@ -248,6 +278,7 @@ mod sqlite_code {
     pub const IOERR: i64 = 10;
     pub const CORRUPT: i64 = 11;
     pub const FULL: i64 = 13;
+    pub const TOOBIG: i64 = 18;
     pub const CANTOPEN: i64 = 14;
     pub const NOTADB: i64 = 26;
     /// `SQLITE_READONLY_DIRECTORY`: the folder cannot hold the journal.
@@ -318,9 +349,13 @@ fn sqlite_fault(extended: i64) -> StorageFault {
         sqlite_code::FULL => StorageFault::DiskFull,
         sqlite_code::READONLY => StorageFault::ReadOnly(ReadOnlyPart::Unknown),
         sqlite_code::CORRUPT | sqlite_code::NOTADB => StorageFault::Malformed,
-        // Only a read-only query's time limit interrupts a statement.
+        // Only a read-only query's time limit interrupts a statement (the query names its
+        // own limit: `Store::read_only_query_within`).
         sqlite_code::INTERRUPT => StorageFault::TimedOut {
-            limit_s: super::QUERY_TIME_LIMIT.as_secs(),
+            limit_ms: super::QUERY_TIME_LIMIT.as_millis() as u64,
+        },
+        sqlite_code::TOOBIG => StorageFault::TooBig {
+            limit_bytes: super::VALUE_LIMIT_BYTES,
         },
         sqlite_code::BUSY | sqlite_code::LOCKED => StorageFault::Locked {
             waited_s: LOCK_WAIT_S,
@@ -340,7 +375,10 @@ fn postgres_fault(sqlstate: &str) -> StorageFault {
             waited_s: LOCK_WAIT_S,
         },
         "57014" => StorageFault::TimedOut {
-            limit_s: super::QUERY_TIME_LIMIT.as_secs(),
+            limit_ms: super::QUERY_TIME_LIMIT.as_millis() as u64,
+        },
+        "54000" => StorageFault::TooBig {
+            limit_bytes: super::VALUE_LIMIT_BYTES,
         },
         "42501" => StorageFault::PermissionDenied,
         code if code.starts_with("08") || code.starts_with("57P") => StorageFault::ConnectionLost,
@@ -375,6 +413,15 @@ fn refine(fault: StorageFault, path: &Path) -> StorageFault {
     match (part, fault) {
         (Some(part), _) => StorageFault::ReadOnly(part),
         (None, fault) => fault,
+    }
+}
+
+/// Milliseconds as seconds, without a trailing `.0` (`5`, `0.25`).
+fn seconds(ms: u64) -> String {
+    if ms.is_multiple_of(1000) {
+        (ms / 1000).to_string()
+    } else {
+        format!("{}", ms as f64 / 1000.0)
     }
 }
 

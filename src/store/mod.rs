@@ -39,16 +39,18 @@ pub use open::known_migrations;
 pub use pull::PullSummary;
 pub use queue::Committed;
 pub use rows::{
-    ClaimedJob, JobOutcome, SolutionDetail, SolutionRow, StoredBudget, StoredCondition,
-    StoredSweep, SweepListing, SweepStatus, UnbudgetedSolution, Work,
+    ClaimedJob, JobOutcome, RunnerHealth, SOLUTION_COLUMNS, SolutionDetail, SolutionRow,
+    StoredBudget, StoredCondition, StoredSweep, SweepListing, SweepStatus, UnbudgetedSolution,
+    Work,
 };
+pub use rows::{ReadLimits, Table, Truncated, value_bytes};
 pub use sqlite::LOG_LIMIT_BYTES;
 
 use crate::Error;
 use crate::optimise::{SolverSettings, Variable};
 use crate::physics::{EnergyBudget, FlightCondition};
 pub use crate::sweep::{ExpansionPlan, PlannedCondition, StartSet};
-use rows::{ClaimRow, RetryRow, RunnerRow, StatusRow};
+use rows::{ClaimRow, RetryRow, StatusRow};
 use sha2::{Digest, Sha256};
 use sqlx::postgres::PgPool;
 use sqlx::sqlite::SqlitePool;
@@ -120,6 +122,13 @@ pub const QUERY_CHECK_LIMIT_BYTES: u64 = 128 * 1024 * 1024;
 
 /// The longest a read-only user query may run before it is cancelled.
 pub const QUERY_TIME_LIMIT: Duration = Duration::from_secs(30);
+
+/// The largest value (text or blob) a read-only connection makes or reads: SQLite's
+/// `SQLITE_LIMIT_LENGTH` on every read-only connection, so that one function call
+/// (`zeroblob(1e9)`, `printf('%.*c', 4e8, 'x')`) is refused at once rather than run
+/// between two checks of the time limit. The store's own values are far smaller (the
+/// largest, a definition of a 100,000-value axis, is about 1 MB).
+pub const VALUE_LIMIT_BYTES: usize = 16 * 1024 * 1024;
 
 /// Whether a query's column `name` holds JSON text: the stored definitions and settings
 /// (`*_json`) and the views' `parameters`. The Python package decodes these.

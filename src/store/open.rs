@@ -12,6 +12,13 @@ use std::time::Duration;
 static SQLITE_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("./migrations/sqlite");
 static POSTGRES_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("./migrations/postgres");
 
+/// Connections of a read-only store (the commands that read: one statement at a time, with
+/// one more beside it).
+const READER_CONNECTIONS: u32 = 2;
+
+/// Connections of a writing PostgreSQL store (docs/cluster.md: the connection budget).
+const WRITER_CONNECTIONS: u32 = 2;
+
 /// The number of migrations this program knows (both backends have the same).
 pub fn known_migrations() -> i64 {
     SQLITE_MIGRATIONS.iter().count() as i64
@@ -33,7 +40,7 @@ impl Store {
                 Backend::Sqlite(pool)
             }
             Location::Postgres(url) => {
-                let pool = Self::postgres_pool(url, false)
+                let pool = Self::postgres_pool(url, false, WRITER_CONNECTIONS)
                     .await
                     .map_err(|e| at(e.into()))?;
                 POSTGRES_MIGRATIONS
@@ -55,16 +62,22 @@ impl Store {
     /// so no statement can write. Refuses a database whose schema is older than this
     /// program's, naming the command that upgrades it.
     pub async fn open_read_only(location: &Location) -> StoreResult<Self> {
+        Self::open_read_only_with(location, READER_CONNECTIONS).await
+    }
+
+    /// [`Store::open_read_only`] with a pool of `connections` connections (`serve`'s pages
+    /// read side by side).
+    pub async fn open_read_only_with(location: &Location, connections: u32) -> StoreResult<Self> {
         let at = |e: StorageError| crate::Error::Storage(e.at(location));
         let backend = match location {
             Location::Sqlite(path) => {
                 if !path.exists() {
                     return Err(at(StorageError::new(StorageFault::Missing, "")));
                 }
-                Backend::Sqlite(sqlite::open_reader(path).await.map_err(at)?)
+                Backend::Sqlite(sqlite::open_reader(path, connections).await.map_err(at)?)
             }
             Location::Postgres(url) => Backend::Postgres(
-                Self::postgres_pool(url, true)
+                Self::postgres_pool(url, true, connections)
                     .await
                     .map_err(|e| at(e.into()))?,
             ),
@@ -90,10 +103,14 @@ impl Store {
                 if !path.exists() {
                     return Err(at(StorageError::new(StorageFault::Missing, "")));
                 }
-                Backend::Sqlite(sqlite::open_reader(path).await.map_err(at)?)
+                Backend::Sqlite(
+                    sqlite::open_reader(path, READER_CONNECTIONS)
+                        .await
+                        .map_err(at)?,
+                )
             }
             Location::Postgres(url) => Backend::Postgres(
-                Self::postgres_pool(url, true)
+                Self::postgres_pool(url, true, READER_CONNECTIONS)
                     .await
                     .map_err(|e| at(e.into()))?,
             ),
@@ -171,13 +188,17 @@ impl Store {
 
     /// A small pool (docs/cluster.md: the connection budget). The password, if any, comes
     /// from the URL, `PGPASSWORD` or `~/.pgpass` (sqlx reads both), never from a script.
-    async fn postgres_pool(url: &str, read_only: bool) -> Result<PgPool, sqlx::Error> {
+    async fn postgres_pool(
+        url: &str,
+        read_only: bool,
+        connections: u32,
+    ) -> Result<PgPool, sqlx::Error> {
         let mut options: PgConnectOptions = url.parse()?;
         if read_only {
             options = options.options([("default_transaction_read_only", "on")]);
         }
         PgPoolOptions::new()
-            .max_connections(2)
+            .max_connections(connections.max(1))
             .acquire_timeout(Duration::from_secs(60))
             .connect_with(options)
             .await

@@ -188,13 +188,14 @@ fn typed(text: Option<String>, kind: &str) -> serde_json::Value {
 
 /// A user's statement, run inside `wingbeat_guard.read_only` (as the reader role, where no
 /// change of role is possible) in the read-only transaction `tx`: its columns (described, not
-/// run) and at most `max_rows` rows, with whether more were left. Only a statement that returns
-/// rows can run there; any other is refused naming its kind.
+/// run) and at most `limits` of its rows, with whether, and why, more were left. Only a
+/// statement that returns rows can run there; any other is refused naming its kind.
 pub async fn guarded_rows(
     tx: &mut Transaction<'_, Postgres>,
     statement: &str,
-    max_rows: usize,
-) -> crate::Result<(super::rows::Table, bool)> {
+    limits: super::ReadLimits,
+) -> crate::Result<(super::rows::Table, Option<super::Truncated>)> {
+    use futures_util::TryStreamExt;
     use sqlx::{Column, Executor, SqlSafeStr, Statement, TypeInfo};
     let first = statement
         .trim_start_matches(|c: char| c.is_whitespace() || c == '(')
@@ -219,25 +220,35 @@ pub async fn guarded_rows(
         .map(|c| (c.name().to_string(), c.type_info().name().to_string()))
         .collect();
     // Each row's values as PostgreSQL's own text (its shortest exact form of a float), in
-    // column order, read back by each column's type.
-    let texts: Vec<Vec<Option<String>>> = sqlx::query_scalar(
+    // column order, read back by each column's type; read as a stream, so that the limits
+    // stop the reading.
+    let mut stream = sqlx::query_scalar::<_, Vec<Option<String>>>(
         "SELECT ARRAY(SELECT e.value FROM json_each_text(r) AS e) FROM wingbeat_guard.read_only($1, $2) AS r",
     )
     .bind(statement)
-    .bind(max_rows.saturating_add(1).min(i64::MAX as usize) as i64)
-    .fetch_all(&mut **tx)
-    .await?;
-    let truncated = texts.len() > max_rows;
-    let rows = texts
-        .into_iter()
-        .take(max_rows)
-        .map(|row| {
-            row.into_iter()
-                .zip(&columns)
-                .map(|(text, (_, kind))| typed(text, kind))
-                .collect()
-        })
-        .collect();
+    .bind(limits.rows.saturating_add(1).min(i64::MAX as usize) as i64)
+    .fetch(&mut **tx);
+    let mut rows = Vec::new();
+    let mut truncated = None;
+    let mut bytes = 0usize;
+    while let Some(texts) = stream.try_next().await? {
+        if rows.len() == limits.rows {
+            truncated = Some(super::Truncated::Rows(limits.rows));
+            break;
+        }
+        let row: Vec<serde_json::Value> = texts
+            .into_iter()
+            .zip(&columns)
+            .map(|(text, (_, kind))| typed(text, kind))
+            .collect();
+        bytes = bytes.saturating_add(row.iter().map(super::value_bytes).sum::<usize>());
+        if bytes > limits.bytes {
+            truncated = Some(super::Truncated::Bytes(limits.bytes));
+            break;
+        }
+        rows.push(row);
+    }
+    drop(stream);
     let names = columns.into_iter().map(|(name, _)| name).collect();
     Ok(((names, rows), truncated))
 }

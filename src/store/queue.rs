@@ -212,7 +212,7 @@ impl Store {
             "SELECT id, host, pid, {} - heartbeat_ms AS age_ms FROM runners",
             self.now_sql()
         );
-        let runners: Vec<RunnerRow> =
+        let runners: Vec<RunnerHealth> =
             on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).fetch_all(pool).await?);
         let dead: Vec<String> = runners
             .into_iter()

@@ -1,7 +1,7 @@
 //! Reading results: sweep status, solutions for the figures and reports, listings, exports,
 //! the energy budgets, and the read-only user query.
 
-use super::rows::{Table, rows_as_json};
+use super::rows::{ReadLimits, Table, Truncated, rows_as_json};
 use super::*;
 
 impl Store {
@@ -56,10 +56,75 @@ impl Store {
 
     /// Every converged run of a sweep, with its class, in condition and start order.
     pub async fn solutions(&self, sweep: &str) -> StoreResult<Vec<SolutionRow>> {
-        let sql = "SELECT speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, \
-             extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, \
-             elevation_offset_deg, pronation_offset_deg, downstroke_share FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index";
-        Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?))
+        let sql = format!(
+            "SELECT {SOLUTION_COLUMNS} FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index"
+        );
+        Ok(
+            on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep).fetch_all(pool).await?),
+        )
+    }
+
+    /// The global run of every condition of a sweep (`global_solutions`: the hover once under
+    /// each climb angle of the grid), by climb angle, then speed.
+    pub async fn global_solutions(&self, sweep: &str) -> StoreResult<Vec<SolutionRow>> {
+        let sql = format!(
+            "SELECT {SOLUTION_COLUMNS} FROM global_solutions WHERE sweep = $1 ORDER BY climb_deg, speed_mps"
+        );
+        Ok(
+            on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep).fetch_all(pool).await?),
+        )
+    }
+
+    /// Every converged run of one condition, lowest power first.
+    pub async fn condition_solutions(
+        &self,
+        sweep: &str,
+        condition_index: i64,
+    ) -> StoreResult<Vec<SolutionRow>> {
+        let sql = format!(
+            "SELECT {SOLUTION_COLUMNS} FROM solutions_view WHERE sweep = $1 AND condition_index = $2 \
+             ORDER BY power_w, start_index"
+        );
+        Ok(
+            on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql))
+            .bind(sweep)
+            .bind(condition_index)
+            .fetch_all(pool)
+            .await?),
+        )
+    }
+
+    /// Condition `condition_index` of a sweep, if it has one.
+    pub async fn condition_at(
+        &self,
+        sweep: &str,
+        condition_index: i64,
+    ) -> StoreResult<Option<StoredCondition>> {
+        let sql = "SELECT c.id, c.speed_mps, c.climb_deg, c.parameters_json AS parameters FROM conditions c \
+             JOIN sweeps s ON s.id = c.sweep_id WHERE s.name = $1 AND c.condition_index = $2";
+        Ok(on_pool!(self, pool => sqlx::query_as(sql)
+            .bind(sweep)
+            .bind(condition_index)
+            .fetch_optional(pool)
+            .await?))
+    }
+
+    /// The jobs of a sweep that have ended (done, failed or skipped), from the conditions'
+    /// tallies: what changes when a runner commits, so that a page drawn from the sweep's
+    /// results can be kept until it does.
+    pub async fn jobs_ended(&self, sweep_id: i64) -> StoreResult<i64> {
+        let sql = "SELECT CAST(COALESCE(SUM(jobs_done + jobs_failed + jobs_skipped), 0) AS BIGINT) \
+             FROM conditions WHERE sweep_id = $1";
+        Ok(on_pool!(self, pool => sqlx::query_scalar(sql).bind(sweep_id).fetch_one(pool).await?))
+    }
+
+    /// Every registered runner, with its heartbeat's age by the database's clock.
+    pub async fn runners(&self) -> StoreResult<Vec<RunnerHealth>> {
+        let sql = format!(
+            "SELECT id, host, pid, {} - heartbeat_ms AS age_ms FROM runners ORDER BY id",
+            self.now_sql()
+        );
+        Ok(on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).fetch_all(pool).await?))
     }
 
     /// The global run of every condition of a sweep with the condition's parameter values (a
@@ -75,11 +140,10 @@ impl Store {
             #[sqlx(flatten)]
             solution: SolutionRow,
         }
-        let sql = "SELECT parameters, speed_mps, climb_deg, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
-             stroke_plane_deg, extension_amplitude, power_w, class, flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, \
-             elevation_offset_deg, pronation_offset_deg, downstroke_share FROM global_solutions WHERE sweep = $1 ORDER BY condition_index";
-        let rows: Vec<Row> =
-            on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?);
+        let sql = format!(
+            "SELECT parameters, {SOLUTION_COLUMNS} FROM global_solutions WHERE sweep = $1 ORDER BY condition_index"
+        );
+        let rows: Vec<Row> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep).fetch_all(pool).await?);
         Ok(rows
             .into_iter()
             .map(|r| (r.parameters, r.solution))
@@ -88,13 +152,13 @@ impl Store {
 
     /// One converged run by its id, with the definition of its sweep.
     pub async fn solution(&self, solution_id: i64) -> StoreResult<Option<SolutionDetail>> {
-        let sql = "SELECT v.sweep, v.speed_mps, v.climb_deg, v.frequency_hz, v.elevation_amplitude_deg, v.pronation_amplitude_deg, \
-             v.stroke_plane_deg, v.extension_amplitude, v.power_w, v.class, v.flight_power_w, v.induced_power_w, v.profile_power_w, \
-             v.aerodynamic_work_w, v.elevation_offset_deg, v.pronation_offset_deg, v.downstroke_share, sw.definition_json, \
-             v.parameters FROM solutions_view v JOIN sweeps sw ON sw.name = v.sweep \
-             WHERE v.solution_id = $1";
+        let sql = format!(
+            "SELECT sweep, {SOLUTION_COLUMNS}, parameters, \
+             (SELECT sw.definition_json FROM sweeps sw WHERE sw.name = v.sweep) AS definition_json \
+             FROM solutions_view v WHERE solution_id = $1"
+        );
         Ok(
-            on_pool!(self, pool => sqlx::query_as(sql).bind(solution_id).fetch_optional(pool).await?),
+            on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(solution_id).fetch_optional(pool).await?),
         )
     }
 
@@ -185,7 +249,7 @@ impl Store {
     pub async fn query_rows_bound(&self, sql: &str, params: &[&str]) -> StoreResult<Table> {
         let (table, _) = on_pool!(self, pool => {
             let mut conn = pool.acquire().await?;
-            rows_as_json!(conn, sql, params, usize::MAX)?
+            rows_as_json!(conn, sql, params, ReadLimits::NONE)?
         });
         Ok(table)
     }
@@ -210,40 +274,47 @@ impl Store {
         }
     }
 
-    /// A user's SQL, which may only read: one statement, at most `max_rows` rows (the flag says
-    /// whether more were left), cancelled after [`QUERY_TIME_LIMIT`].
+    /// A user's SQL, which may only read: one statement, at most `limits` of its result (the
+    /// second value says whether, and why, it was cut short), cancelled after
+    /// [`QUERY_TIME_LIMIT`].
     ///
     /// On SQLite the statement is first prepared (not run) on the read-only connection under an
     /// authorizer that allows only reading actions, and SQLite is asked whether it writes
     /// (`VACUUM`, `ATTACH`, a writing pragma, `load_extension` and several statements are all
-    /// refused, naming what was refused). On PostgreSQL it runs in a read-only transaction as
-    /// the role `wingbeat_reader`, which may only `SELECT` from the project's tables and views
+    /// refused, naming what was refused). Every value it makes is at most
+    /// [`VALUE_LIMIT_BYTES`] (SQLite's `SQLITE_LIMIT_LENGTH` on the read-only connection), so
+    /// that no single function call can take the memory or the time that a limit between
+    /// steps would not catch. On PostgreSQL it runs in a read-only transaction as the role
+    /// `wingbeat_reader`, which may only `SELECT` from the project's tables and views
     /// (docs/cluster.md), so that neither `COPY … TO` nor the server's file functions are
     /// open to it.
     pub async fn read_only_query(
         &self,
         sql: &str,
         params: &[&str],
-        max_rows: usize,
-    ) -> StoreResult<(Table, bool)> {
-        self.read_only_query_within(sql, params, max_rows, QUERY_TIME_LIMIT)
+        limits: ReadLimits,
+    ) -> StoreResult<(Table, Option<Truncated>)> {
+        self.read_only_query_within(sql, params, limits, QUERY_TIME_LIMIT)
             .await
     }
 
-    /// [`Store::read_only_query`] with its own time limit.
+    /// [`Store::read_only_query`] with its own time limit, which a refusal for running
+    /// longer names. A statement cancelled at its limit leaves the connection as it found it.
     pub async fn read_only_query_within(
         &self,
         sql: &str,
         params: &[&str],
-        max_rows: usize,
+        limits: ReadLimits,
         time_limit: Duration,
-    ) -> StoreResult<(Table, bool)> {
-        match &self.backend {
+    ) -> StoreResult<(Table, Option<Truncated>)> {
+        let result = match &self.backend {
             Backend::Sqlite(pool) => {
                 let mut conn = pool.acquire().await?;
                 sqlite::vet(&mut conn, sql).await?;
                 sqlite::set_time_limit(&mut conn, time_limit).await?;
-                let result = rows_as_json!(conn, sql, params, max_rows);
+                let result = rows_as_json!(conn, sql, params, limits);
+                // Whatever the statement did, the next user of the connection has no limit
+                // of this one's.
                 sqlite::remove_time_limit(&mut conn).await?;
                 result
             }
@@ -261,10 +332,19 @@ impl Store {
                     .execute(&mut *tx)
                     .await?;
                 postgres::enter_reader_role(&mut tx).await?;
-                let result = postgres::guarded_rows(&mut tx, &statement, max_rows).await;
+                let result = postgres::guarded_rows(&mut tx, &statement, limits).await;
                 tx.rollback().await.ok();
                 result
             }
-        }
+        };
+        result.map_err(|error| match error {
+            Error::Storage(mut e) => {
+                if let StorageFault::TimedOut { limit_ms } = &mut e.fault {
+                    *limit_ms = time_limit.as_millis() as u64;
+                }
+                Error::Storage(e)
+            }
+            other => other,
+        })
     }
 }

@@ -94,14 +94,6 @@ pub(super) struct RetryRow {
     pub solver_json: Option<String>,
 }
 
-#[derive(sqlx::FromRow)]
-pub(super) struct RunnerRow {
-    pub id: String,
-    pub host: String,
-    pub pid: i64,
-    pub age_ms: i64,
-}
-
 /// The end of one job, to be committed.
 #[derive(Debug, Clone)]
 pub struct JobOutcome {
@@ -241,9 +233,17 @@ impl Work {
     }
 }
 
-/// One converged run of a sweep, with its class (`solutions_view`).
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+/// One converged run of a sweep, with its class (`solutions_view`): every read of a stored
+/// solution selects [`SOLUTION_COLUMNS`] into it, so that a column added here reaches every
+/// face that reads solutions.
+#[derive(Debug, Clone, Default, PartialEq, sqlx::FromRow)]
 pub struct SolutionRow {
+    /// The solution's row id.
+    pub solution_id: i64,
+    /// Its condition's place in the grid.
+    pub condition_index: i64,
+    /// Its start's index in the condition's start design.
+    pub start_index: i64,
     /// Flight speed, m/s.
     pub speed_mps: f64,
     /// Climb angle, degrees.
@@ -260,6 +260,10 @@ pub struct SolutionRow {
     pub extension_amplitude: f64,
     /// Mean mechanical power, W.
     pub power_w: f64,
+    /// Force residual along the flight path, N.
+    pub residual_x_n: f64,
+    /// Force residual normal to it, N.
+    pub residual_z_n: f64,
     /// `global`, `near_global` or `local`.
     pub class: String,
     /// Its energy budget.
@@ -271,6 +275,25 @@ pub struct SolutionRow {
     pub pronation_offset_deg: f64,
     /// The downstroke's share of the beat (the paper's 1/2).
     pub downstroke_share: f64,
+}
+
+/// The columns of `solutions_view` a [`SolutionRow`] reads, in its order.
+pub const SOLUTION_COLUMNS: &str = "solution_id, condition_index, start_index, speed_mps, climb_deg, \
+     frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, extension_amplitude, \
+     power_w, residual_x_n, residual_z_n, class, flight_power_w, induced_power_w, profile_power_w, \
+     aerodynamic_work_w, elevation_offset_deg, pronation_offset_deg, downstroke_share";
+
+/// A runner registered on the database, with the age of its heartbeat by the database's clock.
+#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+pub struct RunnerHealth {
+    /// The runner's id (`host:pid:start`).
+    pub id: String,
+    /// Its host.
+    pub host: String,
+    /// Its process id on that host.
+    pub pid: i64,
+    /// Milliseconds since its last heartbeat.
+    pub age_ms: i64,
 }
 
 /// A stored solution's energy budget: NULL in a database stored before the budget existed,
@@ -377,73 +400,130 @@ pub struct SolutionDetail {
 /// Column names and rows as JSON.
 pub type Table = (Vec<String>, Vec<Vec<serde_json::Value>>);
 
+/// How much of a query's result is read at most: rows, and bytes of values (text by its
+/// length, any other value as 8), so that neither a long result nor a few huge values can
+/// exhaust memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadLimits {
+    /// Rows.
+    pub rows: usize,
+    /// Bytes of values.
+    pub bytes: usize,
+}
+
+impl ReadLimits {
+    /// No limit (the program's own reads, whose size it knows).
+    pub const NONE: Self = Self {
+        rows: usize::MAX,
+        bytes: usize::MAX,
+    };
+}
+
+/// Why a result was cut short.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Truncated {
+    /// It had more rows than the limit, which were left unread.
+    Rows(usize),
+    /// Its values came to more bytes than the limit.
+    Bytes(usize),
+}
+
+impl std::fmt::Display for Truncated {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Rows(n) => write!(f, "the first {n} rows"),
+            Self::Bytes(n) => write!(f, "the rows within the limit of {} MB", n / (1024 * 1024)),
+        }
+    }
+}
+
+/// The bytes a value counts for against [`ReadLimits::bytes`].
+pub fn value_bytes(value: &serde_json::Value) -> usize {
+    match value {
+        serde_json::Value::String(s) => s.len(),
+        _ => 8,
+    }
+}
+
 /// Runs SQL on a connection (or pool) of either backend and reads every row as JSON values:
 /// one body, compiled per executor type. Values are read as the first of integer, real,
 /// boolean and text that the column's type decodes to; PostgreSQL's `numeric` (for example
 /// `AVG` of an integer) is not decoded: cast it (`CAST(AVG(x) AS DOUBLE PRECISION)`). At most
-/// `$max_rows` rows are read; the flag says whether more were left.
+/// `$limits` ([`ReadLimits`]) are read; the result says whether, and why, it was cut short.
+/// The body is an async block awaited in place, so that an error ends the read and nothing
+/// else: the caller's clean-up after it (a time limit's removal) always runs.
 macro_rules! rows_as_json {
-    ($executor:expr, $sql:expr, $params:expr, $max_rows:expr) => {{
-        use futures_util::TryStreamExt;
-        use sqlx::{Column, Executor, Row, SqlSafeStr, Statement, TypeInfo, ValueRef};
-        let text = || sqlx::AssertSqlSafe($sql.to_string());
-        let mut query = sqlx::query(text());
-        for p in $params {
-            query = query.bind(*p);
-        }
-        let max_rows: usize = $max_rows;
-        let mut rows = Vec::new();
-        let mut truncated = false;
-        {
-            let mut stream = query.fetch(&mut *$executor);
-            while let Some(row) = stream.try_next().await? {
-                if rows.len() == max_rows {
-                    truncated = true;
-                    break;
+    ($executor:expr, $sql:expr, $params:expr, $limits:expr) => {
+        async {
+            use futures_util::TryStreamExt;
+            use sqlx::{Column, Executor, Row, SqlSafeStr, Statement, TypeInfo, ValueRef};
+            let text = || sqlx::AssertSqlSafe($sql.to_string());
+            let mut query = sqlx::query(text());
+            for p in $params {
+                query = query.bind(*p);
+            }
+            let limits: $crate::store::ReadLimits = $limits;
+            let mut out: Vec<Vec<serde_json::Value>> = Vec::new();
+            let mut columns: Option<Vec<String>> = None;
+            let mut truncated = None;
+            let mut bytes = 0usize;
+            {
+                let mut stream = query.fetch(&mut *$executor);
+                while let Some(row) = stream.try_next().await? {
+                    if out.len() == limits.rows {
+                        truncated = Some($crate::store::Truncated::Rows(limits.rows));
+                        break;
+                    }
+                    if columns.is_none() {
+                        columns =
+                            Some(row.columns().iter().map(|c| c.name().to_string()).collect());
+                    }
+                    let mut values = Vec::with_capacity(row.columns().len());
+                    for (i, column) in row.columns().iter().enumerate() {
+                        let value = if row.try_get_raw(i)?.is_null() {
+                            serde_json::Value::Null
+                        } else if let Ok(v) = row.try_get::<i64, _>(i) {
+                            serde_json::json!(v)
+                        } else if let Ok(v) = row.try_get::<i32, _>(i) {
+                            serde_json::json!(v)
+                        } else if let Ok(v) = row.try_get::<f64, _>(i) {
+                            serde_json::json!(v)
+                        } else if let Ok(v) = row.try_get::<f32, _>(i) {
+                            serde_json::json!(v)
+                        } else if let Ok(v) = row.try_get::<bool, _>(i) {
+                            serde_json::json!(v)
+                        } else if let Ok(v) = row.try_get::<String, _>(i) {
+                            serde_json::json!(v)
+                        } else {
+                            serde_json::Value::String(format!(
+                                "<{}>",
+                                column.type_info().name().to_lowercase()
+                            ))
+                        };
+                        bytes = bytes.saturating_add($crate::store::value_bytes(&value));
+                        values.push(value);
+                    }
+                    if bytes > limits.bytes {
+                        truncated = Some($crate::store::Truncated::Bytes(limits.bytes));
+                        break;
+                    }
+                    out.push(values);
                 }
-                rows.push(row);
             }
+            let columns: Vec<String> = match columns {
+                Some(columns) => columns,
+                // No rows: ask the statement for its columns.
+                None => (&mut *$executor)
+                    .prepare(text().into_sql_str())
+                    .await?
+                    .columns()
+                    .iter()
+                    .map(|c| c.name().to_string())
+                    .collect(),
+            };
+            Ok::<_, crate::Error>(((columns, out), truncated))
         }
-        let columns: Vec<String> = match rows.first() {
-            Some(r) => r.columns().iter().map(|c| c.name().to_string()).collect(),
-            // No rows: ask the statement for its columns.
-            None => (&mut *$executor)
-                .prepare(text().into_sql_str())
-                .await?
-                .columns()
-                .iter()
-                .map(|c| c.name().to_string())
-                .collect(),
-        };
-        let mut out = Vec::with_capacity(rows.len());
-        for row in &rows {
-            let mut values = Vec::with_capacity(columns.len());
-            for (i, column) in row.columns().iter().enumerate() {
-                let value = if row.try_get_raw(i)?.is_null() {
-                    serde_json::Value::Null
-                } else if let Ok(v) = row.try_get::<i64, _>(i) {
-                    serde_json::json!(v)
-                } else if let Ok(v) = row.try_get::<i32, _>(i) {
-                    serde_json::json!(v)
-                } else if let Ok(v) = row.try_get::<f64, _>(i) {
-                    serde_json::json!(v)
-                } else if let Ok(v) = row.try_get::<f32, _>(i) {
-                    serde_json::json!(v)
-                } else if let Ok(v) = row.try_get::<bool, _>(i) {
-                    serde_json::json!(v)
-                } else if let Ok(v) = row.try_get::<String, _>(i) {
-                    serde_json::json!(v)
-                } else {
-                    serde_json::Value::String(format!(
-                        "<{}>",
-                        column.type_info().name().to_lowercase()
-                    ))
-                };
-                values.push(value);
-            }
-            out.push(values);
-        }
-        Ok::<_, crate::Error>(((columns, out), truncated))
-    }};
+        .await
+    };
 }
 pub(super) use rows_as_json;

@@ -125,32 +125,54 @@ pub async fn close_writer(pool: SqlitePool, path: &Path) -> Result<(), StorageEr
     Ok(checkpoint?)
 }
 
-/// A read-only pool on an existing file. Every connection has the refusing authorizer, so
-/// that even a statement that slipped past [`vet`] could not write.
-pub async fn open_reader(path: &Path) -> Result<SqlitePool, StorageError> {
+/// A read-only pool of `connections` connections on an existing file. Every connection has
+/// the refusing authorizer, so that even a statement that slipped past [`vet`] could not
+/// write, and SQLite's own limits on what one statement may make: a value of at most
+/// [`super::VALUE_LIMIT_BYTES`], a `LIKE` pattern of at most [`LIKE_PATTERN_LIMIT`] bytes.
+/// The schema is untrusted (`trusted_schema = OFF`), so that a view or trigger in a file
+/// from elsewhere cannot call a function with side effects.
+pub async fn open_reader(path: &Path, connections: u32) -> Result<SqlitePool, StorageError> {
     // `cell_size_check` makes SQLite check every page's cells as it reads them, so that a
     // damaged page a query touches is reported rather than read (at little cost).
     let options = SqliteConnectOptions::new()
         .filename(path)
         .read_only(true)
         .busy_timeout(Duration::from_secs(LOCK_WAIT_S))
-        .pragma("cell_size_check", "ON");
+        .pragma("cell_size_check", "ON")
+        .pragma("trusted_schema", "OFF");
     Ok(SqlitePoolOptions::new()
-        .max_connections(2)
+        .max_connections(connections.max(1))
         .after_connect(|conn, _| {
             Box::pin(async move {
                 let mut handle = conn.lock_handle().await?;
                 let db = handle.as_raw_handle().as_ptr();
                 // SAFETY: `db` is the open connection `handle` locks, so no other thread makes
                 // FFI calls on it meanwhile; the callback has the signature SQLite expects and
-                // never reads its user data, which is null.
-                unsafe { ffi::sqlite3_set_authorizer(db, Some(refuse), std::ptr::null_mut()) };
+                // never reads its user data, which is null. `sqlite3_limit` only sets a number
+                // of the connection's.
+                unsafe {
+                    ffi::sqlite3_set_authorizer(db, Some(refuse), std::ptr::null_mut());
+                    ffi::sqlite3_limit(
+                        db,
+                        ffi::SQLITE_LIMIT_LENGTH,
+                        super::VALUE_LIMIT_BYTES as c_int,
+                    );
+                    ffi::sqlite3_limit(
+                        db,
+                        ffi::SQLITE_LIMIT_LIKE_PATTERN_LENGTH,
+                        LIKE_PATTERN_LIMIT,
+                    );
+                };
                 Ok(())
             })
         })
         .connect_with(options)
         .await?)
 }
+
+/// The longest `LIKE` or `GLOB` pattern a read-only connection matches, bytes: a pattern's
+/// cost grows with its length, and one comparison runs as one step of the statement.
+pub const LIKE_PATTERN_LIMIT: c_int = 1000;
 
 /// Refuses `sql` on `conn` unless it is one statement that only reads, by SQLite's own
 /// judgement: prepared (not run) with an authorizer that allows only reading actions and

@@ -8,9 +8,7 @@ tests, saying so (under CI it fails them).
 import os
 import pathlib
 import shutil
-import socket
 import subprocess
-import time
 
 import pytest
 
@@ -42,12 +40,6 @@ def browser():
         browser.close()
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def run(*args, **kwargs):
     out = subprocess.run([BINARY, *map(str, args)], capture_output=True, text=True, **kwargs)
     assert out.returncode == 0, f"wingbeat {' '.join(map(str, args))}: {out.stdout}\n{out.stderr}"
@@ -64,22 +56,33 @@ def served(tmp_path):
                      "speed_mps = [4, 10, 16]\nclimb_deg = 0\n[problem]\nlevels = 2\n"
                      "[model]\ntime_steps = 100\nstrips = 8\n")
     run("sweep", "run", sweep, "--db", db)
-    port = free_port()
-    server = subprocess.Popen([BINARY, "serve", "--db", db, "--port", str(port)],
+    server = subprocess.Popen([BINARY, "serve", "--db", db, "--port", "0"],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    base = f"http://127.0.0.1:{port}"
-    for _ in range(100):
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.1).close()
-            break
-        except OSError:
-            time.sleep(0.1)
-    else:
+    # The first line names the address with the server's token: http://127.0.0.1:PORT/?token=T
+    line = server.stdout.readline()
+    url = next((w for w in line.split() if w.startswith("http://")), None)
+    if url is None:
         server.kill()
-        pytest.fail(f"wingbeat serve did not start: {server.communicate()}")
-    yield base, db
+        pytest.fail(f"wingbeat serve did not start: {line} {server.communicate()}")
+    base, token = url.split("/?token=")
+    yield Served(base, db, token)
     server.terminate()
     server.wait(timeout=10)
+
+
+class Served:
+    """A running server: its base URL, its database and its token."""
+
+    def __init__(self, base, db, token):
+        self.base, self.db, self.token = base, db, token
+
+    def __iter__(self):
+        return iter((self.base, self.db))
+
+    def open(self, page, path="/"):
+        """The first visit of a page: the token in the address sets the page's cookie."""
+        separator = "&" if "?" in path else "?"
+        page.goto(f"{self.base}{path}{separator}token={self.token}")
 
 
 def watched(browser):
@@ -105,7 +108,7 @@ def shot(page, name):
 def test_from_the_power_curve_to_a_condition_to_an_animated_solution(browser, served):
     base, _ = served
     page = watched(browser)
-    page.goto(base + "/")
+    served.open(page, "/")
     assert page.locator("tr.sweep[data-name='xss'] td.done").inner_text() == "96"
     shot(page, "sweeps")
     page.click("a[href='/sweep/xss']")
@@ -113,9 +116,13 @@ def test_from_the_power_curve_to_a_condition_to_an_animated_solution(browser, se
     assert page.locator("p.description").inner_text() == "<script>alert(1)</script>"
     assert "<script>alert(1)</script>" in page.locator("pre.definition").text_content()
     assert page.dialogs == []
-    # The report's own figures of the grid (figure 5 for speeds at one climb angle).
-    assert page.locator("details.report-figures div.figure-report svg").count() >= 2
     shot(page, "sweep")
+    # The report's own figures of the grid (figure 5 for speeds at one climb angle), on a page
+    # of their own.
+    page.click("a.report-figures")
+    page.wait_for_url("**/sweep/xss/figures")
+    assert page.locator("div.figure-report svg").count() >= 2
+    page.go_back()
     # A point of the power curve links to its condition.
     page.locator("div.figure svg a").nth(1).click()
     page.wait_for_url("**/sweep/xss/condition/*")
@@ -138,13 +145,13 @@ def test_from_the_power_curve_to_a_condition_to_an_animated_solution(browser, se
 def test_the_sweeps_page_follows_a_running_sweep_without_a_reload(browser, served, tmp_path):
     base, db = served
     sweep = tmp_path / "running.toml"
-    sweep.write_text('name = "running"\n[grid]\nspeed_mps = [2, 6, 10, 14, 18, 22]\nclimb_deg = 0\n'
+    sweep.write_text('name = "running"\n[grid]\nspeed_mps = [2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22]\nclimb_deg = 0\n'
                      "[problem]\nlevels = 3\n[model]\ntime_steps = 200\nstrips = 16\n")
     runner = subprocess.Popen([BINARY, "sweep", "run", sweep, "--db", db, "--workers", "1"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         page = watched(browser)
-        page.goto(base + "/")
+        served.open(page, "/")
         done = page.locator("tr.sweep[data-name='running'] td.done")
         done.wait_for(timeout=10_000)
         assert "alive" in page.locator("p.runners").inner_text()
@@ -155,6 +162,14 @@ def test_the_sweeps_page_follows_a_running_sweep_without_a_reload(browser, serve
             timeout=20_000)
         assert page.evaluate("window.notReloaded") is True
         shot(page, "sweeps-running")
+        # The sweep's own page: its power curve grows as conditions finish, without a reload.
+        page.goto(base + "/sweep/running")
+        points = "document.querySelectorAll('div.figure svg a').length"
+        page.evaluate("window.notReloaded = true")
+        first = page.evaluate(points)
+        page.wait_for_function(f"() => {points} > {first}", timeout=30_000)
+        assert page.evaluate("window.notReloaded") is True
+        shot(page, "sweep-running")
         assert page.errors == [], page.errors
     finally:
         runner.terminate()
@@ -164,7 +179,7 @@ def test_the_sweeps_page_follows_a_running_sweep_without_a_reload(browser, serve
 def test_the_sql_box_reads_and_refuses_writes(browser, served):
     base, db = served
     page = watched(browser)
-    page.goto(base + "/query")
+    served.open(page, "/query")
     # The examples are docs/database.md's, each a link that runs it.
     assert page.locator("ul.examples li").count() >= 8
     page.click("ul.examples li >> nth=0 >> a")

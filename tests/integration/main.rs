@@ -14,6 +14,7 @@ mod options;
 mod parameters;
 mod postgres;
 mod report;
+mod serve;
 mod store;
 mod sweep;
 mod sweep_definitions;

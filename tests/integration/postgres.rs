@@ -667,53 +667,31 @@ fn query_on_postgresql_cannot_write_or_read_a_file_on_the_server() {
     assert_eq!(rows[0]["half"], 1.5);
 }
 
-/// A GET of `page` from `address`: its status line and body.
-fn http_get(address: &str, page: &str) -> (String, String) {
-    use std::io::{Read, Write};
-    let mut stream = std::net::TcpStream::connect(address).unwrap();
-    write!(
-        stream,
-        "GET {page} HTTP/1.1\r\nHost: {address}\r\nConnection: close\r\n\r\n"
-    )
-    .unwrap();
-    let mut response = String::new();
-    stream.read_to_string(&mut response).unwrap();
-    let status = response.lines().next().unwrap_or("").to_string();
-    let body = response.split("\r\n\r\n").nth(1).unwrap_or("").to_string();
-    (status, body)
-}
-
 #[test]
 fn serve_on_postgresql_shows_the_sweep_and_refuses_writes() {
-    use std::io::BufRead;
     let Some((url, _dir, sweep)) = expanded_fast_sweep() else {
         return;
     };
     wingbeat_ok(&["sweep", "run", sweep.to_str().unwrap(), "--db", &url]);
-    let mut command = TestCommand::new(&["serve", "--port", "0", "--db", &url]);
-    let mut server = command.spawn();
-    let mut line = String::new();
-    std::io::BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let address = line
-        .split("http://")
-        .nth(1)
-        .and_then(|rest| rest.split('/').next())
-        .unwrap_or_else(|| panic!("no address in {line:?}"))
-        .to_string();
+    let server = crate::serve::Server::start(std::path::Path::new(&url), &[]);
     let jobs = scalar(&url, "SELECT COUNT(*) FROM jobs");
-    let (status, body) = http_get(&address, "/");
-    assert!(status.contains("200"), "{status}");
-    assert!(body.contains("data-name=\"fast\""), "{body}");
-    let (status, body) = http_get(&address, "/sweep/fast");
-    assert!(status.contains("200") && body.contains("<svg"), "{status}");
-    let (status, body) = http_get(&address, "/query?sql=DELETE%20FROM%20jobs");
+    let reply = server.get("/", &[]);
+    assert_eq!(reply.status, 200, "{reply:?}");
+    assert!(reply.body.contains("data-name=\"fast\""), "{}", reply.body);
+    let reply = server.get("/sweep/fast", &[]);
+    assert!(reply.status == 200 && reply.body.contains("<svg"), "{reply:?}");
+    let reply = server.get("/query?sql=DELETE%20FROM%20jobs", &[]);
     assert!(
-        status.contains("200") && body.contains("class=\"error\""),
-        "{status} {body}"
+        reply.status == 200 && reply.body.contains("class=\"error\""),
+        "{reply:?}"
     );
     assert_eq!(scalar(&url, "SELECT COUNT(*) FROM jobs"), jobs);
-    let _ = server.kill();
-    let _ = server.wait();
+    // A query that runs past the page's limit ends alone; the pages go on.
+    let endless = crate::serve::encoded(
+        "WITH RECURSIVE r(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM r) SELECT COUNT(*) FROM r",
+    );
+    let reply = server.get(&format!("/query?sql={endless}"), &[]);
+    assert!(reply.body.contains("its limit of 5 s"), "{}", reply.body);
+    assert_eq!(server.get("/sweep/fast", &[]).status, 200);
+    assert_eq!(server.get("/", &[]).status, 200);
 }

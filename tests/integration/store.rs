@@ -185,17 +185,30 @@ fn a_long_query_is_cancelled_at_its_time_limit() {
         "--db",
         db.to_str().unwrap(),
     ]);
-    let error = runtime().block_on(async {
-        let store = Store::open_read_only(&Location::from(&db)).await.unwrap();
+    let (error, after) = runtime().block_on(async {
+        // One connection, so that the query after the cancelled one runs on the same.
+        let store = Store::open_read_only_with(&Location::from(&db), 1)
+            .await
+            .unwrap();
         let forever = "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT COUNT(*) FROM c";
+        let limits = wingbeat::store::ReadLimits { rows: 10, bytes: 1 << 20 };
         let result = store
-            .read_only_query_within(forever, &[], 10, std::time::Duration::from_millis(300))
+            .read_only_query_within(forever, &[], limits, std::time::Duration::from_millis(300))
+            .await;
+        // The cancelled query's limit is gone: the store's own reads and another user query
+        // on the same connection run.
+        let status = store.status(None).await;
+        let again = store
+            .read_only_query("SELECT COUNT(*) FROM jobs", &[], limits)
             .await;
         store.close().await.unwrap();
-        result.unwrap_err()
+        (result.unwrap_err(), status.and(again))
     });
     let fault = &error.storage().expect("a storage error").fault;
-    assert!(matches!(fault, StorageFault::TimedOut { .. }), "{error}");
+    assert_eq!(fault, &StorageFault::TimedOut { limit_ms: 300 }, "{error}");
+    assert!(error.to_string().contains("its limit of 0.3 s"), "{error}");
+    let ((_, rows), cut) = after.expect("the connection works after the cancel");
+    assert_eq!((rows[0][0].as_i64(), cut), (Some(64), None));
 }
 
 /// A copy of a real database with 40 KB of random bytes written into it at 200 KB (the pages
