@@ -321,6 +321,17 @@ pub struct SweepReport {
     pub status: SweepStatus,
     /// For a retry, how many failed jobs it put back to pending.
     pub retried: Option<u64>,
+    /// Where the run ended with jobs still running under other runners that may be alive:
+    /// who holds them.
+    pub held: Vec<crate::store::Holder>,
+}
+
+impl SweepReport {
+    /// Whether the sweep is finished: nothing pending, nothing running, its expansion done.
+    pub fn is_finished(&self) -> bool {
+        let s = &self.status;
+        s.expanded && s.pending == 0 && s.running == 0
+    }
 }
 
 impl SweepReport {
@@ -343,6 +354,14 @@ impl SweepReport {
             "conditions_finished": s.conditions_finished,
             "conditions_infeasible": s.conditions_infeasible,
             "retried": self.retried,
+            "finished": self.is_finished(),
+            "held_by": self.held.iter().map(|h| json!({
+                "runner": h.runner_id,
+                "host": h.host,
+                "pid": h.pid,
+                "heartbeat_age_s": h.age_ms.map(|ms| ms as f64 / 1000.0),
+                "jobs": h.jobs,
+            })).collect::<Vec<_>>(),
         })
     }
 }
@@ -356,7 +375,23 @@ pub async fn run_sweep_definition(
     options: &RunOptions,
     stop: Arc<AtomicBool>,
 ) -> Result<SweepReport> {
-    let expansion = store.expand(&definition.plan(), replace).await?;
+    let expansion = store
+        .expand_until(&definition.plan(), replace, &stop)
+        .await?;
+    if !expansion.complete {
+        let status = status_of(store, &definition.name).await?;
+        return Ok(SweepReport {
+            sweep: definition.name.clone(),
+            expanded: true,
+            summary: crate::runner::RunSummary {
+                interrupted: true,
+                ..Default::default()
+            },
+            status,
+            retried: None,
+            held: Vec::new(),
+        });
+    }
     let mut report =
         run_expanded_sweep(store, definition, expansion.sweep.id, options, stop).await?;
     report.expanded = expansion.created;
@@ -373,19 +408,30 @@ pub async fn run_expanded_sweep(
     stop: Arc<AtomicBool>,
 ) -> Result<SweepReport> {
     let summary = run_sweep(store, definition, sweep_id, options, stop).await?;
-    let status = store
-        .status(Some(&definition.name))
-        .await?
-        .into_iter()
-        .next()
-        .unwrap_or_default();
+    let status = status_of(store, &definition.name).await?;
+    let held = if status.running > 0 {
+        store.holders(sweep_id).await?
+    } else {
+        Vec::new()
+    };
     Ok(SweepReport {
         sweep: definition.name.clone(),
         expanded: false,
         summary,
         status,
         retried: None,
+        held,
     })
+}
+
+/// The status of sweep `name` (empty if it is not stored).
+async fn status_of(store: &Store, name: &str) -> Result<SweepStatus> {
+    Ok(store
+        .status(Some(name))
+        .await?
+        .into_iter()
+        .next()
+        .unwrap_or_default())
 }
 
 /// `query`: one statement on the database opened read-only, as column names and rows, with

@@ -27,6 +27,25 @@ pub struct InputError {
     /// Why the file could not be read at all (the system's words), where it was not read
     /// rather than read and refused.
     pub unreadable: Option<String>,
+    /// An argument that lifts the refusal (a limit the caller may raise), named in the
+    /// message as the caller's interface names it.
+    pub remedy: Option<Remedy>,
+}
+
+/// An argument that lifts a refusal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Remedy {
+    /// `max_jobs` (`--max-jobs`): the most jobs a sweep may have.
+    MaxJobs,
+}
+
+impl Remedy {
+    /// The argument's key.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::MaxJobs => "max_jobs",
+        }
+    }
 }
 
 impl InputError {
@@ -38,7 +57,14 @@ impl InputError {
             line: None,
             message: message.into(),
             unreadable: None,
+            remedy: None,
         }
+    }
+
+    /// The same error, lifted by the argument `key` (a limit the caller may raise).
+    pub fn lifted_by(mut self, remedy: Remedy) -> Self {
+        self.remedy = Some(remedy);
+        self
     }
 
     /// The same error, located at a line.
@@ -61,15 +87,26 @@ impl InputError {
     /// The message, naming an argument as `interface` names it (`--speed`, `speed_mps`); a
     /// file's refusal names the file, line and key.
     pub fn message(&self, interface: crate::error::Interface) -> String {
-        if self.source.is_empty() {
+        let mut text = if self.source.is_empty() {
             format!(
                 "invalid value for {}: {}",
                 interface.argument(&self.key),
                 self.message
             )
         } else {
-            self.to_string()
+            let mut text = self.source.clone();
+            if let Some(line) = self.line {
+                text += &format!(":{line}");
+            }
+            if !self.key.is_empty() {
+                text += &format!(": key `{}`", self.key);
+            }
+            format!("{text}: {}", self.message)
+        };
+        if let Some(remedy) = self.remedy {
+            text += &format!("; `{}` raises the limit", interface.argument(remedy.key()));
         }
+        text
     }
 }
 
@@ -82,17 +119,7 @@ impl From<Invalid> for InputError {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.source.is_empty() {
-            return f.write_str(&self.message(crate::error::Interface::CommandLine));
-        }
-        write!(f, "{}", self.source)?;
-        if let Some(line) = self.line {
-            write!(f, ":{line}")?;
-        }
-        if !self.key.is_empty() {
-            write!(f, ": key `{}`", self.key)?;
-        }
-        write!(f, ": {}", self.message)
+        f.write_str(&self.message(crate::error::Interface::CommandLine))
     }
 }
 

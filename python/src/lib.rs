@@ -56,7 +56,7 @@ pub(crate) fn raised(error: wingbeat::Error) -> PyErr {
         | wingbeat::Error::NotFound(_) => 1,
         wingbeat::Error::Storage(_) | wingbeat::Error::Stored(_) => 2,
         wingbeat::Error::Conflict(_) => 3,
-        wingbeat::Error::Solver(_) => 0,
+        wingbeat::Error::Solver(_) | wingbeat::Error::Server(_) => 0,
     };
     exception(which, message)
 }

@@ -39,6 +39,7 @@ fn definition(
             .map(crate::inputs::polar_argument)
             .transpose()?
             .map(|p| (*p).clone()),
+        max_jobs: None,
     };
     wingbeat::sweep::file::from_value(&value, "sweep", &base, given).map_err(|e| raised(e.into()))
 }

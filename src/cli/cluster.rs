@@ -4,12 +4,13 @@
 
 use crate::cli::args::UsageError;
 use crate::cli::runtime;
-use crate::cli::sweep::{DbArgs, check_threads, expand, install_stop_handler};
+use crate::cli::stop::{self, Cause, note, say};
+use crate::cli::sweep::{DbArgs, check_threads};
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use wingbeat::runner::{Progress, RunOptions, run_sweep, runner_identity};
 use wingbeat::store::{Location, Store};
@@ -102,6 +103,8 @@ pub struct SubmitArgs {
     /// Print the script instead of submitting it (nothing is expanded).
     #[arg(long)]
     dry_run: bool,
+    #[command(flatten)]
+    size: crate::cli::sweep::SizeArgs,
 }
 
 /// `3h55m`, `5m`, `90s`, `2h`, or plain seconds.
@@ -162,15 +165,12 @@ fn seconds_of(hms: &str) -> u64 {
 /// `wingbeat worker`.
 pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
     check_threads("--threads", args.threads)?;
-    let interrupted = runtime()?.block_on(Store::writing(&args.db.db, async |store: &Store| -> anyhow::Result<bool> {
-        let stop = Arc::new(AtomicBool::new(false));
-        install_stop_handler(Arc::clone(&stop));
+    let interrupted = runtime()?.block_on(async { let stop = stop::install(); Store::writing(&args.db.db, async |store: &Store| -> anyhow::Result<bool> {
         if let Some(limit) = args.max_time {
-            let stop = Arc::clone(&stop);
             tokio::spawn(async move {
                 tokio::time::sleep(limit).await;
-                eprintln!("--max-time reached: finishing the running jobs and committing");
-                stop.store(true, Ordering::SeqCst);
+                note!("--max-time reached: finishing the running jobs and committing");
+                stop::request(Cause::TimeLimit);
             });
         }
         let options = RunOptions {
@@ -178,6 +178,7 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
             progress: Progress::Quiet,
             stale_after: args.stale_after,
             claim_work: Duration::from_secs(1),
+            wait_for_others: false,
             ..Default::default()
         };
         let (_, host, _) = runner_identity();
@@ -237,7 +238,7 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
                 break;
             }
             if work.pending == 0 && idle_since.elapsed() >= args.idle_exit {
-                eprintln!(
+                note!(
                     "idle for {} s with {} jobs still running under other workers: exiting (--idle-exit)",
                     idle_since.elapsed().as_secs(),
                     work.running_live
@@ -247,14 +248,18 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
             // Others still hold jobs: one may die and hand them back.
             tokio::time::sleep(Duration::from_millis(500)).await;
         }
-        println!(
+        say!(
             "worker {host}:{}: committed {done} converged and {failed} failed jobs",
             std::process::id()
         );
         Ok(stop.load(Ordering::SeqCst))
-    }))?;
-    if interrupted {
-        std::process::exit(130);
+    }).await })?;
+    if interrupted && let Some(cause) = stop::cause() {
+        note!(
+            "stopped by {cause}: every job finished so far is committed in {}",
+            args.db.db
+        );
+        std::process::exit(cause.exit_status());
     }
     Ok(())
 }
@@ -279,6 +284,17 @@ pub fn db(command: DbCommand) -> anyhow::Result<()> {
                     summary.jobs_changed,
                     summary.solutions_added
                 );
+                if !summary.unreadable.is_empty() {
+                    println!(
+                        "{from} is damaged: every row that could be read is in {}, which is whole \
+                         and resumable (`wingbeat sweep run` of the same file solves what was lost):",
+                        into.display()
+                    );
+                    for line in &summary.unreadable {
+                        println!("  - {line}");
+                    }
+                    std::process::exit(1);
+                }
             }
             DbCommand::Check { db } => {
                 let report = wingbeat::commands::check_database(&db.db).await?;
@@ -289,14 +305,18 @@ pub fn db(command: DbCommand) -> anyhow::Result<()> {
             }
             // Opening for writing applies the migrations.
             DbCommand::Upgrade { db } => {
-                let filled = Store::writing(&db, async |store: &Store| {
+                let (filled, summed) = Store::writing(&db, async |store: &Store| {
                     store.ensure_reader_role().await?;
-                    wingbeat::runner::fill_energy_budgets(store).await
+                    let filled = wingbeat::runner::fill_energy_budgets(store).await?;
+                    Ok::<_, wingbeat::Error>((filled, store.fill_checksums().await?))
                 })
                 .await?;
                 println!("{db}: the schema is up to date");
                 if filled > 0 {
                     println!("  energy budgets computed for {filled} solutions stored without one");
+                }
+                if summed > 0 {
+                    println!("  checksums computed for {summed} solutions stored without one");
                 }
             }
         }
@@ -363,7 +383,7 @@ pub fn slurm(command: SlurmCommand) -> anyhow::Result<()> {
         )
         .into());
     }
-    let definition = SweepDefinition::load(&args.file)?;
+    let definition = args.size.load(&args.file)?;
     let program = std::env::current_exe()
         .context("the path of this program")?
         .display()
@@ -379,13 +399,7 @@ pub fn slurm(command: SlurmCommand) -> anyhow::Result<()> {
             args.db.db
         );
     }
-    runtime()?.block_on(Store::writing(
-        &args.db.db,
-        async |store: &Store| -> anyhow::Result<()> {
-            expand(store, &definition, false).await?;
-            Ok(())
-        },
-    ))?;
+    crate::cli::sweep::expand_only(&args.db.db, &definition, false, &args.file)?;
     let script_path = std::env::temp_dir().join(format!(
         "wingbeat-{}-{}.sbatch",
         definition.name,

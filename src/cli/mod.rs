@@ -8,6 +8,7 @@ pub mod eval;
 pub mod plot;
 pub mod serve;
 pub mod solve;
+pub mod stop;
 pub mod study;
 pub mod sweep;
 

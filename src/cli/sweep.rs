@@ -2,12 +2,13 @@
 
 use crate::cli::args::UsageError;
 use crate::cli::runtime;
+use crate::cli::stop::{self, Cause, note, say};
 use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use wingbeat::commands::{query_cell as cell, write_csv};
 use wingbeat::runner::{Progress, RunOptions};
 use wingbeat::store::{Location, Store};
@@ -48,6 +49,8 @@ pub enum SweepCommand {
         /// its results first.
         #[arg(long)]
         replace: bool,
+        #[command(flatten)]
+        size: SizeArgs,
     },
     /// The sweeps in the database.
     List {
@@ -73,7 +76,40 @@ pub struct RunArgs {
     /// Results per commit at most (commits also happen every 2 s).
     #[arg(long, default_value_t = 64)]
     batch: usize,
+    #[command(flatten)]
+    size: SizeArgs,
 }
+
+/// The largest sweep a command expands.
+#[derive(Debug, Clone, Args)]
+pub struct SizeArgs {
+    /// The most jobs the sweep may have (a larger grid is refused, before anything is written,
+    /// with its count and the database it would need).
+    #[arg(long, value_name = "JOBS", default_value_t = wingbeat::sweep::file::MAX_JOBS)]
+    pub max_jobs: u64,
+}
+
+impl SizeArgs {
+    /// Reads and validates the sweep file at `path` within this size, printing what reading
+    /// it changed (a value given twice, kept once).
+    pub fn load(&self, path: &Path) -> Result<SweepDefinition, wingbeat::input::InputError> {
+        let definition = wingbeat::sweep::file::load_with(
+            path,
+            wingbeat::sweep::file::Given {
+                max_jobs: Some(self.max_jobs),
+                ..Default::default()
+            },
+        )?;
+        for line in &definition.notes {
+            note!("note: {line}");
+        }
+        Ok(definition)
+    }
+}
+
+/// The exit status of a run that ended with jobs still held by other runners that may be
+/// alive: the sweep is unfinished, and nobody here can say it will be.
+pub const HELD_ELSEWHERE: i32 = 3;
 
 /// `sweep retry`.
 #[derive(Debug, Args)]
@@ -131,33 +167,6 @@ pub fn check_threads(flag: &str, threads: usize) -> Result<(), UsageError> {
         .map_err(crate::cli::args::flag_error)
 }
 
-/// First Ctrl-C (or SIGTERM, which SLURM sends before a time limit): stop taking jobs, finish
-/// the running ones and commit. Second Ctrl-C: exit at once (committed work is safe).
-pub fn install_stop_handler(stop: Arc<AtomicBool>) {
-    let on_term = Arc::clone(&stop);
-    tokio::spawn(async move {
-        use tokio::signal::unix::{SignalKind, signal};
-        if let Ok(mut term) = signal(SignalKind::terminate())
-            && term.recv().await.is_some()
-        {
-            on_term.store(true, Ordering::SeqCst);
-            eprintln!("SIGTERM: finishing the running jobs and committing");
-        }
-    });
-    tokio::spawn(async move {
-        if tokio::signal::ctrl_c().await.is_ok() {
-            stop.store(true, Ordering::SeqCst);
-            eprintln!(
-                "\nstopping: finishing the running jobs and committing (Ctrl-C again to exit at once)"
-            );
-            if tokio::signal::ctrl_c().await.is_ok() {
-                eprintln!("exiting at once; jobs left running are reclaimed by the next run");
-                std::process::exit(130);
-            }
-        }
-    });
-}
-
 pub fn progress_mode() -> Progress {
     if std::io::stderr().is_terminal() {
         Progress::Bar
@@ -166,33 +175,31 @@ pub fn progress_mode() -> Progress {
     }
 }
 
-/// Expands a validated sweep, saying so when it is new.
+/// Expands a validated sweep, saying so when it is new, until `stop` is set: whether its
+/// expansion is complete.
 pub async fn expand(
     store: &Store,
     definition: &SweepDefinition,
     replace: bool,
+    stop: &AtomicBool,
 ) -> anyhow::Result<wingbeat::store::Expansion> {
+    let plan = definition.plan();
     let expansion = store
-        .expand(&definition.plan(), replace)
+        .expand_until(&plan, replace, stop)
         .await
         .with_context(|| store.location().to_string())?;
-    if expansion.created {
-        let plan = definition.plan();
+    if expansion.created && expansion.complete {
         let merged = match plan.merged_points() {
-            0 => String::new(),
-            n => format!(
+            (0, _) => String::new(),
+            (n, hovers) => format!(
                 " (the grid's {} climb angles at 0 m/s are one hover condition: {n} grid points merged)",
-                n + plan
-                    .conditions
-                    .iter()
-                    .filter(|c| c.speed_mps == 0.0)
-                    .count()
+                (n + hovers) / hovers.max(1)
             ),
         };
-        println!(
+        say!(
             "expanded sweep `{}`: {} conditions{merged}, {} jobs into {}",
             definition.name,
-            plan.conditions.len(),
+            plan.condition_count(),
             plan.job_count(),
             store.location()
         );
@@ -200,9 +207,41 @@ pub async fn expand(
     Ok(expansion)
 }
 
-/// Whether a run was stopped by Ctrl-C (the caller exits with status 130 once the store is
-/// closed).
-pub struct Interrupted(pub bool);
+/// Expands the sweep of `file` into `db` without solving it (`sweep expand`, `slurm
+/// submit`), stopping cleanly on a signal.
+pub fn expand_only(
+    db: &Location,
+    definition: &SweepDefinition,
+    replace: bool,
+    file: &Path,
+) -> CliResult {
+    let hint = format!("wingbeat sweep expand {} --db {db}", file.display());
+    let ended = runtime()?.block_on(async {
+        let stop = stop::install();
+        Store::writing(db, async |store: &Store| -> anyhow::Result<Ended> {
+            let expansion = expand(store, definition, replace, &stop).await?;
+            if !expansion.complete {
+                return Ok(Ended::Stopped);
+            }
+            if !expansion.created {
+                say!("sweep `{}` is already expanded in {db}", definition.name);
+            }
+            Ok(Ended::Finished)
+        })
+        .await
+    })?;
+    finish(ended, db, &hint)
+}
+
+/// How a run ended.
+pub enum Ended {
+    /// The sweep is finished.
+    Finished,
+    /// It was asked to stop.
+    Stopped,
+    /// Other runners, which may be alive, hold these jobs.
+    Held(Vec<wingbeat::store::Holder>),
+}
 
 async fn run_expanded(
     store: &Store,
@@ -210,10 +249,8 @@ async fn run_expanded(
     sweep_id: i64,
     workers: usize,
     batch: usize,
-    resume_hint: &str,
-) -> anyhow::Result<Interrupted> {
-    let stop = Arc::new(AtomicBool::new(false));
-    install_stop_handler(Arc::clone(&stop));
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<Ended> {
     let options = RunOptions {
         workers,
         batch,
@@ -234,8 +271,12 @@ async fn run_expanded(
             s.skipped
         ),
     };
-    println!(
-        "sweep `{}`: this run committed {} converged and {} failed jobs in {:.1} s; in the database: {} done, {} failed, {} pending, {}/{} conditions finished{infeasible}",
+    let reclaimed = match summary.reclaimed {
+        0 => String::new(),
+        n => format!(" ({n} of them taken back from runners that had died)"),
+    };
+    say!(
+        "sweep `{}`: this run committed {} converged and {} failed jobs{reclaimed} in {:.1} s; in the database: {} done, {} failed, {} pending, {}/{} conditions finished{infeasible}",
         definition.name,
         summary.done,
         summary.failed,
@@ -247,20 +288,63 @@ async fn run_expanded(
         s.conditions
     );
     if summary.interrupted {
-        eprintln!(
-            "interrupted: everything finished so far is committed; to resume, run `{resume_hint}` again"
-        );
-        return Ok(Interrupted(true));
+        return Ok(Ended::Stopped);
+    }
+    if !report.held.is_empty() {
+        return Ok(Ended::Held(report.held));
     }
     let retryable = s.failed - s.failed_in_infeasible;
     if retryable > 0 {
-        println!(
+        say!(
             "{retryable} jobs of feasible conditions did not converge; `wingbeat sweep retry {}` reruns them",
             definition.name
         );
     }
     print_answer(store, &definition.name, s.conditions).await?;
-    Ok(Interrupted(false))
+    Ok(Ended::Finished)
+}
+
+/// Says how a run ended, once its store is closed (so that the file is whole), and exits with
+/// the status that says so: 0 finished, 128 + the signal for a stop, [`HELD_ELSEWHERE`] for
+/// jobs that other runners hold.
+pub fn finish(ended: Ended, db: &Location, resume: &str) -> CliResult {
+    match ended {
+        Ended::Finished => Ok(()),
+        Ended::Stopped => {
+            let cause = stop::cause().unwrap_or(Cause::Interrupt);
+            note!(
+                "stopped by {cause}: every job finished so far is committed in {db}, which holds \
+                 it whole; the sweep is unfinished: run `{resume}` to resume"
+            );
+            std::process::exit(cause.exit_status());
+        }
+        Ended::Held(held) => {
+            let who: Vec<String> = held
+                .iter()
+                .map(|h| match (&h.host, h.pid, h.age_ms) {
+                    (Some(host), Some(pid), Some(age)) => format!(
+                        "{} jobs by runner {} (pid {pid} on {host}, its heartbeat {} s ago)",
+                        h.jobs,
+                        h.runner_id,
+                        age / 1000
+                    ),
+                    _ => format!(
+                        "{} jobs by runner {}, no longer registered",
+                        h.jobs, h.runner_id
+                    ),
+                })
+                .collect();
+            note!(
+                "the sweep is unfinished: {} are still running, and those runners may be alive \
+                 (a runner's jobs are taken back once its process is gone from this host or its \
+                 heartbeat is older than {} s); run `{resume}` again once they have finished, or \
+                 after that, to take them back",
+                who.join("; "),
+                RunOptions::default().stale_after.as_secs()
+            );
+            std::process::exit(HELD_ELSEWHERE);
+        }
+    }
 }
 
 /// The answer after a run: the global solution of each finished condition (for a small sweep;
@@ -269,10 +353,10 @@ async fn run_expanded(
 async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
     const SHOWN: i64 = 25;
     if conditions > SHOWN {
-        println!(
+        say!(
             "global solutions: wingbeat query \"SELECT * FROM global_solutions WHERE sweep = '{name}'\""
         );
-        println!(
+        say!(
             "infeasible conditions: wingbeat query \"SELECT speed_mps, climb_deg, infeasible_reason FROM conditions c JOIN sweeps s ON s.id = c.sweep_id WHERE s.name = '{name}' AND infeasible_reason IS NOT NULL\""
         );
         return Ok(());
@@ -283,7 +367,7 @@ async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
         } else {
             format!(" ({parameters})")
         };
-        println!("infeasible: {speed} m/s, climb {climb} deg{parameters}: {reason}");
+        say!("infeasible: {speed} m/s, climb {climb} deg{parameters}: {reason}");
     }
     let globals = store.globals_with_parameters(name).await?;
     if globals.is_empty() {
@@ -330,12 +414,14 @@ async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
             ]
         })
         .collect();
-    println!(
+    say!(
         "\nGlobal solution of each condition (W, Hz, degrees; floor_w = flight + induced + profile power):"
     );
-    print_table(&columns, &rows, &mut std::io::stdout().lock())?;
+    let mut table = Vec::new();
+    print_table(&columns, &rows, &mut table)?;
+    say!("{}", String::from_utf8_lossy(&table).trim_end());
     if !below.is_empty() {
-        println!(
+        say!(
             "Power below the energy floor at {}: the paper's point-mass power leaves out the work of the load's \
              moment about the wing's mass point; power = \"distributed\" counts it (docs/model.md section 11).",
             below.join("; ")
@@ -356,42 +442,45 @@ pub fn run(command: SweepCommand) -> CliResult {
                 ))
                 .into());
             }
-            // Everything is validated before the database is touched.
-            let definition = SweepDefinition::load(&args.file)?;
+            // Everything is validated, and the grid counted, before the database is touched.
+            let definition = args.size.load(&args.file)?;
             let hint = format!(
                 "wingbeat sweep run {} --db {}",
                 args.file.display(),
                 args.db.db
             );
-            let interrupted = runtime()?.block_on(Store::writing(
-                &args.db.db,
-                async |store: &Store| -> anyhow::Result<Interrupted> {
-                    let expansion = expand(store, &definition, args.replace).await?;
-                    run_expanded(
-                        store,
-                        &definition,
-                        expansion.sweep.id,
-                        args.workers,
-                        args.batch,
-                        &hint,
-                    )
-                    .await
-                },
-            ))?;
-            exit_if_interrupted(interrupted)
+            let ended = runtime()?.block_on(async {
+                let stop = stop::install();
+                Store::writing(
+                    &args.db.db,
+                    async |store: &Store| -> anyhow::Result<Ended> {
+                        let expansion = expand(store, &definition, args.replace, &stop).await?;
+                        if !expansion.complete {
+                            return Ok(Ended::Stopped);
+                        }
+                        run_expanded(
+                            store,
+                            &definition,
+                            expansion.sweep.id,
+                            args.workers,
+                            args.batch,
+                            stop,
+                        )
+                        .await
+                    },
+                )
+                .await
+            })?;
+            finish(ended, &args.db.db, &hint)
         }
-        SweepCommand::Expand { file, db, replace } => {
-            let definition = SweepDefinition::load(&file)?;
-            runtime()?.block_on(Store::writing(&db.db, async |store: &Store| -> CliResult {
-                let expansion = expand(store, &definition, replace).await?;
-                if !expansion.created {
-                    println!(
-                        "sweep `{}` is already expanded in {}",
-                        definition.name, db.db
-                    );
-                }
-                Ok(())
-            }))
+        SweepCommand::Expand {
+            file,
+            db,
+            replace,
+            size,
+        } => {
+            let definition = size.load(&file)?;
+            expand_only(&db.db, &definition, replace, &file)
         }
         SweepCommand::Retry(args) => {
             check_threads("--workers", args.workers)?;
@@ -405,23 +494,31 @@ pub fn run(command: SweepCommand) -> CliResult {
                 infeasible: args.infeasible,
             };
             let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db);
-            let interrupted = runtime()?.block_on(Store::writing(
-                &args.db.db,
-                async |store: &Store| -> anyhow::Result<Interrupted> {
-                    let (definition, sweep_id, count) =
-                        wingbeat::commands::retry_failed(store, &args.name, &request).await?;
-                    println!(
-                        "{count} failed jobs of `{}` back to pending, each from its start moved by a new perturbation (recorded in jobs.solver_json)",
-                        args.name
-                    );
-                    let batch = RunOptions::default().batch;
-                    run_expanded(store, &definition, sweep_id, args.workers, batch, &hint).await
-                },
-            ))?;
-            exit_if_interrupted(interrupted)
+            let ended = runtime()?.block_on(async {
+                let stop = stop::install();
+                Store::writing(
+                    &args.db.db,
+                    async |store: &Store| -> anyhow::Result<Ended> {
+                        let (definition, sweep_id, count) =
+                            wingbeat::commands::retry_failed(store, &args.name, &request).await?;
+                        say!(
+                            "{count} failed jobs of `{}` back to pending, each from its start moved by a new perturbation (recorded in jobs.solver_json)",
+                            args.name
+                        );
+                        let batch = RunOptions::default().batch;
+                        run_expanded(store, &definition, sweep_id, args.workers, batch, stop).await
+                    },
+                )
+                .await
+            })?;
+            finish(ended, &args.db.db, &hint)
         }
         SweepCommand::Status { name, db } => {
             runtime()?.block_on(Store::reading(&db.db, async |store: &Store| -> CliResult {
+                // A damaged file's tallies may still read whole: it is said to be damaged.
+                store
+                    .refuse_if_damaged(wingbeat::store::QUERY_CHECK_LIMIT_BYTES)
+                    .await?;
                 let statuses = store.status(name.as_deref()).await?;
                 if statuses.is_empty() {
                     return Err(UsageError(match name {
@@ -524,14 +621,6 @@ fn parse_condition(text: &str) -> Result<(f64, f64), UsageError> {
             "invalid value for --condition: `{text}`; expected SPEED or SPEED:CLIMB"
         ))),
     }
-}
-
-/// Exits with status 130 after a run that Ctrl-C stopped (the store is closed by then).
-fn exit_if_interrupted(interrupted: Interrupted) -> CliResult {
-    if interrupted.0 {
-        std::process::exit(130);
-    }
-    Ok(())
 }
 
 fn print_table(

@@ -51,6 +51,11 @@ pub struct RunOptions {
     pub claim_work: Duration,
     /// How each start is solved ([`solve_start`]).
     pub solve: SolveStart,
+    /// Once nothing is left to claim, whether to wait for the jobs other runners hold (and
+    /// take back those of a runner that dies), so that the run ends with the sweep finished.
+    /// It stops waiting when none of them has finished a job for `stale_after`. A `worker`,
+    /// which serves several sweeps, waits in its own loop instead.
+    pub wait_for_others: bool,
 }
 
 impl Default for RunOptions {
@@ -63,6 +68,7 @@ impl Default for RunOptions {
             stale_after: Duration::from_secs(120),
             claim_work: Duration::ZERO,
             solve: solve_start,
+            wait_for_others: true,
         }
     }
 }
@@ -80,6 +86,8 @@ pub struct RunSummary {
     pub infeasible_conditions: usize,
     /// Jobs handed back unstarted because of a stop.
     pub released: usize,
+    /// Jobs taken back from runners found dead before this run ended (and then solved).
+    pub reclaimed: usize,
     /// Whether the run was stopped before the sweep finished.
     pub interrupted: bool,
     /// Wall time, s.
@@ -87,7 +95,10 @@ pub struct RunSummary {
 }
 
 /// Solves every pending job of the expanded sweep `sweep_id`, until none is left or `stop` is
-/// set.
+/// set. Before it ends it takes back the jobs of runners that are provably dead (a process
+/// gone from this host, or a heartbeat older than the lease `options.stale_after`) and solves
+/// them too; jobs of runners that may still be alive stay theirs (`RunSummary::reclaimed`
+/// counts what was taken back).
 pub async fn run_sweep(
     store: &Store,
     definition: &SweepDefinition,
@@ -100,15 +111,32 @@ pub async fn run_sweep(
     store.reclaim_stale(&host, options.stale_after).await?;
     store.register_runner(&runner_id, &host, pid).await?;
     let mut summary = RunSummary::default();
-    let result = coordinator::coordinate(
-        store,
-        definition,
-        sweep_id,
-        options,
-        stop,
-        &runner_id,
-        &mut summary,
-    )
+    let result = async {
+        loop {
+            coordinator::coordinate(
+                store,
+                definition,
+                sweep_id,
+                options,
+                Arc::clone(&stop),
+                &runner_id,
+                &mut summary,
+            )
+            .await?;
+            if summary.interrupted {
+                return Ok(());
+            }
+            let reclaimed = store.reclaim_stale(&host, options.stale_after).await?;
+            summary.reclaimed += reclaimed as usize;
+            if reclaimed == 0
+                && !(options.wait_for_others
+                    && wait_for_others(store, sweep_id, &host, options, &stop, &mut summary)
+                        .await?)
+            {
+                return Ok(());
+            }
+        }
+    }
     .await;
     let cleanup = store.unregister_runner(&runner_id).await;
     // A storage failure says what this run had committed before it (a full disk loses nothing).
@@ -121,6 +149,48 @@ pub async fn run_sweep(
     cleanup?;
     summary.wall_time_s = begin.elapsed().as_secs_f64();
     Ok(summary)
+}
+
+/// Waits while other runners hold jobs of the sweep: true when there is work to claim again
+/// (jobs handed back, or taken back from a runner that died), false when nothing is left, when
+/// the run is stopped, or when none of the other runners' jobs has finished for
+/// `options.stale_after` (the caller then reports who holds them).
+async fn wait_for_others(
+    store: &Store,
+    sweep_id: i64,
+    host: &str,
+    options: &RunOptions,
+    stop: &AtomicBool,
+    summary: &mut RunSummary,
+) -> StoreResult<bool> {
+    use std::sync::atomic::Ordering;
+    let mut ended = store.jobs_ended(sweep_id).await?;
+    let mut progress_at = Instant::now();
+    loop {
+        let work = store.work_left(&[sweep_id], options.stale_after).await?;
+        if work.pending > 0 {
+            return Ok(true);
+        }
+        if work.running_live == 0 && work.running_stale == 0 {
+            return Ok(false);
+        }
+        if stop.load(Ordering::SeqCst) {
+            summary.interrupted = true;
+            return Ok(false);
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        let reclaimed = store.reclaim_stale(host, options.stale_after).await?;
+        if reclaimed > 0 {
+            summary.reclaimed += reclaimed as usize;
+            return Ok(true);
+        }
+        let now = store.jobs_ended(sweep_id).await?;
+        if now != ended {
+            (ended, progress_at) = (now, Instant::now());
+        } else if progress_at.elapsed() >= options.stale_after {
+            return Ok(false);
+        }
+    }
 }
 
 /// How one start is solved: [`solve_start`] unless a caller injects another (a test's faulty

@@ -1,5 +1,6 @@
 //! Progress of a run in a terminal: an indicatif bar, or a plain line every 10 s for logs.
 
+use std::io::Write;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -132,7 +133,8 @@ impl ProgressDisplay {
         match &self.mode {
             Progress::Lines if self.last_line.elapsed() >= Duration::from_secs(10) => {
                 self.last_line = Instant::now();
-                eprintln!("{}", self.line());
+                // A closed standard error (a hung-up terminal) is not the run's end.
+                let _ = writeln!(std::io::stderr(), "{}", self.line());
             }
             Progress::Report(report) if self.last_line.elapsed() >= REPORT_EVERY => {
                 self.last_line = Instant::now();
@@ -181,7 +183,9 @@ impl ProgressDisplay {
     pub(super) fn finish(&self) {
         match (&self.bar, &self.mode) {
             (Some(bar), _) => bar.finish_and_clear(),
-            (None, Progress::Lines) => eprintln!("{}", self.line()),
+            (None, Progress::Lines) => {
+                let _ = writeln!(std::io::stderr(), "{}", self.line());
+            }
             (None, Progress::Report(report)) => report(&self.standing(true)),
             _ => {}
         }

@@ -127,6 +127,34 @@ impl Store {
         Ok(report)
     }
 
+    /// The solutions of sweep `sweep_id` whose stored values differ from their checksum (by
+    /// id), and how many have none yet.
+    async fn checksum_findings(&self, sweep_id: i64) -> StoreResult<(Vec<i64>, usize)> {
+        #[derive(sqlx::FromRow)]
+        struct Row {
+            id: i64,
+            checksum: Option<String>,
+            #[sqlx(flatten)]
+            values: SolutionValues,
+        }
+        let sql = format!(
+            "SELECT s.id, s.checksum, {} FROM solutions s JOIN conditions c ON c.id = s.condition_id \
+             WHERE c.sweep_id = $1 ORDER BY s.id",
+            SOLUTION_VALUE_COLUMNS.map(|c| format!("s.{c}")).join(", ")
+        );
+        let rows: Vec<Row> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep_id).fetch_all(pool).await?);
+        let mut changed = Vec::new();
+        let mut unchecked = 0;
+        for row in rows {
+            match row.checksum {
+                None => unchecked += 1,
+                Some(sum) if sum != row.values.checksum() => changed.push(row.id),
+                Some(_) => {}
+            }
+        }
+        Ok((changed, unchecked))
+    }
+
     async fn check_sweep(
         &self,
         sweep: &StoredSweep,
@@ -152,6 +180,30 @@ impl Store {
             if n > 0 {
                 findings.problems.push(format!("{n} {meaning}"));
             }
+        }
+        let (changed, unchecked) = self.checksum_findings(sweep.id).await?;
+        if !changed.is_empty() {
+            const SHOWN: usize = 10;
+            let ids: Vec<String> = changed
+                .iter()
+                .take(SHOWN)
+                .map(|id| id.to_string())
+                .collect();
+            let more = if changed.len() > SHOWN {
+                format!(" and {} more", changed.len() - SHOWN)
+            } else {
+                String::new()
+            };
+            findings.problems.push(format!(
+                "{} solutions hold values that differ from their checksum, changed after they were stored: solution_id {}{more}",
+                changed.len(),
+                ids.join(", ")
+            ));
+        }
+        if unchecked > 0 {
+            findings.notes.push(format!(
+                "{unchecked} solutions were stored before solutions had checksums; `wingbeat db upgrade` gives them one"
+            ));
         }
         if sha256_hex(&sweep.definition_json) != sweep.definition_hash {
             findings.problems.push(format!(

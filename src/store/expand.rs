@@ -34,6 +34,19 @@ impl Store {
     /// different definition is refused unless `replace`, which deletes it (and its results)
     /// first.
     pub async fn expand(&self, plan: &ExpansionPlan, replace: bool) -> StoreResult<Expansion> {
+        let never = std::sync::atomic::AtomicBool::new(false);
+        self.expand_until(plan, replace, &never).await
+    }
+
+    /// [`Store::expand`] that stops after the transaction being written once `stop` is set:
+    /// what it wrote is kept, and the next expansion of the same definition carries on
+    /// ([`Expansion::complete`] says whether it finished).
+    pub async fn expand_until(
+        &self,
+        plan: &ExpansionPlan,
+        replace: bool,
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> StoreResult<Expansion> {
         let hash = sha256_hex(&plan.definition_json);
         if let Some(existing) = self.find_sweep(&plan.name).await? {
             if existing.definition_hash == hash {
@@ -41,6 +54,7 @@ impl Store {
                     return Ok(Expansion {
                         sweep: existing,
                         created: false,
+                        complete: true,
                     });
                 }
                 // An interrupted expansion: carried on below.
@@ -77,7 +91,13 @@ impl Store {
                 plan.name
             ))
         })?;
-        self.expand_conditions(sweep.id, plan).await?;
+        if !self.expand_conditions(sweep.id, plan, stop).await? {
+            return Ok(Expansion {
+                sweep,
+                created: true,
+                complete: false,
+            });
+        }
         on_pool!(self, pool => {
             sqlx::query("UPDATE sweeps SET expanded_ms = $1 WHERE id = $2")
                 .bind(now_ms())
@@ -94,14 +114,22 @@ impl Store {
         Ok(Expansion {
             sweep,
             created: true,
+            complete: true,
         })
     }
 
     /// Writes the plan's conditions that are not stored yet, with their jobs and aliases, in
     /// transactions of about [`EXPANSION_CHUNK_JOBS`] jobs. Each transaction writes whole
     /// conditions, so a stored condition has all its jobs and the expansion resumes after the
-    /// last stored one.
-    async fn expand_conditions(&self, sweep_id: i64, plan: &ExpansionPlan) -> StoreResult<()> {
+    /// last stored one. The conditions are made chunk by chunk, so that memory does not grow
+    /// with the grid. `stop`, when set, ends it after the chunk being written (the next
+    /// expansion carries on).
+    async fn expand_conditions(
+        &self,
+        sweep_id: i64,
+        plan: &ExpansionPlan,
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> StoreResult<bool> {
         let stored: i64 = on_pool!(self, pool => sqlx::query_scalar(
             "SELECT COALESCE(MAX(condition_index), -1) FROM conditions WHERE sweep_id = $1",
         )
@@ -109,34 +137,46 @@ impl Store {
         .fetch_one(pool)
         .await?);
         let mut next = usize::try_from(stored + 1).unwrap_or(0);
-        while next < plan.conditions.len() {
-            // Consecutive conditions of one start set, up to the chunk's size (at least one).
-            let set = plan.conditions[next].start_set;
-            let per_condition = plan.start_sets[set].points.len().max(1);
-            let mut end = next + 1;
-            while end < plan.conditions.len()
-                && plan.conditions[end].start_set == set
-                && (end + 1 - next) * per_condition <= EXPANSION_CHUNK_JOBS
-            {
-                end += 1;
+        let count = plan.condition_count();
+        let mut starts: Option<(usize, StartSet)> = None;
+        while next < count {
+            if stop.load(std::sync::atomic::Ordering::SeqCst) {
+                return Ok(false);
             }
-            self.expand_chunk(sweep_id, plan, next, end).await?;
-            next = end;
+            // Consecutive conditions of one start set, up to the chunk's size (at least one).
+            let first = plan.condition(next);
+            let set = first.start_set;
+            if starts.as_ref().is_none_or(|(id, _)| *id != set) {
+                starts = Some((set, plan.start_set(set)));
+            }
+            let start_set = &starts.as_ref().expect("set above").1;
+            let per_condition = start_set.points.len().max(1);
+            let mut chunk = vec![first];
+            while next + chunk.len() < count
+                && (chunk.len() + 1) * per_condition <= EXPANSION_CHUNK_JOBS
+            {
+                let condition = plan.condition(next + chunk.len());
+                if condition.start_set != set {
+                    break;
+                }
+                chunk.push(condition);
+            }
+            self.expand_chunk(sweep_id, next, &chunk, start_set).await?;
+            next += chunk.len();
         }
-        Ok(())
+        Ok(true)
     }
 
-    /// Conditions `first..end` of the plan (one start set), their aliases and their jobs, in
-    /// one transaction.
+    /// The plan's conditions `first..` (`conditions`, of one start set `starts`), their
+    /// aliases and their jobs, in one transaction.
     async fn expand_chunk(
         &self,
         sweep_id: i64,
-        plan: &ExpansionPlan,
         first: usize,
-        end: usize,
+        conditions: &[PlannedCondition],
+        starts: &StartSet,
     ) -> StoreResult<()> {
-        let conditions = &plan.conditions[first..end];
-        let starts = &plan.start_sets[conditions[0].start_set];
+        let end = first + conditions.len();
         on_pool!(self, pool => {
             let mut tx = pool.begin().await?;
             for (offset, batch) in conditions.chunks(CONDITIONS_PER_STATEMENT).enumerate() {

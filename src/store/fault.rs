@@ -154,6 +154,27 @@ impl StorageError {
         }
     }
 
+    /// Where a SQLite file's write-ahead log still holds committed work (it could not be
+    /// folded into the file, as after a full disk): said plainly, so that nobody copies the
+    /// file alone.
+    fn log_kept(&self) -> String {
+        let Some(path) = &self.path else {
+            return String::new();
+        };
+        let mut log = path.clone().into_os_string();
+        log.push("-wal");
+        let log = PathBuf::from(log);
+        match std::fs::metadata(&log) {
+            Ok(m) if m.len() > 0 => format!(
+                ", but some of it is only in {} beside the file: keep the two together (copy \
+                 or move both), and once there is space any wingbeat command that writes to it \
+                 folds the log into the file",
+                log.display()
+            ),
+            _ => String::new(),
+        }
+    }
+
     /// What a run had committed, said as part of the sentence.
     fn kept(&self) -> String {
         match self.committed {
@@ -175,8 +196,9 @@ impl fmt::Display for StorageError {
         match &self.fault {
             StorageFault::DiskFull => write!(
                 f,
-                "{db}: the disk is full; {}; free space, then run the same command again to resume",
-                self.kept()
+                "{db}: the disk is full; {}{}; free space, then run the same command again to resume",
+                self.kept(),
+                self.log_kept()
             ),
             StorageFault::ReadOnly(part) => {
                 let place = match (part, &self.path) {

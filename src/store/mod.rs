@@ -29,6 +29,7 @@ mod postgres;
 mod pull;
 mod queue;
 mod reads;
+mod rescue;
 mod rows;
 mod sqlite;
 
@@ -39,15 +40,15 @@ pub use open::known_migrations;
 pub use pull::PullSummary;
 pub use queue::Committed;
 pub use rows::{
-    ClaimedJob, JobOutcome, RunnerHealth, SOLUTION_COLUMNS, SolutionDetail, SolutionRow,
+    ClaimedJob, Holder, JobOutcome, RunnerHealth, SOLUTION_COLUMNS, SolutionDetail, SolutionRow,
     StoredBudget, StoredCondition, StoredSweep, SweepListing, SweepStatus, UnbudgetedSolution,
     Work,
 };
-pub use rows::{ReadLimits, Table, Truncated, value_bytes};
+pub use rows::{ReadLimits, SOLUTION_VALUE_COLUMNS, SolutionValues, Table, Truncated, value_bytes};
 pub use sqlite::LOG_LIMIT_BYTES;
 
 use crate::Error;
-use crate::optimise::{SolverSettings, Variable};
+use crate::optimise::SolverSettings;
 use crate::physics::{EnergyBudget, FlightCondition};
 pub use crate::sweep::{ExpansionPlan, PlannedCondition, StartSet};
 use rows::{ClaimRow, RetryRow, StatusRow};
@@ -88,8 +89,11 @@ pub fn sha256_hex(text: &str) -> String {
 pub struct Expansion {
     /// The sweep.
     pub sweep: StoredSweep,
-    /// Whether this call created it (false: it was already expanded).
+    /// Whether this call created it or carried on with its expansion (false: it was already
+    /// expanded).
     pub created: bool,
+    /// Whether its expansion is finished (false: stopped, to be carried on by the next).
+    pub complete: bool,
 }
 
 /// The connection pool of one backend.

@@ -32,6 +32,10 @@ impl Store {
         let at = |e: StorageError| crate::Error::Storage(e.at(location));
         let backend = match location {
             Location::Sqlite(path) => {
+                // Two programs that open a new file at once would both switch it to the
+                // write-ahead log and apply the first migration; under the lock the second
+                // finds both done.
+                let _lock = sqlite::MigrationLock::take(path).await.map_err(at)?;
                 let pool = sqlite::open_writer(path).await.map_err(at)?;
                 if let Err(e) = SQLITE_MIGRATIONS.run(&pool).await {
                     sqlite::close_writer(pool, path).await.ok();

@@ -3,85 +3,80 @@
 //! incremental and idempotent; `running` jobs arrive as `pending`, so the copy is a resumable
 //! sweep.
 
+use super::queue::{insert_solution_sql, insert_solution_values};
+use super::rows::{SOLUTION_VALUE_COLUMNS, SolutionValues};
 use super::{Backend, INSERT_SWEEP, RECOUNT_CONDITIONS, Store, StoreResult};
 
-#[derive(sqlx::FromRow)]
-struct ConditionRecord {
-    condition_index: i64,
-    speed_mps: f64,
-    climb_deg: f64,
-    vertical_speed_mps: f64,
-    parameters_json: String,
-    infeasible_reason: Option<String>,
-    solve_time_s: f64,
-    first_start_ms: Option<i64>,
-    last_finish_ms: Option<i64>,
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub(super) struct ConditionRecord {
+    pub(super) condition_index: i64,
+    pub(super) speed_mps: f64,
+    pub(super) climb_deg: f64,
+    pub(super) vertical_speed_mps: f64,
+    pub(super) parameters_json: String,
+    pub(super) infeasible_reason: Option<String>,
+    pub(super) solve_time_s: f64,
+    pub(super) first_start_ms: Option<i64>,
+    pub(super) last_finish_ms: Option<i64>,
 }
 
-#[derive(sqlx::FromRow)]
-struct AliasRecord {
-    condition_index: i64,
-    climb_deg: f64,
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub(super) struct AliasRecord {
+    pub(super) condition_index: i64,
+    pub(super) climb_deg: f64,
 }
 
-#[derive(sqlx::FromRow)]
-struct JobRecord {
-    condition_index: i64,
-    start_index: i64,
-    start_frequency_hz: f64,
-    start_elevation_amplitude_deg: f64,
-    start_pronation_amplitude_deg: f64,
-    start_stroke_plane_deg: f64,
-    start_extension_amplitude: f64,
-    state: String,
-    attempts: i64,
-    last_error: Option<String>,
-    solver_json: Option<String>,
-    started_ms: Option<i64>,
-    finished_ms: Option<i64>,
-    wall_time_s: Option<f64>,
-    evaluations: Option<i64>,
-    claim_rank: i64,
-    infeasibility: Option<String>,
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub(super) struct JobRecord {
+    pub(super) condition_index: i64,
+    pub(super) start_index: i64,
+    pub(super) start_frequency_hz: f64,
+    pub(super) start_elevation_amplitude_deg: f64,
+    pub(super) start_pronation_amplitude_deg: f64,
+    pub(super) start_stroke_plane_deg: f64,
+    pub(super) start_extension_amplitude: f64,
+    pub(super) state: String,
+    pub(super) attempts: i64,
+    pub(super) last_error: Option<String>,
+    pub(super) solver_json: Option<String>,
+    pub(super) started_ms: Option<i64>,
+    pub(super) finished_ms: Option<i64>,
+    pub(super) wall_time_s: Option<f64>,
+    pub(super) evaluations: Option<i64>,
+    pub(super) claim_rank: i64,
+    pub(super) infeasibility: Option<String>,
 }
 
-#[derive(sqlx::FromRow)]
-struct SolutionRecord {
-    condition_index: i64,
-    start_index: i64,
-    frequency_hz: f64,
-    elevation_amplitude_deg: f64,
-    pronation_amplitude_deg: f64,
-    stroke_plane_deg: f64,
-    extension_amplitude: f64,
-    power_w: f64,
-    residual_x_n: f64,
-    residual_z_n: f64,
-    min_hand_clearance_m: f64,
-    iterations: i64,
-    evaluations: i64,
-    flight_power_w: Option<f64>,
-    induced_power_w: Option<f64>,
-    profile_power_w: Option<f64>,
-    aerodynamic_work_w: Option<f64>,
-    energy_deficit_w: Option<f64>,
-    elevation_offset_deg: f64,
-    pronation_offset_deg: f64,
-    downstroke_share: f64,
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub(super) struct SolutionRecord {
+    pub(super) condition_index: i64,
+    pub(super) start_index: i64,
+    #[sqlx(flatten)]
+    pub(super) values: SolutionValues,
+    pub(super) checksum: Option<String>,
 }
 
-#[derive(sqlx::FromRow)]
-struct SweepRecord {
-    name: String,
-    definition_json: String,
-    definition_hash: String,
-    program_version: String,
-    created_ms: i64,
-    expanded_ms: Option<i64>,
+/// Every row of one sweep, as read from the source.
+pub(super) struct Records {
+    pub(super) sweep: SweepRecord,
+    pub(super) conditions: Vec<ConditionRecord>,
+    pub(super) aliases: Vec<AliasRecord>,
+    pub(super) jobs: Vec<JobRecord>,
+    pub(super) solutions: Vec<SolutionRecord>,
+}
+
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub(super) struct SweepRecord {
+    pub(super) name: String,
+    pub(super) definition_json: String,
+    pub(super) definition_hash: String,
+    pub(super) program_version: String,
+    pub(super) created_ms: i64,
+    pub(super) expanded_ms: Option<i64>,
 }
 
 /// What a pull changed.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct PullSummary {
     /// Sweeps copied (new or already there).
     pub sweeps: usize,
@@ -89,9 +84,12 @@ pub struct PullSummary {
     pub jobs_changed: u64,
     /// Solution rows inserted.
     pub solutions_added: u64,
+    /// From a damaged file: what was read past the damage and what could not be, one line
+    /// each (empty when every row was read).
+    pub unreadable: Vec<String>,
 }
 
-const SWEEP_SQL: &str = "SELECT name, definition_json, definition_hash, program_version, created_ms, expanded_ms FROM sweeps WHERE name = $1";
+pub(super) const SWEEP_SQL: &str = "SELECT name, definition_json, definition_hash, program_version, created_ms, expanded_ms FROM sweeps WHERE name = $1";
 const CONDITIONS_SQL: &str = "SELECT c.condition_index, c.speed_mps, c.climb_deg, c.vertical_speed_mps, c.parameters_json, c.infeasible_reason, \
      c.solve_time_s, c.first_start_ms, c.last_finish_ms \
      FROM conditions c JOIN sweeps sw ON sw.id = c.sweep_id WHERE sw.name = $1 ORDER BY c.condition_index";
@@ -102,13 +100,20 @@ const JOBS_SQL: &str = "SELECT c.condition_index, j.start_index, j.start_frequen
      j.solver_json, j.started_ms, j.finished_ms, j.wall_time_s, j.evaluations, j.claim_rank, j.infeasibility FROM jobs j \
      JOIN conditions c ON c.id = j.condition_id JOIN sweeps sw ON sw.id = j.sweep_id WHERE sw.name = $1 \
      ORDER BY c.condition_index, j.start_index";
-const SOLUTIONS_SQL: &str = "SELECT c.condition_index, j.start_index, s.frequency_hz, s.elevation_amplitude_deg, \
-     s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude, s.power_w, s.residual_x_n, s.residual_z_n, \
-     s.min_hand_clearance_m, s.iterations, s.evaluations, s.flight_power_w, s.induced_power_w, s.profile_power_w, \
-     s.aerodynamic_work_w, s.energy_deficit_w, s.elevation_offset_deg, s.pronation_offset_deg, s.downstroke_share \
-     FROM solutions s JOIN jobs j ON j.id = s.job_id \
-     JOIN conditions c ON c.id = s.condition_id JOIN sweeps sw ON sw.id = c.sweep_id WHERE sw.name = $1 \
-     ORDER BY c.condition_index, j.start_index";
+/// Every solution of sweep `$1` with its condition's and start's indices.
+fn solutions_sql() -> String {
+    let values: Vec<String> = SOLUTION_VALUE_COLUMNS
+        .iter()
+        .map(|c| format!("s.{c}"))
+        .collect();
+    format!(
+        "SELECT c.condition_index, j.start_index, {}, s.checksum \
+         FROM solutions s JOIN jobs j ON j.id = s.job_id \
+         JOIN conditions c ON c.id = s.condition_id JOIN sweeps sw ON sw.id = c.sweep_id WHERE sw.name = $1 \
+         ORDER BY c.condition_index, j.start_index",
+        values.join(", ")
+    )
+}
 
 /// Inside a transaction: brings the pulled jobs up to date; how many rows changed.
 macro_rules! pull_jobs {
@@ -156,96 +161,102 @@ macro_rules! pull_jobs {
     }};
 }
 
-/// Inside a transaction: adds the pulled solutions not already here; how many.
+/// Inside a transaction: adds the pulled solutions not already here, each with the checksum
+/// it was stored with; how many.
 macro_rules! pull_solutions {
     ($tx:expr, $sweep_id:expr, $rows:expr) => {{
         let mut changed = 0u64;
         for s in $rows {
-            changed += sqlx::query(
-                "INSERT INTO solutions (job_id, condition_id, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
-                 stroke_plane_deg, extension_amplitude, power_w, residual_x_n, residual_z_n, min_hand_clearance_m, iterations, evaluations, \
-                 flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, energy_deficit_w, \
-                 elevation_offset_deg, pronation_offset_deg, downstroke_share) \
-                 SELECT j.id, c.id, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21, $22 \
-                 FROM conditions c \
-                 JOIN jobs j ON j.condition_id = c.id AND j.start_index = $3 \
-                 WHERE c.sweep_id = $1 AND c.condition_index = $2 ON CONFLICT (job_id) DO NOTHING",
+            let ids: Option<(i64, i64)> = sqlx::query_as(
+                "SELECT j.id, c.id FROM conditions c JOIN jobs j ON j.condition_id = c.id AND j.start_index = $3 \
+                 WHERE c.sweep_id = $1 AND c.condition_index = $2",
             )
             .bind($sweep_id)
             .bind(s.condition_index)
             .bind(s.start_index)
-            .bind(s.frequency_hz)
-            .bind(s.elevation_amplitude_deg)
-            .bind(s.pronation_amplitude_deg)
-            .bind(s.stroke_plane_deg)
-            .bind(s.extension_amplitude)
-            .bind(s.power_w)
-            .bind(s.residual_x_n)
-            .bind(s.residual_z_n)
-            .bind(s.min_hand_clearance_m)
-            .bind(s.iterations)
-            .bind(s.evaluations)
-            .bind(s.flight_power_w)
-            .bind(s.induced_power_w)
-            .bind(s.profile_power_w)
-            .bind(s.aerodynamic_work_w)
-            .bind(s.energy_deficit_w)
-            .bind(s.elevation_offset_deg)
-            .bind(s.pronation_offset_deg)
-            .bind(s.downstroke_share)
-            .execute(&mut *$tx)
-            .await?
-            .rows_affected();
+            .fetch_optional(&mut *$tx)
+            .await?;
+            if let Some((job_id, condition_id)) = ids {
+                changed += insert_solution_values!(
+                    $tx,
+                    job_id,
+                    condition_id,
+                    &s.values,
+                    s.checksum.clone()
+                );
+            }
         }
         changed
     }};
 }
 
 impl Store {
-    /// Copies the sweeps named (all when `names` is empty) from this store into `target`.
+    /// Copies the sweeps named (all when `names` is empty) from this store into `target`. A
+    /// sweep that a damaged SQLite file cannot give whole is rescued table by table
+    /// ([`Store::rescue`]): every row that can still be read is copied, and
+    /// [`PullSummary::unreadable`] says what could not be.
     pub async fn pull_into(&self, target: &Store, names: &[String]) -> StoreResult<PullSummary> {
+        let here = |e: crate::Error| e.at(self.location());
         let names: Vec<String> = if names.is_empty() {
-            self.sweeps().await?.into_iter().map(|s| s.name).collect()
+            self.sweeps()
+                .await
+                .map_err(here)?
+                .into_iter()
+                .map(|s| s.name)
+                .collect()
         } else {
             names.to_vec()
         };
         let mut summary = PullSummary::default();
         for name in &names {
-            let sweep: Option<SweepRecord> = on_pool!(self, pool => sqlx::query_as(SWEEP_SQL).bind(name).fetch_optional(pool).await?);
-            let sweep = sweep.ok_or_else(|| crate::error::NotFound::Sweep {
-                name: name.clone(),
-                database: self.location().to_string(),
-            })?;
-            let conditions: Vec<ConditionRecord> = on_pool!(self, pool => sqlx::query_as(CONDITIONS_SQL).bind(name).fetch_all(pool).await?);
-            let aliases: Vec<AliasRecord> = on_pool!(self, pool => sqlx::query_as(ALIASES_SQL).bind(name).fetch_all(pool).await?);
-            let jobs: Vec<JobRecord> =
-                on_pool!(self, pool => sqlx::query_as(JOBS_SQL).bind(name).fetch_all(pool).await?);
-            let solutions: Vec<SolutionRecord> = on_pool!(self, pool => sqlx::query_as(SOLUTIONS_SQL).bind(name).fetch_all(pool).await?);
-            target
-                .absorb(
-                    &sweep,
-                    &conditions,
-                    &aliases,
-                    &jobs,
-                    &solutions,
-                    &mut summary,
-                )
-                .await?;
+            let records = match self.read_whole(name).await {
+                Err(crate::Error::Storage(e))
+                    if e.fault == super::StorageFault::Malformed
+                        && matches!(self.backend, Backend::Sqlite(_)) =>
+                {
+                    self.rescue(name, &mut summary.unreadable)
+                        .await
+                        .map_err(here)?
+                }
+                other => other.map_err(here)?,
+            };
+            target.absorb(&records, &mut summary).await?;
             summary.sweeps += 1;
         }
         Ok(summary)
     }
 
+    /// Every row of sweep `name`.
+    async fn read_whole(&self, name: &str) -> StoreResult<Records> {
+        let sweep: Option<SweepRecord> = on_pool!(self, pool => sqlx::query_as(SWEEP_SQL).bind(name).fetch_optional(pool).await?);
+        let sweep = sweep.ok_or_else(|| crate::error::NotFound::Sweep {
+            name: name.to_string(),
+            database: self.location().to_string(),
+        })?;
+        let conditions: Vec<ConditionRecord> = on_pool!(self, pool => sqlx::query_as(CONDITIONS_SQL).bind(name).fetch_all(pool).await?);
+        let aliases: Vec<AliasRecord> =
+            on_pool!(self, pool => sqlx::query_as(ALIASES_SQL).bind(name).fetch_all(pool).await?);
+        let jobs: Vec<JobRecord> =
+            on_pool!(self, pool => sqlx::query_as(JOBS_SQL).bind(name).fetch_all(pool).await?);
+        let solutions: Vec<SolutionRecord> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(solutions_sql())).bind(name).fetch_all(pool).await?);
+        Ok(Records {
+            sweep,
+            conditions,
+            aliases,
+            jobs,
+            solutions,
+        })
+    }
+
     /// Writes one pulled sweep in one transaction, matching rows by their unique keys.
-    async fn absorb(
-        &self,
-        sweep: &SweepRecord,
-        conditions: &[ConditionRecord],
-        aliases: &[AliasRecord],
-        jobs: &[JobRecord],
-        solutions: &[SolutionRecord],
-        summary: &mut PullSummary,
-    ) -> StoreResult<()> {
+    async fn absorb(&self, records: &Records, summary: &mut PullSummary) -> StoreResult<()> {
+        let Records {
+            sweep,
+            conditions,
+            aliases,
+            jobs,
+            solutions,
+        } = records;
         if let Some(existing) = self.find_sweep(&sweep.name).await?
             && existing.definition_hash != sweep.definition_hash
         {

@@ -3,6 +3,7 @@
 //! condition's tally in the same transaction (docs/database.md); a commit also applies the
 //! infeasibility rule ([`crate::optimise::infeasible_after`]).
 
+use super::rows::{SOLUTION_VALUE_COLUMNS, SolutionValues};
 use super::*;
 use crate::optimise::infeasible_after;
 use std::collections::BTreeMap;
@@ -80,43 +81,71 @@ macro_rules! add_tallies {
     };
 }
 
-/// Stores a converged run's solution row inside a transaction (at most one per job).
+/// Stores a converged run's solution row inside a transaction (at most one per job), with the
+/// checksum of its values.
 macro_rules! insert_solution {
     ($tx:expr, $o:expr) => {{
-        let (o, run): (&JobOutcome, _) = ($o, &$o.run);
-        let v = run.variables;
-        sqlx::query(
-            "INSERT INTO solutions (job_id, condition_id, frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, \
-             stroke_plane_deg, extension_amplitude, power_w, residual_x_n, residual_z_n, min_hand_clearance_m, iterations, evaluations, \
-             flight_power_w, induced_power_w, profile_power_w, aerodynamic_work_w, energy_deficit_w, \
-             elevation_offset_deg, pronation_offset_deg, downstroke_share) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21) \
-             ON CONFLICT (job_id) DO NOTHING",
-        )
-        .bind(o.job_id)
-        .bind(o.condition_id)
-        .bind(v[Variable::Frequency.index()])
-        .bind(v[Variable::ElevationAmplitude.index()])
-        .bind(v[Variable::PronationAmplitude.index()])
-        .bind(v[Variable::StrokePlane.index()])
-        .bind(v[Variable::ExtensionAmplitude.index()])
-        .bind(run.power_w)
-        .bind(run.residual_n[0])
-        .bind(run.residual_n[1])
-        .bind(run.min_hand_clearance_m)
-        .bind(run.iterations as i64)
-        .bind(run.evaluations as i64)
-        .bind(run.energy.flight_power_w)
-        .bind(run.energy.induced_power_w)
-        .bind(run.energy.profile_power_w)
-        .bind(run.energy.aerodynamic_work_w)
-        .bind(run.energy.energy_deficit_w())
-        .bind(v[Variable::ElevationOffset.index()])
-        .bind(v[Variable::PronationOffset.index()])
-        .bind(v[Variable::DownstrokeShare.index()])
-        .execute(&mut *$tx)
-        .await?;
+        let o: &JobOutcome = $o;
+        insert_solution_values!(
+            $tx,
+            o.job_id,
+            o.condition_id,
+            &SolutionValues::of_run(&o.run),
+            None
+        );
     }};
+}
+
+/// Inserts a solution row of job `$job_id` of condition `$condition_id` with `$values` and
+/// the checksum `$checksum` (an `Option<String>`: a copied row keeps the one it was stored
+/// with, so that a copy never hides a change; `None` computes it), unless the job has one;
+/// the statement's number of rows.
+macro_rules! insert_solution_values {
+    ($tx:expr, $job_id:expr, $condition_id:expr, $values:expr, $checksum:expr) => {{
+        let values: &SolutionValues = $values;
+        let sql = insert_solution_sql();
+        sqlx::query(sqlx::AssertSqlSafe(sql))
+            .bind($job_id)
+            .bind($condition_id)
+            .bind(values.frequency_hz)
+            .bind(values.elevation_amplitude_deg)
+            .bind(values.pronation_amplitude_deg)
+            .bind(values.stroke_plane_deg)
+            .bind(values.extension_amplitude)
+            .bind(values.power_w)
+            .bind(values.residual_x_n)
+            .bind(values.residual_z_n)
+            .bind(values.min_hand_clearance_m)
+            .bind(values.iterations)
+            .bind(values.evaluations)
+            .bind(values.flight_power_w)
+            .bind(values.induced_power_w)
+            .bind(values.profile_power_w)
+            .bind(values.aerodynamic_work_w)
+            .bind(values.energy_deficit_w)
+            .bind(values.elevation_offset_deg)
+            .bind(values.pronation_offset_deg)
+            .bind(values.downstroke_share)
+            .bind(Option::<String>::from($checksum).unwrap_or_else(|| values.checksum()))
+            .execute(&mut *$tx)
+            .await?
+            .rows_affected()
+    }};
+}
+pub(super) use insert_solution_values;
+
+/// `INSERT INTO solutions` of one row: the job, the condition, [`SOLUTION_VALUE_COLUMNS`]
+/// and the checksum, as `$1…`.
+pub(super) fn insert_solution_sql() -> String {
+    let columns = SOLUTION_VALUE_COLUMNS.join(", ");
+    let values: Vec<String> = (1..=SOLUTION_VALUE_COLUMNS.len() + 3)
+        .map(|k| format!("${k}"))
+        .collect();
+    format!(
+        "INSERT INTO solutions (job_id, condition_id, {columns}, checksum) VALUES ({}) \
+         ON CONFLICT (job_id) DO NOTHING",
+        values.join(", ")
+    )
 }
 
 /// Inside a transaction: a condition marked infeasible in which a start converged is not, after

@@ -118,6 +118,20 @@ impl Store {
         Ok(on_pool!(self, pool => sqlx::query_scalar(sql).bind(sweep_id).fetch_one(pool).await?))
     }
 
+    /// Who holds the running jobs of sweep `sweep_id`, by runner.
+    pub async fn holders(&self, sweep_id: i64) -> StoreResult<Vec<Holder>> {
+        let sql = format!(
+            "SELECT COALESCE(j.runner_id, '') AS runner_id, r.host, r.pid, {} - r.heartbeat_ms AS age_ms, COUNT(*) AS jobs \
+             FROM jobs j LEFT JOIN runners r ON r.id = j.runner_id \
+             WHERE j.sweep_id = $1 AND j.state = 'running' \
+             GROUP BY j.runner_id, r.host, r.pid, r.heartbeat_ms ORDER BY j.runner_id",
+            self.now_sql()
+        );
+        Ok(
+            on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep_id).fetch_all(pool).await?),
+        )
+    }
+
     /// Every registered runner, with its heartbeat's age by the database's clock.
     pub async fn runners(&self) -> StoreResult<Vec<RunnerHealth>> {
         let sql = format!(
@@ -215,8 +229,13 @@ impl Store {
         Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(sweep_id).fetch_all(pool).await?))
     }
 
-    /// Stores the energy budgets of solutions by their row ids, in one transaction.
+    /// Stores the energy budgets of solutions by their row ids, in one transaction, each row
+    /// with the checksum of its new values.
     pub async fn set_budgets(&self, budgets: &[(i64, EnergyBudget)]) -> StoreResult<()> {
+        let select = format!(
+            "SELECT {} FROM solutions WHERE id = $1",
+            SOLUTION_VALUE_COLUMNS.join(", ")
+        );
         on_pool!(self, pool => {
             let mut tx = pool.begin().await?;
             for (id, b) in budgets {
@@ -232,10 +251,53 @@ impl Store {
                 .bind(id)
                 .execute(&mut *tx)
                 .await?;
+                let values: SolutionValues = sqlx::query_as(sqlx::AssertSqlSafe(select.clone()))
+                    .bind(id)
+                    .fetch_one(&mut *tx)
+                    .await?;
+                sqlx::query("UPDATE solutions SET checksum = $1 WHERE id = $2")
+                    .bind(values.checksum())
+                    .bind(id)
+                    .execute(&mut *tx)
+                    .await?;
             }
             tx.commit().await?;
         });
         Ok(())
+    }
+
+    /// Gives every solution stored without a checksum (before checksums existed) the checksum
+    /// of its values, in transactions of a thousand rows; how many (`db upgrade`).
+    pub async fn fill_checksums(&self) -> StoreResult<usize> {
+        #[derive(sqlx::FromRow)]
+        struct Row {
+            id: i64,
+            #[sqlx(flatten)]
+            values: SolutionValues,
+        }
+        let select = format!(
+            "SELECT id, {} FROM solutions WHERE checksum IS NULL ORDER BY id LIMIT 1000",
+            SOLUTION_VALUE_COLUMNS.join(", ")
+        );
+        let mut filled = 0;
+        loop {
+            let rows: Vec<Row> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(select.clone())).fetch_all(pool).await?);
+            if rows.is_empty() {
+                return Ok(filled);
+            }
+            on_pool!(self, pool => {
+                let mut tx = pool.begin().await?;
+                for row in &rows {
+                    sqlx::query("UPDATE solutions SET checksum = $1 WHERE id = $2")
+                        .bind(row.values.checksum())
+                        .bind(row.id)
+                        .execute(&mut *tx)
+                        .await?;
+                }
+                tx.commit().await?;
+            });
+            filled += rows.len();
+        }
     }
 
     /// Runs one SQL statement of the program's own and returns its column names and rows as

@@ -277,11 +277,177 @@ pub struct SolutionRow {
     pub downstroke_share: f64,
 }
 
+/// The values a solution row stores beside its keys, as one record: what is inserted for a
+/// run, copied by `db pull`, and covered by the row's checksum, in the order of
+/// [`SOLUTION_VALUE_COLUMNS`].
+#[derive(Debug, Clone, Default, PartialEq, sqlx::FromRow)]
+pub struct SolutionValues {
+    /// Wingbeat frequency, Hz.
+    pub frequency_hz: f64,
+    /// Elevation amplitude, degrees.
+    pub elevation_amplitude_deg: f64,
+    /// Pronation amplitude, degrees.
+    pub pronation_amplitude_deg: f64,
+    /// Stroke-plane angle, degrees.
+    pub stroke_plane_deg: f64,
+    /// Upstroke extension amplitude.
+    pub extension_amplitude: f64,
+    /// Mean mechanical power, W.
+    pub power_w: f64,
+    /// Force residual along the path, N.
+    pub residual_x_n: f64,
+    /// Force residual normal to it, N.
+    pub residual_z_n: f64,
+    /// The hand's least clearance of the body's mid-plane, m.
+    pub min_hand_clearance_m: f64,
+    /// Solver iterations.
+    pub iterations: i64,
+    /// Model evaluations.
+    pub evaluations: i64,
+    /// `V·F̄x`, W (NULL before the budget existed).
+    pub flight_power_w: Option<f64>,
+    /// `-F̄·v_i`, W.
+    pub induced_power_w: Option<f64>,
+    /// The mean profile dissipation, W.
+    pub profile_power_w: Option<f64>,
+    /// The signed mean aerodynamic work, W.
+    pub aerodynamic_work_w: Option<f64>,
+    /// The floor less the aerodynamic work, W.
+    pub energy_deficit_w: Option<f64>,
+    /// Elevation offset, degrees.
+    pub elevation_offset_deg: f64,
+    /// Pronation offset, degrees.
+    pub pronation_offset_deg: f64,
+    /// The downstroke's share of the beat.
+    pub downstroke_share: f64,
+}
+
+/// The columns of a solution row that [`SolutionValues`] holds, in its order.
+pub const SOLUTION_VALUE_COLUMNS: [&str; 19] = [
+    "frequency_hz",
+    "elevation_amplitude_deg",
+    "pronation_amplitude_deg",
+    "stroke_plane_deg",
+    "extension_amplitude",
+    "power_w",
+    "residual_x_n",
+    "residual_z_n",
+    "min_hand_clearance_m",
+    "iterations",
+    "evaluations",
+    "flight_power_w",
+    "induced_power_w",
+    "profile_power_w",
+    "aerodynamic_work_w",
+    "energy_deficit_w",
+    "elevation_offset_deg",
+    "pronation_offset_deg",
+    "downstroke_share",
+];
+
+impl SolutionValues {
+    /// The stored values of a converged run.
+    pub fn of_run(run: &RunResult) -> Self {
+        use crate::optimise::Variable;
+        let v = &run.variables;
+        Self {
+            frequency_hz: v[Variable::Frequency.index()],
+            elevation_amplitude_deg: v[Variable::ElevationAmplitude.index()],
+            pronation_amplitude_deg: v[Variable::PronationAmplitude.index()],
+            stroke_plane_deg: v[Variable::StrokePlane.index()],
+            extension_amplitude: v[Variable::ExtensionAmplitude.index()],
+            power_w: run.power_w,
+            residual_x_n: run.residual_n[0],
+            residual_z_n: run.residual_n[1],
+            min_hand_clearance_m: run.min_hand_clearance_m,
+            iterations: run.iterations as i64,
+            evaluations: run.evaluations as i64,
+            flight_power_w: Some(run.energy.flight_power_w),
+            induced_power_w: Some(run.energy.induced_power_w),
+            profile_power_w: Some(run.energy.profile_power_w),
+            aerodynamic_work_w: Some(run.energy.aerodynamic_work_w),
+            energy_deficit_w: Some(run.energy.energy_deficit_w()),
+            elevation_offset_deg: v[Variable::ElevationOffset.index()],
+            pronation_offset_deg: v[Variable::PronationOffset.index()],
+            downstroke_share: v[Variable::DownstrokeShare.index()],
+        }
+    }
+
+    /// The checksum of these values: the first 16 bytes of SHA-256 over each value's exact
+    /// bits (little-endian; a missing value as one zero byte, a present one after a one), in
+    /// hex. Equal on every backend: each stores a double's bits exactly, but for the sign of
+    /// a zero (SQLite keeps a whole-numbered REAL as an integer, so `-0.0` reads back as
+    /// `0.0`), which is left out.
+    pub fn checksum(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let bits = |x: f64| (x + 0.0).to_bits().to_le_bytes();
+        let mut hash = Sha256::new();
+        let mut real = |x: f64| hash.update(bits(x));
+        for x in [
+            self.frequency_hz,
+            self.elevation_amplitude_deg,
+            self.pronation_amplitude_deg,
+            self.stroke_plane_deg,
+            self.extension_amplitude,
+            self.power_w,
+            self.residual_x_n,
+            self.residual_z_n,
+            self.min_hand_clearance_m,
+        ] {
+            real(x);
+        }
+        hash.update(self.iterations.to_le_bytes());
+        hash.update(self.evaluations.to_le_bytes());
+        for x in [
+            self.flight_power_w,
+            self.induced_power_w,
+            self.profile_power_w,
+            self.aerodynamic_work_w,
+            self.energy_deficit_w,
+        ] {
+            match x {
+                None => hash.update([0u8]),
+                Some(x) => {
+                    hash.update([1u8]);
+                    hash.update(bits(x));
+                }
+            }
+        }
+        for x in [
+            self.elevation_offset_deg,
+            self.pronation_offset_deg,
+            self.downstroke_share,
+        ] {
+            hash.update(bits(x));
+        }
+        hash.finalize()[..16]
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+}
+
 /// The columns of `solutions_view` a [`SolutionRow`] reads, in its order.
 pub const SOLUTION_COLUMNS: &str = "solution_id, condition_index, start_index, speed_mps, climb_deg, \
      frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, extension_amplitude, \
      power_w, residual_x_n, residual_z_n, class, flight_power_w, induced_power_w, profile_power_w, \
      aerodynamic_work_w, elevation_offset_deg, pronation_offset_deg, downstroke_share";
+
+/// Running jobs of a sweep held by one runner (`host` and the heartbeat's age are missing
+/// where the runner is no longer registered).
+#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+pub struct Holder {
+    /// The runner's id.
+    pub runner_id: String,
+    /// Its host, if it is registered.
+    pub host: Option<String>,
+    /// Its process id, if it is registered.
+    pub pid: Option<i64>,
+    /// Milliseconds since its heartbeat, if it is registered.
+    pub age_ms: Option<i64>,
+    /// The running jobs it holds.
+    pub jobs: i64,
+}
 
 /// A runner registered on the database, with the age of its heartbeat by the database's clock.
 #[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
@@ -527,3 +693,45 @@ macro_rules! rows_as_json {
     };
 }
 pub(super) use rows_as_json;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_checksum_changes_with_any_value_but_not_with_the_sign_of_a_zero() {
+        let values = SolutionValues {
+            frequency_hz: 3.0,
+            stroke_plane_deg: -0.0,
+            flight_power_w: Some(2.0),
+            ..Default::default()
+        };
+        let sum = values.checksum();
+        assert_eq!(sum.len(), 32);
+        let positive = SolutionValues {
+            stroke_plane_deg: 0.0,
+            ..values.clone()
+        };
+        assert_eq!(positive.checksum(), sum, "SQLite reads -0.0 back as 0.0");
+        for changed in [
+            SolutionValues {
+                frequency_hz: 3.0 + 1e-15,
+                ..values.clone()
+            },
+            SolutionValues {
+                flight_power_w: None,
+                ..values.clone()
+            },
+            SolutionValues {
+                induced_power_w: Some(0.0),
+                ..values.clone()
+            },
+            SolutionValues {
+                iterations: 1,
+                ..values.clone()
+            },
+        ] {
+            assert_ne!(changed.checksum(), sum, "{changed:?}");
+        }
+    }
+}

@@ -91,6 +91,59 @@ pub async fn open_writer(path: &Path) -> Result<SqlitePool, StorageError> {
         .await?)
 }
 
+/// An exclusive lock that one program at a time holds while it opens a SQLite file for writing
+/// and migrates it: a BSD
+/// lock (`flock`) on the folder that holds the file. Not on the file itself: closing any
+/// descriptor of a file drops the POSIX locks SQLite's own connections hold on it, and a
+/// lock file beside it would be left behind. The lock is held for the migrations alone, so
+/// the files of one folder wait for one another only that long.
+pub struct MigrationLock(std::fs::File);
+
+impl MigrationLock {
+    /// Takes the lock of `path`'s folder, waiting for it up to [`LOCK_WAIT_S`].
+    pub async fn take(path: &Path) -> Result<Self, StorageError> {
+        use std::os::fd::AsRawFd;
+        let folder = match path.parent() {
+            Some(parent) if !parent.as_os_str().is_empty() => parent,
+            _ => Path::new("."),
+        };
+        let file = std::fs::File::open(folder).map_err(|e| {
+            StorageError::new(
+                StorageFault::Other,
+                format!("cannot open its folder {}: {e}", folder.display()),
+            )
+        })?;
+        let deadline = Instant::now() + Duration::from_secs(LOCK_WAIT_S);
+        loop {
+            // SAFETY: `file` is an open descriptor that outlives the call; `flock` touches no
+            // memory of ours.
+            let taken =
+                unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0;
+            if taken {
+                return Ok(Self(file));
+            }
+            if Instant::now() >= deadline {
+                return Err(StorageError::new(
+                    StorageFault::Locked {
+                        waited_s: LOCK_WAIT_S,
+                    },
+                    "another program was migrating a database of its folder",
+                ));
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+}
+
+impl Drop for MigrationLock {
+    fn drop(&mut self) {
+        use std::os::fd::AsRawFd;
+        // SAFETY: as in `take`; the descriptor is closed right after, which releases the lock
+        // anyway.
+        unsafe { libc::flock(self.0.as_raw_fd(), libc::LOCK_UN) };
+    }
+}
+
 /// Lets go of a writing pool so that the one file holds every committed row: the log is
 /// checkpointed into the file and emptied, every connection closed (the last one removes the
 /// log), and the file left in rollback-journal mode, in which a reader creates no file beside

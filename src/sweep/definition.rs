@@ -8,8 +8,9 @@ use crate::optimise::{ProblemSpec, SolverSettings};
 use crate::physics::limits::Invalid;
 use crate::physics::{Bird, FlightCondition, ModelSettings, Polar};
 use crate::sweep::parameters::{ParameterSet, Variant};
-use crate::sweep::plan::{ExpansionPlan, PlannedCondition, StartSet};
+use crate::sweep::plan::{ConditionSource, ExpansionPlan, PlannedCondition, StartSet};
 use std::path::Path;
+use std::sync::Arc;
 
 /// How a grid's parameter axes combine (speed and climb always form a product with them).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -63,68 +64,96 @@ pub struct SweepDefinition {
     pub bird: Bird,
     /// The polar (the default table unless a file is named).
     pub polar: Polar,
+    /// What reading the file changed and the user should hear (a value given twice on an
+    /// axis, kept once); not part of the definition.
+    pub notes: Vec<String>,
 }
 
 impl SweepDefinition {
+    /// How many parameter sets the grid has (one, the empty set, without parameter axes),
+    /// counted without building them; saturating.
+    pub fn parameter_set_count(&self) -> u64 {
+        match self.vary {
+            Vary::Product => self
+                .parameters
+                .iter()
+                .fold(1u64, |n, (_, values)| n.saturating_mul(values.len() as u64)),
+            Vary::OneAtATime => self
+                .parameters
+                .iter()
+                .fold(1u64, |n, (_, values)| n.saturating_add(values.len() as u64)),
+        }
+    }
+
+    /// Parameter set `index` of the grid, in order: the last axis fastest (`product`), or
+    /// the defaults, then each axis's values in turn (`one_at_a_time`).
+    pub fn parameter_set(&self, index: usize) -> ParameterSet {
+        match self.vary {
+            Vary::Product => {
+                let mut rest = index;
+                let mut set = vec![(String::new(), 0.0); self.parameters.len()];
+                for (k, (name, values)) in self.parameters.iter().enumerate().rev() {
+                    set[k] = (name.clone(), values[rest % values.len()]);
+                    rest /= values.len();
+                }
+                ParameterSet(set)
+            }
+            Vary::OneAtATime => {
+                let mut rest = index;
+                if rest == 0 {
+                    return ParameterSet::default();
+                }
+                rest -= 1;
+                for (name, values) in &self.parameters {
+                    if rest < values.len() {
+                        return ParameterSet(vec![(name.clone(), values[rest])]);
+                    }
+                    rest -= values.len();
+                }
+                ParameterSet::default()
+            }
+        }
+    }
+
     /// The parameter sets of the grid, in order: one empty set without parameter axes.
     pub fn parameter_sets(&self) -> Vec<ParameterSet> {
-        let sets = match self.vary {
-            Vary::Product => {
-                let mut sets: Vec<Vec<(String, f64)>> = vec![Vec::new()];
-                for (name, values) in &self.parameters {
-                    sets = sets
-                        .into_iter()
-                        .flat_map(|set| {
-                            values.iter().map(move |&x| {
-                                let mut next = set.clone();
-                                next.push((name.clone(), x));
-                                next
-                            })
-                        })
-                        .collect();
+        (0..self.parameter_set_count() as usize)
+            .map(|i| self.parameter_set(i))
+            .collect()
+    }
+
+    /// Conditions of one parameter set: each speed's climb angles, and one hover at 0 m/s.
+    fn conditions_per_set(&self) -> u64 {
+        self.speeds_mps
+            .iter()
+            .map(|&v| {
+                if v == 0.0 {
+                    1
+                } else {
+                    self.climbs_deg.len() as u64
                 }
-                sets
-            }
-            Vary::OneAtATime => std::iter::once(Vec::new())
-                .chain(self.parameters.iter().flat_map(|(name, values)| {
-                    values.iter().map(move |&x| vec![(name.clone(), x)])
-                }))
-                .collect(),
-        };
-        sets.into_iter().map(ParameterSet).collect()
+            })
+            .sum()
+    }
+
+    /// How many conditions the grid has, counted without building them; saturating.
+    pub fn condition_count(&self) -> u64 {
+        self.parameter_set_count()
+            .saturating_mul(self.conditions_per_set())
+    }
+
+    /// Number of jobs: conditions times starts, counted without building them; saturating.
+    pub fn job_count(&self) -> u64 {
+        self.condition_count()
+            .saturating_mul(self.problem.start_count() as u64)
     }
 
     /// Every condition, parameter sets outer, then speed, then climb. At 0 m/s the grid's
     /// climb angles are one hover condition at climb 0 ([`GridPoint::alias_climbs_deg`]).
+    /// Built whole: for a large grid, [`SweepDefinition::plan`] makes them one at a time.
     pub fn grid_points(&self) -> Vec<GridPoint> {
-        let mut points = Vec::new();
-        for parameters in self.parameter_sets() {
-            for &speed_mps in &self.speeds_mps {
-                if speed_mps == 0.0 {
-                    points.push(GridPoint {
-                        speed_mps,
-                        climb_deg: 0.0,
-                        parameters: parameters.clone(),
-                        alias_climbs_deg: self
-                            .climbs_deg
-                            .iter()
-                            .copied()
-                            .filter(|&c| c != 0.0)
-                            .collect(),
-                    });
-                    continue;
-                }
-                for &climb_deg in &self.climbs_deg {
-                    points.push(GridPoint {
-                        speed_mps,
-                        climb_deg,
-                        parameters: parameters.clone(),
-                        alias_climbs_deg: Vec::new(),
-                    });
-                }
-            }
-        }
-        points
+        let grid = Grid::of(self);
+        (0..grid.count).map(|i| grid.point(self, i)).collect()
     }
 
     /// The flight conditions, in the order of [`SweepDefinition::grid_points`].
@@ -133,11 +162,6 @@ impl SweepDefinition {
             .into_iter()
             .map(|p| FlightCondition::new(p.speed_mps, p.climb_deg))
             .collect()
-    }
-
-    /// Number of jobs: conditions times starts.
-    pub fn job_count(&self) -> usize {
-        self.conditions().len() * self.problem.start_count()
     }
 
     /// The sweep's own bird, model and problem, with `parameters` applied and validated.
@@ -150,53 +174,19 @@ impl SweepDefinition {
         .with(parameters)
     }
 
-    /// What the store needs to expand the sweep: its name, canonical JSON, conditions (as
-    /// written in the file, so that SQL can match them) and, once per distinct problem, the
-    /// start points.
+    /// What the store needs to expand the sweep: its name, canonical JSON and its conditions
+    /// (as written in the file, so that SQL can match them), made one at a time, with the
+    /// start points once per distinct problem.
     pub fn plan(&self) -> ExpansionPlan {
-        let mut problems: Vec<ProblemSpec> = Vec::new();
-        let mut start_sets: Vec<StartSet> = Vec::new();
-        let mut conditions = Vec::new();
-        let mut last: Option<(ParameterSet, usize)> = None;
-        for point in self.grid_points() {
-            let start_set = match &last {
-                Some((parameters, set)) if *parameters == point.parameters => *set,
-                _ => {
-                    // Validated when the file was read; a stored definition is trusted.
-                    let problem = self
-                        .variant(&point.parameters)
-                        .map(|v| v.problem)
-                        .unwrap_or_else(|_| self.problem.clone());
-                    let set = match problems.iter().position(|p| *p == problem) {
-                        Some(set) => set,
-                        None => {
-                            start_sets.push(StartSet::new(
-                                (0..problem.start_count())
-                                    .map(|i| paper_five(problem.start_point(i)))
-                                    .collect(),
-                            ));
-                            problems.push(problem);
-                            problems.len() - 1
-                        }
-                    };
-                    last = Some((point.parameters.clone(), set));
-                    set
-                }
-            };
-            conditions.push(PlannedCondition {
-                speed_mps: point.speed_mps,
-                climb_deg: point.climb_deg,
-                parameters: point.parameters,
-                start_set,
-                alias_climbs_deg: point.alias_climbs_deg,
-            });
-        }
-        ExpansionPlan {
-            name: self.name.clone(),
-            definition_json: self.canonical_json(),
-            conditions,
-            start_sets,
-        }
+        let grid = Grid::of(self);
+        ExpansionPlan::new(
+            self.name.clone(),
+            self.canonical_json(),
+            Arc::new(PlanSource {
+                definition: self.clone(),
+                grid,
+            }),
+        )
     }
 
     /// The model of the sweep's own bird and settings (without parameter values).
@@ -236,5 +226,138 @@ impl SweepDefinition {
     /// Validates the text of a sweep file named `source`, resolving files against `base`.
     pub fn parse(text: &str, source: &str, base: &Path) -> Result<Self, InputError> {
         crate::sweep::file::parse(text, source, base)
+    }
+}
+
+/// The grid of one parameter set, indexable: where each speed's conditions begin.
+#[derive(Debug, Clone)]
+struct Grid {
+    /// `offsets[k]`: the first condition of speed `k` within a parameter set.
+    offsets: Vec<usize>,
+    per_set: usize,
+    count: usize,
+    /// Whether the problem (so the start points) varies with the parameters: a bound axis.
+    problem_varies: bool,
+}
+
+impl Grid {
+    fn of(definition: &SweepDefinition) -> Self {
+        let mut offsets = Vec::with_capacity(definition.speeds_mps.len());
+        let mut at = 0usize;
+        for &v in &definition.speeds_mps {
+            offsets.push(at);
+            at += if v == 0.0 {
+                1
+            } else {
+                definition.climbs_deg.len()
+            };
+        }
+        Self {
+            offsets,
+            per_set: at,
+            count: definition.condition_count() as usize,
+            problem_varies: definition
+                .parameters
+                .iter()
+                .any(|(name, _)| name.starts_with("problem.")),
+        }
+    }
+
+    /// Condition `index`.
+    fn point(&self, definition: &SweepDefinition, index: usize) -> GridPoint {
+        let (set, within) = (index / self.per_set, index % self.per_set);
+        let speed = self.offsets.partition_point(|&o| o <= within) - 1;
+        let speed_mps = definition.speeds_mps[speed];
+        let parameters = definition.parameter_set(set);
+        if speed_mps == 0.0 {
+            return GridPoint {
+                speed_mps,
+                climb_deg: 0.0,
+                parameters,
+                alias_climbs_deg: definition
+                    .climbs_deg
+                    .iter()
+                    .copied()
+                    .filter(|&c| c != 0.0)
+                    .collect(),
+            };
+        }
+        GridPoint {
+            speed_mps,
+            climb_deg: definition.climbs_deg[within - self.offsets[speed]],
+            parameters,
+            alias_climbs_deg: Vec::new(),
+        }
+    }
+
+    /// The start set of condition `index`: one per parameter set where the problem varies
+    /// with them, else one for all.
+    fn start_set_of(&self, index: usize) -> usize {
+        if self.problem_varies {
+            index / self.per_set
+        } else {
+            0
+        }
+    }
+}
+
+/// A definition's conditions, made by index for the store.
+struct PlanSource {
+    definition: SweepDefinition,
+    grid: Grid,
+}
+
+impl ConditionSource for PlanSource {
+    fn condition_count(&self) -> usize {
+        self.grid.count
+    }
+
+    fn condition(&self, index: usize) -> PlannedCondition {
+        let point = self.grid.point(&self.definition, index);
+        PlannedCondition {
+            speed_mps: point.speed_mps,
+            climb_deg: point.climb_deg,
+            parameters: point.parameters,
+            start_set: self.grid.start_set_of(index),
+            alias_climbs_deg: point.alias_climbs_deg,
+        }
+    }
+
+    fn start_set(&self, id: usize) -> StartSet {
+        let problem = if self.grid.problem_varies {
+            // Validated when the file was read; a stored definition is trusted.
+            self.definition
+                .variant(&self.definition.parameter_set(id))
+                .map(|v| v.problem)
+                .unwrap_or_else(|_| self.definition.problem.clone())
+        } else {
+            self.definition.problem.clone()
+        };
+        StartSet::new(
+            (0..problem.start_count())
+                .map(|i| paper_five(problem.start_point(i)))
+                .collect(),
+        )
+    }
+
+    fn job_count(&self) -> usize {
+        self.definition.job_count() as usize
+    }
+
+    fn merged_points(&self) -> (usize, usize) {
+        let hovers = self
+            .definition
+            .speeds_mps
+            .iter()
+            .filter(|&&v| v == 0.0)
+            .count()
+            * self.definition.parameter_set_count() as usize;
+        let aliases = self
+            .definition
+            .climbs_deg
+            .iter()
+            .filter(|&&c| c != 0.0)
+            .count();
+        (hovers * aliases, hovers)
     }
 }

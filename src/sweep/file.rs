@@ -44,11 +44,17 @@ struct GridTable {
 
 /// Reads and validates the sweep file at `path` (bird and polar paths are relative to it).
 pub fn load(path: &Path) -> Result<SweepDefinition, InputError> {
+    load_with(path, Given::default())
+}
+
+/// [`load`], with what the caller gives beside the file ([`Given`]).
+pub fn load_with(path: &Path, given: Given) -> Result<SweepDefinition, InputError> {
     let text = read_text(path)?;
-    parse(
+    parse_with(
         &text,
         &path.display().to_string(),
         path.parent().unwrap_or(Path::new(".")),
+        given,
     )
 }
 
@@ -59,15 +65,27 @@ pub fn parse(text: &str, source: &str, base: &Path) -> Result<SweepDefinition, I
     parse_with(text, source, base, Given::default())
 }
 
-/// A bird and a polar given as values (the Python package's `Bird` and `Polar` objects), in
-/// place of `[model]`'s files.
+/// What a caller gives beside the file: a bird and a polar as values (the Python package's
+/// `Bird` and `Polar` objects) in place of `[model]`'s files, and a larger grid than
+/// [`MAX_JOBS`] allows.
 #[derive(Debug, Clone, Default)]
 pub struct Given {
     /// The bird.
     pub bird: Option<Bird>,
     /// The polar.
     pub polar: Option<Polar>,
+    /// The most jobs the grid may have (`None`: [`MAX_JOBS`]).
+    pub max_jobs: Option<u64>,
 }
+
+/// The most jobs a sweep may have unless the caller raises the limit (`--max-jobs`,
+/// `max_jobs=`): ten million jobs fill about 4 GB of database once solved
+/// ([`DATABASE_BYTES_PER_JOB`]), and the design card's whole envelope has 8.8 million.
+pub const MAX_JOBS: u64 = 10_000_000;
+
+/// About how many bytes of database a job takes: when expanded, and once solved (its
+/// solution's row and index), as measured on the shipped sweeps.
+pub const DATABASE_BYTES_PER_JOB: (u64, u64) = (120, 400);
 
 /// [`parse`], with the bird and polar of `given` where the file names none.
 fn parse_with(
@@ -86,13 +104,22 @@ fn parse_with(
     {
         return Err(document.error("name", "must be non-empty letters, digits, '-', '_' or '.'"));
     }
-    let speeds_mps = axis(&document, "speed_mps", &file.grid.speed_mps, &|x| {
-        SPEED_MPS.check("speed_mps", x)
-    })?;
-    let climbs_deg = axis(&document, "climb_deg", &file.grid.climb_deg, &|x| {
-        CLIMB_DEG.check("climb_deg", x)
-    })?;
-    let parameters = parameter_axes(&document, &file.grid.parameters)?;
+    let mut notes = Vec::new();
+    let speeds_mps = axis(
+        &document,
+        "speed_mps",
+        &file.grid.speed_mps,
+        &mut notes,
+        &|x| SPEED_MPS.check("speed_mps", x),
+    )?;
+    let climbs_deg = axis(
+        &document,
+        "climb_deg",
+        &file.grid.climb_deg,
+        &mut notes,
+        &|x| CLIMB_DEG.check("climb_deg", x),
+    )?;
+    let parameters = parameter_axes(&document, &file.grid.parameters, &mut notes)?;
     let problem = file
         .problem
         .spec()
@@ -131,15 +158,61 @@ fn parse_with(
         model,
         bird,
         polar,
+        notes,
     };
+    check_size(&document, &definition, given.max_jobs.unwrap_or(MAX_JOBS))?;
     check_combinations(&document, &definition)?;
     Ok(definition)
+}
+
+/// Refuses a grid of more than `max_jobs` jobs, counted without building it, with what it
+/// would take.
+fn check_size(
+    document: &Document,
+    definition: &SweepDefinition,
+    max_jobs: u64,
+) -> Result<(), InputError> {
+    let jobs = definition.job_count();
+    if jobs <= max_jobs {
+        return Ok(());
+    }
+    let (expanded, solved) = DATABASE_BYTES_PER_JOB;
+    let size = |bytes_per_job: u64| human_bytes(jobs.saturating_mul(bytes_per_job));
+    Err(InputError::new(
+        document.source(),
+        "grid",
+        format!(
+            "{} conditions × {} starts = {} jobs, more than the limit of {max_jobs}; its \
+             database would take about {} expanded and {} solved; make a step coarser or an \
+             axis shorter",
+            definition.condition_count(),
+            definition.problem.start_count(),
+            jobs,
+            size(expanded),
+            size(solved),
+        ),
+    )
+    .at_line(document.line_of("grid"))
+    .lifted_by(crate::input::Remedy::MaxJobs))
+}
+
+/// Bytes in the largest unit that keeps a whole number in front (`4 GB`, `35 TB`).
+fn human_bytes(bytes: u64) -> String {
+    let units = ["bytes", "KB", "MB", "GB", "TB", "PB", "EB"];
+    let mut value = bytes as f64;
+    let mut unit = 0;
+    while value >= 1000.0 && unit + 1 < units.len() {
+        value /= 1000.0;
+        unit += 1;
+    }
+    format!("{value:.0} {}", units[unit])
 }
 
 /// The grid's parameter axes, by their dotted names, each value checked by itself.
 fn parameter_axes(
     document: &Document,
     grid: &BTreeMap<String, toml::Value>,
+    notes: &mut Vec<String>,
 ) -> Result<Vec<(String, Vec<f64>)>, InputError> {
     let mut raw = Vec::new();
     flatten_axes("", grid, &mut raw);
@@ -162,7 +235,7 @@ fn parameter_axes(
         })?;
         axes.push((
             name.clone(),
-            axis(document, name, value, &|x| p.check(name, x))?,
+            axis(document, name, value, notes, &|x| p.check(name, x))?,
         ));
     }
     Ok(axes)
@@ -171,7 +244,9 @@ fn parameter_axes(
 /// Each combination of the grid's parameters as a whole (a wing mass above the body mass, a
 /// lower bound above its upper).
 fn check_combinations(document: &Document, definition: &SweepDefinition) -> Result<(), InputError> {
-    for set in definition.parameter_sets() {
+    // One set at a time: the grid was counted first, so this loop is as long as allowed.
+    for index in 0..definition.parameter_set_count() as usize {
+        let set = definition.parameter_set(index);
         let variant = definition.variant(&set);
         // The high-angle values meet the polar's own set: checked once per variant.
         let checked = variant.and_then(|v| v.model.check_polar(&definition.polar));
@@ -239,9 +314,46 @@ fn flatten_axes(
 const MOST_VALUES: usize = 100_000;
 
 /// A grid axis `grid.<key>`: a number, a list of numbers, or `{ from, to, step }` (inclusive of
-/// `to` when it falls on a step), each value allowed by `check`. Read by hand because serde's
-/// untagged enums lose the message of the variant that nearly matched.
+/// `to` when it falls on a step), each value allowed by `check`, at most [`MOST_VALUES`] of
+/// them. A value given twice is kept once, in its first place, and `notes` says so. Read by
+/// hand because serde's untagged enums lose the message of the variant that nearly matched.
 fn axis(
+    document: &Document,
+    key: &str,
+    value: &toml::Value,
+    notes: &mut Vec<String>,
+    check: &dyn Fn(f64) -> Result<(), Invalid>,
+) -> Result<Vec<f64>, InputError> {
+    let values = axis_values(document, key, value, check)?;
+    let mut kept: Vec<f64> = Vec::with_capacity(values.len());
+    let mut seen = std::collections::HashSet::with_capacity(values.len());
+    let mut repeated: Vec<f64> = Vec::new();
+    for x in values {
+        // Equal values, whatever their spelling (8, 8.0): -0 and 0 are one.
+        if seen.insert((x + 0.0).to_bits()) {
+            kept.push(x);
+        } else if !repeated.contains(&x) {
+            repeated.push(x);
+        }
+    }
+    if !repeated.is_empty() {
+        let shown: Vec<String> = repeated.iter().take(5).map(|x| x.to_string()).collect();
+        let more = if repeated.len() > 5 {
+            format!(" and {} more", repeated.len() - 5)
+        } else {
+            String::new()
+        };
+        notes.push(format!(
+            "{}: grid.{key} gives {}{more} more than once; the grid has each value once",
+            document.source(),
+            shown.join(", ")
+        ));
+    }
+    Ok(kept)
+}
+
+/// [`axis`]'s values as written.
+fn axis_values(
     document: &Document,
     key: &str,
     value: &toml::Value,
@@ -257,6 +369,12 @@ fn axis(
         toml::Value::Array(items) => {
             if items.is_empty() {
                 return Err(error("the list is empty".to_string()));
+            }
+            if items.len() > MOST_VALUES {
+                return Err(error(format!(
+                    "{} values; at most {MOST_VALUES}",
+                    items.len()
+                )));
             }
             items
                 .iter()

@@ -1,18 +1,42 @@
 //! What a sweep expands into, as plain data: the store takes this and nothing else of a sweep.
-//! The start points are given once per distinct problem (a start set), not once per job, so
-//! that a plan of millions of jobs stays small.
+//! The conditions are made one at a time by index ([`ConditionSource`]), never all at once,
+//! so that expanding a grid of millions of conditions takes the memory of one chunk of them;
+//! the start points are given once per distinct problem (a start set), not once per job.
+
+use std::sync::Arc;
 
 /// Everything the store needs to expand a sweep: no sweep file, no model.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct ExpansionPlan {
     /// The sweep's unique name.
     pub name: String,
     /// Canonical JSON of the definition (stored, so that any node can rebuild it).
     pub definition_json: String,
-    /// The conditions, in grid order.
-    pub conditions: Vec<PlannedCondition>,
-    /// The distinct start grids the conditions use.
-    pub start_sets: Vec<StartSet>,
+    source: Arc<dyn ConditionSource>,
+}
+
+impl std::fmt::Debug for ExpansionPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ExpansionPlan")
+            .field("name", &self.name)
+            .field("conditions", &self.source.condition_count())
+            .finish()
+    }
+}
+
+/// The conditions of a plan, made by index.
+pub trait ConditionSource: Send + Sync {
+    /// How many conditions.
+    fn condition_count(&self) -> usize;
+    /// Condition `index` (in grid order).
+    fn condition(&self, index: usize) -> PlannedCondition;
+    /// The start set with id `id` (a condition's [`PlannedCondition::start_set`]).
+    fn start_set(&self, id: usize) -> StartSet;
+    /// Jobs: conditions times their starts.
+    fn job_count(&self) -> usize;
+    /// Grid points merged into another condition (the climb angles at 0 m/s beyond the one),
+    /// and the hover conditions they merge into.
+    fn merged_points(&self) -> (usize, usize);
 }
 
 /// One condition of a plan, in user units as written in the sweep file.
@@ -24,7 +48,8 @@ pub struct PlannedCondition {
     pub climb_deg: f64,
     /// The condition's parameter values (empty for the sweep's own).
     pub parameters: crate::sweep::ParameterSet,
-    /// Its starts: an index into [`ExpansionPlan::start_sets`].
+    /// Its starts: the id of a start set of the plan ([`ExpansionPlan::start_set`]);
+    /// consecutive conditions of one id are expanded together.
     pub start_set: usize,
     /// Other climb angles of the grid that name this same condition (at 0 m/s, where the climb
     /// angle means nothing, every climb angle names the one hover).
@@ -53,20 +78,98 @@ impl StartSet {
 }
 
 impl ExpansionPlan {
+    /// The plan of the conditions `source` makes.
+    pub fn new(name: String, definition_json: String, source: Arc<dyn ConditionSource>) -> Self {
+        Self {
+            name,
+            definition_json,
+            source,
+        }
+    }
+
+    /// A plan of listed conditions and start sets (a condition's `start_set` indexes
+    /// `start_sets`).
+    pub fn listed(
+        name: String,
+        definition_json: String,
+        conditions: Vec<PlannedCondition>,
+        start_sets: Vec<StartSet>,
+    ) -> Self {
+        Self::new(
+            name,
+            definition_json,
+            Arc::new(Listed {
+                conditions,
+                start_sets,
+            }),
+        )
+    }
+
+    /// Number of conditions.
+    pub fn condition_count(&self) -> usize {
+        self.source.condition_count()
+    }
+
+    /// Condition `index`.
+    pub fn condition(&self, index: usize) -> PlannedCondition {
+        self.source.condition(index)
+    }
+
+    /// The start set `id`.
+    pub fn start_set(&self, id: usize) -> StartSet {
+        self.source.start_set(id)
+    }
+
     /// Number of jobs.
     pub fn job_count(&self) -> usize {
+        self.source.job_count()
+    }
+
+    /// Grid points merged into another condition (the climb angles at 0 m/s beyond the one),
+    /// and the hover conditions they merge into.
+    pub fn merged_points(&self) -> (usize, usize) {
+        self.source.merged_points()
+    }
+}
+
+/// Conditions given as a list.
+struct Listed {
+    conditions: Vec<PlannedCondition>,
+    start_sets: Vec<StartSet>,
+}
+
+impl ConditionSource for Listed {
+    fn condition_count(&self) -> usize {
+        self.conditions.len()
+    }
+
+    fn condition(&self, index: usize) -> PlannedCondition {
+        self.conditions[index].clone()
+    }
+
+    fn start_set(&self, id: usize) -> StartSet {
+        self.start_sets[id].clone()
+    }
+
+    fn job_count(&self) -> usize {
         self.conditions
             .iter()
             .map(|c| self.start_sets[c.start_set].points.len())
             .sum()
     }
 
-    /// Grid points merged into another condition (the climb angles at 0 m/s beyond the one).
-    pub fn merged_points(&self) -> usize {
-        self.conditions
+    fn merged_points(&self) -> (usize, usize) {
+        let merged = self
+            .conditions
             .iter()
             .map(|c| c.alias_climbs_deg.len())
-            .sum()
+            .sum();
+        let hovers = self
+            .conditions
+            .iter()
+            .filter(|c| !c.alias_climbs_deg.is_empty())
+            .count();
+        (merged, hovers)
     }
 }
 

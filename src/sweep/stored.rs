@@ -63,6 +63,7 @@ impl SweepDefinition {
             polar,
             parameters: s.parameters,
             vary: s.vary,
+            notes: Vec::new(),
         })
     }
 }

@@ -57,9 +57,9 @@ fn parameter_axes_expand_into_the_product_or_one_at_a_time() {
     assert_eq!(one.grid_points().len(), 10);
     // The plan records each condition's values for SQL.
     let plan = one.plan();
-    assert_eq!(plan.conditions[0].parameters.to_json(), "{}");
+    assert_eq!(plan.condition(0).parameters.to_json(), "{}");
     assert_eq!(
-        plan.conditions[2].parameters.to_json(),
+        plan.condition(2).parameters.to_json(),
         r#"{"bird.body_drag_coefficient":0.1}"#
     );
     // A bound as an axis changes the starts of its conditions.
@@ -68,7 +68,7 @@ fn parameter_axes_expand_into_the_product_or_one_at_a_time() {
     )
     .unwrap();
     let plan = floor.plan();
-    let starts = |c: usize| &plan.start_sets[plan.conditions[c].start_set].points;
+    let starts = |c: usize| plan.start_set(plan.condition(c).start_set).points;
     assert_eq!(starts(0)[0][0], 1.5);
     assert_eq!(starts(1)[0][0], 4.5);
 }
@@ -81,13 +81,8 @@ fn sweeps_without_axes_keep_their_definitions_and_hashes() {
             .unwrap();
     let hash = wingbeat::store::sha256_hex(&smoke.canonical_json());
     assert!(hash.starts_with("a40955987342"), "{hash}");
-    assert!(
-        smoke
-            .plan()
-            .conditions
-            .iter()
-            .all(|c| c.parameters.is_empty())
-    );
+    let plan = smoke.plan();
+    assert!((0..plan.condition_count()).all(|c| plan.condition(c).parameters.is_empty()));
 }
 
 #[test]

@@ -220,10 +220,10 @@ fn concurrent_claims_never_hand_out_a_job_twice() {
     let rt = runtime();
     let claimed: Vec<i64> = rt.block_on(async {
         let store = Store::open(&location).await.unwrap();
-        let plan = ExpansionPlan {
-            name: "claims".to_string(),
-            definition_json: "{}".to_string(),
-            conditions: (0..8)
+        let plan = ExpansionPlan::listed(
+            "claims".to_string(),
+            "{}".to_string(),
+            (0..8)
                 .map(|i| PlannedCondition {
                     speed_mps: f64::from(i),
                     climb_deg: 0.0,
@@ -232,8 +232,8 @@ fn concurrent_claims_never_hand_out_a_job_twice() {
                     alias_climbs_deg: Vec::new(),
                 })
                 .collect(),
-            start_sets: vec![StartSet::new(vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400])],
-        };
+            vec![StartSet::new(vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400])],
+        );
         let sweep = store.expand(&plan, false).await.unwrap().sweep;
         let mut tasks = Vec::new();
         for claimer in 0..16 {
@@ -567,7 +567,7 @@ fn sigterm_stops_a_worker_gracefully_and_another_finishes_the_sweep() {
     // SAFETY: `kill` touches no memory of ours; the pid is our own live child's.
     unsafe { libc::kill(worker.child.id() as i32, libc::SIGTERM) };
     let (command, out) = worker.wait();
-    assert_eq!(out.status.code(), Some(130), "{}", command.describe(&out));
+    assert_eq!(out.status.code(), Some(143), "{}", command.describe(&out));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("SIGTERM"),
         "{}",
@@ -679,7 +679,10 @@ fn serve_on_postgresql_shows_the_sweep_and_refuses_writes() {
     assert_eq!(reply.status, 200, "{reply:?}");
     assert!(reply.body.contains("data-name=\"fast\""), "{}", reply.body);
     let reply = server.get("/sweep/fast", &[]);
-    assert!(reply.status == 200 && reply.body.contains("<svg"), "{reply:?}");
+    assert!(
+        reply.status == 200 && reply.body.contains("<svg"),
+        "{reply:?}"
+    );
     let reply = server.get("/query?sql=DELETE%20FROM%20jobs", &[]);
     assert!(
         reply.status == 200 && reply.body.contains("class=\"error\""),

@@ -236,7 +236,7 @@ fn damaged_copy(dir: &Path) -> PathBuf {
 }
 
 #[test]
-fn a_damaged_file_is_found_by_db_check_and_no_command_reads_or_writes_it() {
+fn a_damaged_file_is_found_by_db_check_status_and_serve_and_no_command_writes_it() {
     let dir = tempfile::tempdir().unwrap();
     let bad = damaged_copy(dir.path());
     let before = std::fs::read(&bad).unwrap();
@@ -251,11 +251,26 @@ fn a_damaged_file_is_found_by_db_check_and_no_command_reads_or_writes_it() {
         .expect_failure(2, &["damaged", "wingbeat db check"]);
     // sweep run refuses to write into it, and expands nothing.
     let smoke = Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.toml");
-    TestCommand::new(&["sweep", "run", smoke.to_str().unwrap(), "--db", bad_text]).expect_failure(
-        2,
-        &["damaged", "no command reads or writes", "wingbeat db check"],
+    let refusal = TestCommand::new(&["sweep", "run", smoke.to_str().unwrap(), "--db", bad_text])
+        .expect_failure(
+            2,
+            &[
+                "damaged",
+                "no command writes to a damaged file",
+                &format!("wingbeat db check --db {bad_text}"),
+                &format!("wingbeat db pull --from {bad_text} --into RESCUED.db"),
+            ],
+        );
+    assert!(
+        !refusal.contains("the database`"),
+        "a real path, no placeholder: {refusal}"
     );
     TestCommand::new(&["worker", "--db", bad_text]).expect_failure(2, &["damaged"]);
+    // status and serve say that it is damaged instead of showing its tallies.
+    TestCommand::new(&["sweep", "status", "--db", bad_text])
+        .expect_failure(2, &["damaged", "wingbeat db check"]);
+    TestCommand::new(&["serve", "--port", "0", "--db", bad_text])
+        .expect_failure(2, &["damaged", "wingbeat db check"]);
     assert_eq!(
         std::fs::read(&bad).unwrap(),
         before,
@@ -268,6 +283,159 @@ fn a_damaged_file_is_found_by_db_check_and_no_command_reads_or_writes_it() {
         text.contains("integrity check: ok") && text.contains("nothing is wrong"),
         "{text}"
     );
+}
+
+/// A copy of the whole database of [`damaged_copy`] with `pages` leaf pages of `table`
+/// (found by SQLite's `dbstat`) overwritten with noise: damage that only that table takes.
+fn with_damaged_table(dir: &Path, table: &str, pages: usize) -> PathBuf {
+    let whole = dir.join("whole.db");
+    let leaves: Vec<i64> = crate::util::query_json(
+        &whole,
+        &format!(
+            "SELECT pageno FROM dbstat WHERE name = '{table}' AND pagetype = 'leaf' ORDER BY pageno"
+        ),
+    )
+    .iter()
+    .map(|row| row["pageno"].as_i64().unwrap())
+    .collect();
+    assert!(
+        leaves.len() > pages + 2,
+        "{table} has {} leaf pages",
+        leaves.len()
+    );
+    let bad = dir.join(format!("damaged-{table}.db"));
+    std::fs::copy(&whole, &bad).unwrap();
+    let mut noise = crate::util::uniform_sequence(11);
+    use std::io::{Seek, SeekFrom, Write};
+    let mut file = std::fs::OpenOptions::new().write(true).open(&bad).unwrap();
+    // Pages from the middle of the table, so that rows on both sides survive.
+    for &page in leaves.iter().skip(leaves.len() / 3).take(pages) {
+        let bytes: Vec<u8> = (0..4096).map(|_| (noise() * 256.0) as u8).collect();
+        file.seek(SeekFrom::Start((page as u64 - 1) * 4096))
+            .unwrap();
+        file.write_all(&bytes).unwrap();
+    }
+    bad
+}
+
+#[test]
+fn db_pull_rescues_every_row_a_damaged_file_can_still_give() {
+    let dir = tempfile::tempdir().unwrap();
+    damaged_copy(dir.path());
+    let whole = dir.path().join("whole.db");
+    for table in ["jobs", "solutions"] {
+        rescue_from(
+            dir.path(),
+            &whole,
+            &with_damaged_table(dir.path(), table, 2),
+            table,
+        );
+    }
+}
+
+/// `db pull` of the damaged file `bad` (a copy of `whole` whose `table` took the damage):
+/// a whole, resumable copy with every row that could be read, which a run finishes to the
+/// whole file's results.
+fn rescue_from(dir: &Path, whole: &Path, bad: &Path, table: &str) {
+    let rescued = dir.join(format!("rescued-{table}.db"));
+    let mut pull = TestCommand::new(&["db", "pull", "--from"])
+        .arg(bad)
+        .arg("--into")
+        .arg(&rescued);
+    let out = pull.output();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{}", pull.describe(&out));
+    assert!(
+        stdout.contains("is damaged: every row that could be read is in"),
+        "{}",
+        pull.describe(&out)
+    );
+    // The copy is whole and a resumable sweep.
+    TestCommand::new(&["db", "check", "--db", rescued.to_str().unwrap()]).stdout();
+    // Every solution it holds is the whole file's, to the bit, where it was read.
+    let solutions = |db: &Path| -> std::collections::BTreeSet<String> {
+        crate::util::query_json(
+            db,
+            "SELECT speed_mps, start_index, power_w, frequency_hz, elevation_amplitude_deg FROM solutions_view",
+        )
+        .into_iter()
+        .map(|row| serde_json::Value::Object(row).to_string())
+        .collect()
+    };
+    let (from_whole, from_rescue) = (solutions(whole), solutions(&rescued));
+    assert!(
+        from_rescue.is_subset(&from_whole),
+        "nothing invented: {:?}",
+        from_rescue.difference(&from_whole).collect::<Vec<_>>()
+    );
+    let all = count(whole, "SELECT COUNT(*) FROM solutions");
+    let copied = count(&rescued, "SELECT COUNT(*) FROM solutions");
+    if table == "jobs" {
+        // The jobs took the damage: every solution is still readable, and each is placed.
+        assert_eq!(copied, all, "{stdout}");
+    } else {
+        assert!(copied > 0 && copied < all, "{copied} of {all}: {stdout}");
+    }
+    let said: Vec<&str> = stdout.lines().filter(|l| l.starts_with("  - ")).collect();
+    assert!(
+        said.iter()
+            .any(|l| l.contains(&format!("{table}: ")) && l.contains("lost: ids")),
+        "the damaged table says what it lost: {stdout}"
+    );
+    // Running the same sweep on the copy finishes it with the whole file's results.
+    let sweep = dir.join("fast.toml");
+    sweep_run(&sweep, &rescued);
+    assert_complete_and_unique(&rescued);
+    assert_eq!(results(&rescued), results(whole), "{stdout}");
+}
+
+#[test]
+fn a_value_changed_behind_the_stores_back_is_found_by_db_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), FAST_SWEEP);
+    let db = dir.path().join("flipped.db");
+    sweep_run(&sweep, &db);
+    TestCommand::new(&["db", "check", "--db", db.to_str().unwrap()]).stdout();
+    let (elevation, power) = runtime().block_on(async {
+        let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}", db.display()))
+            .await
+            .unwrap();
+        // A degree of elevation on one run; and the global power of a condition, in the row
+        // and in the table that holds it alone.
+        let elevation: i64 = sqlx::query_scalar(
+            "UPDATE solutions SET elevation_amplitude_deg = elevation_amplitude_deg + 16 \
+             WHERE id = (SELECT MIN(id) FROM solutions) RETURNING id",
+        )
+        .fetch_one(&pool)
+        .await
+        .unwrap();
+        let power: i64 = sqlx::query_scalar(
+            "UPDATE solutions SET power_w = power_w * 0.99 \
+             WHERE id = (SELECT MAX(id) FROM solutions) RETURNING id",
+        )
+        .fetch_one(&pool)
+        .await
+        .unwrap();
+        pool.close().await;
+        (elevation, power)
+    });
+    let out = TestCommand::new(&["db", "check", "--db", db.to_str().unwrap()]).output();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains(&format!(
+            "2 solutions hold values that differ from their checksum, changed after they were stored: solution_id {elevation}, {power}"
+        )),
+        "{text}"
+    );
+    // A copy keeps the checksum it was stored with, so the change is found there too.
+    let copy = dir.path().join("copy.db");
+    TestCommand::new(&["db", "pull", "--from", db.to_str().unwrap(), "--into"])
+        .arg(&copy)
+        .stdout();
+    let out = TestCommand::new(&["db", "check", "--db", copy.to_str().unwrap()]).output();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("2 solutions hold values that differ"));
 }
 
 #[test]
@@ -427,6 +595,16 @@ fn a_full_disk_stops_the_run_with_what_was_kept_and_the_rerun_finishes_it() {
     let error: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
     assert_eq!(error.len(), 1, "one sentence: {stderr}");
     assert_eq!(error[0].matches("full").count(), 1, "said once: {stderr}");
+    // Either the file alone holds every committed row, or the message says that its log
+    // holds some and must be kept with it.
+    let log = disk.path().join("sweep.db-wal");
+    let log_left = std::fs::metadata(&log).is_ok_and(|m| m.len() > 0);
+    let alone = tempfile::tempdir().unwrap();
+    std::fs::copy(&db, alone.path().join("sweep.db")).unwrap();
+    let in_file_alone = count(
+        &alone.path().join("sweep.db"),
+        "SELECT COUNT(*) FROM jobs WHERE state IN ('done', 'failed')",
+    );
     let kept = count(
         &db,
         "SELECT COUNT(*) FROM jobs WHERE state IN ('done', 'failed')",
@@ -437,6 +615,17 @@ fn a_full_disk_stops_the_run_with_what_was_kept_and_the_rerun_finishes_it() {
         error[0].contains(&format!("the {kept} jobs this run committed")),
         "{stderr}"
     );
+    if log_left {
+        assert!(
+            error[0].contains("sweep.db-wal beside the file: keep the two together"),
+            "the log holds committed work, and the message says so: {stderr}"
+        );
+    } else {
+        assert_eq!(
+            in_file_alone, kept,
+            "the file alone holds every committed row"
+        );
+    }
     std::fs::remove_file(&filler).unwrap();
     sweep_run(&sweep, &db);
     assert_complete_and_unique(&db);
@@ -507,22 +696,22 @@ fn a_condition_marked_infeasible_is_revived_by_a_start_that_converges() {
         levels: 2,
         ..Default::default()
     };
-    let plan = ExpansionPlan {
-        name: "revive".to_string(),
-        definition_json: "{}".to_string(),
-        conditions: vec![PlannedCondition {
+    let plan = ExpansionPlan::listed(
+        "revive".to_string(),
+        "{}".to_string(),
+        vec![PlannedCondition {
             speed_mps: 1.0,
             climb_deg: -60.0,
             parameters: Default::default(),
             start_set: 0,
             alias_climbs_deg: Vec::new(),
         }],
-        start_sets: vec![StartSet::new(
+        vec![StartSet::new(
             (0..32)
                 .map(|i| wingbeat::optimise::paper_five(spec.start_point(i)))
                 .collect(),
         )],
-    };
+    );
     let outcome = |job: &wingbeat::store::ClaimedJob, converged: bool| {
         let mut run = RunResult::panicked(&spec, job.start_index, String::new());
         run.converged = converged;

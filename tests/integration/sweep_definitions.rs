@@ -30,7 +30,7 @@ fn shipped_sweeps_expand_to_their_grids() {
         let sweep = load(file);
         assert_eq!(sweep.conditions().len(), conditions, "{file}");
         assert_eq!(sweep.problem.start_count(), starts, "{file}");
-        assert_eq!(sweep.job_count(), conditions * starts, "{file}");
+        assert_eq!(sweep.job_count(), (conditions * starts) as u64, "{file}");
     }
     let cruise = load("cruise.toml");
     assert_eq!(cruise.speeds_mps[1], 0.5);

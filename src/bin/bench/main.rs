@@ -116,10 +116,10 @@ fn claims_per_second(url: &str, clients: usize) -> (f64, bool) {
         .expect("runtime");
     runtime.block_on(async {
         let store = Store::open(&location).await.expect("open");
-        let plan = ExpansionPlan {
-            name: format!("claims-{}", std::process::id()),
-            definition_json: "{}".to_string(),
-            conditions: (0..32)
+        let plan = ExpansionPlan::listed(
+            format!("claims-{}", std::process::id()),
+            "{}".to_string(),
+            (0..32)
                 .map(|i| PlannedCondition {
                     speed_mps: f64::from(i),
                     climb_deg: 0.0,
@@ -128,8 +128,8 @@ fn claims_per_second(url: &str, clients: usize) -> (f64, bool) {
                     alias_climbs_deg: Vec::new(),
                 })
                 .collect(),
-            start_sets: vec![StartSet::new(vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400])],
-        };
+            vec![StartSet::new(vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400])],
+        );
         let sweep = store.expand(&plan, false).await.expect("expand").sweep;
         let begin = Instant::now();
         let mut tasks = Vec::new();

@@ -151,3 +151,120 @@ fn an_old_schema_is_refused_by_the_read_only_commands_and_upgraded_by_db_upgrade
     wingbeat_ok(&["db", "upgrade", "--db", db]);
     assert!(query().stdout().contains('0'));
 }
+
+#[test]
+fn a_grid_too_large_is_refused_before_anything_is_built_or_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("none.db");
+    // About 9×10⁹ conditions: counted, never built.
+    let huge = write_sweep(
+        dir.path(),
+        "name = \"huge\"\n[grid]\nspeed_mps = { from = 0, to = 99.999, step = 0.001 }\n\
+         climb_deg = { from = -90, to = 90, step = 0.002 }\n",
+    );
+    for command in [["sweep", "run"], ["sweep", "expand"]] {
+        let stderr = TestCommand::new(&command)
+            .arg(&huge)
+            .db(&db)
+            .expect_failure(
+                2,
+                &[
+                    "fast.toml:2: key `grid`",
+                    "9000010000 conditions × 243 starts = 2187002430000 jobs",
+                    "more than the limit of 10000000",
+                    "TB expanded",
+                    "`--max-jobs` raises the limit",
+                ],
+            );
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(!db.exists(), "nothing is opened for writing");
+    }
+    // A list of five million values is refused by its length alone.
+    let long: Vec<String> = (0..5_000_000).map(|i| format!("{}", i % 30)).collect();
+    let listed = write_sweep(
+        dir.path(),
+        &format!(
+            "name = \"long\"\n[grid]\nspeed_mps = [{}]\nclimb_deg = 0\n",
+            long.join(", ")
+        ),
+    );
+    TestCommand::new(&["sweep", "run"])
+        .arg(&listed)
+        .db(&db)
+        .expect_failure(2, &["grid.speed_mps", "5000000 values; at most 100000"]);
+    assert!(!db.exists());
+    // The limit is the caller's to raise.
+    let medium = write_sweep(
+        dir.path(),
+        "name = \"medium\"\n[grid]\nspeed_mps = [4, 8]\nclimb_deg = [0, 10]\n",
+    );
+    TestCommand::new(&["sweep", "expand"])
+        .arg(&medium)
+        .db(&db)
+        .arg("--max-jobs")
+        .arg("100")
+        .expect_failure(2, &["4 conditions × 243 starts = 972 jobs", "limit of 100"]);
+    assert!(!db.exists());
+    TestCommand::new(&["sweep", "expand"])
+        .arg(&medium)
+        .db(&db)
+        .arg("--max-jobs")
+        .arg("972")
+        .expect_success();
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs"), 972);
+}
+
+#[test]
+fn a_value_given_twice_on_an_axis_is_one_condition_and_said_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(
+        dir.path(),
+        &FAST_SWEEP.replace("speed_mps = [6, 14]", "speed_mps = [8, 8.0, 8, 14]"),
+    );
+    let db = dir.path().join("twice.db");
+    let out = TestCommand::new(&["sweep", "expand"])
+        .arg(&sweep)
+        .db(&db)
+        .expect_success();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("grid.speed_mps gives 8 more than once; the grid has each value once"),
+        "{stderr}"
+    );
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM conditions"), 2);
+    // The definition is the one written without the repeats: the same hash.
+    let once = write_sweep(
+        dir.path(),
+        &FAST_SWEEP.replace("speed_mps = [6, 14]", "speed_mps = [8, 14]"),
+    );
+    TestCommand::new(&["sweep", "expand"])
+        .arg(&once)
+        .db(&db)
+        .expect_success();
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM sweeps"), 1);
+}
+
+#[test]
+fn expanding_a_large_grid_takes_the_memory_of_a_chunk() {
+    // 3721 conditions × 243 starts = 904,203 jobs; the plan makes conditions one at a time.
+    let definition = wingbeat::sweep::SweepDefinition::parse(
+        "name = \"large\"\n[grid]\nspeed_mps = { from = 0.5, to = 30.5, step = 0.5 }\n\
+         climb_deg = { from = -60, to = 60, step = 2 }\n",
+        "large.toml",
+        Path::new("."),
+    )
+    .unwrap();
+    let plan = definition.plan();
+    assert_eq!(plan.condition_count(), 3721);
+    assert_eq!(plan.job_count(), 904_203);
+    // Every condition by index is the one the whole grid lists, in its order.
+    let points = definition.grid_points();
+    for index in [0, 1, 60, 61, 1860, 3720] {
+        let c = plan.condition(index);
+        assert_eq!(
+            (c.speed_mps, c.climb_deg),
+            (points[index].speed_mps, points[index].climb_deg),
+            "{index}"
+        );
+    }
+}

@@ -25,7 +25,7 @@ fn expansion_is_idempotent_and_counts_match_the_definition() {
             assert!(first.created && !again.created);
             assert_eq!(first.sweep.id, again.sweep.id);
             let status = store.status(Some(&definition.name)).await.unwrap();
-            assert_eq!(status[0].pending as usize, definition.job_count(), "{file}");
+            assert_eq!(status[0].pending as u64, definition.job_count(), "{file}");
             assert_eq!(
                 status[0].conditions as usize,
                 definition.conditions().len(),
