@@ -1,15 +1,28 @@
 //! Pages kept until what they show changes: each entry is drawn once for a version of its data
 //! (a sweep's count of ended jobs, which every commit changes), and while it is drawn the
-//! other requests for it wait for that drawing rather than draw it again, so that twenty
-//! readers of a running sweep cost one drawing per commit.
+//! other requests for it wait for that drawing rather than draw it again. A page is drawn at
+//! most once every [`FRESH_FOR`], however often its sweep commits, so that twenty readers of a
+//! running sweep cost one drawing every two seconds: as often as the page refreshes itself.
 
+use axum::body::Bytes;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 /// Entries kept at most; beyond, the cache starts afresh (pages are cheap to draw once).
 const MOST_ENTRIES: usize = 512;
 
-type Slot = Arc<tokio::sync::Mutex<Option<(i64, Arc<String>)>>>;
+/// A page drawn this recently is shown whatever its version: the page's own refresh period.
+pub const FRESH_FOR: Duration = Duration::from_secs(2);
+
+type Slot = Arc<tokio::sync::Mutex<Option<Kept>>>;
+
+/// A drawn page: its version, when it was drawn, its bytes.
+struct Kept {
+    version: i64,
+    drawn: Instant,
+    page: Bytes,
+}
 
 /// Drawn pages by key.
 #[derive(Default)]
@@ -19,12 +32,13 @@ pub struct Cache {
 
 impl Cache {
     /// The page `key` at `version`: the one kept if it is of that version, else `draw`'s.
+    /// Kept as bytes, so that answering with it copies nothing.
     pub async fn get_or_draw<E>(
         &self,
         key: String,
         version: i64,
         draw: impl AsyncFnOnce() -> Result<String, E>,
-    ) -> Result<Arc<String>, E> {
+    ) -> Result<Bytes, E> {
         let slot = {
             let mut entries = self.entries.lock().unwrap_or_else(|e| e.into_inner());
             if entries.len() >= MOST_ENTRIES && !entries.contains_key(&key) {
@@ -33,14 +47,52 @@ impl Cache {
             Arc::clone(entries.entry(key).or_default())
         };
         let mut kept = slot.lock().await;
-        if let Some((at, page)) = kept.as_ref()
-            && *at == version
+        if let Some(k) = kept.as_ref()
+            && (k.version == version || k.drawn.elapsed() < FRESH_FOR)
         {
-            return Ok(Arc::clone(page));
+            return Ok(k.page.clone());
         }
-        let page = Arc::new(draw().await?);
-        *kept = Some((version, Arc::clone(&page)));
+        let page = Bytes::from(draw().await?);
+        *kept = Some(Kept {
+            version,
+            drawn: Instant::now(),
+            page: page.clone(),
+        });
         Ok(page)
+    }
+}
+
+/// Stored definitions as parsed, by their hash: parsing one (its bird, its polar's spline)
+/// costs about a tenth of a second, which a page pays once.
+#[derive(Default)]
+pub struct Definitions {
+    parsed: Mutex<HashMap<String, Arc<crate::sweep::SweepDefinition>>>,
+}
+
+impl Definitions {
+    /// The definition of the stored sweep `sweep`.
+    pub fn of(
+        &self,
+        sweep: &crate::store::StoredSweep,
+    ) -> crate::Result<Arc<crate::sweep::SweepDefinition>> {
+        let hash = &sweep.definition_hash;
+        if let Some(found) = self
+            .parsed
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(hash)
+        {
+            return Ok(Arc::clone(found));
+        }
+        let parsed = Arc::new(crate::sweep::SweepDefinition::from_canonical_json(
+            &sweep.definition_json,
+        )?);
+        let mut parsed_all = self.parsed.lock().unwrap_or_else(|e| e.into_inner());
+        if parsed_all.len() >= MOST_ENTRIES {
+            parsed_all.clear();
+        }
+        parsed_all.insert(hash.clone(), Arc::clone(&parsed));
+        Ok(parsed)
     }
 }
 

@@ -126,7 +126,38 @@ pub(crate) struct Served {
     pages: Arc<Store>,
     queries: Arc<Store>,
     cache: Arc<cache::Cache>,
+    definitions: Arc<cache::Definitions>,
     shown: Arc<Shown>,
+}
+
+impl Served {
+    /// A number that changes whenever a SQLite file is written: the sizes and modification
+    /// times of the file and of its write-ahead log, which every commit (and every runner's
+    /// heartbeat) changes, read without a query. `None` on PostgreSQL.
+    pub(crate) fn file_version(&self) -> Option<i64> {
+        let crate::store::Location::Sqlite(path) = self.pages.location() else {
+            return None;
+        };
+        let mut log = path.clone().into_os_string();
+        log.push("-wal");
+        let stamp = |p: &std::path::Path| {
+            std::fs::metadata(p).ok().map_or((0, 0), |m| {
+                let modified = m
+                    .modified()
+                    .ok()
+                    .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                    .map_or(0, |d| d.as_nanos() as u64);
+                (m.len(), modified)
+            })
+        };
+        let (file, log) = (stamp(path), stamp(std::path::Path::new(&log)));
+        let mixed = [file.0, file.1, log.0, log.1]
+            .iter()
+            .fold(0xcbf2_9ce4_8422_2325u64, |h, x| {
+                (h ^ x).wrapping_mul(0x0100_0000_01b3)
+            });
+        Some(mixed as i64)
+    }
 }
 
 /// How the database's location is shown on a page: every form of its location that a
@@ -175,6 +206,7 @@ pub fn router(pages: Store, queries: Store, guard: Guard) -> Router {
         pages: Arc::new(pages),
         queries: Arc::new(queries),
         cache: Arc::new(cache::Cache::default()),
+        definitions: Arc::new(cache::Definitions::default()),
         shown,
     };
     Router::new()

@@ -8,11 +8,11 @@ use crate::commands;
 use crate::optimise::{OptimumClass, ProblemSpec, same_point};
 use crate::store::{SolutionRow, Store, Truncated};
 use crate::sweep::SweepDefinition;
+use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
 use axum::http::{StatusCode, header};
 use axum::response::{Html, IntoResponse, Response};
 use maud::{DOCTYPE, Markup, PreEscaped, html};
-use std::sync::Arc;
 
 /// A page's failure: a missing thing (404), a refused or limited query (400), or a store
 /// error (500), as one sentence with the database named by its file name alone.
@@ -41,7 +41,7 @@ impl IntoResponse for Failure {
     }
 }
 
-type Page = Result<Html<String>, Failure>;
+type Page = Result<Html<Bytes>, Failure>;
 
 /// Runs a read of the store, its failure a page's.
 async fn read<T>(
@@ -132,20 +132,40 @@ fn short(x: f64) -> String {
 
 /// The sweeps page: the table refreshes itself every two seconds while the page is open.
 pub async fn sweeps_page(State(served): State<Served>) -> Page {
-    let table = read(&served, async |store| sweeps_table(store).await).await?;
-    Ok(Html(
+    let table = sweeps_kept(&served).await?;
+    let table = PreEscaped(String::from_utf8_lossy(&table).into_owned());
+    Ok(Html(Bytes::from(
         page(
             "sweeps",
             html! { div id="sweeps" data-refresh="/fragment/sweeps" { (table) } },
         )
         .into_string(),
-    ))
+    )))
+}
+
+/// The sweeps table, kept while the file is unchanged and for at most a few seconds (a
+/// runner's heartbeat ages without a write).
+async fn sweeps_kept(served: &Served) -> Result<Bytes, Failure> {
+    let Some(version) = served.file_version() else {
+        let table = read(served, async |store| sweeps_table(store).await).await?;
+        return Ok(Bytes::from(table.into_string()));
+    };
+    let now_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs() as i64);
+    served
+        .cache
+        .get_or_draw("sweeps".to_string(), version ^ (now_s / 5), async || {
+            read(served, async |store| sweeps_table(store).await)
+                .await
+                .map(|t| t.into_string())
+        })
+        .await
 }
 
 /// The sweeps table alone, for the page's refresh.
 pub async fn sweeps_fragment(State(served): State<Served>) -> Page {
-    let table = read(&served, async |store| sweeps_table(store).await).await?;
-    Ok(Html(table.into_string()))
+    Ok(Html(sweeps_kept(&served).await?))
 }
 
 /// Each sweep's jobs by state, its conditions, rate and ETA, and the runners holding its jobs.
@@ -229,70 +249,90 @@ async fn sweep_of(store: &Store, name: &str) -> crate::Result<crate::store::Stor
 /// One sweep: its definition, its power curve and global solutions so far (growing while it
 /// runs, each point linking to its condition), and a link to the report's figures of it.
 pub async fn sweep_page(State(served): State<Served>, Path(name): Path<String>) -> Page {
-    let (sweep, finished) = read(&served, async |store| {
-        let sweep = sweep_of(store, &name).await?;
-        let status = store.status(Some(&name)).await?;
-        let finished = status
-            .first()
-            .is_some_and(|s| s.expanded && s.pending + s.running == 0);
-        Ok((sweep, finished))
-    })
-    .await?;
-    let live = sweep_live(&served, &name).await?;
-    let definition: serde_json::Value =
-        serde_json::from_str(&sweep.definition_json).unwrap_or_default();
-    let pretty = serde_json::to_string_pretty(&definition).unwrap_or_default();
-    let fragment = format!("/fragment/sweep/{}", encode(&name));
-    Ok(Html(
-        page(
-            &format!("sweep {name}"),
-            html! {
-                @if let Some(description) = definition.get("description").and_then(|d| d.as_str()) {
-                    p class="description" { (description) }
-                }
-                @if finished {
-                    div id="live" { (PreEscaped(live.as_str())) }
-                } @else {
-                    div id="live" data-refresh=(fragment) { (PreEscaped(live.as_str())) }
-                }
-                p { a class="report-figures" href=(format!("{}/figures", sweep_href(&name))) { "The report's figures of this sweep" } }
-                details {
-                    summary { "Its definition (the stored canonical JSON)" }
-                    pre class="definition" { (pretty) }
-                }
-            },
-        )
-        .into_string(),
-    ))
+    let (version, other) = sweep_version(&served, &name).await?;
+    let page = served
+        .cache
+        .get_or_draw(format!("sweep/{name}"), version, async || {
+            let (sweep, finished) = read(&served, async |store| {
+                let sweep = sweep_of(store, &name).await?;
+                let status = store.status(Some(&name)).await?;
+                let finished = status
+                    .first()
+                    .is_some_and(|s| s.expanded && s.pending + s.running == 0);
+                Ok((sweep, finished))
+            })
+            .await?;
+            let live = sweep_live(&served, &name, version, other.as_deref()).await?;
+            let definition: serde_json::Value =
+                serde_json::from_str(&sweep.definition_json).unwrap_or_default();
+            let pretty = serde_json::to_string_pretty(&definition).unwrap_or_default();
+            let fragment = format!("/fragment/sweep/{}", encode(&name));
+            let live = PreEscaped(String::from_utf8_lossy(&live).into_owned());
+            Ok(page(
+                &format!("sweep {name}"),
+                html! {
+                    @if let Some(description) = definition.get("description").and_then(|d| d.as_str()) {
+                        p class="description" { (description) }
+                    }
+                    @if finished {
+                        div id="live" { (live) }
+                    } @else {
+                        div id="live" data-refresh=(fragment) { (live) }
+                    }
+                    p { a class="report-figures" href=(format!("{}/figures", sweep_href(&name))) { "The report's figures of this sweep" } }
+                    details {
+                        summary { "Its definition (the stored canonical JSON)" }
+                        pre class="definition" { (pretty) }
+                    }
+                },
+            )
+            .into_string())
+        })
+        .await?;
+    Ok(Html(page))
 }
 
 /// The part of a sweep's page that grows while it runs, for the page's refresh.
 pub async fn sweep_fragment(State(served): State<Served>, Path(name): Path<String>) -> Page {
-    let live = sweep_live(&served, &name).await?;
-    Ok(Html(live.as_str().to_string()))
+    let (version, other) = sweep_version(&served, &name).await?;
+    Ok(Html(
+        sweep_live(&served, &name, version, other.as_deref()).await?,
+    ))
+}
+
+/// The version of what a sweep's page shows: the ended jobs of the sweep and of the other
+/// power formulation's sweep, which every commit to them changes (and no other's); and that
+/// sweep's name where it is stored.
+async fn sweep_version(served: &Served, name: &str) -> Result<(i64, Option<String>), Failure> {
+    let other = sibling(name);
+    read(served, async |store| {
+        let twin = store.find_sweep(&other).await?.map(|t| t.name);
+        let sweep = sweep_of(store, name).await?;
+        let mut version = store.jobs_ended(sweep.id).await?;
+        if let Some(twin) = &twin {
+            let twin = sweep_of(store, twin).await?;
+            version = version * 1_000_003 + store.jobs_ended(twin.id).await?;
+        }
+        Ok((version, twin))
+    })
+    .await
 }
 
 /// A sweep's power curve and table of global solutions so far, kept until its next commit.
-async fn sweep_live(served: &Served, name: &str) -> Result<Arc<String>, Failure> {
-    let other = sibling(name);
-    let (version, has_other) = read(served, async |store| {
-        let sweep = sweep_of(store, name).await?;
-        let mut version = store.jobs_ended(sweep.id).await?;
-        let twin = store.find_sweep(&other).await?;
-        if let Some(twin) = &twin {
-            version = version * 1_000_003 + store.jobs_ended(twin.id).await?;
-        }
-        Ok((version, twin.is_some()))
-    })
-    .await?;
+async fn sweep_live(
+    served: &Served,
+    name: &str,
+    version: i64,
+    other: Option<&str>,
+) -> Result<Bytes, Failure> {
     served
         .cache
-        .get_or_draw(format!("sweep/{name}"), version, async || {
+        .get_or_draw(format!("live/{name}"), version, async || {
             read(served, async |store| {
                 let globals = store.global_solutions(name).await?;
                 let mut curves = vec![(name.to_string(), globals.clone())];
-                if has_other {
-                    curves.push((other.clone(), store.global_solutions(&other).await?));
+                if let Some(other) = other {
+                    curves.push((other.to_string(), store.global_solutions(other).await?));
                 }
                 Ok(live_part(name, &curves, &globals).into_string())
             })
@@ -334,12 +374,8 @@ fn live_part(name: &str, curves: &[(String, Vec<SolutionRow>)], globals: &[Solut
 
 /// The report's own figures of a sweep (figures 5, 6 and 7, or 8), from what has finished.
 pub async fn figures_page(State(served): State<Served>, Path(name): Path<String>) -> Page {
-    let version = read(&served, async |store| {
-        let sweep = sweep_of(store, &name).await?;
-        store.jobs_ended(sweep.id).await
-    })
-    .await?;
-    let body = served
+    let (version, _) = sweep_version(&served, &name).await?;
+    let page = served
         .cache
         .get_or_draw(format!("figures/{name}"), version, async || {
             read(&served, async |store| {
@@ -352,27 +388,24 @@ pub async fn figures_page(State(served): State<Served>, Path(name): Path<String>
                     }
                     _ => Vec::new(),
                 };
-                Ok(html! {
-                    p { a href=(sweep_href(&name)) { "back to the sweep" } }
-                    @if figures.is_empty() {
-                        p { "No global solution yet." }
-                    }
-                    @for (_, figure) in &figures {
-                        div class="figure-report" { (PreEscaped(figure.to_svg())) }
-                    }
-                }
+                Ok(page(
+                    &format!("sweep {name}: the report's figures"),
+                    html! {
+                        p { a href=(sweep_href(&name)) { "back to the sweep" } }
+                        @if figures.is_empty() {
+                            p { "No global solution yet." }
+                        }
+                        @for (_, figure) in &figures {
+                            div class="figure-report" { (PreEscaped(figure.to_svg())) }
+                        }
+                    },
+                )
                 .into_string())
             })
             .await
         })
         .await?;
-    Ok(Html(
-        page(
-            &format!("sweep {name}: the report's figures"),
-            PreEscaped(body.as_str().to_string()),
-        )
-        .into_string(),
-    ))
+    Ok(Html(page))
 }
 
 /// Runs of one condition that reach the same optimum ([`same_point`]), lowest power first:
@@ -405,90 +438,91 @@ pub async fn condition_page(
     State(served): State<Served>,
     Path((name, index)): Path<(String, i64)>,
 ) -> Page {
-    let (condition, runs, problem) = read(&served, async |store| {
-        let sweep = sweep_of(store, &name).await?;
-        let condition = store.condition_at(&name, index).await?;
-        let runs = store.condition_solutions(&name, index).await?;
-        let problem = match (
-            &condition,
-            SweepDefinition::from_canonical_json(&sweep.definition_json),
-        ) {
-            (Some(c), Ok(definition)) => definition.variant(&c.parameters).ok().map(|v| v.problem),
-            _ => None,
-        };
-        Ok((condition, runs, problem))
-    })
-    .await?;
-    let Some(condition) = condition else {
-        return Err(Failure(
-            StatusCode::NOT_FOUND,
-            format!("sweep {name} has no condition {index}"),
-        ));
-    };
-    let title = format!(
-        "{name}: {} m/s, climb {}°",
-        short(condition.speed_mps),
-        short(condition.climb_deg)
-    );
-    let classes = [
-        OptimumClass::Global,
-        OptimumClass::NearGlobal,
-        OptimumClass::Local,
-    ];
-    Ok(Html(
-        page(
-            &title,
-            html! {
-                p { a href=(sweep_href(&name)) { "back to the sweep" } }
-                @if runs.is_empty() {
-                    p { "No converged run here yet." }
-                }
-                @for class in classes {
-                    @let of: Vec<&SolutionRow> = runs.iter().filter(|r| r.class == class.name()).collect();
-                    @if !of.is_empty() {
-                        @let optima = distinct_optima(&of, problem.as_ref());
-                        h2 { (class.name()) " (" (of.len()) " runs, " (optima.len()) " distinct)" }
-                        table class=(class.name()) {
-                            tr {
-                                th { "start" } th { "runs" } th { "power (W)" } th { "f (Hz)" } th { "Φ (°)" } th { "Θ (°)" }
-                                th { "γ (°)" } th { "E" } th { "flight (W)" } th { "induced (W)" }
-                                th { "profile (W)" } th { "deficit (W)" }
-                            }
-                            @for (r, count) in &optima {
-                                @let budget = r.energy.budget();
-                                tr {
-                                    td { a href=(solution_href(r.solution_id)) { (r.start_index) } }
-                                    td class="count" { (count) }
-                                    td { (format!("{:.3}", r.power_w)) }
-                                    td { (format!("{:.2}", r.frequency_hz)) }
-                                    td { (format!("{:.1}", r.elevation_amplitude_deg)) }
-                                    td { (format!("{:.1}", r.pronation_amplitude_deg)) }
-                                    td { (format!("{:.1}", r.stroke_plane_deg)) }
-                                    td { (format!("{:.2}", r.extension_amplitude)) }
-                                    @match budget {
-                                        Some(b) => {
-                                            td { (format!("{:.2}", b.flight_power_w)) }
-                                            td { (format!("{:.2}", b.induced_power_w)) }
-                                            td { (format!("{:.2}", b.profile_power_w)) }
-                                            td { (format!("{:.2}", b.energy_deficit_w())) }
-                                        }
-                                        None => { td {} td {} td {} td {} }
-                                    }
+    let (version, _) = sweep_version(&served, &name).await?;
+    let drawn = served
+        .cache
+        .get_or_draw(format!("condition/{name}/{index}"), version, async || {
+            let (condition, runs, problem) = read(&served, async |store| {
+                let sweep = sweep_of(store, &name).await?;
+                let condition = store.condition_at(&name, index).await?;
+                let runs = store.condition_solutions(&name, index).await?;
+                let problem = match (&condition, served.definitions.of(&sweep)) {
+                    (Some(c), Ok(definition)) => {
+                        definition.variant(&c.parameters).ok().map(|v| v.problem)
+                    }
+                    _ => None,
+                };
+                Ok((condition, runs, problem))
+            })
+            .await?;
+            let Some(condition) = condition else {
+                return Err(Failure(
+                    StatusCode::NOT_FOUND,
+                    format!("sweep {name} has no condition {index}"),
+                ));
+            };
+            let title = format!(
+                "{name}: {} m/s, climb {}°",
+                short(condition.speed_mps),
+                short(condition.climb_deg)
+            );
+            Ok(page(&title, condition_body(&name, &runs, problem.as_ref())).into_string())
+        })
+        .await?;
+    Ok(Html(drawn))
+}
+
+/// A condition's runs by class, each distinct optimum once with its count.
+fn condition_body(name: &str, runs: &[SolutionRow], problem: Option<&ProblemSpec>) -> Markup {
+    let classes = [OptimumClass::Global, OptimumClass::NearGlobal, OptimumClass::Local];
+    html! {
+        p { a href=(sweep_href(name)) { "back to the sweep" } }
+        @if runs.is_empty() {
+            p { "No converged run here yet." }
+        }
+        @for class in classes {
+            @let of: Vec<&SolutionRow> = runs.iter().filter(|r| r.class == class.name()).collect();
+            @if !of.is_empty() {
+                @let optima = distinct_optima(&of, problem);
+                h2 { (class.name()) " (" (of.len()) " runs, " (optima.len()) " distinct)" }
+                table class=(class.name()) {
+                    tr {
+                        th { "start" } th { "runs" } th { "power (W)" } th { "f (Hz)" } th { "Φ (°)" } th { "Θ (°)" }
+                        th { "γ (°)" } th { "E" } th { "flight (W)" } th { "induced (W)" }
+                        th { "profile (W)" } th { "deficit (W)" }
+                    }
+                    @for (r, count) in &optima {
+                        @let budget = r.energy.budget();
+                        tr {
+                            td { a href=(solution_href(r.solution_id)) { (r.start_index) } }
+                            td class="count" { (count) }
+                            td { (format!("{:.3}", r.power_w)) }
+                            td { (format!("{:.2}", r.frequency_hz)) }
+                            td { (format!("{:.1}", r.elevation_amplitude_deg)) }
+                            td { (format!("{:.1}", r.pronation_amplitude_deg)) }
+                            td { (format!("{:.1}", r.stroke_plane_deg)) }
+                            td { (format!("{:.2}", r.extension_amplitude)) }
+                            @match budget {
+                                Some(b) => {
+                                    td { (format!("{:.2}", b.flight_power_w)) }
+                                    td { (format!("{:.2}", b.induced_power_w)) }
+                                    td { (format!("{:.2}", b.profile_power_w)) }
+                                    td { (format!("{:.2}", b.energy_deficit_w())) }
                                 }
+                                None => { td {} td {} td {} td {} }
                             }
                         }
                     }
                 }
-            },
-        )
-        .into_string(),
-    ))
+            }
+        }
+    }
 }
 
 /// One solution: its kinematics, forces and residual, its energy budget as bars, and the
 /// animated wing. A stored solution never changes, so its page is drawn once.
 pub async fn solution_page(State(served): State<Served>, Path(id): Path<i64>) -> Page {
-    let body = served
+    let page = served
         .cache
         .get_or_draw(format!("solution/{id}"), 0, async || {
             let detail = read(&served, async |store| {
@@ -501,16 +535,18 @@ pub async fn solution_page(State(served): State<Served>, Path(id): Path<i64>) ->
                 })
             })
             .await?;
-            solution_body(&detail).map_err(|e| Failure::of(&served, e))
+            // Drawing the animation takes tens of milliseconds of one core: off the threads
+            // that answer the other requests.
+            let drawn = tokio::task::spawn_blocking(move || solution_body(&detail)).await;
+            match drawn {
+                Ok(body) => body
+                    .map(|body| page(&format!("solution {id}"), PreEscaped(body)).into_string())
+                    .map_err(|e| Failure::of(&served, e)),
+                Err(e) => Err(Failure(StatusCode::INTERNAL_SERVER_ERROR, e.to_string())),
+            }
         })
         .await?;
-    Ok(Html(
-        page(
-            &format!("solution {id}"),
-            PreEscaped(body.as_str().to_string()),
-        )
-        .into_string(),
-    ))
+    Ok(Html(page))
 }
 
 fn solution_body(detail: &crate::store::SolutionDetail) -> crate::Result<String> {

@@ -5,6 +5,7 @@
 //! Markdown table (what `scripts/bench` puts into docs/speed.md and the README).
 
 mod envelope;
+mod serve_load;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -188,6 +189,15 @@ fn main() {
     if let Some(program) = value_of("--envelope") {
         let postgres = value_of("--postgres");
         let rows = envelope::rows(std::path::Path::new(&program), postgres.as_deref());
+        for (what, value) in &rows {
+            println!("{what}: {value}");
+        }
+        write_markdown(markdown.as_deref(), &rows);
+        return;
+    }
+    // `--serve-load PROGRAM`: `wingbeat serve` under load during a sweep, and nothing else.
+    if let Some(program) = value_of("--serve-load") {
+        let rows = serve_load::rows(std::path::Path::new(&program));
         for (what, value) in &rows {
             println!("{what}: {value}");
         }
