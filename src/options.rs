@@ -32,18 +32,22 @@ pub struct OptionKey {
     pub axis: Option<&'static str>,
 }
 
-/// Defines an option set: the struct of optional values (clap's `Args` with the `runner`
-/// feature, serde's `Deserialize` with `deny_unknown_fields`), its [`OptionKey`] table, its
-/// axes, and the function that sets the target settings from the values given.
-macro_rules! option_set {
+/// Defines a struct of options, each field once: its doc, its type, its flag and value name
+/// (any further settings of clap's `arg` and of serde's field), and its parameter axis where it
+/// has one. From it come the struct (clap's `Args` with the `runner` feature, serde's
+/// `Deserialize` with `deny_unknown_fields`) and its [`OptionKey`] table, so that the flag, the
+/// sweep file's key, the Python keyword and the docs cannot drift apart.
+macro_rules! option_struct {
     (
         $(#[doc = $struct_doc:literal])*
-        $name:ident for $target:ty {
+        $name:ident {
             $(
                 $(#[doc = $doc:literal])*
-                $field:ident: $ty:ty, flag $flag:literal, value $value:literal
+                $field:ident: $ty:ty, flag $flag:literal, value $value:expr
                     $(, axis $axis:literal)?
-                    => |$s:ident, $v:ident| $set:expr;
+                    $(, clap($($clap:tt)*))?
+                    $(, serde($($serde:tt)*))?
+                    ;
             )*
         }
     ) => {
@@ -54,8 +58,9 @@ macro_rules! option_set {
         pub struct $name {
             $(
                 $(#[doc = $doc])*
-                #[cfg_attr(feature = "runner", arg(long = $flag, value_name = $value, allow_negative_numbers = true))]
-                pub $field: Option<$ty>,
+                #[cfg_attr(feature = "runner", arg(long = $flag, value_name = $value, allow_negative_numbers = true $(, $($clap)*)?))]
+                $(#[serde($($serde)*)])?
+                pub $field: $ty,
             )*
         }
 
@@ -68,11 +73,41 @@ macro_rules! option_set {
                         flag: $flag,
                         value: $value,
                         doc: concat!($($doc, "\n"),*),
-                        axis: option_set!(@axis $($axis)?),
+                        axis: option_struct!(@axis $($axis)?),
                     },
                 )*
             ];
+        }
+    };
+    (@axis $axis:literal) => { Some($axis) };
+    (@axis) => { None };
+}
 
+/// Defines an option set of optional values ([`option_struct!`], each field an `Option`), its
+/// axes, and the function that sets the target settings from the values given.
+macro_rules! option_set {
+    (
+        $(#[doc = $struct_doc:literal])*
+        $name:ident for $target:ty {
+            $(
+                $(#[doc = $doc:literal])*
+                $field:ident: $ty:ty, flag $flag:literal, value $value:expr
+                    $(, axis $axis:literal)?
+                    => |$s:ident, $v:ident| $set:expr;
+            )*
+        }
+    ) => {
+        option_struct! {
+            $(#[doc = $struct_doc])*
+            $name {
+                $(
+                    $(#[doc = $doc])*
+                    $field: Option<$ty>, flag $flag, value $value $(, axis $axis)?;
+                )*
+            }
+        }
+
+        impl $name {
             /// The options that a sweep's grid may vary, by their axis names.
             pub const AXES: &'static [&'static str] = &[$($($axis,)?)*];
 
@@ -102,8 +137,6 @@ macro_rules! option_set {
             }
         }
     };
-    (@axis $axis:literal) => { Some($axis) };
-    (@axis) => { None };
 }
 
 option_set! {
@@ -121,14 +154,14 @@ option_set! {
             => |s, v| s.wing_mass_override_kg = Some(v);
         /// How power is formed: `point` (the paper's) or `distributed` (each strip's work at
         /// its own velocity; docs/model.md sections 7 and 11).
-        power: PowerMode, flag "power", value "point|distributed" => |s, v| s.power = v;
+        power: PowerMode, flag "power", value PowerMode::CHOICES => |s, v| s.power = v;
         /// How the induced velocity is found: `required` (from the required force) or
         /// `iterated` (from the wings' own mean force, the paper's procedure).
-        induced: InducedMode, flag "induced", value "required|iterated" => |s, v| s.induced = v;
+        induced: InducedMode, flag "induced", value InducedMode::CHOICES => |s, v| s.induced = v;
         /// What the wake charges: `mean` (the paper's disc of the mean force) or
         /// `time-resolved` (also the induced power of the force's change over the beat;
         /// docs/model.md section 5).
-        wake: WakeMode, flag "wake", value "mean|time-resolved" => |s, v| s.wake = v;
+        wake: WakeMode, flag "wake", value WakeMode::CHOICES => |s, v| s.wake = v;
         /// Time points per wingbeat N (400).
         time_steps: usize, flag "time-steps", value "N" => |s, v| s.time_steps = v;
         /// Blade-element strips per wing J (32).
@@ -237,110 +270,42 @@ pub fn flag_of(key: &str) -> String {
     }
 }
 
-/// The problem's options (`[problem]` in a sweep file; `solve`'s flags; the Python package's
-/// keywords): start levels, the frequency ceiling, the wing-intersection constraint, bounds and
-/// fixed variables, in user units. What is not given keeps the paper's (docs/model.md
-/// section 8).
-#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-#[cfg_attr(feature = "runner", derive(clap::Args))]
-pub struct ProblemOptions {
-    /// Start levels per free variable, 1 to 9 (3: the paper's 3⁵ = 243 starts).
-    #[cfg_attr(feature = "runner", arg(long, value_name = "L"))]
-    pub levels: Option<usize>,
-    /// How the starts fill the box: `grid` (the `levels` grid, the paper's) or `sobol` (a
-    /// seeded space-filling design of `sobol_starts` points).
-    #[cfg_attr(feature = "runner", arg(long, value_name = "grid|sobol"))]
-    pub start_design: Option<StartDesign>,
-    /// The Sobol design's number of starts, 1 to 65536 (243 when not given).
-    #[cfg_attr(feature = "runner", arg(long, value_name = "N"))]
-    pub sobol_starts: Option<usize>,
-    /// The Sobol design's scramble seed, 0 to 4294967295 (0 when not given).
-    #[cfg_attr(feature = "runner", arg(long, value_name = "SEED"))]
-    pub sobol_seed: Option<u32>,
-    /// The frequency's upper bound, Hz, or `none` (40 Hz, far above any solution: the paper's
-    /// unbounded hover).
-    #[cfg_attr(feature = "runner", arg(long, value_name = "HZ|none"))]
-    pub frequency_ceiling: Option<Ceiling>,
-    /// Impose the wing-intersection constraint (no hand strip crosses the body's mid-plane).
-    #[cfg_attr(
-        feature = "runner",
-        arg(long, value_name = "BOOL", num_args = 0..=1, default_missing_value = "true")
-    )]
-    pub intersection: Option<bool>,
-    /// A variable's bounds, user units: `frequency_hz=3:9.4` (repeatable; a sweep file's
-    /// `bounds = { frequency_hz = [3, 9.4] }`).
-    #[cfg_attr(feature = "runner", arg(long = "bound", value_name = "NAME=LO:HI"))]
-    #[serde(default, deserialize_with = "bounds_table")]
-    pub bounds: Vec<Bound>,
-    /// A variable fixed at a value, user units: `extension_amplitude=0.25` (repeatable; a
-    /// sweep file's `fix = { extension_amplitude = 0.25 }`); it leaves the problem.
-    #[cfg_attr(feature = "runner", arg(long = "fix", value_name = "NAME=VALUE"))]
-    #[serde(default, deserialize_with = "fix_table")]
-    pub fix: Vec<Fixed>,
+option_struct! {
+    /// The problem's options (`[problem]` in a sweep file; `solve`'s flags; the Python
+    /// package's keywords): start levels, the frequency ceiling, the wing-intersection
+    /// constraint, bounds and fixed variables, in user units. What is not given keeps the
+    /// paper's (docs/model.md section 8).
+    ProblemOptions {
+        /// Start levels per free variable, 1 to 9 (3: the paper's 3⁵ = 243 starts).
+        levels: Option<usize>, flag "levels", value "L";
+        /// How the starts fill the box: `grid` (the `levels` grid, the paper's) or `sobol` (a
+        /// seeded space-filling design of `sobol_starts` points).
+        start_design: Option<StartDesign>, flag "start-design", value StartDesign::CHOICES;
+        /// The Sobol design's number of starts, 1 to 65536 (243 when not given).
+        sobol_starts: Option<usize>, flag "sobol-starts", value "N";
+        /// The Sobol design's scramble seed, 0 to 4294967295 (0 when not given).
+        sobol_seed: Option<u32>, flag "sobol-seed", value "SEED";
+        /// The frequency's upper bound, Hz, or `none` (40 Hz, far above any solution: the
+        /// paper's unbounded hover).
+        frequency_ceiling: Option<Ceiling>, flag "frequency-ceiling", value "HZ|none";
+        /// Impose the wing-intersection constraint (no hand strip crosses the body's
+        /// mid-plane).
+        intersection: Option<bool>, flag "intersection", value "BOOL",
+            clap(num_args = 0..=1, default_missing_value = "true");
+        /// A variable's bounds, user units: `frequency_hz=3:9.4` (repeatable; a sweep file's
+        /// `bounds = { frequency_hz = [3, 9.4] }`); bounds free an asymmetry variable
+        /// (`elevation_offset_deg`, `pronation_offset_deg`, `downstroke_share`), fixed at the
+        /// paper's 0, 0 and 0.5 otherwise.
+        bounds: Vec<Bound>, flag "bound", value "NAME=LO:HI",
+            serde(default, deserialize_with = "bounds_table");
+        /// A variable fixed at a value, user units: `extension_amplitude=0.25` (repeatable; a
+        /// sweep file's `fix = { extension_amplitude = 0.25 }`); it leaves the problem.
+        fix: Vec<Fixed>, flag "fix", value "NAME=VALUE",
+            serde(default, deserialize_with = "fix_table");
+    }
 }
 
 impl ProblemOptions {
-    /// Every option of the set, in order.
-    pub const KEYS: &'static [OptionKey] = &[
-        OptionKey {
-            key: "levels",
-            flag: "levels",
-            value: "L",
-            doc: "Start levels per free variable, 1 to 9 (3: the paper's 3^5 = 243 starts).",
-            axis: None,
-        },
-        OptionKey {
-            key: "start_design",
-            flag: "start-design",
-            value: "grid|sobol",
-            doc: "How the starts fill the box: \"grid\" (the levels grid, the paper's) or \"sobol\" (a seeded Owen-scrambled Sobol design of sobol_starts points).",
-            axis: None,
-        },
-        OptionKey {
-            key: "sobol_starts",
-            flag: "sobol-starts",
-            value: "N",
-            doc: "The Sobol design's number of starts, 1 to 65536 (243).",
-            axis: None,
-        },
-        OptionKey {
-            key: "sobol_seed",
-            flag: "sobol-seed",
-            value: "SEED",
-            doc: "The Sobol design's scramble seed, 0 to 4294967295 (0).",
-            axis: None,
-        },
-        OptionKey {
-            key: "frequency_ceiling",
-            flag: "frequency-ceiling",
-            value: "HZ|none",
-            doc: "The frequency's upper bound, Hz, or \"none\" (40 Hz: the paper's unbounded hover).",
-            axis: None,
-        },
-        OptionKey {
-            key: "intersection",
-            flag: "intersection",
-            value: "BOOL",
-            doc: "Impose the wing-intersection constraint.",
-            axis: None,
-        },
-        OptionKey {
-            key: "bounds",
-            flag: "bound",
-            value: "NAME=LO:HI",
-            doc: "Variables' bounds, user units, by variable (frequency_hz = [3, 9.4]); bounds free an asymmetry variable (elevation_offset_deg, pronation_offset_deg, downstroke_share), fixed at the paper's 0, 0 and 0.5 otherwise.",
-            axis: None,
-        },
-        OptionKey {
-            key: "fix",
-            flag: "fix",
-            value: "NAME=VALUE",
-            doc: "Variables fixed at values, user units (extension_amplitude = 0.25).",
-            axis: None,
-        },
-    ];
-
     /// The problem: the paper's with every value given, checked (a refusal names
     /// `bounds.<variable>`, `fix.<variable>` or `levels`).
     pub fn spec(&self) -> Result<crate::optimise::ProblemSpec, Invalid> {
@@ -409,6 +374,8 @@ pub enum StartDesign {
 
 impl StartDesign {
     const NAMES: [(&'static str, StartDesign); 2] = [("grid", Self::Grid), ("sobol", Self::Sobol)];
+    /// The names a flag or key takes, as its value's name (`grid|sobol`).
+    pub const CHOICES: &'static str = "grid|sobol";
 }
 
 impl std::str::FromStr for StartDesign {

@@ -474,7 +474,11 @@ pub async fn condition_page(
 
 /// A condition's runs by class, each distinct optimum once with its count.
 fn condition_body(name: &str, runs: &[SolutionRow], problem: Option<&ProblemSpec>) -> Markup {
-    let classes = [OptimumClass::Global, OptimumClass::NearGlobal, OptimumClass::Local];
+    let classes = [
+        OptimumClass::Global,
+        OptimumClass::NearGlobal,
+        OptimumClass::Local,
+    ];
     html! {
         p { a href=(sweep_href(name)) { "back to the sweep" } }
         @if runs.is_empty() {

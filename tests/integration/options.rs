@@ -34,6 +34,15 @@ fn program_files() -> Vec<PathBuf> {
         .collect()
 }
 
+/// [`program_files`] but the benchmark's, which, like the tests, switches options on by their
+/// keys (the faces of the program, which must not, are the command line, the page and Python).
+fn face_files() -> Vec<PathBuf> {
+    program_files()
+        .into_iter()
+        .filter(|p| !p.to_string_lossy().contains("src/bin/bench/"))
+        .collect()
+}
+
 /// Whether `text` names `word` as a whole identifier.
 fn names(text: &str, word: &str) -> bool {
     text.match_indices(word).any(|(at, _)| {
@@ -48,7 +57,7 @@ fn names(text: &str, word: &str) -> bool {
 fn every_option_is_named_in_at_most_its_definition_and_the_python_stub() {
     // Options whose keys are plain words (`power`, `strips`, `bird`) name other things too, so
     // the keys with an underscore are the measure, as the issue counted them.
-    let files: Vec<(PathBuf, String)> = program_files()
+    let files: Vec<(PathBuf, String)> = face_files()
         .into_iter()
         .map(|p| {
             let text = std::fs::read_to_string(&p).unwrap();
@@ -127,4 +136,102 @@ fn every_axis_of_a_model_option_is_a_parameter_of_the_grid() {
         let mut options = ModelOptions::default();
         assert!(options.set_axis(axis, 0.5), "{axis}");
     }
+}
+
+/// The arguments clap builds from an option set, by their long flag.
+fn clap_arguments<T: clap::Args>() -> Vec<clap::Arg> {
+    T::augment_args(clap::Command::new("options"))
+        .get_arguments()
+        .cloned()
+        .collect()
+}
+
+/// Each table of keys is what clap builds from the same struct: the same flags, in order, with
+/// the same value names and the first line of the same doc.
+fn assert_keys_are_claps(keys: &[OptionKey], arguments: &[clap::Arg], set: &str) {
+    let flags: Vec<&str> = arguments.iter().filter_map(|a| a.get_long()).collect();
+    let keyed: Vec<&str> = keys.iter().map(|k| k.flag).collect();
+    assert_eq!(flags, keyed, "{set}: clap's flags against the table's");
+    for (key, argument) in keys.iter().zip(arguments) {
+        let names: Vec<String> = argument
+            .get_value_names()
+            .unwrap_or_default()
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
+        assert_eq!(
+            names,
+            [key.value],
+            "{set}: the value name of --{}",
+            key.flag
+        );
+        let help = argument
+            .get_help()
+            .map(|h| h.to_string())
+            .unwrap_or_default();
+        let doc = key.doc.split_whitespace().collect::<Vec<_>>().join(" ");
+        let help = help.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(
+            doc.starts_with(&help),
+            "{set}: --{}'s help is not its doc:\n  help {help}\n  doc  {doc}",
+            key.flag
+        );
+    }
+}
+
+#[test]
+fn every_option_tables_keys_are_claps_arguments() {
+    assert_keys_are_claps(
+        ModelOptions::KEYS,
+        &clap_arguments::<ModelOptions>(),
+        "model",
+    );
+    assert_keys_are_claps(
+        SolverOptions::KEYS,
+        &clap_arguments::<SolverOptions>(),
+        "solver",
+    );
+    assert_keys_are_claps(
+        ProblemOptions::KEYS,
+        &clap_arguments::<ProblemOptions>(),
+        "problem",
+    );
+}
+
+#[test]
+fn no_option_flag_is_spelled_outside_its_definition() {
+    // A flag is clap's from the definition; a program that passes or names one writes it out
+    // and drifts when it is renamed.
+    let flags: Vec<String> = ModelOptions::KEYS
+        .iter()
+        .chain(SolverOptions::KEYS)
+        .chain(ProblemOptions::KEYS)
+        .map(|k| format!("\"--{}\"", k.flag))
+        .collect();
+    let mut failures = Vec::new();
+    for path in program_files() {
+        if path.ends_with("src/options.rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        for flag in &flags {
+            if text.contains(flag.as_str()) {
+                failures.push(format!("{}: {flag}", path.display()));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "flags spelled out:\n{}",
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn the_start_designs_choices_are_its_names() {
+    use wingbeat::options::StartDesign;
+    for name in StartDesign::CHOICES.split('|') {
+        assert!(name.parse::<StartDesign>().is_ok(), "{name}");
+    }
+    assert_eq!(StartDesign::CHOICES.split('|').count(), 2);
 }

@@ -386,30 +386,26 @@ fn evaluation_rows(rounds: usize, model: &Model, distributed: &Model) -> Vec<(St
 /// exact gradient with it switched on, relative to the paper's model, at the 6 m/s optimum,
 /// where most strips are past the table's angles.
 fn ingredient_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
-    // Each switched on as a user does, by its command-line flags.
-    #[derive(clap::Parser)]
-    struct Flags {
-        #[command(flatten)]
-        model: wingbeat::options::ModelOptions,
-    }
     let condition = FlightCondition::new(6.0, 0.0);
     let x = Wingbeat::from_degrees(9.0, 75.0, 75.0, -77.0, 1.0).to_array();
     let dual = Wingbeat::<Gradient5>::seeded(x);
+    // Each switched on as a user does, by its key as a sweep file's `[model]` gives it.
     let ingredients = [
         (
             "the pigeon-wing high-angle set",
-            ["--polar", "data/polar-naca6409-pigeon-wing.csv"],
+            "polar = \"data/polar-naca6409-pigeon-wing.csv\"",
         ),
-        ("elastic storage 0.08", ["--elastic-storage", "0.08"]),
+        ("elastic storage 0.08", "elastic_storage = 0.08"),
         (
             "the distributed wing mass",
-            ["--bird", "birds/pigeon-distributed-mass.toml"],
+            "bird = \"birds/pigeon-distributed-mass.toml\"",
         ),
-        ("the time-resolved wake", ["--wake", "time-resolved"]),
+        ("the time-resolved wake", "wake = \"time-resolved\""),
     ]
-    .map(|(name, flags)| {
-        let flags = <Flags as clap::Parser>::parse_from(std::iter::once("bench").chain(flags));
-        let model = wingbeat::commands::model(&flags.model).expect("the ingredient's flags");
+    .map(|(name, table)| {
+        let options: wingbeat::options::ModelOptions =
+            toml::from_str(table).expect("the ingredient's key");
+        let model = wingbeat::commands::model(&options).expect("the ingredient's value");
         (name, model)
     });
     let gradient = |m: &Model| {

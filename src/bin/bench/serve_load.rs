@@ -25,10 +25,7 @@ async fn get(address: &str, token: &str, path: &str) -> (f64, u16) {
     let request = format!(
         "GET {path} HTTP/1.1\r\nHost: {address}\r\nAuthorization: token {token}\r\nConnection: close\r\n\r\n"
     );
-    stream
-        .write_all(request.as_bytes())
-        .await
-        .expect("request");
+    stream.write_all(request.as_bytes()).await.expect("request");
     let mut reply = Vec::new();
     stream.read_to_end(&mut reply).await.expect("reply");
     let status = String::from_utf8_lossy(&reply[..reply.len().min(16)])
@@ -100,7 +97,12 @@ fn cpu_seconds(pid: u32) -> f64 {
         .map_or("", |(_, rest)| rest)
         .split_whitespace()
         .collect();
-    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(0.0);
+    let ticks = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|f| f.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
     // utime and stime are the 14th and 15th fields of the whole line: 12 and 13 after it.
     // SAFETY: `sysconf` reads a constant of the system.
     let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
@@ -140,7 +142,12 @@ pub fn rows(program: &Path) -> Vec<(String, String)> {
         file
     };
     println!("serve under load: solving sweeps/cruise.toml first, then the running sweep alone");
-    assert!(run(&root.join("sweeps/cruise.toml")).status().expect("run").success());
+    assert!(
+        run(&root.join("sweeps/cruise.toml"))
+            .status()
+            .expect("run")
+            .success()
+    );
     let begin = Instant::now();
     assert!(run(&running("alone")).status().expect("run").success());
     let alone_s = begin.elapsed().as_secs_f64();
@@ -179,7 +186,10 @@ pub fn rows(program: &Path) -> Vec<(String, String)> {
                 "running sweep's figure (refresh)",
                 format!("/fragment/sweep/{sweep}"),
             ),
-            ("condition (243 runs)", "/sweep/cruise/condition/30".to_string()),
+            (
+                "condition (243 runs)",
+                "/sweep/cruise/condition/30".to_string(),
+            ),
             ("solution (animated)", "/solution/7000".to_string()),
         ]
     };
@@ -204,8 +214,13 @@ pub fn rows(program: &Path) -> Vec<(String, String)> {
             // The burst: 20 clients × 50 requests back to back, for each page's times.
             let cpu = (cpu_seconds(server_pid), cpu_seconds(own_pid));
             let start = Instant::now();
-            let times =
-                runtime.block_on(load(&address, &token, &pages, Load::Requests(REQUESTS), None));
+            let times = runtime.block_on(load(
+                &address,
+                &token,
+                &pages,
+                Load::Requests(REQUESTS),
+                None,
+            ));
             let seconds = start.elapsed().as_secs_f64();
             let cpu = (
                 cpu_seconds(server_pid) - cpu.0,

@@ -14,6 +14,13 @@ pub enum PowerMode {
     Distributed,
 }
 
+impl PowerMode {
+    /// Every mode.
+    pub const ALL: [Self; 2] = [Self::Point, Self::Distributed];
+    /// Their names, as a flag's or key's value name (tested against their serde names).
+    pub const CHOICES: &'static str = "point|distributed";
+}
+
 /// Which force the actuator disc carries (docs/model.md section 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -22,6 +29,13 @@ pub enum InducedMode {
     Required,
     /// The wings' own mean force, by fixed-point iteration (the paper's procedure).
     Iterated,
+}
+
+impl InducedMode {
+    /// Every mode.
+    pub const ALL: [Self; 2] = [Self::Required, Self::Iterated];
+    /// Their names, as a flag's or key's value name (tested against their serde names).
+    pub const CHOICES: &'static str = "required|iterated";
 }
 
 /// What the wake charges (docs/model.md section 5).
@@ -36,6 +50,11 @@ pub enum WakeMode {
 }
 
 impl WakeMode {
+    /// Every mode.
+    pub const ALL: [Self; 2] = [Self::Mean, Self::TimeResolved];
+    /// Their names, as a flag's or key's value name (tested against their serde names).
+    pub const CHOICES: &'static str = "mean|time-resolved";
+
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {
@@ -235,5 +254,30 @@ impl Default for ModelSettings {
             disc_area_scale: 1.0,
             high_angle: HighAngleOverride::default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names<T: serde::Serialize>(all: &[T]) -> String {
+        all.iter()
+            .map(|m| {
+                serde_json::to_value(m)
+                    .unwrap()
+                    .as_str()
+                    .unwrap()
+                    .to_string()
+            })
+            .collect::<Vec<_>>()
+            .join("|")
+    }
+
+    #[test]
+    fn each_modes_choices_are_its_names() {
+        assert_eq!(names(&PowerMode::ALL), PowerMode::CHOICES);
+        assert_eq!(names(&InducedMode::ALL), InducedMode::CHOICES);
+        assert_eq!(names(&WakeMode::ALL), WakeMode::CHOICES);
     }
 }
