@@ -112,22 +112,18 @@ mod tests {
                 drawn.set(drawn.get() + 1);
                 Ok::<_, ()>(format!("page {}", drawn.get()))
             };
-            assert_eq!(
-                *cache.get_or_draw("a".into(), 1, draw).await.unwrap(),
-                "page 1"
-            );
-            assert_eq!(
-                *cache.get_or_draw("a".into(), 1, draw).await.unwrap(),
-                "page 1"
-            );
-            assert_eq!(
-                *cache.get_or_draw("a".into(), 2, draw).await.unwrap(),
-                "page 2"
-            );
-            assert_eq!(
-                *cache.get_or_draw("b".into(), 2, draw).await.unwrap(),
-                "page 3"
-            );
+            let page = async |key: &str, version| {
+                let bytes = cache.get_or_draw(key.into(), version, draw).await.unwrap();
+                String::from_utf8(bytes.to_vec()).unwrap()
+            };
+            assert_eq!(page("a", 1).await, "page 1");
+            assert_eq!(page("a", 1).await, "page 1");
+            // A new version within the page's refresh period keeps the page drawn.
+            assert_eq!(page("a", 2).await, "page 1");
+            assert_eq!(page("b", 2).await, "page 2");
+            std::thread::sleep(FRESH_FOR);
+            assert_eq!(page("a", 3).await, "page 3");
+            assert_eq!(page("a", 3).await, "page 3");
             assert_eq!(drawn.get(), 3);
         });
     }
