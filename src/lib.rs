@@ -15,7 +15,9 @@
 
 #![warn(missing_docs)]
 
-pub mod physics;
+/// The physics: the crate `wingbeat-physics` (crates/physics), which depends on nothing of this
+/// one, so that the compiler keeps it below every other layer.
+pub use wingbeat_physics as physics;
 
 #[cfg(feature = "solver")]
 pub mod error;

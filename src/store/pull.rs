@@ -192,9 +192,8 @@ macro_rules! pull_solutions {
 
 impl Store {
     /// Copies the sweeps named (all when `names` is empty) from this store into `target`. A
-    /// sweep that a damaged SQLite file cannot give whole is rescued table by table
-    /// ([`Store::rescue`]): every row that can still be read is copied, and
-    /// [`PullSummary::unreadable`] says what could not be.
+    /// sweep that a damaged SQLite file cannot give whole is rescued table by table: every row
+    /// that can still be read is copied, and [`PullSummary::unreadable`] says what could not be.
     pub async fn pull_into(&self, target: &Store, names: &[String]) -> StoreResult<PullSummary> {
         let here = |e: crate::Error| e.at(self.location());
         let names: Vec<String> = if names.is_empty() {

@@ -29,7 +29,7 @@ fn program_files() -> Vec<PathBuf> {
         .into_iter()
         .filter(|p| {
             let p = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
-            !p.starts_with("src/physics/") && !p.starts_with("src/optimise/")
+            !p.starts_with("src/optimise/")
         })
         .collect()
 }

@@ -2,7 +2,7 @@
 //! its asymmetry) and what comes out of it: the forces and power, the energy budget, and one
 //! row per time step for traces.
 
-use crate::physics::model::ModelNumber;
+use crate::model::ModelNumber;
 
 /// How many wingbeat variables there are: the paper's five, then the elevation and pronation
 /// offsets and the downstroke's share of the beat.

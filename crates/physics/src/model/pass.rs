@@ -4,14 +4,14 @@
 //! the paper's settings the pass with hand-derived per-step derivatives (`gradient.rs`) serves
 //! instead, and the all-dual strip loop here is the reference both are tested against.
 //!
-//! [`Gradient5`]: crate::physics::Gradient5
+//! [`Gradient5`]: crate::Gradient5
 
 use super::kinematics::{
     Beat, Half, QuarterTrig, Step, mass_point_rates, time_of_phase, uneven_halves,
 };
 use super::{Model, PowerMode, TraceRow, WakeMode, Wingbeat};
-use crate::physics::condition::FlightCondition;
-use crate::physics::model::ModelNumber;
+use crate::condition::FlightCondition;
+use crate::model::ModelNumber;
 
 /// Per time step values that are the same for every strip of one wing segment.
 pub(super) struct Segment<T> {
@@ -55,7 +55,7 @@ pub(super) struct WakeDisc<T> {
     pub(super) per_square_force: T,
 }
 
-impl<T: crate::physics::number::Number> WakeDisc<T> {
+impl<T: crate::number::Number> WakeDisc<T> {
     /// The charge of a beat whose forces' (both wings) mean square is `mean_square` and mean
     /// `mean_force`: `(<|F|²> - |F̄|²)/(2·rho·A·|U|)`, W.
     #[inline(always)]
@@ -190,7 +190,7 @@ impl Model {
     /// The disc that charges the time-resolved wake, if the model has one; `air` is the air at
     /// the disc in wind axes `[x, z]` (freestream plus mean induced velocity).
     #[inline(always)]
-    pub(super) fn wake_disc<T: crate::physics::number::Number>(
+    pub(super) fn wake_disc<T: crate::number::Number>(
         &self,
         elevation_amplitude: T,
         air: [T; 2],

@@ -16,8 +16,8 @@
 mod block;
 
 #[cfg(target_arch = "x86_64")]
-use crate::physics::polar::Avx2Cubics;
-use crate::physics::polar::{PlainCubics, Polar};
+use crate::polar::Avx2Cubics;
+use crate::polar::{PlainCubics, Polar};
 use block::strip_sums_body;
 
 /// One blade-element strip, with everything that does not change between evaluations.

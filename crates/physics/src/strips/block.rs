@@ -3,8 +3,8 @@
 //! force, dissipation and partials added to per-lane sums.
 
 use super::{BLOCK, StepInputs, StripColumns, StripSums, step_quantity, sum};
-use crate::physics::atan2::{atan2_one_division, atan2_one_division_unreduced, needs_no_reduction};
-use crate::physics::polar::{
+use crate::atan2::{atan2_one_division, atan2_one_division_unreduced, needs_no_reduction};
+use crate::polar::{
     Aligned, BlockCoefficients, BlockPartials, BlockVelocity, Polar, RowCubics,
     inverse_speed_squared, speed_squared,
 };

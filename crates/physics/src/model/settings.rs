@@ -1,8 +1,8 @@
 //! The model's settings: how power and the induced velocity are formed, the numerics, and the
 //! sensitivity factors (docs/model.md sections 5, 7, 9 and 10), with their limits.
 
-use crate::physics::limits::{Invalid, Limit};
-use crate::physics::polar::{HighAngleOverride, Polar};
+use crate::limits::{Invalid, Limit};
+use crate::polar::{HighAngleOverride, Polar};
 
 /// How the actuation power is formed from the forces (docs/model.md section 7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

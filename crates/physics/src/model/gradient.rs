@@ -33,12 +33,12 @@ use super::pass::{
     Pass, Segment, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes,
 };
 use super::{Model, ModelNumber, PowerMode, Wingbeat};
-use crate::physics::condition::FlightCondition;
-use crate::physics::dual::Dual;
+use crate::condition::FlightCondition;
+use crate::dual::Dual;
 #[cfg(doc)]
-use crate::physics::dual::{Gradient5, Gradient8};
-use crate::physics::number::Number;
-use crate::physics::strips::{StepInputs, StripSums, strip_sums, sum};
+use crate::dual::{Gradient5, Gradient8};
+use crate::number::Number;
+use crate::strips::{StepInputs, StripSums, strip_sums, sum};
 
 /// Derivative lanes: the five variables, then the air velocity in wind axes (x, z); with a
 /// free asymmetry ([`Gradient8`]) also the offsets and the downstroke's share. The paper's

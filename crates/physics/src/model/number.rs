@@ -6,16 +6,16 @@
 //! per-type paths (a sealed trait): how the strip kernel's sums reach it, and which blade pass
 //! serves it.
 
-use crate::physics::atan2::fast_atan2;
-use crate::physics::dual::{Dual, Gradient5, Gradient8};
-use crate::physics::model::evaluation::VARIABLE_COUNT;
-use crate::physics::number::Number;
-use crate::physics::polar::Polar;
-use crate::physics::strips::{StepInputs, StripColumns, step_quantity, strip_sums, sum};
+use crate::atan2::fast_atan2;
+use crate::dual::{Dual, Gradient5, Gradient8};
+use crate::model::evaluation::VARIABLE_COUNT;
+use crate::number::Number;
+use crate::polar::Polar;
+use crate::strips::{StepInputs, StripColumns, step_quantity, strip_sums, sum};
 use num_dual::DualSVec64;
 use std::ops::Range;
 
-/// A real number or a dual number over `f64`: what [`crate::physics::Model::evaluate`] is
+/// A real number or a dual number over `f64`: what [`crate::Model::evaluate`] is
 /// written over. Branches in the model are taken on the real part, so the derivative is that of
 /// the branch taken (exact wherever the model is smooth). Implemented for `f64`, [`Gradient5`],
 /// [`Gradient8`] and [`ReferenceGradient5`] (sealed: the strip kernel's per-type paths are internal).
@@ -36,8 +36,8 @@ pub trait ModelNumber: Number + kernel::Kernel + 'static {
 /// private module, so it cannot be named or implemented outside the crate).
 mod kernel {
     use super::*;
-    use crate::physics::condition::FlightCondition;
-    use crate::physics::model::{Model, Pass, Wingbeat};
+    use crate::condition::FlightCondition;
+    use crate::model::{Model, Pass, Wingbeat};
 
     pub trait Kernel: Number {
         /// `atan2(y, x)` for the angle of attack (see [`fast_atan2`]).
@@ -279,7 +279,7 @@ impl ModelNumber for ReferenceGradient5 {
 }
 
 /// num-dual's five-direction dual number: the reference [`Gradient5`] is tested against (with
-/// [`crate::physics::Model::with_reference_strip_loop`], an independent gradient).
+/// [`crate::Model::with_reference_strip_loop`], an independent gradient).
 pub type ReferenceGradient5 = DualSVec64<5>;
 
 /// The larger of two numbers by real part (the derivative is that of the one chosen).

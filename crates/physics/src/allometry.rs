@@ -8,8 +8,8 @@
 //! of both wings (which, measured as Pennycuick 2008 describes, includes the root area between
 //! them). With the pigeon's span 0.64 m and area 0.0616 m² this returns docs/model.md's pigeon.
 
-use crate::physics::bird::{BODY_DRAG_COEFFICIENT, BODY_MASS_KG, Bird, Planform};
-use crate::physics::limits::{Invalid, Limit};
+use crate::bird::{BODY_DRAG_COEFFICIENT, BODY_MASS_KG, Bird, Planform};
+use crate::limits::{Invalid, Limit};
 
 /// Which body frontal area equation applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,7 +1,7 @@
 //! The flight condition and the force the wings must supply (docs/model.md section 6).
 
-use crate::physics::bird::Bird;
-use crate::physics::limits::{Invalid, Limit};
+use crate::bird::Bird;
+use crate::limits::{Invalid, Limit};
 
 /// Flight speed, m/s.
 pub const SPEED_MPS: Limit = Limit::new(0.0, 100.0, "m/s");

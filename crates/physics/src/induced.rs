@@ -1,7 +1,7 @@
 //! The actuator disc (docs/model.md section 5): a uniform induced velocity from vector momentum
 //! theory on a disc of the area swept by both wings.
 
-use crate::physics::number::{Number, max_re};
+use crate::number::{Number, max_re};
 
 /// Disc area `A = 2·max(Phi, 1°)·R²`, m² (two sectors of angle `2·Phi`; the floor keeps a zero
 /// amplitude finite).

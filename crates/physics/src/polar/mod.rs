@@ -22,15 +22,15 @@ pub use high_angle::{
     HighAngle, HighAngleOverride, HighAngleParameters, PARAMETERS as HIGH_ANGLE_PARAMETERS,
 };
 
-use crate::physics::dual::Dual;
-use crate::physics::limits::Invalid;
-use crate::physics::number::Number;
+use crate::dual::Dual;
+use crate::limits::Invalid;
+use crate::number::Number;
 use spline::Spline;
 use std::f64::consts::PI;
 use table::Lookup;
 
 /// The default polar (NACA 6409 stand-in), embedded at build time.
-pub const DEFAULT_POLAR_CSV: &str = include_str!("../../../data/polar-naca6409.csv");
+pub const DEFAULT_POLAR_CSV: &str = include_str!("../../../../data/polar-naca6409.csv");
 
 /// Width of each blend band, radians (4 degrees).
 const BLEND_BAND_RAD: f64 = 4.0 * PI / 180.0;

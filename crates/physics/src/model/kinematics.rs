@@ -4,9 +4,9 @@
 //! wing's point mass in the stroke plane.
 
 use super::Wingbeat;
-use crate::physics::condition::FlightCondition;
-use crate::physics::model::ModelNumber;
-use crate::physics::number::Number;
+use crate::condition::FlightCondition;
+use crate::model::ModelNumber;
+use crate::number::Number;
 use std::f64::consts::PI;
 
 /// What stays fixed over one beat: the wingbeat's amplitudes, offsets and rates, the stroke
@@ -332,7 +332,7 @@ pub(super) fn mass_point_rates<T: Number>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::Gradient5;
+    use crate::Gradient5;
 
     #[test]
     fn the_phase_table_mirrors_its_first_quarter_exactly() {

@@ -5,7 +5,7 @@
 
 use super::kinematics::{Beat, phase_of_time};
 use super::{Model, Wingbeat};
-use crate::physics::condition::FlightCondition;
+use crate::condition::FlightCondition;
 use std::f64::consts::PI;
 
 /// One strip at one moment, in wind axes, m.
@@ -99,7 +99,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::{Bird, ModelSettings, Polar};
+    use crate::{Bird, ModelSettings, Polar};
 
     #[test]
     fn the_pose_is_the_models_own_geometry() {

@@ -3,8 +3,8 @@
 
 use super::Model;
 use super::kinematics::Step;
-use crate::physics::model::ModelNumber;
-use crate::physics::strips::Strip;
+use crate::model::ModelNumber;
+use crate::strips::Strip;
 
 impl Model {
     /// Lowers `min_clearance` to this step's least hand clearance from the mid-plane, where

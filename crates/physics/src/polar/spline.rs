@@ -1,6 +1,6 @@
 //! One tabulated coefficient as a natural cubic spline over the alpha knots.
 
-use crate::physics::number::Number;
+use crate::number::Number;
 
 /// One coefficient as a natural cubic spline over the alpha knots.
 #[derive(Debug, Clone)]

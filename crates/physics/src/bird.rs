@@ -1,6 +1,6 @@
 //! The bird, its air and its wing planform (docs/model.md section 3): data, with the pigeon built in.
 
-use crate::physics::limits::{Invalid, Limit};
+use crate::limits::{Invalid, Limit};
 
 /// Chord against span fraction, linear between points (docs/model.md section 3).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -4,7 +4,7 @@
 use super::spline::Spline;
 use super::table::Lookup;
 use super::{HIGH_ANGLE_PARAMETERS, HighAngle, HighAngleParameters, Polar, Section};
-use crate::physics::limits::Invalid;
+use crate::limits::Invalid;
 
 /// A data row with its line number: `reynolds, alpha_deg, cl, cd`.
 type NumberedRow = (usize, [f64; 4]);

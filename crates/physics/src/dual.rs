@@ -7,7 +7,7 @@
 //! straight-line arithmetic over arrays that the compiler vectorises (docs/speed.md compares
 //! the two). Only the operations the model uses ([`Number`]) are written.
 
-use crate::physics::number::Number;
+use crate::number::Number;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// The gradient number type: a value and its derivatives along the five wingbeat variables.

@@ -15,8 +15,8 @@
 //! derivatives written out (`gradient.rs`); the generic dual pass remains for hand
 //! circumduction and as the reference it is tested against.
 //!
-//! [`Gradient5`]: crate::physics::Gradient5
-//! [`Gradient8`]: crate::physics::Gradient8
+//! [`Gradient5`]: crate::Gradient5
+//! [`Gradient8`]: crate::Gradient8
 
 mod clearance;
 mod evaluation;
@@ -38,11 +38,11 @@ pub use settings::{
     TIME_STEPS, WING_MASS_OVERRIDE_KG, WakeMode,
 };
 
-use crate::physics::bird::Bird;
-use crate::physics::condition::FlightCondition;
-use crate::physics::induced::{disc_area_m2, induced_velocity};
-use crate::physics::polar::Polar;
-use crate::physics::strips::{KernelVariant, Strip, StripColumns};
+use crate::bird::Bird;
+use crate::condition::FlightCondition;
+use crate::induced::{disc_area_m2, induced_velocity};
+use crate::polar::Polar;
+use crate::strips::{KernelVariant, Strip, StripColumns};
 use clearance::{clearance_candidates, hand_points};
 use kinematics::{Phase, phase_table};
 
@@ -77,7 +77,7 @@ pub struct Model {
     clearance_points: Vec<(f64, f64)>,
     wing_mass_kg: f64,
     /// The mass on the point at `r_m·e` that has the wing's inertial power
-    /// ([`Bird::inertial_mass_kg`](crate::physics::Bird::inertial_mass_kg)).
+    /// ([`Bird::inertial_mass_kg`](crate::Bird::inertial_mass_kg)).
     inertial_mass_kg: f64,
     /// Run every strip through the generic loop (see [`Model::with_reference_strip_loop`]).
     reference: bool,
@@ -190,7 +190,7 @@ impl Model {
         wingbeat: &Wingbeat<T>,
     ) -> Evaluation<T> {
         #[cfg(target_arch = "x86_64")]
-        if T::HAS_DERIVATIVES && crate::physics::strips::has_avx2_and_fma() {
+        if T::HAS_DERIVATIVES && crate::strips::has_avx2_and_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.evaluate_fma(condition, wingbeat) };
         }
@@ -281,7 +281,7 @@ impl Model {
     /// The actuator disc's area for elevation amplitude `elevation_amplitude` (docs/model.md
     /// section 5), m².
     #[inline(always)]
-    pub(super) fn disc_area<T: crate::physics::number::Number>(&self, elevation_amplitude: T) -> T {
+    pub(super) fn disc_area<T: crate::number::Number>(&self, elevation_amplitude: T) -> T {
         disc_area_m2(elevation_amplitude, self.bird.wing_length_m) * self.settings.disc_area_scale
     }
 
@@ -330,7 +330,7 @@ impl Model {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::Gradient5;
+    use crate::Gradient5;
 
     /// Every path of the evaluation on a small model (8 time steps, 20 strips: one whole block
     /// of the kernel and one part-filled, and with circumduction a hand segment): the value,
@@ -338,7 +338,7 @@ mod tests {
     /// (`scripts/miri`), which checks the kernel's unsafe code on every path it takes here.
     #[test]
     fn a_small_model_agrees_through_every_path() {
-        use crate::physics::ReferenceGradient5;
+        use crate::ReferenceGradient5;
         for (power, sigma_deg) in [(PowerMode::Point, 0.0), (PowerMode::Distributed, 20.0)] {
             let settings = ModelSettings {
                 time_steps: 8,

@@ -1,7 +1,7 @@
 //! The arithmetic the physics is written over: [`Number`], for `f64` and for dual numbers (the
-//! project's own [`Dual`](crate::physics::dual::Dual) and num-dual's). The lowest layer of the
+//! project's own [`Dual`](crate::dual::Dual) and num-dual's). The lowest layer of the
 //! physics: it uses nothing of the rest. What a whole evaluation needs on top of it is
-//! [`ModelNumber`](crate::physics::ModelNumber), in the model's layer.
+//! [`ModelNumber`](crate::ModelNumber), in the model's layer.
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 

@@ -8,8 +8,8 @@
 //! kernel has `sin 2α` and `cos 2α` from the velocity without trigonometry; the 4α terms are
 //! their products, so a set costs four multiply-adds per strip and step more than the paper's.
 
-use crate::physics::limits::{Invalid, Limit};
-use crate::physics::number::Number;
+use crate::limits::{Invalid, Limit};
+use crate::number::Number;
 
 /// The five named parameters of the high-angle model, in user units (degrees at the edge).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
