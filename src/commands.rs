@@ -9,17 +9,18 @@ use crate::optimise::{
     ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable, has_paper_asymmetry,
 };
 use crate::options::{ModelOptions, ProblemOptions, SolverOptions};
-use crate::physics::limits::Invalid;
-use crate::physics::{
-    Bird, EnergyBudget, Evaluation, FlightCondition, Model, Polar, TraceRow, VARIABLE_COUNT,
-    Wingbeat,
-};
 use crate::runner::{RunOptions, RunSummary, run_sweep};
 use crate::store::{Location, Store, SweepStatus};
+pub use crate::stored::{StoredWingbeat, global_solution, stored_solution, wingbeat_of};
 use crate::sweep::SweepDefinition;
 use serde_json::{Value, json};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use wingbeat_physics::limits::Invalid;
+use wingbeat_physics::{
+    Bird, EnergyBudget, Evaluation, FlightCondition, Model, Polar, TraceRow, VARIABLE_COUNT,
+    Wingbeat,
+};
 
 /// The eight variables from user units (Hz, degrees, fraction; the paper's five then the
 /// asymmetry's three), each checked against its physical range under its key
@@ -462,14 +463,14 @@ pub async fn check_database(location: &Location) -> Result<crate::store::CheckRe
     use crate::store::{CheckReport, StorageFault};
     let store = match Store::open_for_check(location).await {
         Ok(store) => store,
-        Err(crate::Error::Storage(e)) if e.fault == StorageFault::Malformed => {
+        Err(crate::store::StoreError::Storage(e)) if e.fault == StorageFault::Malformed => {
             return Ok(CheckReport {
                 integrity: vec![e.detail],
                 integrity_checked: true,
                 ..Default::default()
             });
         }
-        Err(e) => return Err(e),
+        Err(e) => return Err(e.into()),
     };
     let (_, host, _) = crate::runner::runner_identity();
     let result = store
@@ -493,84 +494,6 @@ pub async fn check_database(location: &Location) -> Result<crate::store::CheckRe
     Ok(report)
 }
 
-/// A wingbeat to draw or evaluate: its model, condition, kinematics (user units), and where it
-/// comes from (for a caption).
-pub struct StoredWingbeat {
-    /// The model it was solved with.
-    pub model: Model,
-    /// Its flight condition.
-    pub condition: FlightCondition,
-    /// Its eight variables, user units (the paper's five, then the asymmetry's three).
-    pub variables: [f64; VARIABLE_COUNT],
-    /// Where it comes from: ` (solution 12 of `cruise`, global)`.
-    pub origin: String,
-}
-
-/// The stored solution `id`, with the model its sweep solved it with.
-pub async fn stored_solution(store: &Store, id: i64) -> Result<StoredWingbeat> {
-    let found = store
-        .solution(id)
-        .await?
-        .ok_or_else(|| crate::error::NotFound::Solution {
-            id,
-            database: store.location().to_string(),
-        })?;
-    wingbeat_of(&found)
-}
-
-/// A stored solution's wingbeat with the model its sweep solved it with.
-pub fn wingbeat_of(found: &crate::store::SolutionDetail) -> Result<StoredWingbeat> {
-    let definition = SweepDefinition::from_canonical_json(&found.definition_json)?;
-    let s = &found.solution;
-    Ok(StoredWingbeat {
-        model: definition.model_for_parameters(&found.parameters)?,
-        condition: FlightCondition::new(s.speed_mps, s.climb_deg),
-        variables: s.all_variables(),
-        origin: format!(
-            " (solution {} of `{}`, {})",
-            s.solution_id, found.sweep, s.class
-        ),
-    })
-}
-
-/// The global solution of sweep `sweep` at `speed_mps` and `climb_deg`, with its model.
-pub async fn global_solution(
-    store: &Store,
-    sweep: &str,
-    speed_mps: f64,
-    climb_deg: f64,
-) -> Result<StoredWingbeat> {
-    let stored = store
-        .find_sweep(sweep)
-        .await?
-        .ok_or_else(|| crate::error::NotFound::Sweep {
-            name: sweep.to_string(),
-            database: store.location().to_string(),
-        })?;
-    let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
-    let globals = store.globals_with_parameters(sweep).await?;
-    let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
-    let (parameters, global) = globals
-        .iter()
-        .find(|(_, g)| close(g.speed_mps, speed_mps) && close(g.climb_deg, climb_deg))
-        .ok_or_else(|| crate::error::NotFound::Condition {
-            sweep: sweep.to_string(),
-            speed_mps,
-            climb_deg,
-            speeds: globals
-                .iter()
-                .filter(|(_, g)| close(g.climb_deg, climb_deg))
-                .map(|(_, g)| g.speed_mps)
-                .collect(),
-        })?;
-    Ok(StoredWingbeat {
-        model: definition.model_for_parameters(parameters)?,
-        condition: FlightCondition::new(speed_mps, climb_deg),
-        variables: global.all_variables(),
-        origin: format!(" (global solution of `{sweep}`)"),
-    })
-}
-
 /// What `sweep retry` is asked to do.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RetryRequest {
@@ -592,13 +515,7 @@ pub async fn retry_failed(
     name: &str,
     request: &RetryRequest,
 ) -> Result<(SweepDefinition, i64, u64)> {
-    let sweep = store
-        .find_sweep(name)
-        .await?
-        .ok_or_else(|| crate::error::NotFound::Sweep {
-            name: name.to_string(),
-            database: store.location().to_string(),
-        })?;
+    let sweep = store.sweep(name).await?;
     let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
     let conditions = store.conditions(sweep.id).await?;
     let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
@@ -610,7 +527,7 @@ pub async fn retry_failed(
             .map(|c| c.id)
             .collect();
         if matching.is_empty() {
-            return Err(crate::error::NotFound::Condition {
+            return Err(crate::store::NotFound::Condition {
                 sweep: name.to_string(),
                 speed_mps: speed,
                 climb_deg: climb,
@@ -665,9 +582,10 @@ impl Default for DrawRequest {
 }
 
 /// Moments a picture may draw.
-const PHASES: crate::physics::limits::Limit = crate::physics::limits::Limit::whole(1.0, 64.0);
+const PHASES: wingbeat_physics::limits::Limit = wingbeat_physics::limits::Limit::whole(1.0, 64.0);
 /// How much slower than the real beat an animation may play.
-const SLOW: crate::physics::limits::Limit = crate::physics::limits::Limit::new(1.0, 10_000.0, "");
+const SLOW: wingbeat_physics::limits::Limit =
+    wingbeat_physics::limits::Limit::new(1.0, 10_000.0, "");
 
 /// Both wings of `wingbeat` drawn through the beat (SVG), captioned with the bird, `origin`,
 /// the condition, the kinematics and the power.

@@ -2,11 +2,18 @@
 //! from a database failure from a conflict with a stored sweep without reading messages. A
 //! message is made at the edge, naming the arguments of the interface the caller used
 //! ([`Interface`]: `--replace` on the command line, `replace=True` in Python).
+//!
+//! It stands above the layers whose errors it gathers: each layer below has its own
+//! ([`InputError`], [`Unreadable`], the store's `StoreError`), which it takes over variant by
+//! variant.
 
 use crate::input::InputError;
-use std::fmt;
+use crate::interface::Interface;
+#[cfg(feature = "runner")]
+pub use crate::store::{Conflict, Locate, NotFound};
+use crate::sweep::Unreadable;
 
-/// An error of the library above the physics (whose refusals are [`crate::physics::limits::Invalid`]).
+/// An error of the library above the physics (whose refusals are [`wingbeat_physics::limits::Invalid`]).
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// An input file or argument was refused; nothing was run or written.
@@ -21,18 +28,20 @@ pub enum Error {
     #[error(transparent)]
     QueryRefused(#[from] crate::store::QueryRefusal),
     /// What was asked conflicts with what the database holds.
+    #[cfg(feature = "runner")]
     #[error("{}", .0.message(Interface::CommandLine))]
     Conflict(Conflict),
     /// Something named is not in the database.
+    #[cfg(feature = "runner")]
     #[error("{}", .0.message(Interface::CommandLine))]
     NotFound(NotFound),
     /// Something the database holds does not read back (a stored definition, a condition's
     /// parameters): written by another version, or edited by hand.
-    #[error("{0}")]
-    Stored(String),
-    /// The solver could not be run as asked.
-    #[error("{0}")]
-    Solver(String),
+    #[error(transparent)]
+    Unreadable(#[from] Unreadable),
+    /// The asynchronous runtime that the store needs could not be started (Python's calls).
+    #[error("cannot start the runtime: {0}")]
+    Runtime(std::io::Error),
     /// The page's server could not learn its address, or stopped (`wingbeat serve`).
     #[cfg(feature = "runner")]
     #[error("the page's server: {0}")]
@@ -42,164 +51,14 @@ pub enum Error {
 /// A result with the library's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// The interface a caller used: its messages name its own arguments.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Interface {
-    /// The `wingbeat` command: flags (`--wing-mass`, `--replace`).
-    CommandLine,
-    /// The Python package: keywords (`speed_mps`, `replace=True`).
-    Python,
-}
-
-impl Interface {
-    /// How this interface names the argument of `key` (an option's key, a variable's, or a
-    /// table's entry such as `fix.frequency_hz`).
-    pub fn argument(self, key: &str) -> String {
-        match self {
-            Self::CommandLine => match key.split_once('.') {
-                Some((table, name)) if table == "fix" || table == "bounds" => {
-                    format!("--{} {name}", crate::options::flag_of(key))
-                }
-                _ => format!("--{}", crate::options::flag_of(key)),
-            },
-            Self::Python => match key.split_once('.') {
-                Some((table, name)) if table == "fix" || table == "bounds" => {
-                    format!("{table}['{name}']")
-                }
-                _ => key.to_string(),
-            },
-        }
-    }
-
-    /// How this interface asks to discard a stored sweep and expand it anew.
-    pub fn replace(self) -> &'static str {
-        match self {
-            Self::CommandLine => "run again with --replace",
-            Self::Python => "call again with replace=True",
-        }
-    }
-
-    /// How this interface names the database it was given.
-    pub fn database(self) -> &'static str {
-        match self {
-            Self::CommandLine => "--db",
-            Self::Python => "db=",
-        }
-    }
-
-    /// How this interface resumes what it was doing.
-    pub fn run_again(self) -> &'static str {
-        match self {
-            Self::CommandLine => "run the same command again",
-            Self::Python => "call the same function again",
-        }
-    }
-}
-
-/// What was asked that conflicts with what the database holds.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Conflict {
-    /// A sweep of this name was expanded from another definition.
-    Definition {
-        /// The sweep's name.
-        sweep: String,
-        /// The first 12 hex digits of the stored definition's hash.
-        stored: String,
-        /// Those of the definition given.
-        given: String,
-    },
-    /// `db pull`: the target holds a sweep of this name from another definition.
-    Pull {
-        /// The sweep's name.
-        sweep: String,
-        /// The target, as it may be printed.
-        target: String,
-    },
-}
-
-impl Conflict {
-    /// The message, naming the caller's own arguments.
-    pub fn message(&self, interface: Interface) -> String {
-        match self {
-            Self::Definition {
-                sweep,
-                stored,
-                given,
-            } => format!(
-                "sweep `{sweep}` in this database was expanded from a different definition (stored hash {stored}, \
-                 file hash {given}); give the changed sweep a new `name`, or {} to discard the stored sweep and its results",
-                interface.replace()
-            ),
-            Self::Pull { sweep, target } => format!(
-                "sweep `{sweep}` in {target} was expanded from a different definition than in the source; pull into another file"
-            ),
-        }
-    }
-}
-
-/// Something named that the database does not hold.
-#[derive(Debug, Clone, PartialEq)]
-pub enum NotFound {
-    /// A sweep, by name.
-    Sweep {
-        /// The name.
-        name: String,
-        /// The database, as it may be printed.
-        database: String,
-    },
-    /// A stored solution, by id.
-    Solution {
-        /// Its id.
-        id: i64,
-        /// The database.
-        database: String,
-    },
-    /// A condition of a sweep, by speed and climb.
-    Condition {
-        /// The sweep.
-        sweep: String,
-        /// Speed, m/s.
-        speed_mps: f64,
-        /// Climb, degrees.
-        climb_deg: f64,
-        /// The speeds the sweep has at that climb.
-        speeds: Vec<f64>,
-    },
-}
-
-impl NotFound {
-    /// The message, naming the argument that gave what was not found where there is one.
-    pub fn message(&self, interface: Interface) -> String {
-        match self {
-            Self::Sweep { name, database } => format!("no sweep `{name}` in {database}"),
-            Self::Solution { id, database } => format!("no solution {id} in {database}"),
-            Self::Condition {
-                sweep,
-                speed_mps,
-                climb_deg,
-                speeds,
-            } => {
-                let known: Vec<String> = speeds.iter().map(|s| s.to_string()).collect();
-                format!(
-                    "invalid value for {}: sweep `{sweep}` has no condition at {speed_mps} m/s, {climb_deg} deg (its speeds at that climb: {})",
-                    interface.argument("speed_mps"),
-                    if known.is_empty() {
-                        "none".to_string()
-                    } else {
-                        format!("{} m/s", known.join(", "))
-                    }
-                )
-            }
-        }
-    }
-}
-
 impl Error {
     /// The message, naming the arguments of `interface`.
     pub fn message(&self, interface: Interface) -> String {
         match self {
             Self::Input(e) => e.message(interface),
+            #[cfg(feature = "runner")]
             Self::Conflict(c) => c.message(interface),
+            #[cfg(feature = "runner")]
             Self::NotFound(n) => n.message(interface),
             other => other.to_string(),
         }
@@ -224,6 +83,20 @@ impl Error {
 }
 
 #[cfg(feature = "runner")]
+impl From<crate::store::StoreError> for Error {
+    fn from(error: crate::store::StoreError) -> Self {
+        use crate::store::StoreError;
+        match error {
+            StoreError::Storage(e) => Self::Storage(e),
+            StoreError::QueryRefused(e) => Self::QueryRefused(e),
+            StoreError::Conflict(e) => Self::Conflict(e),
+            StoreError::NotFound(e) => Self::NotFound(e),
+            StoreError::Unreadable(e) => Self::Unreadable(e),
+        }
+    }
+}
+
+#[cfg(feature = "runner")]
 impl From<sqlx::Error> for Error {
     fn from(error: sqlx::Error) -> Self {
         Self::Storage(error.into())
@@ -236,34 +109,18 @@ impl From<InputError> for Error {
     }
 }
 
+#[cfg(feature = "runner")]
 impl From<Conflict> for Error {
     fn from(conflict: Conflict) -> Self {
         Self::Conflict(conflict)
     }
 }
 
+#[cfg(feature = "runner")]
 impl From<NotFound> for Error {
     fn from(missing: NotFound) -> Self {
         Self::NotFound(missing)
     }
-}
-
-impl fmt::Display for Interface {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::CommandLine => "the command line",
-            Self::Python => "Python",
-        })
-    }
-}
-
-/// An error that can be said of the database it happened in, once the caller knows which:
-/// what [`crate::store::Store::writing`] and [`crate::store::Store::reading`] do to the errors
-/// of the work they run.
-#[cfg(feature = "runner")]
-pub trait Locate {
-    /// Names `location` in a storage failure that does not name its database yet.
-    fn locate(&mut self, location: &crate::store::Location);
 }
 
 #[cfg(feature = "runner")]
@@ -279,6 +136,8 @@ impl Locate for Error {
 impl Locate for anyhow::Error {
     fn locate(&mut self, location: &crate::store::Location) {
         if let Some(inner) = self.downcast_mut::<Error>() {
+            inner.locate(location);
+        } else if let Some(inner) = self.downcast_mut::<crate::store::StoreError>() {
             inner.locate(location);
         }
     }

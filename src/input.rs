@@ -3,14 +3,14 @@
 //! checked by each settings type's own `validate()`; this module only says where a refused
 //! value is written: the file, the line (from `toml`'s spans) and the key.
 
-use crate::physics::allometry::{self, Measurements};
-use crate::physics::limits::Invalid;
-use crate::physics::{Bird, Polar};
 use serde::de::DeserializeOwned;
 use std::fmt;
 use std::path::Path;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
+use wingbeat_physics::allometry::{self, Measurements};
+use wingbeat_physics::limits::Invalid;
+use wingbeat_physics::{Bird, Polar};
 
 /// An input file or argument that was refused, with where and why.
 #[derive(Debug, Clone, PartialEq)]
@@ -86,7 +86,7 @@ impl InputError {
 
     /// The message, naming an argument as `interface` names it (`--speed`, `speed_mps`); a
     /// file's refusal names the file, line and key.
-    pub fn message(&self, interface: crate::error::Interface) -> String {
+    pub fn message(&self, interface: crate::interface::Interface) -> String {
         let mut text = if self.source.is_empty() {
             format!(
                 "invalid value for {}: {}",
@@ -119,7 +119,7 @@ impl From<Invalid> for InputError {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message(crate::error::Interface::CommandLine))
+        f.write_str(&self.message(crate::interface::Interface::CommandLine))
     }
 }
 

@@ -13,9 +13,9 @@
 //! one entry here.
 
 use crate::optimise::SolverSettings;
-use crate::physics::limits::Invalid;
-use crate::physics::{InducedMode, ModelSettings, PowerMode, WakeMode};
 use std::path::PathBuf;
+use wingbeat_physics::limits::Invalid;
+use wingbeat_physics::{InducedMode, ModelSettings, PowerMode, WakeMode};
 
 /// One option as the interfaces and the docs describe it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

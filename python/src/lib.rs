@@ -54,9 +54,9 @@ pub(crate) fn raised(error: wingbeat::Error) -> PyErr {
         wingbeat::Error::Input(_)
         | wingbeat::Error::QueryRefused(_)
         | wingbeat::Error::NotFound(_) => 1,
-        wingbeat::Error::Storage(_) | wingbeat::Error::Stored(_) => 2,
+        wingbeat::Error::Storage(_) | wingbeat::Error::Unreadable(_) => 2,
         wingbeat::Error::Conflict(_) => 3,
-        wingbeat::Error::Solver(_) | wingbeat::Error::Server(_) => 0,
+        wingbeat::Error::Runtime(_) | wingbeat::Error::Server(_) => 0,
     };
     exception(which, message)
 }

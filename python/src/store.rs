@@ -169,7 +169,7 @@ fn runtime_block<T, F: std::future::Future<Output = wingbeat::Result<T>>>(
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .map_err(|e| wingbeat::Error::Solver(format!("cannot start a runtime: {e}")))?;
+        .map_err(wingbeat::Error::Runtime)?;
     runtime.block_on(make())
 }
 

@@ -13,7 +13,7 @@
 //!   condition is infeasible and its remaining starts are skipped; if one does, every start
 //!   runs as before.
 
-use crate::optimise::multistart::RESIDUAL_TOLERANCE;
+use crate::optimise::balance::is_balanced;
 use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
 use crate::optimise::slsqp::{Passes, Slsqp, SolverSettings, SolverStatus};
 use crate::optimise::variables::{ProblemSpec, Variable};
@@ -120,8 +120,8 @@ impl Probe {
 /// Searches the force balance by least squares from every start point of `spec`, in order,
 /// until one meets it ([`Probe`]).
 pub fn probe(
-    model: &crate::physics::Model,
-    condition: crate::physics::FlightCondition,
+    model: &wingbeat_physics::Model,
+    condition: wingbeat_physics::FlightCondition,
     spec: &ProblemSpec,
     settings: &SolverSettings,
 ) -> Probe {
@@ -265,10 +265,7 @@ fn least_squares(
     let evaluations = outcome.evaluations + 1;
     let weight = problem.weight_n();
     let residual_n = [values.equalities[0] * weight, values.equalities[1] * weight];
-    let feasible = values
-        .equalities
-        .iter()
-        .all(|h| h.abs() <= RESIDUAL_TOLERANCE);
+    let feasible = is_balanced(values.equalities.iter().copied());
     if feasible {
         return (Search::Balanced, evaluations, passes);
     }

@@ -1,5 +1,6 @@
 //! The optimiser: SLSQP (the `basin` crate) on the power-optimal wingbeat problem from a grid of starts.
 
+pub mod balance;
 pub mod infeasibility;
 pub mod multistart;
 pub mod problem;

@@ -1,17 +1,16 @@
 //! Many starts per flight condition, the convergence test of docs/model.md section 8, and the
 //! classification of converged runs into global, near-global and local optima.
 
+use crate::optimise::balance::is_balanced;
 use crate::optimise::infeasibility::{Infeasibility, certify};
 use crate::optimise::problem::Feasibility;
 use crate::optimise::slsqp::{Passes, Slsqp, SolverOutcome, SolverSettings, SolverStatus};
 use crate::optimise::variables::{ProblemSpec, Variable};
 use crate::optimise::wingbeat_problem::WingbeatProblem;
-use crate::physics::{EnergyBudget, FlightCondition, Model, VARIABLE_COUNT, Wingbeat};
 use rayon::prelude::*;
 use serde::Serialize;
+use wingbeat_physics::{EnergyBudget, FlightCondition, Model, VARIABLE_COUNT, Wingbeat};
 
-/// Largest force residual of a converged run, as a fraction of the weight.
-pub const RESIDUAL_TOLERANCE: f64 = 1e-4;
 /// Runs within this fraction of the global power are near-global.
 pub const NEAR_GLOBAL_FRACTION: f64 = 0.05;
 
@@ -252,9 +251,7 @@ fn judge(
     let (ev, energy) = model.evaluate_with_budget(&condition, &Wingbeat::from_variables(internal));
     let residual = ev.residual_n();
     let weight = problem.weight_n();
-    let balanced = residual
-        .iter()
-        .all(|r| r.abs() <= RESIDUAL_TOLERANCE * weight);
+    let balanced = is_balanced(residual.iter().map(|r| r / weight));
     let clear = !spec.intersection || ev.min_hand_clearance_m >= -1e-6 * model.bird().wing_length_m;
     let in_bounds = outcome.x.iter().all(|&s| (-1e-9..=1.0 + 1e-9).contains(&s));
     let finite = ev.power_w.is_finite() && residual.iter().all(|r| r.is_finite());

@@ -6,7 +6,6 @@
 //! [`ConstrainedProblem`], [`SolverSettings`] and [`SolverOutcome`].
 
 use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
-use crate::physics::limits::{Invalid, Limit};
 use basin::{
     BoxBounds, ConstraintDescription, ConstraintSet, ConstraintSolveError, CostFunction,
     DenseMatrix, Executor, Gradient, NoLinearConstraints, NonlinearBlock, NonlinearBlocks,
@@ -14,6 +13,7 @@ use basin::{
 };
 use std::cell::RefCell;
 use std::convert::Infallible;
+use wingbeat_physics::limits::{Invalid, Limit};
 
 /// Stopping rules of the solver, and how a start that fails is tried again.
 ///

@@ -2,9 +2,9 @@
 //! values and start grid (docs/model.md section 8). Internal units are Hz, radians and fractions; user units are Hz, degrees and
 //! fractions, converted only here and at the edges.
 
-use crate::physics::VARIABLE_COUNT;
-use crate::physics::limits::{Invalid, Limit};
 use serde::{Deserialize, Serialize};
+use wingbeat_physics::VARIABLE_COUNT;
+use wingbeat_physics::limits::{Invalid, Limit};
 
 /// One of the wingbeat variables: the paper's five in its order, then the asymmetry's three.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -4,8 +4,8 @@
 
 use crate::optimise::problem::{ConstrainedProblem, Filled, PointValues};
 use crate::optimise::variables::{ProblemSpec, Variable};
-use crate::physics::partials;
-use crate::physics::{
+use wingbeat_physics::partials;
+use wingbeat_physics::{
     Evaluation, FlightCondition, Gradient5, Gradient8, Model, ModelNumber, VARIABLE_COUNT, Wingbeat,
 };
 

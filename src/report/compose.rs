@@ -2,7 +2,6 @@
 //! Python package alike: which figures a sweep gets, which sections the report has, and the
 //! files they are written to.
 
-use crate::physics::{Bird, FlightCondition, ModelSettings};
 use crate::report::figures::{
     SolutionPoint, SweepKind, climb_cost_figures, climb_figures, cruise_figures, load_solutions,
     solution_figures,
@@ -14,6 +13,7 @@ use crate::store::{Store, SweepStatus};
 use crate::sweep::{SweepDefinition, Vary};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use wingbeat_physics::{Bird, FlightCondition, ModelSettings};
 
 /// A section of the report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,7 +118,7 @@ pub async fn plot(store: &Store, target: &PlotTarget, out: &Path) -> crate::Resu
     let mut written = Written::default();
     let name = match target {
         PlotTarget::Solution(id) => {
-            let found = crate::commands::stored_solution(store, *id).await?;
+            let found = crate::stored::stored_solution(store, *id).await?;
             let charts = solution_figures(
                 &format!("solution-{id}"),
                 &found.model,
@@ -130,13 +130,7 @@ pub async fn plot(store: &Store, target: &PlotTarget, out: &Path) -> crate::Resu
         }
         PlotTarget::Sweep(name) => name,
     };
-    let stored = store
-        .find_sweep(name)
-        .await?
-        .ok_or_else(|| crate::error::NotFound::Sweep {
-            name: name.clone(),
-            database: store.location().to_string(),
-        })?;
+    let stored = store.sweep(name).await?;
     let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
     let points = load_solutions(store, name).await?;
     if points.is_empty() {

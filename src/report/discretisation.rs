@@ -4,10 +4,10 @@
 //! optimum's own wingbeat evaluated at each, for its power, force residual and energy budget.
 
 use crate::optimise::{ProblemSpec, RunResult, SolverSettings, Variable, solve_condition};
-use crate::physics::{
+use std::fmt::Write;
+use wingbeat_physics::{
     Bird, EnergyBudget, FlightCondition, Model, ModelSettings, Polar, PowerMode, Wingbeat,
 };
-use std::fmt::Write;
 
 /// The time steps per beat `N` the study tries.
 pub const N_VALUES: [usize; 5] = [50, 100, 200, 400, 800];

@@ -7,10 +7,10 @@
 //! `--trace`.
 
 use super::svg::escape;
-use crate::physics::model::WingPose;
-use crate::physics::{Model, Wingbeat};
 use std::f64::consts::PI;
 use std::fmt::Write;
+use wingbeat_physics::model::WingPose;
+use wingbeat_physics::{Model, Wingbeat};
 
 /// A direction to look at the bird from. Wind axes: `x` along the flight path, `y` to the
 /// bird's left, `z` up.

@@ -3,15 +3,15 @@
 //! for row, which of the paper's conclusions hold in each, the point power's energy deficit by
 //! speed, and both power curves against the energy floor and the classic curve.
 
-use crate::physics::Bird;
 use crate::report::figures::{BLUE, GREY, RED, SolutionPoint, climb_optima, globals};
 use crate::report::modes::{self, Mode};
 use crate::report::paper::{self, PAPER_SWEEPS};
 use crate::report::pennycuick;
 use crate::report::svg::{Chart, Series, Style};
-use crate::store::{Store, StoreResult};
+use crate::store::Store;
 use std::collections::HashMap;
 use std::fmt::Write;
+use wingbeat_physics::Bird;
 
 /// What a paper sweep's distributed twin is called: `cruise` runs as `cruise-distributed`.
 pub fn distributed_name(sweep: &str) -> String {
@@ -22,7 +22,7 @@ pub fn distributed_name(sweep: &str) -> String {
 /// sweep's name (so that [`paper::rows`] reads them as it reads the paper's).
 pub async fn load_distributed_sweeps(
     store: &Store,
-) -> StoreResult<HashMap<String, Vec<SolutionPoint>>> {
+) -> crate::Result<HashMap<String, Vec<SolutionPoint>>> {
     let mut out = HashMap::new();
     for name in PAPER_SWEEPS {
         let twin = distributed_name(name);

@@ -2,10 +2,10 @@
 //! cost of climbing), and one wingbeat (`plot --solution`).
 
 use crate::optimise::Variable;
-use crate::physics::{EnergyBudget, FlightCondition, Model, TraceRow, Wingbeat};
 use crate::report::svg::{Chart, Series, Style};
-use crate::store::{Store, StoreResult};
+use crate::store::Store;
 use crate::sweep::SweepDefinition;
+use wingbeat_physics::{EnergyBudget, FlightCondition, Model, TraceRow, Wingbeat};
 
 /// One converged run as the figures need it.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,7 +15,7 @@ pub struct SolutionPoint {
     /// Climb angle, degrees.
     pub climb_deg: f64,
     /// The eight variables, user units (the paper's five, then the asymmetry's three).
-    pub variables: [f64; crate::physics::VARIABLE_COUNT],
+    pub variables: [f64; wingbeat_physics::VARIABLE_COUNT],
     /// Mean power, W.
     pub power_w: f64,
     /// `global`, `near_global` or `local`.
@@ -65,7 +65,7 @@ impl SweepKind {
 }
 
 /// Every converged run of a sweep, with its class.
-pub async fn load_solutions(store: &Store, sweep: &str) -> StoreResult<Vec<SolutionPoint>> {
+pub async fn load_solutions(store: &Store, sweep: &str) -> crate::Result<Vec<SolutionPoint>> {
     Ok(store
         .solutions(sweep)
         .await?
@@ -340,7 +340,7 @@ pub fn solution_figures(
     label: &str,
     model: &Model,
     condition: &FlightCondition,
-    variables_user: [f64; crate::physics::VARIABLE_COUNT],
+    variables_user: [f64; wingbeat_physics::VARIABLE_COUNT],
 ) -> Vec<(String, Chart)> {
     let internal = Variable::EVERY.map(|v| v.from_user(variables_user[v.index()]));
     let rows = model

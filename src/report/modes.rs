@@ -4,10 +4,10 @@
 //! mode speeds (its figure 5g) and the modes at the minimum-power speed (its figure 4).
 
 use crate::optimise::Variable;
-use crate::physics::{Model, Wingbeat};
 use crate::report::drawing::{self, Subject, View};
 use crate::report::figures::{SolutionPoint, globals};
 use std::fmt::Write;
+use wingbeat_physics::{Model, Wingbeat};
 
 /// The extension amplitude at or above which an upstroke counts as fully extended.
 pub const EXTENDED: f64 = 0.95;

@@ -1,15 +1,15 @@
 //! `report/paper-comparison.md`: every number the paper states beside the program's, from the
 //! paper's sweeps in one database; rows whose sweep is missing are marked "not run".
 
-use crate::physics::Bird;
 use crate::report::figures::{
     SolutionPoint, climb_optima, globals, load_solutions, stroke_plane_from_horizontal_deg,
 };
 use crate::report::modes::{self, Mode};
 use crate::report::pennycuick;
-use crate::store::{Store, StoreResult, SweepStatus};
+use crate::store::{Store, SweepStatus};
 use std::collections::HashMap;
 use std::fmt::Write;
+use wingbeat_physics::Bird;
 
 /// One row of the comparison.
 #[derive(Debug, Clone)]
@@ -420,7 +420,9 @@ fn steep_climb_over_cruise(s: &Sweeps) -> Option<String> {
 }
 
 /// Loads the paper's sweeps that are in the database.
-pub async fn load_paper_sweeps(store: &Store) -> StoreResult<HashMap<String, Vec<SolutionPoint>>> {
+pub async fn load_paper_sweeps(
+    store: &Store,
+) -> crate::Result<HashMap<String, Vec<SolutionPoint>>> {
     let mut out = HashMap::new();
     for name in PAPER_SWEEPS {
         if store.find_sweep(name).await?.is_some() {

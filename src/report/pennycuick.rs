@@ -2,7 +2,7 @@
 //! a constant profile power), written from its published equations for comparison with the
 //! flapping model: induced factor `k = 1.2`, profile power ratio `X1 = 8.4 / aspect ratio`.
 
-use crate::physics::Bird;
+use wingbeat_physics::Bird;
 
 /// Parts of the classic power curve at one speed, W.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,7 +6,7 @@
 
 use crate::optimise::{ProblemSpec, Variable};
 use crate::report::svg::{Chart, Series, Style};
-use crate::store::{SolutionRow, Store, StoreResult};
+use crate::store::{SolutionRow, Store};
 use crate::sweep::SweepDefinition;
 use std::fmt::Write;
 
@@ -44,7 +44,7 @@ impl Curve {
 }
 
 /// The curves of a one-at-a-time sweep: the defaults first, then each value in order.
-pub async fn load_curves(store: &Store, sweep: &str) -> StoreResult<Vec<Curve>> {
+pub async fn load_curves(store: &Store, sweep: &str) -> crate::Result<Vec<Curve>> {
     let mut curves: Vec<Curve> = Vec::new();
     for (parameters, row) in store.globals_with_parameters(sweep).await? {
         let parameter = parameters.first().cloned();

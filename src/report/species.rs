@@ -4,10 +4,10 @@
 //! power than the classic curve's for the pigeon, and a bird that departs far from that pattern
 //! is suspect.
 
-use crate::physics::Bird;
 use crate::report::pennycuick;
 use crate::store::SolutionRow;
 use std::fmt::Write;
+use wingbeat_physics::Bird;
 
 /// One bird's level-flight sweep.
 #[derive(Debug, Clone)]

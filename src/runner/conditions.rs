@@ -1,11 +1,11 @@
 //! The stored conditions of a sweep with the model and problem each is solved with.
 
 use crate::optimise::ProblemSpec;
-use crate::physics::{FlightCondition, Model};
-use crate::store::{Store, StoreResult};
+use crate::store::Store;
 use crate::sweep::{ParameterSet, SweepDefinition};
 use std::collections::HashMap;
 use std::sync::Arc;
+use wingbeat_physics::{FlightCondition, Model};
 
 /// A condition with the model and problem it is solved with.
 pub(super) struct Solvable {
@@ -19,7 +19,7 @@ pub(super) async fn solvable_conditions(
     store: &Store,
     definition: &SweepDefinition,
     sweep_id: i64,
-) -> StoreResult<HashMap<i64, Solvable>> {
+) -> crate::Result<HashMap<i64, Solvable>> {
     let mut variants: HashMap<ParameterSet, Arc<(Model, ProblemSpec)>> = HashMap::new();
     let mut conditions: HashMap<i64, Solvable> = HashMap::new();
     for stored in store.conditions(sweep_id).await? {
@@ -27,10 +27,11 @@ pub(super) async fn solvable_conditions(
             Some(v) => Arc::clone(v),
             None => {
                 let variant = definition.variant(&stored.parameters).map_err(|e| {
-                    crate::Error::Stored(format!(
-                        "stored condition {} of sweep `{}`: {e}",
-                        stored.id, definition.name
-                    ))
+                    crate::sweep::Unreadable::Parameters {
+                        sweep: definition.name.clone(),
+                        parameters: format!("{} (condition {})", stored.parameters, stored.id),
+                        detail: e.to_string(),
+                    }
                 })?;
                 let built = Arc::new((definition.build_variant_model(&variant), variant.problem));
                 variants.insert(stored.parameters.clone(), Arc::clone(&built));

@@ -6,7 +6,7 @@ use super::conditions::solvable_conditions;
 use super::progress::ProgressDisplay;
 use super::worker::{Infeasible, Shared, Task, WorkerMessage, worker};
 use super::{RunOptions, RunSummary};
-use crate::store::{JobOutcome, Store, StoreResult};
+use crate::store::{JobOutcome, Store};
 use crate::sweep::SweepDefinition;
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -23,7 +23,7 @@ pub(super) async fn coordinate(
     stop: Arc<AtomicBool>,
     runner_id: &str,
     summary: &mut RunSummary,
-) -> StoreResult<()> {
+) -> crate::Result<()> {
     let conditions = Arc::new(solvable_conditions(store, definition, sweep_id).await?);
     let settings = definition.solver;
     let workers = options.workers.max(1);
@@ -117,7 +117,7 @@ impl Coordinator {
         stop: &AtomicBool,
         runner_id: &str,
         summary: &mut RunSummary,
-    ) -> StoreResult<()> {
+    ) -> crate::Result<()> {
         let workers = options.workers.max(1);
         let mut exhausted = false;
         let mut last_commit = Instant::now();
@@ -220,7 +220,7 @@ impl Coordinator {
         store: &Store,
         runner_id: &str,
         summary: &mut RunSummary,
-    ) -> StoreResult<bool> {
+    ) -> crate::Result<bool> {
         if self.buffer.is_empty() {
             return Ok(false);
         }
@@ -261,7 +261,7 @@ impl Coordinator {
         condition_id: i64,
         probe: &crate::optimise::Probe,
         summary: &mut RunSummary,
-    ) -> StoreResult<()> {
+    ) -> crate::Result<()> {
         // The jobs handed back while the probe ran go back to pending first.
         store.release(runner_id, &self.released).await?;
         self.released.clear();

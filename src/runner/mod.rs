@@ -20,16 +20,17 @@ pub use progress::{Progress, ProgressRecord};
 pub use upgrade::fill_energy_budgets;
 
 use crate::optimise::{ProblemSpec, RunResult, SolverSettings, solve_start};
-use crate::physics::{FlightCondition, Model};
-use crate::store::{Store, StoreResult};
+use crate::store::Store;
 use crate::sweep::SweepDefinition;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
+use wingbeat_physics::{FlightCondition, Model};
 
 /// Solver threads of one run or solve: at least one, and no more than any machine this runs on
 /// has cores for.
-pub const THREADS: crate::physics::limits::Limit = crate::physics::limits::Limit::whole(1.0, 256.0);
+pub const THREADS: wingbeat_physics::limits::Limit =
+    wingbeat_physics::limits::Limit::whole(1.0, 256.0);
 
 /// Options of one run.
 #[derive(Debug, Clone)]
@@ -105,7 +106,7 @@ pub async fn run_sweep(
     sweep_id: i64,
     options: &RunOptions,
     stop: Arc<AtomicBool>,
-) -> StoreResult<RunSummary> {
+) -> crate::Result<RunSummary> {
     let begin = Instant::now();
     let (runner_id, host, pid) = runner_identity();
     store.reclaim_stale(&host, options.stale_after).await?;
@@ -162,7 +163,7 @@ async fn wait_for_others(
     options: &RunOptions,
     stop: &AtomicBool,
     summary: &mut RunSummary,
-) -> StoreResult<bool> {
+) -> crate::Result<bool> {
     use std::sync::atomic::Ordering;
     let mut ended = store.jobs_ended(sweep_id).await?;
     let mut progress_at = Instant::now();

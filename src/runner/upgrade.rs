@@ -3,14 +3,14 @@
 
 use super::conditions::solvable_conditions;
 use crate::optimise::Variable;
-use crate::physics::{EnergyBudget, Wingbeat};
-use crate::store::{Store, StoreResult};
+use crate::store::Store;
 use crate::sweep::SweepDefinition;
+use wingbeat_physics::{EnergyBudget, Wingbeat};
 
 /// Computes and stores the energy budget of every solution stored without one (by a version
 /// before the budget existed), from its sweep's own model and its stored kinematics. Returns
 /// how many.
-pub async fn fill_energy_budgets(store: &Store) -> StoreResult<usize> {
+pub async fn fill_energy_budgets(store: &Store) -> crate::Result<usize> {
     let mut filled = 0;
     for sweep in store.sweeps().await? {
         let missing = store.solutions_without_budget(sweep.id).await?;

@@ -235,17 +235,6 @@ fn sibling(name: &str) -> String {
     }
 }
 
-/// A sweep's stored row, or the page's 404.
-async fn sweep_of(store: &Store, name: &str) -> crate::Result<crate::store::StoredSweep> {
-    store.find_sweep(name).await?.ok_or_else(|| {
-        crate::error::NotFound::Sweep {
-            name: name.to_string(),
-            database: store.location().to_string(),
-        }
-        .into()
-    })
-}
-
 /// One sweep: its definition, its power curve and global solutions so far (growing while it
 /// runs, each point linking to its condition), and a link to the report's figures of it.
 pub async fn sweep_page(State(served): State<Served>, Path(name): Path<String>) -> Page {
@@ -254,7 +243,7 @@ pub async fn sweep_page(State(served): State<Served>, Path(name): Path<String>) 
         .cache
         .get_or_draw(format!("sweep/{name}"), version, async || {
             let (sweep, finished) = read(&served, async |store| {
-                let sweep = sweep_of(store, &name).await?;
+                let sweep = store.sweep(&name).await?;
                 let status = store.status(Some(&name)).await?;
                 let finished = status
                     .first()
@@ -307,10 +296,10 @@ async fn sweep_version(served: &Served, name: &str) -> Result<(i64, Option<Strin
     let other = sibling(name);
     read(served, async |store| {
         let twin = store.find_sweep(&other).await?.map(|t| t.name);
-        let sweep = sweep_of(store, name).await?;
+        let sweep = store.sweep(name).await?;
         let mut version = store.jobs_ended(sweep.id).await?;
         if let Some(twin) = &twin {
-            let twin = sweep_of(store, twin).await?;
+            let twin = store.sweep(twin).await?;
             version = version * 1_000_003 + store.jobs_ended(twin.id).await?;
         }
         Ok((version, twin))
@@ -379,7 +368,7 @@ pub async fn figures_page(State(served): State<Served>, Path(name): Path<String>
         .cache
         .get_or_draw(format!("figures/{name}"), version, async || {
             read(&served, async |store| {
-                let sweep = sweep_of(store, &name).await?;
+                let sweep = store.sweep(&name).await?;
                 let points = crate::report::figures::load_solutions(store, &name).await?;
                 let global = OptimumClass::Global.name();
                 let figures = match SweepDefinition::from_canonical_json(&sweep.definition_json) {
@@ -414,7 +403,8 @@ fn distinct_optima<'a>(
     runs: &[&'a SolutionRow],
     problem: Option<&ProblemSpec>,
 ) -> Vec<(&'a SolutionRow, usize)> {
-    let mut optima: Vec<(&SolutionRow, usize, [f64; crate::physics::VARIABLE_COUNT])> = Vec::new();
+    let mut optima: Vec<(&SolutionRow, usize, [f64; wingbeat_physics::VARIABLE_COUNT])> =
+        Vec::new();
     for &run in runs {
         let values = run.all_variables();
         let same = optima.iter_mut().find(|(best, _, best_values)| {
@@ -443,7 +433,7 @@ pub async fn condition_page(
         .cache
         .get_or_draw(format!("condition/{name}/{index}"), version, async || {
             let (condition, runs, problem) = read(&served, async |store| {
-                let sweep = sweep_of(store, &name).await?;
+                let sweep = store.sweep(&name).await?;
                 let condition = store.condition_at(&name, index).await?;
                 let runs = store.condition_solutions(&name, index).await?;
                 let problem = match (&condition, served.definitions.of(&sweep)) {
@@ -531,7 +521,7 @@ pub async fn solution_page(State(served): State<Served>, Path(id): Path<i64>) ->
         .get_or_draw(format!("solution/{id}"), 0, async || {
             let detail = read(&served, async |store| {
                 store.solution(id).await?.ok_or_else(|| {
-                    crate::error::NotFound::Solution {
+                    crate::store::NotFound::Solution {
                         id,
                         database: store.location().to_string(),
                     }
@@ -571,7 +561,7 @@ fn solution_body(detail: &crate::store::SolutionDetail) -> crate::Result<String>
     )?;
     let names = crate::optimise::Variable::EVERY.map(|v| v.key());
     let budget = row.energy.budget();
-    let part = |f: fn(&crate::physics::EnergyBudget) -> f64| budget.as_ref().map_or(f64::NAN, f);
+    let part = |f: fn(&wingbeat_physics::EnergyBudget) -> f64| budget.as_ref().map_or(f64::NAN, f);
     let bars = [
         ("flight", part(|b| b.flight_power_w)),
         ("induced", part(|b| b.induced_power_w)),
@@ -661,7 +651,7 @@ async fn user_query(
         .queries
         .read_only_query_within(sql, &[], QUERY_LIMITS, QUERY_TIME_LIMIT)
         .await
-        .map_err(|e| Failure::of(served, e.at(served.queries.location())))
+        .map_err(|e| Failure::of(served, e.at(served.queries.location()).into()))
 }
 
 /// The SQL box: a read-only statement, its rows as a table and as CSV.

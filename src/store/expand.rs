@@ -23,6 +23,22 @@ impl Store {
         Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(name).fetch_optional(pool).await?))
     }
 
+    /// The stored sweep `name`, or [`NotFound::Sweep`](super::NotFound::Sweep) naming this
+    /// database.
+    pub async fn sweep(&self, name: &str) -> StoreResult<StoredSweep> {
+        self.find_sweep(name)
+            .await?
+            .ok_or_else(|| self.no_sweep(name).into())
+    }
+
+    /// That this database has no sweep `name`.
+    pub(super) fn no_sweep(&self, name: &str) -> super::NotFound {
+        super::NotFound::Sweep {
+            name: name.to_string(),
+            database: self.location().to_string(),
+        }
+    }
+
     /// Every stored sweep, by name.
     pub async fn sweeps(&self) -> StoreResult<Vec<StoredSweep>> {
         let sql = "SELECT id, name, definition_json, definition_hash, expanded_ms FROM sweeps ORDER BY name";
@@ -59,7 +75,7 @@ impl Store {
                 }
                 // An interrupted expansion: carried on below.
             } else if !replace {
-                return Err(crate::error::Conflict::Definition {
+                return Err(crate::store::Conflict::Definition {
                     sweep: plan.name.clone(),
                     stored: existing.definition_hash.chars().take(12).collect(),
                     given: hash.chars().take(12).collect(),
@@ -86,10 +102,9 @@ impl Store {
                 .await?;
         });
         let sweep = self.find_sweep(&plan.name).await?.ok_or_else(|| {
-            Error::Stored(format!(
-                "sweep `{}` vanished during its expansion",
-                plan.name
-            ))
+            crate::sweep::Unreadable::Vanished {
+                sweep: plan.name.clone(),
+            }
         })?;
         if !self.expand_conditions(sweep.id, plan, stop).await? {
             return Ok(Expansion {
@@ -106,10 +121,9 @@ impl Store {
                 .await?;
         });
         let sweep = self.find_sweep(&plan.name).await?.ok_or_else(|| {
-            Error::Stored(format!(
-                "sweep `{}` vanished during its expansion",
-                plan.name
-            ))
+            crate::sweep::Unreadable::Vanished {
+                sweep: plan.name.clone(),
+            }
         })?;
         Ok(Expansion {
             sweep,

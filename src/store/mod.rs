@@ -21,6 +21,7 @@ macro_rules! on_pool {
 }
 
 mod check;
+mod error;
 mod expand;
 mod fault;
 mod location;
@@ -34,6 +35,7 @@ mod rows;
 mod sqlite;
 
 pub use check::{CheckReport, SweepFindings};
+pub use error::{Conflict, Locate, NotFound, StoreError, StoreResult};
 pub use fault::{QueryRefusal, ReadOnlyPart, StorageError, StorageFault};
 pub use location::{Location, redact};
 pub use open::known_migrations;
@@ -47,18 +49,14 @@ pub use rows::{
 pub use rows::{ReadLimits, SOLUTION_VALUE_COLUMNS, SolutionValues, Table, Truncated, value_bytes};
 pub use sqlite::LOG_LIMIT_BYTES;
 
-use crate::Error;
 use crate::optimise::SolverSettings;
-use crate::physics::{EnergyBudget, FlightCondition};
 pub use crate::sweep::{ExpansionPlan, PlannedCondition, StartSet};
 use rows::{ClaimRow, RetryRow, StatusRow};
 use sha2::{Digest, Sha256};
 use sqlx::postgres::PgPool;
 use sqlx::sqlite::SqlitePool;
 use std::time::Duration;
-
-/// Results of the store.
-pub type StoreResult<T> = crate::Result<T>;
+use wingbeat_physics::{EnergyBudget, FlightCondition};
 
 /// The program version recorded with each sweep.
 pub const PROGRAM_VERSION: &str = env!("CARGO_PKG_VERSION");

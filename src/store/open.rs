@@ -4,7 +4,7 @@
 
 use super::fault::{StorageError, StorageFault};
 use super::{Backend, Location, Store, StoreResult, sqlite};
-use crate::error::Locate;
+use crate::store::Locate;
 use sqlx::postgres::{PgConnectOptions, PgPool, PgPoolOptions};
 use std::time::Duration;
 
@@ -29,7 +29,7 @@ impl Store {
     /// migrations. A SQLite file that SQLite's quick check finds damaged is refused before
     /// anything is written to it. Call [`Store::close`] when done, so that the file is whole.
     pub async fn open(location: &Location) -> StoreResult<Self> {
-        let at = |e: StorageError| crate::Error::Storage(e.at(location));
+        let at = |e: StorageError| super::StoreError::Storage(e.at(location));
         let backend = match location {
             Location::Sqlite(path) => {
                 // Two programs that open a new file at once would both switch it to the
@@ -72,7 +72,7 @@ impl Store {
     /// [`Store::open_read_only`] with a pool of `connections` connections (`serve`'s pages
     /// read side by side).
     pub async fn open_read_only_with(location: &Location, connections: u32) -> StoreResult<Self> {
-        let at = |e: StorageError| crate::Error::Storage(e.at(location));
+        let at = |e: StorageError| super::StoreError::Storage(e.at(location));
         let backend = match location {
             Location::Sqlite(path) => {
                 if !path.exists() {
@@ -101,7 +101,7 @@ impl Store {
     /// Opens an existing database read-only without checking its schema, for `db check`, which
     /// must look at a file whatever state it is in.
     pub async fn open_for_check(location: &Location) -> StoreResult<Self> {
-        let at = |e: StorageError| crate::Error::Storage(e.at(location));
+        let at = |e: StorageError| super::StoreError::Storage(e.at(location));
         let backend = match location {
             Location::Sqlite(path) => {
                 if !path.exists() {
@@ -134,7 +134,7 @@ impl Store {
             Backend::Sqlite(pool) => match &self.location {
                 Location::Sqlite(path) if self.writer => sqlite::close_writer(pool, path)
                     .await
-                    .map_err(|e| crate::Error::Storage(e.at(&self.location))),
+                    .map_err(|e| super::StoreError::Storage(e.at(&self.location))),
                 _ => {
                     pool.close().await;
                     Ok(())
@@ -213,7 +213,7 @@ impl Store {
     /// Opens the database for writing ([`Store::open`]), runs `work` on it and closes it
     /// ([`Store::close`]) whatever `work` returns, so that a SQLite file is whole afterwards;
     /// `work`'s error wins over a failure to close.
-    pub async fn writing<T, E: From<crate::Error> + Locate>(
+    pub async fn writing<T, E: From<super::StoreError> + Locate>(
         location: &Location,
         work: impl AsyncFnOnce(&Store) -> Result<T, E>,
     ) -> Result<T, E> {
@@ -229,7 +229,7 @@ impl Store {
     }
 
     /// As [`Store::writing`], on the database opened read-only ([`Store::open_read_only`]).
-    pub async fn reading<T, E: From<crate::Error> + Locate>(
+    pub async fn reading<T, E: From<super::StoreError> + Locate>(
         location: &Location,
         work: impl AsyncFnOnce(&Store) -> Result<T, E>,
     ) -> Result<T, E> {

@@ -13,12 +13,12 @@ pub const READER_ROLE: &str = "wingbeat_reader";
 pub const ENSURE_READER_ROLE: &str = include_str!("postgres_reader_role.sql");
 
 /// Enters [`READER_ROLE`] for the rest of the transaction `tx`, which must be read-only.
-pub async fn enter_reader_role(tx: &mut Transaction<'_, Postgres>) -> crate::Result<()> {
+pub async fn enter_reader_role(tx: &mut Transaction<'_, Postgres>) -> super::StoreResult<()> {
     sqlx::query("SET LOCAL ROLE wingbeat_reader")
         .execute(&mut **tx)
         .await
         .map_err(|e| {
-            crate::Error::Storage(super::StorageError::new(
+            super::StoreError::Storage(super::StorageError::new(
                 super::StorageFault::PermissionDenied,
                 format!(
                     "a read-only query runs as the role {READER_ROLE}, which this connection cannot enter: {}; \
@@ -34,7 +34,7 @@ pub async fn enter_reader_role(tx: &mut Transaction<'_, Postgres>) -> crate::Res
 impl super::Store {
     /// Runs `ENSURE_READER_ROLE` on PostgreSQL (nothing on SQLite, whose read-only
     /// connection needs no role): `wingbeat db upgrade`.
-    pub async fn ensure_reader_role(&self) -> crate::Result<()> {
+    pub async fn ensure_reader_role(&self) -> super::StoreResult<()> {
         if let super::Backend::Postgres(pool) = &self.backend {
             sqlx::raw_sql(ENSURE_READER_ROLE).execute(pool).await?;
         }
@@ -194,7 +194,7 @@ pub async fn guarded_rows(
     tx: &mut Transaction<'_, Postgres>,
     statement: &str,
     limits: super::ReadLimits,
-) -> crate::Result<(super::rows::Table, Option<super::Truncated>)> {
+) -> super::StoreResult<(super::rows::Table, Option<super::Truncated>)> {
     use futures_util::TryStreamExt;
     use sqlx::{Column, Executor, SqlSafeStr, Statement, TypeInfo};
     let first = statement

@@ -195,7 +195,7 @@ impl Store {
     /// sweep that a damaged SQLite file cannot give whole is rescued table by table: every row
     /// that can still be read is copied, and [`PullSummary::unreadable`] says what could not be.
     pub async fn pull_into(&self, target: &Store, names: &[String]) -> StoreResult<PullSummary> {
-        let here = |e: crate::Error| e.at(self.location());
+        let here = |e: super::StoreError| e.at(self.location());
         let names: Vec<String> = if names.is_empty() {
             self.sweeps()
                 .await
@@ -209,7 +209,7 @@ impl Store {
         let mut summary = PullSummary::default();
         for name in &names {
             let records = match self.read_whole(name).await {
-                Err(crate::Error::Storage(e))
+                Err(super::StoreError::Storage(e))
                     if e.fault == super::StorageFault::Malformed
                         && matches!(self.backend, Backend::Sqlite(_)) =>
                 {
@@ -228,10 +228,7 @@ impl Store {
     /// Every row of sweep `name`.
     async fn read_whole(&self, name: &str) -> StoreResult<Records> {
         let sweep: Option<SweepRecord> = on_pool!(self, pool => sqlx::query_as(SWEEP_SQL).bind(name).fetch_optional(pool).await?);
-        let sweep = sweep.ok_or_else(|| crate::error::NotFound::Sweep {
-            name: name.to_string(),
-            database: self.location().to_string(),
-        })?;
+        let sweep = sweep.ok_or_else(|| self.no_sweep(name))?;
         let conditions: Vec<ConditionRecord> = on_pool!(self, pool => sqlx::query_as(CONDITIONS_SQL).bind(name).fetch_all(pool).await?);
         let aliases: Vec<AliasRecord> =
             on_pool!(self, pool => sqlx::query_as(ALIASES_SQL).bind(name).fetch_all(pool).await?);
@@ -259,7 +256,7 @@ impl Store {
         if let Some(existing) = self.find_sweep(&sweep.name).await?
             && existing.definition_hash != sweep.definition_hash
         {
-            return Err(crate::error::Conflict::Pull {
+            return Err(crate::store::Conflict::Pull {
                 sweep: sweep.name.clone(),
                 target: self.location().to_string(),
             }

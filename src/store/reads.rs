@@ -189,8 +189,7 @@ impl Store {
             on_pool!(self, pool => sqlx::query_as(sql).bind(sweep).fetch_all(pool).await?);
         rows.into_iter()
             .map(|(speed, climb, parameters, reason)| {
-                let parameters = crate::sweep::ParameterSet::from_json(&parameters)
-                    .map_err(crate::Error::Stored)?;
+                let parameters = crate::sweep::ParameterSet::from_json(&parameters)?;
                 Ok((speed, climb, parameters, reason))
             })
             .collect()
@@ -400,11 +399,11 @@ impl Store {
             }
         };
         result.map_err(|error| match error {
-            Error::Storage(mut e) => {
+            super::StoreError::Storage(mut e) => {
                 if let StorageFault::TimedOut { limit_ms } = &mut e.fault {
                     *limit_ms = time_limit.as_millis() as u64;
                 }
-                Error::Storage(e)
+                super::StoreError::Storage(e)
             }
             other => other,
         })

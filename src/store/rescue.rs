@@ -180,10 +180,7 @@ impl Store {
             .bind(name)
             .fetch_optional(pool)
             .await?
-            .ok_or_else(|| crate::error::NotFound::Sweep {
-                name: name.to_string(),
-                database: self.location().to_string(),
-            })?;
+            .ok_or_else(|| self.no_sweep(name))?;
         let sweep_id: i64 = sqlx::query_scalar("SELECT id FROM sweeps WHERE name = $1")
             .bind(name)
             .fetch_one(pool)

@@ -48,8 +48,8 @@ pub struct StoredCondition {
 
 impl StoredCondition {
     /// The flight condition.
-    pub fn flight(&self) -> crate::physics::FlightCondition {
-        crate::physics::FlightCondition::new(self.speed_mps, self.climb_deg)
+    pub fn flight(&self) -> wingbeat_physics::FlightCondition {
+        wingbeat_physics::FlightCondition::new(self.speed_mps, self.climb_deg)
     }
 }
 
@@ -478,8 +478,8 @@ pub struct StoredBudget {
 
 impl StoredBudget {
     /// The budget, if it is stored.
-    pub fn budget(&self) -> Option<crate::physics::EnergyBudget> {
-        Some(crate::physics::EnergyBudget {
+    pub fn budget(&self) -> Option<wingbeat_physics::EnergyBudget> {
+        Some(wingbeat_physics::EnergyBudget {
             flight_power_w: self.flight_power_w?,
             induced_power_w: self.induced_power_w?,
             profile_power_w: self.profile_power_w?,
@@ -533,7 +533,7 @@ impl SolutionRow {
     }
 
     /// All eight variables in user units, in the order of `Variable::EVERY`.
-    pub fn all_variables(&self) -> [f64; crate::physics::VARIABLE_COUNT] {
+    pub fn all_variables(&self) -> [f64; wingbeat_physics::VARIABLE_COUNT] {
         let [f, phi, theta, gamma, e] = self.variables();
         [
             f,
@@ -687,7 +687,7 @@ macro_rules! rows_as_json {
                     .map(|c| c.name().to_string())
                     .collect(),
             };
-            Ok::<_, crate::Error>(((columns, out), truncated))
+            Ok::<_, super::StoreError>(((columns, out), truncated))
         }
         .await
     };

@@ -231,7 +231,7 @@ pub const LIKE_PATTERN_LIMIT: c_int = 1000;
 /// judgement: prepared (not run) with an authorizer that allows only reading actions and
 /// records what it refused, then asked whether the statement writes (`sqlite3_stmt_readonly`,
 /// which `VACUUM` and the journal-mode pragma fail), and whether any statement follows it.
-pub async fn vet(conn: &mut SqliteConnection, sql: &str) -> Result<(), super::Error> {
+pub async fn vet(conn: &mut SqliteConnection, sql: &str) -> Result<(), super::StoreError> {
     let mut handle = conn.lock_handle().await?;
     let db = handle.as_raw_handle().as_ptr();
     let refused = RefCell::new(Vec::<String>::new());

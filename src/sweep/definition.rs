@@ -2,15 +2,13 @@
 //! every optimisation in it. Everything is validated before anything is run or written; every
 //! error names the file, the key (and its line) and what is allowed.
 
-use crate::input::InputError;
 use crate::optimise::variables::paper_five;
 use crate::optimise::{ProblemSpec, SolverSettings};
-use crate::physics::limits::Invalid;
-use crate::physics::{Bird, FlightCondition, ModelSettings, Polar};
 use crate::sweep::parameters::{ParameterSet, Variant};
 use crate::sweep::plan::{ConditionSource, ExpansionPlan, PlannedCondition, StartSet};
-use std::path::Path;
 use std::sync::Arc;
+use wingbeat_physics::limits::Invalid;
+use wingbeat_physics::{Bird, FlightCondition, ModelSettings, Polar};
 
 /// How a grid's parameter axes combine (speed and climb always form a product with them).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -190,13 +188,13 @@ impl SweepDefinition {
     }
 
     /// The model of the sweep's own bird and settings (without parameter values).
-    pub fn build_model(&self) -> crate::physics::Model {
-        crate::physics::Model::new(self.bird.clone(), self.polar.clone(), self.model.clone())
+    pub fn build_model(&self) -> wingbeat_physics::Model {
+        wingbeat_physics::Model::new(self.bird.clone(), self.polar.clone(), self.model.clone())
     }
 
     /// The model of one variant of the sweep.
-    pub fn build_variant_model(&self, variant: &Variant) -> crate::physics::Model {
-        crate::physics::Model::new(
+    pub fn build_variant_model(&self, variant: &Variant) -> wingbeat_physics::Model {
+        wingbeat_physics::Model::new(
             variant.bird.clone(),
             self.polar.clone(),
             variant.model.clone(),
@@ -208,24 +206,15 @@ impl SweepDefinition {
     pub fn model_for_parameters(
         &self,
         parameters: &ParameterSet,
-    ) -> crate::Result<crate::physics::Model> {
-        let variant = self.variant(parameters).map_err(|e| {
-            crate::Error::Stored(format!(
-                "parameters {parameters} of sweep `{}`: {e}",
-                self.name
-            ))
-        })?;
+    ) -> Result<wingbeat_physics::Model, super::Unreadable> {
+        let variant = self
+            .variant(parameters)
+            .map_err(|e| super::Unreadable::Parameters {
+                sweep: self.name.clone(),
+                parameters: parameters.to_string(),
+                detail: e.to_string(),
+            })?;
         Ok(self.build_variant_model(&variant))
-    }
-
-    /// Reads and validates the sweep file at `path` (bird and polar paths are relative to it).
-    pub fn load(path: &Path) -> Result<Self, InputError> {
-        crate::sweep::file::load(path)
-    }
-
-    /// Validates the text of a sweep file named `source`, resolving files against `base`.
-    pub fn parse(text: &str, source: &str, base: &Path) -> Result<Self, InputError> {
-        crate::sweep::file::parse(text, source, base)
     }
 }
 

@@ -5,14 +5,14 @@
 
 use crate::input::{Document, InputError, load_bird, load_polar, read_text};
 use crate::options::{ModelOptions, ProblemOptions, SolverOptions};
-use crate::physics::condition::{CLIMB_DEG, SPEED_MPS};
-use crate::physics::limits::Invalid;
-use crate::physics::{Bird, Polar};
 use crate::sweep::definition::{SweepDefinition, Vary};
 use crate::sweep::parameters;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
+use wingbeat_physics::condition::{CLIMB_DEG, SPEED_MPS};
+use wingbeat_physics::limits::Invalid;
+use wingbeat_physics::{Bird, Polar};
 
 /// The shape of a sweep file.
 #[derive(Deserialize)]
@@ -42,12 +42,22 @@ struct GridTable {
     parameters: BTreeMap<String, toml::Value>,
 }
 
-/// Reads and validates the sweep file at `path` (bird and polar paths are relative to it).
-pub fn load(path: &Path) -> Result<SweepDefinition, InputError> {
-    load_with(path, Given::default())
+impl SweepDefinition {
+    /// Reads and validates the sweep file at `path` (bird and polar paths are relative to it).
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        load_with(path, Given::default())
+    }
+
+    /// Validates the text of a sweep file named `source`, resolving files against `base`:
+    /// serde reads the file's shape, then each settings type's `validate()` its values, then
+    /// every combination of the grid's parameters as a whole, before anything is run or
+    /// written.
+    pub fn parse(text: &str, source: &str, base: &Path) -> Result<Self, InputError> {
+        parse_with(text, source, base, Given::default())
+    }
 }
 
-/// [`load`], with what the caller gives beside the file ([`Given`]).
+/// [`SweepDefinition::load`], with what the caller gives beside the file ([`Given`]).
 pub fn load_with(path: &Path, given: Given) -> Result<SweepDefinition, InputError> {
     let text = read_text(path)?;
     parse_with(
@@ -56,13 +66,6 @@ pub fn load_with(path: &Path, given: Given) -> Result<SweepDefinition, InputErro
         path.parent().unwrap_or(Path::new(".")),
         given,
     )
-}
-
-/// Validates the text of a sweep file named `source`, resolving files against `base`: serde
-/// reads the file's shape, then each settings type's `validate()` its values, then every
-/// combination of the grid's parameters as a whole, before anything is run or written.
-pub fn parse(text: &str, source: &str, base: &Path) -> Result<SweepDefinition, InputError> {
-    parse_with(text, source, base, Given::default())
 }
 
 /// What a caller gives beside the file: a bird and a polar as values (the Python package's
@@ -87,7 +90,7 @@ pub const MAX_JOBS: u64 = 10_000_000;
 /// solution's row and index), as measured on the shipped sweeps.
 pub const DATABASE_BYTES_PER_JOB: (u64, u64) = (120, 400);
 
-/// [`parse`], with the bird and polar of `given` where the file names none.
+/// [`SweepDefinition::parse`], with the bird and polar of `given` where the file names none.
 fn parse_with(
     text: &str,
     source: &str,

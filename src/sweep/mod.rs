@@ -9,3 +9,4 @@ mod stored;
 pub use definition::{GridPoint, SweepDefinition, Vary};
 pub use parameters::{ParameterSet, Variant};
 pub use plan::{ExpansionPlan, PlannedCondition, StartSet};
+pub use stored::Unreadable;

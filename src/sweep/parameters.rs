@@ -5,9 +5,9 @@
 
 use crate::optimise::{ProblemSpec, Variable};
 use crate::options::ModelOptions;
-use crate::physics::bird::{BIRD_NUMBERS, BirdNumber};
-use crate::physics::limits::Invalid;
-use crate::physics::{Bird, ModelSettings};
+use wingbeat_physics::bird::{BIRD_NUMBERS, BirdNumber};
+use wingbeat_physics::limits::Invalid;
+use wingbeat_physics::{Bird, ModelSettings};
 
 /// What one condition's model and problem are made of.
 #[derive(Debug, Clone, PartialEq)]
@@ -170,16 +170,19 @@ impl ParameterSet {
     }
 
     /// From the stored JSON object.
-    pub fn from_json(text: &str) -> Result<Self, String> {
-        let map: std::collections::BTreeMap<String, f64> = serde_json::from_str(text)
-            .map_err(|e| format!("stored condition parameters `{text}`: {e}"))?;
+    pub fn from_json(text: &str) -> Result<Self, super::Unreadable> {
+        let map: std::collections::BTreeMap<String, f64> =
+            serde_json::from_str(text).map_err(|e| super::Unreadable::ConditionParameters {
+                text: text.to_string(),
+                detail: e.to_string(),
+            })?;
         Ok(Self(map.into_iter().collect()))
     }
 }
 
 impl TryFrom<String> for ParameterSet {
-    type Error = String;
-    fn try_from(text: String) -> Result<Self, String> {
+    type Error = super::Unreadable;
+    fn try_from(text: String) -> Result<Self, super::Unreadable> {
         Self::from_json(&text)
     }
 }

@@ -2,8 +2,50 @@
 //! whose SHA-256 tells a changed sweep from the same one, and back.
 
 use crate::optimise::{ProblemSpec, SolverSettings};
-use crate::physics::{Bird, ModelSettings, Polar};
 use crate::sweep::definition::{SweepDefinition, Vary};
+use wingbeat_physics::{Bird, ModelSettings, Polar};
+
+/// Something the database holds that does not read back: written by another version of the
+/// program, or edited by hand. Each says which stored thing, and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Unreadable {
+    /// A sweep's stored definition (its canonical JSON).
+    #[error("stored sweep definition: {detail}")]
+    Definition {
+        /// What the parser said.
+        detail: String,
+    },
+    /// The polar inside a stored definition.
+    #[error("stored polar: {detail}")]
+    Polar {
+        /// What the parser said.
+        detail: String,
+    },
+    /// A stored condition's parameter values (their JSON).
+    #[error("stored condition parameters `{text}`: {detail}")]
+    ConditionParameters {
+        /// The stored text.
+        text: String,
+        /// What the parser said.
+        detail: String,
+    },
+    /// Parameter values that the sweep's definition refuses.
+    #[error("parameters {parameters} of sweep `{sweep}`: {detail}")]
+    Parameters {
+        /// The sweep.
+        sweep: String,
+        /// The values, as printed.
+        parameters: String,
+        /// Why they are refused.
+        detail: String,
+    },
+    /// A sweep that was there a moment ago (another process replaced it).
+    #[error("sweep `{sweep}` vanished during its expansion")]
+    Vanished {
+        /// The sweep.
+        sweep: String,
+    },
+}
 
 impl SweepDefinition {
     /// Canonical JSON of everything that determines the sweep's results (bird and polar
@@ -30,7 +72,7 @@ impl SweepDefinition {
     }
 
     /// Rebuilds a definition from its canonical JSON (as stored with a sweep).
-    pub fn from_canonical_json(text: &str) -> crate::Result<Self> {
+    pub fn from_canonical_json(text: &str) -> Result<Self, Unreadable> {
         #[derive(serde::Deserialize)]
         struct Stored {
             name: String,
@@ -47,10 +89,12 @@ impl SweepDefinition {
             #[serde(default)]
             vary: Vary,
         }
-        let s: Stored = serde_json::from_str(text)
-            .map_err(|e| crate::Error::Stored(format!("stored sweep definition: {e}")))?;
-        let polar = Polar::from_csv_str(&s.polar_csv)
-            .map_err(|e| crate::Error::Stored(format!("stored polar: {e}")))?;
+        let s: Stored = serde_json::from_str(text).map_err(|e| Unreadable::Definition {
+            detail: e.to_string(),
+        })?;
+        let polar = Polar::from_csv_str(&s.polar_csv).map_err(|e| Unreadable::Polar {
+            detail: e.to_string(),
+        })?;
         Ok(Self {
             name: s.name,
             description: s.description,
