@@ -6,7 +6,8 @@
 use crate::Result;
 use crate::input::InputError;
 use crate::optimise::{
-    ConditionResult, ProblemSpec, RunResult, SolverSettings, Variable, has_paper_asymmetry,
+    ConditionResult, OptimumClass, ProblemSpec, RunResult, SolverSettings, Variable,
+    has_paper_asymmetry,
 };
 use crate::options::{ModelOptions, ProblemOptions, SolverOptions};
 use crate::runner::{RunOptions, RunSummary, run_sweep};
@@ -264,7 +265,11 @@ pub fn trace_values(row: &TraceRow) -> [f64; 15] {
 }
 
 /// One run as `solve --json` prints it, with the variables `shown` ([`shown_variables`]).
-pub fn run_json(run: &RunResult, class: Option<&str>, shown: &[bool; VARIABLE_COUNT]) -> Value {
+pub fn run_json(
+    run: &RunResult,
+    class: Option<OptimumClass>,
+    shown: &[bool; VARIABLE_COUNT],
+) -> Value {
     let mut object = json!({
         "start_index": run.start_index,
         "converged": run.converged,
@@ -298,9 +303,11 @@ pub fn solve_json(result: &ConditionResult, climb_deg: f64) -> Value {
         .runs
         .iter()
         .zip(&result.classes)
-        .map(|(r, c)| run_json(r, c.map(|c| c.name()), &shown))
+        .map(|(r, c)| run_json(r, *c, &shown))
         .collect();
-    let global = result.global().map(|g| run_json(g, Some("global"), &shown));
+    let global = result
+        .global()
+        .map(|g| run_json(g, Some(OptimumClass::Global), &shown));
     json!({
         "speed_mps": result.speed_mps,
         "climb_deg": climb_deg,

@@ -1,10 +1,11 @@
 //! Stored wingbeats: a solution read back from the store with the model its sweep solved it
-//! with, to draw, evaluate or compare (the reports and the commands both use these).
+//! with, to draw, evaluate or compare (the reports and the commands both use these); and a
+//! sweep's twin in the other power formulation, found by what the two store.
 
 use crate::Result;
-use crate::store::Store;
+use crate::store::{Store, StoredSweep};
 use crate::sweep::SweepDefinition;
-use wingbeat_physics::{FlightCondition, Model, VARIABLE_COUNT};
+use wingbeat_physics::{FlightCondition, Model, PowerMode, VARIABLE_COUNT};
 
 /// A wingbeat to draw or evaluate: its model, condition, kinematics (user units), and where it
 /// comes from (for a caption).
@@ -76,4 +77,62 @@ pub async fn global_solution(
         variables: global.all_variables(),
         origin: format!(" (global solution of `{sweep}`)"),
     })
+}
+
+/// A stored definition's power formulation and the rest of it: two sweeps whose rests are
+/// equal and whose formulations differ are one sweep in the two formulations (twins), found by
+/// what they store, whatever they are called.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Formulation {
+    /// The stored `model.power`.
+    pub power: PowerMode,
+    /// SHA-256 of the canonical JSON without its name, description and `model.power`.
+    pub family: String,
+}
+
+impl Formulation {
+    /// The formulation of a stored definition (its canonical JSON), if it reads.
+    pub fn of(definition_json: &str) -> Option<Self> {
+        let mut value: serde_json::Value = serde_json::from_str(definition_json).ok()?;
+        let object = value.as_object_mut()?;
+        object.remove("name");
+        object.remove("description");
+        let power = object.get_mut("model")?.as_object_mut()?.remove("power")?;
+        let power = serde_json::from_value(power).ok()?;
+        Some(Self {
+            power,
+            family: crate::store::sha256_hex(&value.to_string()),
+        })
+    }
+
+    /// Whether `other` is this sweep in the other formulation.
+    pub fn is_twin_of(&self, other: &Self) -> bool {
+        self.family == other.family && self.power != other.power
+    }
+}
+
+/// The stored sweep that is `sweep` in the other power formulation (the first by name where
+/// several are), if the database holds one.
+pub fn formulation_twin<'a>(
+    sweep: &StoredSweep,
+    sweeps: &'a [StoredSweep],
+) -> Option<&'a StoredSweep> {
+    let this = Formulation::of(&sweep.definition_json)?;
+    sweeps.iter().find(|other| {
+        other.name != sweep.name
+            && Formulation::of(&other.definition_json).is_some_and(|f| this.is_twin_of(&f))
+    })
+}
+
+/// The stored sweep that is `sweep` with `power`: itself, where it has that power, or its twin.
+pub fn in_formulation<'a>(
+    sweep: &'a StoredSweep,
+    power: PowerMode,
+    sweeps: &'a [StoredSweep],
+) -> Option<&'a StoredSweep> {
+    match Formulation::of(&sweep.definition_json) {
+        Some(f) if f.power == power => Some(sweep),
+        Some(_) => formulation_twin(sweep, sweeps),
+        None => None,
+    }
 }

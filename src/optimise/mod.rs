@@ -10,7 +10,7 @@ pub mod wingbeat_problem;
 
 pub use infeasibility::{BoundCrossing, Infeasibility, Probe, infeasible_after, probe};
 pub use multistart::{
-    ConditionResult, OptimumClass, RunReason, RunResult, same_point, solve_condition,
+    ConditionResult, OptimumClass, RunReason, RunResult, UnknownClass, same_point, solve_condition,
     solve_condition_until, solve_start,
 };
 pub use problem::{ConstrainedProblem, PointValues};

@@ -50,7 +50,7 @@ impl RunReason {
 }
 
 /// Global, near-global (within 5% of the global power) or local.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OptimumClass {
     /// The lowest power of the condition.
@@ -58,10 +58,24 @@ pub enum OptimumClass {
     /// Within 5% of it.
     NearGlobal,
     /// The rest.
+    #[default]
     Local,
 }
 
+/// A class name that is none of [`OptimumClass::EVERY`]'s (a row written by another version).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{0}` is not a class of optimum (global, near_global or local)")]
+pub struct UnknownClass(pub String);
+
 impl OptimumClass {
+    /// Every class, best first.
+    pub const EVERY: [Self; 3] = [Self::Global, Self::NearGlobal, Self::Local];
+
+    /// Global or near-global (the paper's black dots).
+    pub fn is_near_global(self) -> bool {
+        self != Self::Local
+    }
+
     /// The name stored and printed.
     pub fn name(self) -> &'static str {
         match self {
@@ -69,6 +83,29 @@ impl OptimumClass {
             Self::NearGlobal => "near_global",
             Self::Local => "local",
         }
+    }
+}
+
+impl std::fmt::Display for OptimumClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for OptimumClass {
+    type Err = UnknownClass;
+    fn from_str(name: &str) -> Result<Self, UnknownClass> {
+        Self::EVERY
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| UnknownClass(name.to_string()))
+    }
+}
+
+impl TryFrom<String> for OptimumClass {
+    type Error = UnknownClass;
+    fn try_from(name: String) -> Result<Self, UnknownClass> {
+        name.parse()
     }
 }
 

@@ -2,6 +2,7 @@
 //! Python package alike: which figures a sweep gets, which sections the report has, and the
 //! files they are written to.
 
+use crate::optimise::Variable;
 use crate::report::figures::{
     SolutionPoint, SweepKind, climb_cost_figures, climb_figures, cruise_figures, load_solutions,
     solution_figures,
@@ -13,7 +14,7 @@ use crate::store::{Store, SweepStatus};
 use crate::sweep::{SweepDefinition, Vary};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use wingbeat_physics::{Bird, FlightCondition, ModelSettings};
+use wingbeat_physics::{Bird, FlightCondition, ModelSettings, PowerMode};
 
 /// A section of the report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -166,7 +167,7 @@ pub(crate) async fn sweep_charts(
         SweepKind::Single => {
             let global = points
                 .iter()
-                .find(|p| p.class == "global")
+                .find(|p| p.class == crate::optimise::OptimumClass::Global)
                 .expect("a converged condition has a global run");
             solution_figures(
                 &format!("{name}-global"),
@@ -178,33 +179,27 @@ pub(crate) async fn sweep_charts(
     })
 }
 
-/// The paper's control sweeps of `name`'s formulation (a fixed extension amplitude) found in
-/// the database, each with its label.
+/// The paper's control sweeps (a fixed extension amplitude) in the power formulation that
+/// sweep `name` stores, found in the database, each with its label.
 async fn controls_of(
     store: &Store,
     name: &str,
 ) -> crate::Result<Vec<(String, Vec<SolutionPoint>)>> {
-    let distributed = paper::PAPER_SWEEPS
-        .iter()
-        .any(|p| energy::distributed_name(p) == name);
+    let this = store.sweep(name).await?;
+    let Some(power) = crate::stored::Formulation::of(&this.definition_json).map(|f| f.power) else {
+        return Ok(Vec::new());
+    };
     let mut controls = Vec::new();
-    for other in paper::PAPER_SWEEPS {
-        let other = if distributed {
-            energy::distributed_name(other)
-        } else {
-            other.to_string()
-        };
-        if other == name || !other.starts_with("cruise-") {
+    for (_, other) in paper::paper_sweeps_in(store, power).await? {
+        if other.name == name {
             continue;
         }
-        if let Some(s) = store.find_sweep(&other).await? {
-            let d = SweepDefinition::from_canonical_json(&s.definition_json)?;
-            if let Some(e) = d.problem.fixed[4] {
-                controls.push((
-                    format!("E fixed at {e}"),
-                    load_solutions(store, &other).await?,
-                ));
-            }
+        let d = SweepDefinition::from_canonical_json(&other.definition_json)?;
+        if let Some(e) = d.problem.fixed[Variable::ExtensionAmplitude.index()] {
+            controls.push((
+                format!("E fixed at {e}"),
+                load_solutions(store, &other.name).await?,
+            ));
         }
     }
     Ok(controls)
@@ -291,8 +286,7 @@ async fn closest_to_pigeons(store: &Store) -> crate::Result<Option<paper::Closes
     let Some(best) = validation::closest(&curves, &measurements()?) else {
         return Ok(None);
     };
-    let name = validation::sweep_name(&best.configuration, best.formulation);
-    let points = crate::report::figures::load_solutions(store, &name).await?;
+    let points = crate::report::figures::load_solutions(store, &best.sweep).await?;
     Ok(Some(paper::Closest {
         label: format!("{} ({} power)", best.configuration.label, best.formulation),
         sweeps: HashMap::from([("cruise".to_string(), points)]),
@@ -325,22 +319,24 @@ async fn mode_figures(
 ) -> crate::Result<String> {
     // The paper's sweeps have no parameter axes, so each sweep has one model.
     let mut models = Vec::new();
-    for (name, sweeps, sweep) in [
-        ("point", point, "cruise".to_string()),
-        (
-            "distributed",
-            distributed,
-            energy::distributed_name("cruise"),
-        ),
+    for (power, sweeps) in [
+        (PowerMode::Point, point),
+        (PowerMode::Distributed, distributed),
     ] {
-        let (Some(points), Some(stored)) = (
+        let stored = paper::paper_sweeps_in(store, power).await?;
+        let (Some(points), Some((_, stored))) = (
             sweeps.get("cruise").filter(|p| !p.is_empty()),
-            store.find_sweep(&sweep).await?,
+            stored.iter().find(|(paper, _)| *paper == "cruise"),
         ) else {
             continue;
         };
         let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
-        models.push((name, points, definition.build_model()));
+        // The label is what the sweep stores.
+        models.push((
+            definition.model.power.name(),
+            points,
+            definition.build_model(),
+        ));
     }
     if models.is_empty() {
         return Ok(String::new());

@@ -88,21 +88,20 @@ pub fn minimum_power_speed(power: PowerMode, threads: usize) -> f64 {
         ..Default::default()
     };
     let settings = SolverSettings::default();
-    (20..=40)
-        .map(|i| f64::from(i) * 0.5)
-        .filter_map(|speed| {
-            let result = solve_condition(
-                &model,
-                FlightCondition::new(speed, 0.0),
-                &spec,
-                &settings,
-                None,
-                threads,
-            );
-            result.global().map(|g| (speed, g.power_w))
-        })
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map_or(15.0, |m| m.0)
+    let solved = (20..=40).map(|i| f64::from(i) * 0.5).filter_map(|speed| {
+        let result = solve_condition(
+            &model,
+            FlightCondition::new(speed, 0.0),
+            &spec,
+            &settings,
+            None,
+            threads,
+        );
+        result.global().map(|g| (speed, g.power_w))
+    });
+    crate::report::curve::PowerCurve::new(solved)
+        .minimum_power_speed()
+        .unwrap_or(15.0)
 }
 
 /// Solves one case at every discretisation (`levels` start levels), reporting each cell to

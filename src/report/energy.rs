@@ -3,6 +3,7 @@
 //! for row, which of the paper's conclusions hold in each, the point power's energy deficit by
 //! speed, and both power curves against the energy floor and the classic curve.
 
+use crate::report::curve::PowerCurve;
 use crate::report::figures::{BLUE, GREY, RED, SolutionPoint, climb_optima, globals};
 use crate::report::modes::{self, Mode};
 use crate::report::paper::{self, PAPER_SWEEPS};
@@ -11,29 +12,14 @@ use crate::report::svg::{Chart, Series, Style};
 use crate::store::Store;
 use std::collections::HashMap;
 use std::fmt::Write;
-use wingbeat_physics::Bird;
-
-/// What a paper sweep's distributed twin is called: `cruise` runs as `cruise-distributed`.
-pub fn distributed_name(sweep: &str) -> String {
-    format!("{sweep}-distributed")
-}
+use wingbeat_physics::{Bird, PowerMode};
 
 /// The distributed twins of the paper's sweeps that are in the database, under the paper
 /// sweep's name (so that [`paper::rows`] reads them as it reads the paper's).
 pub async fn load_distributed_sweeps(
     store: &Store,
 ) -> crate::Result<HashMap<String, Vec<SolutionPoint>>> {
-    let mut out = HashMap::new();
-    for name in PAPER_SWEEPS {
-        let twin = distributed_name(name);
-        if store.find_sweep(&twin).await?.is_some() {
-            out.insert(
-                name.to_string(),
-                crate::report::figures::load_solutions(store, &twin).await?,
-            );
-        }
-    }
-    Ok(out)
+    paper::load_paper_sweeps_in(store, PowerMode::Distributed).await
 }
 
 /// The global run of each speed of a sweep, by speed.
@@ -45,9 +31,7 @@ fn global_curve(points: &[SolutionPoint]) -> Vec<&SolutionPoint> {
 
 /// The cheapest global run of a sweep.
 fn minimum(points: &[SolutionPoint]) -> Option<&SolutionPoint> {
-    globals(points)
-        .into_iter()
-        .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
+    PowerCurve::of_globals(points).cheapest().copied()
 }
 
 /// Whether a mode is among the converged runs at the cruise sweep's minimum-power speed.

@@ -1,7 +1,7 @@
 //! The paper's figures from a sweep in the database: figure 5 (cruise), 6 and 7 (climb), 8 (the
 //! cost of climbing), and one wingbeat (`plot --solution`).
 
-use crate::optimise::Variable;
+use crate::optimise::{OptimumClass, Variable};
 use crate::report::svg::{Chart, Series, Style};
 use crate::store::Store;
 use crate::sweep::SweepDefinition;
@@ -18,8 +18,8 @@ pub struct SolutionPoint {
     pub variables: [f64; wingbeat_physics::VARIABLE_COUNT],
     /// Mean power, W.
     pub power_w: f64,
-    /// `global`, `near_global` or `local`.
-    pub class: String,
+    /// Global, near-global or local.
+    pub class: OptimumClass,
     /// Its energy budget, where stored.
     pub energy: Option<EnergyBudget>,
 }
@@ -32,7 +32,7 @@ impl SolutionPoint {
 
     /// Global or near-global (the paper's black dots).
     pub fn is_near_global(&self) -> bool {
-        self.class != "local"
+        self.class.is_near_global()
     }
 }
 
@@ -83,7 +83,10 @@ pub async fn load_solutions(store: &Store, sweep: &str) -> crate::Result<Vec<Sol
 
 /// The global runs only.
 pub fn globals(points: &[SolutionPoint]) -> Vec<&SolutionPoint> {
-    points.iter().filter(|p| p.class == "global").collect()
+    points
+        .iter()
+        .filter(|p| p.class == OptimumClass::Global)
+        .collect()
 }
 
 pub(crate) const BLACK: &str = "black";

@@ -105,10 +105,7 @@ impl Mode {
 
 /// The speed of a sweep's cheapest global run.
 pub fn minimum_power_speed(points: &[SolutionPoint]) -> Option<f64> {
-    globals(points)
-        .into_iter()
-        .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
-        .map(|p| p.speed_mps)
+    crate::report::curve::PowerCurve::of_globals(points).minimum_power_speed()
 }
 
 /// At a sweep's minimum-power speed, that speed and the mode's run there (if one converged).
@@ -233,7 +230,7 @@ pub fn at_minimum_figure(formulations: &[Formulation<'_>]) -> String {
                             "{} · {}\n{place}\n{}\n{}",
                             mode.name(),
                             f.name,
-                            p.class.replace('_', "-"),
+                            p.class.name().replace('_', "-"),
                             kinematics_lines(p)
                         ),
                         Some(subject(f.model, p)),

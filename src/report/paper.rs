@@ -1,6 +1,7 @@
 //! `report/paper-comparison.md`: every number the paper states beside the program's, from the
 //! paper's sweeps in one database; rows whose sweep is missing are marked "not run".
 
+use crate::report::curve::PowerCurve;
 use crate::report::figures::{
     SolutionPoint, climb_optima, globals, load_solutions, stroke_plane_from_horizontal_deg,
 };
@@ -9,7 +10,7 @@ use crate::report::pennycuick;
 use crate::store::{Store, SweepStatus};
 use std::collections::HashMap;
 use std::fmt::Write;
-use wingbeat_physics::Bird;
+use wingbeat_physics::{Bird, PowerMode};
 
 /// One row of the comparison.
 #[derive(Debug, Clone)]
@@ -211,9 +212,8 @@ pub fn rows(sweeps: &HashMap<String, Vec<SolutionPoint>>) -> Vec<Row> {
 
 /// The least power of the cruise curve and its speed.
 fn minimum_power(s: &Sweeps) -> Option<String> {
-    power_curve(s.cruise())
-        .into_iter()
-        .min_by(|a, b| a.1.total_cmp(&b.1))
+    PowerCurve::new(power_curve(s.cruise()))
+        .cheapest()
         .map(|(v, p)| format!("{p:.2} W at {v} m/s"))
 }
 
@@ -423,13 +423,37 @@ fn steep_climb_over_cruise(s: &Sweeps) -> Option<String> {
 pub async fn load_paper_sweeps(
     store: &Store,
 ) -> crate::Result<HashMap<String, Vec<SolutionPoint>>> {
+    load_paper_sweeps_in(store, PowerMode::Point).await
+}
+
+/// The paper's sweeps in the power formulation `power` that are in the database, under the
+/// paper sweep's name: each one itself where it stores that power, or else its twin
+/// ([`crate::stored::in_formulation`], by what the two store, never by their names).
+pub async fn load_paper_sweeps_in(
+    store: &Store,
+    power: PowerMode,
+) -> crate::Result<HashMap<String, Vec<SolutionPoint>>> {
     let mut out = HashMap::new();
-    for name in PAPER_SWEEPS {
-        if store.find_sweep(name).await?.is_some() {
-            out.insert(name.to_string(), load_solutions(store, name).await?);
-        }
+    for (name, stored) in paper_sweeps_in(store, power).await? {
+        out.insert(name.to_string(), load_solutions(store, &stored.name).await?);
     }
     Ok(out)
+}
+
+/// The stored sweep of each paper sweep in the power formulation `power`, where there is one.
+pub async fn paper_sweeps_in(
+    store: &Store,
+    power: PowerMode,
+) -> crate::Result<Vec<(&'static str, crate::store::StoredSweep)>> {
+    let sweeps = store.sweeps().await?;
+    Ok(PAPER_SWEEPS
+        .iter()
+        .filter_map(|&name| {
+            let paper = sweeps.iter().find(|s| s.name == name)?;
+            let found = crate::stored::in_formulation(paper, power, &sweeps)?;
+            Some((name, found.clone()))
+        })
+        .collect())
 }
 
 /// The model configuration closest to real pigeons (report/validation.md), for a column of its
@@ -598,7 +622,7 @@ fn peers(md: &mut String, sweeps: &HashMap<String, Vec<SolutionPoint>>, bird: &B
             observed.push(format!("{r:.1} times the classic power at {speed} m/s"));
         }
     }
-    if let Some(&(v, p)) = curve.iter().min_by(|a, b| a.1.total_cmp(&b.1)) {
+    if let Some(&(v, p)) = PowerCurve::new(curve.iter().copied()).cheapest() {
         let classic = pennycuick::power(bird, v).total_w;
         observed.push(format!(
             "{:.2} times at its own minimum-power speed ({v} m/s, {p:.2} W against {classic:.2} W)",

@@ -30,9 +30,9 @@ pub struct Curve {
 impl Curve {
     /// The least power over the curve and its speed.
     pub fn minimum(&self) -> Option<&SolutionRow> {
-        self.points
-            .iter()
-            .min_by(|a, b| a.power_w.total_cmp(&b.power_w))
+        crate::report::curve::PowerCurve::new(&self.points)
+            .cheapest()
+            .copied()
     }
 
     /// The global run at `speed` (within 1e-9 m/s).

@@ -27,10 +27,9 @@ pub struct Species {
 impl Species {
     /// The least global power over the sweep's speeds, `(speed m/s, W)`.
     pub fn minimum(&self) -> Option<(f64, f64)> {
-        self.globals
-            .iter()
+        crate::report::curve::PowerCurve::new(&self.globals)
+            .cheapest()
             .map(|g| (g.speed_mps, g.power_w))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 }
 
@@ -89,7 +88,7 @@ mod tests {
             stroke_plane_deg: 0.0,
             extension_amplitude: 0.0,
             power_w,
-            class: "global".into(),
+            class: crate::optimise::OptimumClass::Global,
             energy: Default::default(),
             elevation_offset_deg: 0.0,
             pronation_offset_deg: 0.0,

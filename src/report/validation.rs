@@ -6,12 +6,13 @@
 //! inside the measured ranges.
 
 use crate::optimise::Variable;
-use crate::report::energy::distributed_name;
+use crate::report::curve::PowerCurve;
 use crate::report::figures::{SolutionPoint, globals, load_solutions};
 use crate::report::table_head;
 use crate::store::Store;
 use crate::sweep::SweepDefinition;
 use std::fmt::Write;
+use wingbeat_physics::PowerMode;
 
 /// The measured values, as shipped in `data/pigeon-measurements.csv` (read at build time, so
 /// the binary needs no file beside it).
@@ -205,24 +206,24 @@ pub const CONFIGURATIONS: [Configuration; 7] = [
     },
 ];
 
-/// The power formulations, each with its sweep name suffix rule.
-pub const FORMULATIONS: [&str; 2] = ["point", "distributed"];
+/// The power formulations, in the report's order.
+pub const FORMULATIONS: [PowerMode; 2] = [PowerMode::Point, PowerMode::Distributed];
 
-/// The sweep of `configuration` in `formulation` (`point` or `distributed`).
-pub fn sweep_name(configuration: &Configuration, formulation: &str) -> String {
-    let base = format!("validation-{}", configuration.key);
-    if formulation == "distributed" {
-        distributed_name(&base)
-    } else {
-        base
+/// The sweep of `configuration` in `power` as sweeps/validation names its file:
+/// `validation-<key>` in the paper's formulation, `validation-<key>-distributed` in the other.
+/// The report labels each by the power it stores, not by its name.
+pub fn sweep_name(configuration: &Configuration, power: PowerMode) -> String {
+    match power {
+        PowerMode::Point => format!("validation-{}", configuration.key),
+        PowerMode::Distributed => format!("validation-{}-distributed", configuration.key),
     }
 }
 
-/// Whether `name` is one of the validation's sweeps.
+/// Whether `name` is one of the validation's sweeps as sweeps/validation names them.
 pub fn is_validation_sweep(name: &str) -> bool {
     CONFIGURATIONS
         .iter()
-        .any(|c| FORMULATIONS.iter().any(|f| sweep_name(c, f) == name))
+        .any(|c| FORMULATIONS.iter().any(|&f| sweep_name(c, f) == name))
 }
 
 /// One validation sweep as loaded: its global run at each speed, in speed order.
@@ -230,7 +231,9 @@ pub fn is_validation_sweep(name: &str) -> bool {
 pub struct Curve {
     /// Which configuration.
     pub configuration: Configuration,
-    /// `point` or `distributed`.
+    /// The stored sweep's name.
+    pub sweep: String,
+    /// Its power formulation as it stores it (`point` or `distributed`).
     pub formulation: &'static str,
     /// The global run of each speed solved, speed order.
     pub globals: Vec<SolutionPoint>,
@@ -255,27 +258,10 @@ impl Curve {
             .collect()
     }
 
-    /// The speed of least power: the vertex of the parabola through the cheapest speed and its
-    /// neighbours (the cheapest speed itself at the end of the grid), with the least power.
+    /// The speed of least power between the solved speeds, with that power
+    /// ([`PowerCurve::vertex`]).
     pub fn minimum_power(&self) -> Option<(f64, f64)> {
-        let i = (0..self.globals.len())
-            .min_by(|&a, &b| self.globals[a].power_w.total_cmp(&self.globals[b].power_w))?;
-        let p = |k: usize| (self.globals[k].speed_mps, self.globals[k].power_w);
-        if i == 0 || i + 1 == self.globals.len() {
-            return Some(p(i));
-        }
-        let ((x0, y0), (x1, y1), (x2, y2)) = (p(i - 1), p(i), p(i + 1));
-        // Divided differences; the middle point is the lowest, so the curvature is positive.
-        let d01 = (y1 - y0) / (x1 - x0);
-        let d12 = (y2 - y1) / (x2 - x1);
-        let a = (d12 - d01) / (x2 - x0);
-        if a <= 0.0 {
-            return Some(p(i));
-        }
-        let b = d01 - a * (x0 + x1);
-        let x = -b / (2.0 * a);
-        let y = y0 + d01 * (x - x0) + a * (x - x0) * (x - x1);
-        Some((x, y))
+        PowerCurve::new(&self.globals).vertex()
     }
 }
 
@@ -283,20 +269,21 @@ impl Curve {
 pub async fn load_curves(store: &Store) -> crate::Result<Vec<Curve>> {
     let mut out = Vec::new();
     for configuration in CONFIGURATIONS {
-        for formulation in FORMULATIONS {
-            let name = sweep_name(&configuration, formulation);
-            let Some(stored) = store.find_sweep(&name).await? else {
+        for power in FORMULATIONS {
+            let Some(stored) = store.find_sweep(&sweep_name(&configuration, power)).await? else {
                 continue;
             };
             let definition = SweepDefinition::from_canonical_json(&stored.definition_json)?;
-            let mut points: Vec<SolutionPoint> = globals(&load_solutions(store, &name).await?)
-                .into_iter()
-                .cloned()
-                .collect();
+            let mut points: Vec<SolutionPoint> =
+                globals(&load_solutions(store, &stored.name).await?)
+                    .into_iter()
+                    .cloned()
+                    .collect();
             points.sort_by(|a, b| a.speed_mps.total_cmp(&b.speed_mps));
             out.push(Curve {
                 configuration,
-                formulation,
+                sweep: stored.name.clone(),
+                formulation: definition.model.power.name(),
                 globals: points,
                 body_mass_kg: definition.bird.body_mass_kg,
                 frequency_floor_hz: definition.problem.lower[Variable::Frequency.index()],
@@ -665,7 +652,7 @@ pub fn markdown(curves: &[Curve], measured: &[Measurement]) -> String {
     let slow = find(measured, Quantity::AerodynamicPowerPerBodyMass)
         .and_then(|m| m.speeds_mps)
         .map_or(4.46, |s| s.0);
-    for formulation in FORMULATIONS {
+    for formulation in FORMULATIONS.map(PowerMode::name) {
         let these: Vec<&Curve> = curves
             .iter()
             .filter(|c| c.formulation == formulation)
@@ -826,7 +813,7 @@ mod tests {
                 0.5,
             ]),
             power_w,
-            class: "global".into(),
+            class: crate::optimise::OptimumClass::Global,
             energy: None,
         }
     }
@@ -834,6 +821,7 @@ mod tests {
     fn curve(key: &'static str, points: Vec<SolutionPoint>) -> Curve {
         Curve {
             configuration: *CONFIGURATIONS.iter().find(|c| c.key == key).unwrap(),
+            sweep: format!("validation-{key}"),
             formulation: "point",
             globals: points,
             body_mass_kg: 0.4,

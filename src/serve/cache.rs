@@ -67,9 +67,33 @@ impl Cache {
 #[derive(Default)]
 pub struct Definitions {
     parsed: Mutex<HashMap<String, Arc<crate::sweep::SweepDefinition>>>,
+    formulations: Mutex<HashMap<String, Option<crate::stored::Formulation>>>,
 }
 
 impl Definitions {
+    /// The stored sweep that is `sweep` in the other power formulation, among `sweeps`
+    /// ([`crate::stored::formulation_twin`]'s rule, each definition read once).
+    pub fn twin<'a>(
+        &self,
+        sweep: &crate::store::StoredSweep,
+        sweeps: &'a [crate::store::StoredSweep],
+    ) -> Option<&'a crate::store::StoredSweep> {
+        let mut known = self.formulations.lock().unwrap_or_else(|e| e.into_inner());
+        if known.len() >= MOST_ENTRIES {
+            known.clear();
+        }
+        let mut of = |s: &crate::store::StoredSweep| {
+            known
+                .entry(s.definition_hash.clone())
+                .or_insert_with(|| crate::stored::Formulation::of(&s.definition_json))
+                .clone()
+        };
+        let this = of(sweep)?;
+        sweeps.iter().find(|other| {
+            other.name != sweep.name && of(other).is_some_and(|f| this.is_twin_of(&f))
+        })
+    }
+
     /// The definition of the stored sweep `sweep`.
     pub fn of(
         &self,

@@ -226,15 +226,6 @@ async fn sweeps_table(store: &Store) -> crate::Result<Markup> {
     })
 }
 
-/// The sweep of the other power formulation, by the report's naming (`X` and
-/// `X-distributed`).
-fn sibling(name: &str) -> String {
-    match name.strip_suffix("-distributed") {
-        Some(point) => point.to_string(),
-        None => format!("{name}-distributed"),
-    }
-}
-
 /// One sweep: its definition, its power curve and global solutions so far (growing while it
 /// runs, each point linking to its condition), and a link to the report's figures of it.
 pub async fn sweep_page(State(served): State<Served>, Path(name): Path<String>) -> Page {
@@ -293,16 +284,18 @@ pub async fn sweep_fragment(State(served): State<Served>, Path(name): Path<Strin
 /// power formulation's sweep, which every commit to them changes (and no other's); and that
 /// sweep's name where it is stored.
 async fn sweep_version(served: &Served, name: &str) -> Result<(i64, Option<String>), Failure> {
-    let other = sibling(name);
     read(served, async |store| {
-        let twin = store.find_sweep(&other).await?.map(|t| t.name);
-        let sweep = store.sweep(name).await?;
+        let sweeps = store.sweeps().await?;
+        let sweep = sweeps
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or_else(|| crate::Error::from(store.no_sweep(name)))?;
+        let twin = served.definitions.twin(sweep, &sweeps);
         let mut version = store.jobs_ended(sweep.id).await?;
-        if let Some(twin) = &twin {
-            let twin = store.sweep(twin).await?;
+        if let Some(twin) = twin {
             version = version * 1_000_003 + store.jobs_ended(twin.id).await?;
         }
-        Ok((version, twin))
+        Ok((version, twin.map(|t| t.name.clone())))
     })
     .await
 }
@@ -370,9 +363,8 @@ pub async fn figures_page(State(served): State<Served>, Path(name): Path<String>
             read(&served, async |store| {
                 let sweep = store.sweep(&name).await?;
                 let points = crate::report::figures::load_solutions(store, &name).await?;
-                let global = OptimumClass::Global.name();
                 let figures = match SweepDefinition::from_canonical_json(&sweep.definition_json) {
-                    Ok(parsed) if points.iter().any(|p| p.class == global) => {
+                    Ok(parsed) if points.iter().any(|p| p.class == OptimumClass::Global) => {
                         crate::report::compose::sweep_charts(store, &name, &parsed, &points).await?
                     }
                     _ => Vec::new(),
@@ -464,18 +456,13 @@ pub async fn condition_page(
 
 /// A condition's runs by class, each distinct optimum once with its count.
 fn condition_body(name: &str, runs: &[SolutionRow], problem: Option<&ProblemSpec>) -> Markup {
-    let classes = [
-        OptimumClass::Global,
-        OptimumClass::NearGlobal,
-        OptimumClass::Local,
-    ];
     html! {
         p { a href=(sweep_href(name)) { "back to the sweep" } }
         @if runs.is_empty() {
             p { "No converged run here yet." }
         }
-        @for class in classes {
-            @let of: Vec<&SolutionRow> = runs.iter().filter(|r| r.class == class.name()).collect();
+        @for class in OptimumClass::EVERY {
+            @let of: Vec<&SolutionRow> = runs.iter().filter(|r| r.class == class).collect();
             @if !of.is_empty() {
                 @let optima = distinct_optima(&of, problem);
                 h2 { (class.name()) " (" (of.len()) " runs, " (optima.len()) " distinct)" }

@@ -32,7 +32,7 @@ impl Store {
     }
 
     /// That this database has no sweep `name`.
-    pub(super) fn no_sweep(&self, name: &str) -> super::NotFound {
+    pub fn no_sweep(&self, name: &str) -> super::NotFound {
         super::NotFound::Sweep {
             name: name.to_string(),
             database: self.location().to_string(),

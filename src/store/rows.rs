@@ -264,8 +264,9 @@ pub struct SolutionRow {
     pub residual_x_n: f64,
     /// Force residual normal to it, N.
     pub residual_z_n: f64,
-    /// `global`, `near_global` or `local`.
-    pub class: String,
+    /// Global, near-global or local.
+    #[sqlx(try_from = "String")]
+    pub class: crate::optimise::OptimumClass,
     /// Its energy budget.
     #[sqlx(flatten)]
     pub energy: StoredBudget,

@@ -175,30 +175,41 @@ fn canonical_json_round_trips() {
 
 #[test]
 fn every_distributed_twin_is_its_paper_sweep_but_for_the_power() {
-    // The reproduction runs each paper sweep in both formulations; the twin must differ in its
-    // name, description and power mode only.
-    use wingbeat::report::energy::distributed_name;
+    // The reproduction runs each paper sweep in both formulations (the files `X.toml` and
+    // `X-distributed.toml`); the twin must differ in its name, description and power mode
+    // only, which is the rule the reports find twins by.
     use wingbeat::report::paper::PAPER_SWEEPS;
+    use wingbeat::stored::Formulation;
     for name in PAPER_SWEEPS {
         let definition = |file: &str| -> serde_json::Value {
             serde_json::from_str(&load(file).canonical_json()).unwrap()
         };
         let paper = definition(&format!("{name}.toml"));
-        let mut twin = definition(&format!("{}.toml", distributed_name(name)));
-        assert_eq!(twin["name"], distributed_name(name).as_str());
+        let mut twin = definition(&format!("{name}-distributed.toml"));
         assert_eq!(paper["model"]["power"], "point", "{name}");
         assert_eq!(twin["model"]["power"], "distributed", "{name}");
+        let of = |v: &serde_json::Value| Formulation::of(&v.to_string()).unwrap();
+        assert!(of(&paper).is_twin_of(&of(&twin)), "{name}");
+        assert!(!of(&paper).is_twin_of(&of(&paper)), "{name}");
         twin["model"]["power"] = "point".into();
         for key in ["name", "description"] {
             twin[key] = paper[key].clone();
         }
         assert_eq!(twin, paper, "{name}");
     }
+    // A sweep that differs in anything else is no twin.
+    let cruise = load("cruise.toml").canonical_json();
+    let massless = load("cruise-massless-distributed.toml").canonical_json();
+    let (a, b) = (
+        Formulation::of(&cruise).unwrap(),
+        Formulation::of(&massless).unwrap(),
+    );
+    assert!(a.power != b.power && !a.is_twin_of(&b));
 }
 
 #[test]
 fn validation_sweeps_switch_on_what_their_names_say() {
-    use wingbeat::physics::{PowerMode, WakeMode};
+    use wingbeat::physics::WakeMode;
     use wingbeat::report::validation::{CONFIGURATIONS, FORMULATIONS, sweep_name};
     let paper_high_angle = load("validation/validation-paper.toml").polar.high_angle();
     for configuration in CONFIGURATIONS {
@@ -213,11 +224,7 @@ fn validation_sweeps_switch_on_what_their_names_say() {
             let on =
                 |ingredient: &str| configuration.key == ingredient || configuration.key == "all";
             let model = &sweep.model;
-            assert_eq!(
-                model.power == PowerMode::Distributed,
-                formulation == "distributed",
-                "{name}"
-            );
+            assert_eq!(model.power, formulation, "{name}");
             assert_eq!(model.wake == WakeMode::TimeResolved, on("wake"), "{name}");
             assert_eq!(model.elastic_storage == 0.08, on("elastic"), "{name}");
             assert_eq!(
