@@ -30,6 +30,9 @@ pub struct OptionKey {
     pub doc: &'static str,
     /// Its parameter-axis name in a sweep's `[grid]`, where it may be varied.
     pub axis: Option<&'static str>,
+    /// The field's Rust type as written (`Option<f64>`, `Vec<Fixed>`): what the Python
+    /// package's typed keywords are generated from.
+    pub rust_type: &'static str,
 }
 
 /// Defines a struct of options, each field once: its doc, its type, its flag and value name
@@ -74,6 +77,7 @@ macro_rules! option_struct {
                         value: $value,
                         doc: concat!($($doc, "\n"),*),
                         axis: option_struct!(@axis $($axis)?),
+                        rust_type: stringify!($ty),
                     },
                 )*
             ];

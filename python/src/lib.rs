@@ -39,15 +39,94 @@ fn register_exceptions(
     Ok(())
 }
 
-/// An exception of registered class `which` (0 `Error` .. 3 `ConflictError`).
-fn exception(which: usize, message: String) -> PyErr {
+/// What an exception carries beside its message, as attributes (`None` where the error has
+/// none): the refused argument's or file's key, the file it is in and its line, the database,
+/// and the sweep.
+#[derive(Default)]
+struct Fields {
+    key: Option<String>,
+    source: Option<String>,
+    line: Option<usize>,
+    path: Option<String>,
+    sweep: Option<String>,
+}
+
+impl Fields {
+    /// The fields of a library error.
+    fn of(error: &wingbeat::Error) -> Self {
+        use wingbeat::error::{Conflict, NotFound};
+        let named = |s: &str| (!s.is_empty()).then(|| s.to_string());
+        match error {
+            wingbeat::Error::Input(e) => Self {
+                key: named(&e.key),
+                source: named(&e.source),
+                line: e.line,
+                ..Self::default()
+            },
+            wingbeat::Error::Storage(e) => Self {
+                path: e.location.clone(),
+                ..Self::default()
+            },
+            wingbeat::Error::QueryRefused(_) => Self {
+                key: Some("sql".into()),
+                ..Self::default()
+            },
+            wingbeat::Error::NotFound(NotFound::Sweep { name, database }) => Self {
+                path: Some(database.clone()),
+                sweep: Some(name.clone()),
+                ..Self::default()
+            },
+            wingbeat::Error::NotFound(NotFound::Solution { database, .. }) => Self {
+                key: Some("solution".into()),
+                path: Some(database.clone()),
+                ..Self::default()
+            },
+            wingbeat::Error::NotFound(NotFound::Condition { sweep, .. }) => Self {
+                key: Some("speed_mps".into()),
+                sweep: Some(sweep.clone()),
+                ..Self::default()
+            },
+            wingbeat::Error::Conflict(Conflict::Definition { sweep, .. }) => Self {
+                key: Some("replace".into()),
+                sweep: Some(sweep.clone()),
+                ..Self::default()
+            },
+            wingbeat::Error::Conflict(Conflict::Pull { sweep, target }) => Self {
+                path: Some(target.clone()),
+                sweep: Some(sweep.clone()),
+                ..Self::default()
+            },
+            _ => Self::default(),
+        }
+    }
+}
+
+/// An exception of registered class `which` (0 `Error` .. 3 `ConflictError`) with `fields` as
+/// its attributes.
+fn exception(which: usize, message: String, fields: Fields) -> PyErr {
     Python::attach(|py| match EXCEPTIONS.get(py) {
-        Some(classes) => PyErr::from_type(classes[which].bind(py).clone(), message),
+        Some(classes) => {
+            let err = PyErr::from_type(classes[which].bind(py).clone(), message);
+            let value = err.value(py);
+            let set = || -> PyResult<()> {
+                value.setattr("key", fields.key)?;
+                value.setattr("source", fields.source)?;
+                value.setattr("line", fields.line)?;
+                value.setattr("path", fields.path)?;
+                value.setattr("sweep", fields.sweep)?;
+                Ok(())
+            };
+            match set() {
+                Ok(()) => err,
+                Err(e) => e,
+            }
+        }
         None => PyValueError::new_err(message),
     })
 }
 
-/// The Python exception of a library error, its message naming Python's own arguments.
+/// The Python exception of a library error, its message naming Python's own arguments and its
+/// attributes the error's own data ([`Fields`]).
 pub(crate) fn raised(error: wingbeat::Error) -> PyErr {
     let message = error.message(Interface::Python);
     let which = match error {
@@ -58,12 +137,12 @@ pub(crate) fn raised(error: wingbeat::Error) -> PyErr {
         wingbeat::Error::Conflict(_) => 3,
         wingbeat::Error::Runtime(_) | wingbeat::Error::Server(_) => 0,
     };
-    exception(which, message)
+    exception(which, message, Fields::of(&error))
 }
 
 /// A failure of this package's own, not the library's.
 pub(crate) fn failure(message: impl Into<String>) -> PyErr {
-    exception(0, message.into())
+    exception(0, message.into(), Fields::default())
 }
 
 /// A refused value, named as Python names its argument.

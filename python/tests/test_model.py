@@ -314,3 +314,37 @@ def test_the_trace_and_the_drawing_follow_the_asymmetry(cli, tmp_path):
     out = tmp_path / "beat.svg"
     cli("draw", *cli_args({**STIFF_WING, **ASYMMETRIC}), "--phases", 4, "--out", out)
     assert out.read_text() == svg and "Φ0 8.0°" in svg
+
+
+def test_errors_carry_what_they_name_as_attributes(tmp_path):
+    with pytest.raises(wingbeat.InputError) as refused:
+        wingbeat.evaluate(**{**STIFF_WING, "speed_mps": -3})
+    error = refused.value
+    assert (error.key, error.source, error.line, error.path) == ("speed_mps", None, None, None)
+    bird = tmp_path / "bird.toml"
+    text = wingbeat.Bird.pigeon().to_toml().splitlines()
+    line = next(i for i, t in enumerate(text) if t.startswith("body_mass_kg"))
+    text[line] = "body_mass_kg = -1"
+    bird.write_text("\n".join(text) + "\n")
+    with pytest.raises(wingbeat.InputError) as refused:
+        wingbeat.Bird.from_file(str(bird))
+    error = refused.value
+    assert error.key == "body_mass_kg" and error.source == str(bird), (error.key, error.source)
+    assert error.line == line + 1, (error.line, line)
+    db = tmp_path / "empty.db"
+    tiny = {"name": "tiny", "grid": {"speed_mps": [10], "climb_deg": 0}, "problem": {"levels": 1}}
+    wingbeat.run_sweep(tiny, db, progress=False)
+    with pytest.raises(wingbeat.InputError) as refused:
+        wingbeat.status(db, "absent")
+    error = refused.value
+    assert error.sweep == "absent" and error.path and "empty.db" in error.path, vars(error)
+
+
+def test_the_typed_keywords_are_every_option():
+    from wingbeat import _options
+
+    typed = {**_options.ModelOptions.__annotations__, **_options.ProblemOptions.__annotations__,
+             **_options.SolverOptions.__annotations__}
+    assert set(typed) == set(wingbeat.OPTIONS)
+    for key, option in wingbeat.OPTIONS.items():
+        assert key in getattr(_options, option["set"].capitalize() + "Options").__annotations__, key

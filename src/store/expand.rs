@@ -23,7 +23,7 @@ impl Store {
         Ok(on_pool!(self, pool => sqlx::query_as(sql).bind(name).fetch_optional(pool).await?))
     }
 
-    /// The stored sweep `name`, or [`NotFound::Sweep`](super::NotFound::Sweep) naming this
+    /// The stored sweep `name`, or [`NotFound::Sweep`] naming this
     /// database.
     pub async fn sweep(&self, name: &str) -> StoreResult<StoredSweep> {
         self.find_sweep(name)

@@ -8,6 +8,7 @@ mod drawing;
 mod energy_budget;
 mod eval_vectors;
 mod high_angle;
+mod house;
 mod model_invariants;
 mod optimiser;
 mod options;

@@ -78,7 +78,12 @@ fn every_option_is_named_in_at_most_its_definition_and_the_python_stub() {
             .collect();
         let outside: Vec<&String> = naming
             .iter()
-            .filter(|p| !p.ends_with("src/options.rs") && !p.ends_with(".pyi"))
+            // The typed keywords are generated from the definition (and checked against it).
+            .filter(|p| {
+                !p.ends_with("src/options.rs")
+                    && !p.ends_with(".pyi")
+                    && !p.ends_with("python/wingbeat/_options.py")
+            })
             .collect();
         if !outside.is_empty() {
             failures.push(format!("{}: {outside:?}", key.key));
@@ -234,4 +239,78 @@ fn the_start_designs_choices_are_its_names() {
         assert!(name.parse::<StartDesign>().is_ok(), "{name}");
     }
     assert_eq!(StartDesign::CHOICES.split('|').count(), 2);
+}
+
+/// The Python type of an option's keyword, from its Rust type (and, for a choice, its value
+/// names).
+fn python_type(key: &OptionKey) -> String {
+    let rust = key.rust_type.replace(' ', "");
+    let inner = rust
+        .strip_prefix("Option<")
+        .and_then(|t| t.strip_suffix('>'))
+        .unwrap_or(&rust);
+    let choices = |values: &str| {
+        let quoted: Vec<String> = values.split('|').map(|v| format!("\"{v}\"")).collect();
+        format!("Literal[{}]", quoted.join(", "))
+    };
+    match (key.key, inner) {
+        ("bird", _) => "Union[str, os.PathLike[str], Bird]".into(),
+        ("polar", _) => "Union[str, os.PathLike[str], Polar]".into(),
+        (_, "f64") => "float".into(),
+        (_, "usize" | "u32") => "int".into(),
+        (_, "bool") => "bool".into(),
+        (_, "Ceiling") => "Union[float, Literal[\"none\"]]".into(),
+        (_, "Vec<Bound>") => "Mapping[str, Tuple[float, float]]".into(),
+        (_, "Vec<Fixed>") => "Mapping[str, float]".into(),
+        (_, "PowerMode" | "InducedMode" | "WakeMode" | "StartDesign") => choices(key.value),
+        (key, other) => panic!("option `{key}`: no Python type for the Rust type `{other}`"),
+    }
+}
+
+/// The typed keywords of the Python package (python/wingbeat/_options.py), from the options
+/// tables.
+fn python_options_module() -> String {
+    let mut text = String::from(
+        "\"\"\"Every option's keyword, typed: the model's, the problem's and the solver's options as\n\
+         ``TypedDict`` classes, which the package's functions take as ``**options``.\n\n\
+         Generated from src/options.rs by the tests; do not edit (``WINGBEAT_WRITE_DOCS=1 cargo test\n\
+         --release --test integration options`` writes it).\n\"\"\"\n\n\
+         from __future__ import annotations\n\n\
+         import os\n\
+         from typing import Literal, Mapping, Tuple, TypedDict, Union\n\n\
+         from ._wingbeat import Bird, Polar\n",
+    );
+    for (class, set, keys) in [
+        ("ModelOptions", "model", ModelOptions::KEYS),
+        ("ProblemOptions", "problem", ProblemOptions::KEYS),
+        ("SolverOptions", "solver", SolverOptions::KEYS),
+    ] {
+        text += &format!(
+            "\n\nclass {class}(TypedDict, total=False):\n    \"\"\"The {set}'s options (``wingbeat.OPTIONS`` whose ``set`` is ``{set}``).\"\"\"\n"
+        );
+        for key in keys {
+            text += "\n";
+            for line in key.doc.lines().filter(|l| !l.trim().is_empty()) {
+                text += &format!("    #: {}\n", line.trim());
+            }
+            text += &format!("    {}: {}\n", key.key, python_type(key));
+        }
+    }
+    text += "\n\nclass Options(ModelOptions, ProblemOptions, SolverOptions, total=False):\n    \"\"\"Every option.\"\"\"\n";
+    text
+}
+
+#[test]
+fn the_python_packages_typed_keywords_are_the_options_own() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/wingbeat/_options.py");
+    let expected = python_options_module();
+    if std::env::var("WINGBEAT_WRITE_DOCS").is_ok() {
+        std::fs::write(&path, &expected).unwrap();
+        return;
+    }
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    assert_eq!(
+        text, expected,
+        "python/wingbeat/_options.py is not the options' own; run the tests with WINGBEAT_WRITE_DOCS=1 to write it"
+    );
 }

@@ -1,0 +1,173 @@
+"""What the package's modules share: the native part, its tables, the keyword rules and the
+result types."""
+
+from __future__ import annotations
+
+import logging
+import os
+import warnings
+from typing import Any, Dict, Mapping, Union
+
+import numpy as np
+
+from . import _wingbeat
+from ._errors import ConflictError, DatabaseError, Error, InputError
+from ._wingbeat import Bird, Polar
+
+_wingbeat.register_exceptions(Error, InputError, DatabaseError, ConflictError)
+
+__version__: str = _wingbeat.__version__
+
+#: The five kinematic variables' keys, in order: what a run carries and ``evaluate`` takes.
+KINEMATICS: tuple = tuple(_wingbeat.KINEMATICS)
+#: The beat's asymmetry, each key's value in the paper's symmetric beat: the elevation and
+#: pronation offsets (degrees) and the downstroke's share of the period. ``evaluate``,
+#: ``trace`` and ``draw`` take them by keyword (the paper's values where not given), and a run
+#: carries those a problem freed.
+PAPER_ASYMMETRY: Dict[str, float] = dict(_wingbeat.ASYMMETRY)
+#: The asymmetry's keys, in order.
+ASYMMETRY: tuple = tuple(PAPER_ASYMMETRY)
+#: The columns of a trace, in order.
+TRACE_COLUMNS: tuple = tuple(_wingbeat.TRACE_COLUMNS)
+#: Every option by key: its set (``model``, ``problem``, ``solver``), command-line flag, doc and
+#: whether it may be a sweep axis.
+OPTIONS: Dict[str, Dict[str, Any]] = {o["key"]: o for o in _wingbeat.OPTIONS}
+#: Names of the previous release, still taken with a ``DeprecationWarning``: old -> new.
+DEPRECATED_NAMES: Dict[str, str] = dict(_wingbeat.DEPRECATED_NAMES)
+
+#: What ``evaluate``, ``trace`` and ``draw`` take to name a wingbeat (the asymmetry's keys
+#: optional).
+_WINGBEAT_KEYS = ("speed_mps", "climb_deg") + KINEMATICS + ASYMMETRY
+_REQUIRED_KEYS = ("speed_mps", "climb_deg") + KINEMATICS
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+_log = logging.getLogger("wingbeat")
+
+
+def _pandas() -> Any:
+    """pandas, or None where it is not installed."""
+    try:
+        import pandas
+    except ImportError:
+        return None
+    return pandas
+
+
+def _current_names(arguments: Dict[str, Any], call: str) -> Dict[str, Any]:
+    """`arguments` with the previous release's names renamed, with one DeprecationWarning
+    naming them."""
+    renamed = []
+    for old, new in DEPRECATED_NAMES.items():
+        if old not in arguments:
+            continue
+        if arguments.get(new) is not None:
+            raise InputError(f"invalid value for {old}: give {new} or {old}, not both")
+        arguments[new] = arguments.pop(old)
+        renamed.append(f"`{old}` is now `{new}`")
+    if renamed:
+        warnings.warn(
+            f"wingbeat.{call}: {', '.join(renamed)}; the old names go in the next release",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+    return arguments
+
+
+def _options(arguments: Dict[str, Any]) -> Dict[str, Any]:
+    """The options among `arguments` (paths as strings; None dropped): the native side sorts
+    them into their sets and refuses an unknown one."""
+    return {k: os.fspath(v) if isinstance(v, os.PathLike) else v
+            for k, v in arguments.items() if v is not None}
+
+
+def _wingbeat_arguments(call: str, given: Dict[str, Any], options: Dict[str, Any]) -> tuple:
+    """A call's wingbeat (its `_WINGBEAT_KEYS` among `given`, the call's locals) and its other
+    keywords, old names renamed."""
+    arguments = _current_names(dict(options, **{k: given[k] for k in _WINGBEAT_KEYS}), call)
+    return {k: arguments.pop(k) for k in _WINGBEAT_KEYS}, arguments
+
+
+def _is_scalar(value: Any) -> bool:
+    return np.ndim(value) == 0
+
+
+def _with_paper_asymmetry(values: Dict[str, Any]) -> Dict[str, Any]:
+    """`values` with each asymmetry key the paper's value where not given."""
+    return {**values, **{k: paper for k, paper in PAPER_ASYMMETRY.items() if values.get(k) is None}}
+
+
+def _wingbeat_table(values: Dict[str, Any]) -> tuple:
+    """The wingbeats `values` name (scalars and arrays broadcast; the asymmetry the paper's
+    where not given): `(packed, rows, scalar)`, packed as the native side reads it (ten columns
+    of doubles, one after another)."""
+    missing = [k for k in _REQUIRED_KEYS if values.get(k) is None]
+    if missing:
+        raise InputError(f"missing {', '.join(missing)}: a wingbeat needs {', '.join(_REQUIRED_KEYS)}")
+    values = _with_paper_asymmetry(values)
+    scalar = all(_is_scalar(values[k]) for k in _WINGBEAT_KEYS)
+    try:
+        columns = np.broadcast_arrays(*(np.asarray(values[k], dtype=float) for k in _WINGBEAT_KEYS))
+    except ValueError as error:
+        shapes = ", ".join(f"{k} {np.shape(values[k])}" for k in _WINGBEAT_KEYS)
+        raise InputError(f"invalid value for the wingbeat's arrays: {error} ({shapes})") from None
+    except TypeError as error:
+        raise InputError(f"invalid value for the wingbeat: {error}") from None
+    table = np.ascontiguousarray(np.stack([c.ravel() for c in columns]), dtype=np.float64)
+    return table.tobytes(), table.shape[1], scalar
+
+
+def _variables(values: Dict[str, Any]) -> list:
+    """One wingbeat's eight variables as floats, the asymmetry the paper's where not given."""
+    filled = _with_paper_asymmetry(values)
+    return [float(filled[k]) for k in KINEMATICS + ASYMMETRY]
+
+
+def _columns(packed: Mapping[str, bytes]) -> Dict[str, np.ndarray]:
+    return {k: np.frombuffer(v, dtype=np.float64) for k, v in packed.items()}
+
+
+class Table(dict):
+    """A dict of columns (NumPy arrays), one row per wingbeat, where pandas is not installed;
+    ``settings`` and ``version`` say what made it."""
+
+    settings: Dict[str, Any]
+    version: str
+
+
+def _table(columns: Dict[str, Any], provenance: Dict[str, Any]) -> Any:
+    """`columns` as a DataFrame (its ``attrs`` holding the settings and version), or a
+    :class:`Table` without pandas."""
+    pandas = _pandas()
+    if pandas is not None:
+        frame = pandas.DataFrame(columns)
+        frame.attrs["settings"] = provenance
+        frame.attrs["version"] = __version__
+        return frame
+    table = Table(columns)
+    table.settings, table.version = provenance, __version__
+    return table
+
+
+class Result(dict):
+    """One result: a dict with the keys of the command line's ``--json`` output, and
+    ``settings`` (the model's, the bird's and, for a solve, the problem's and solver's) and
+    ``version``, which made it."""
+
+    settings: Dict[str, Any]
+    version: str
+
+    @classmethod
+    def _made(cls, values: Mapping[str, Any], provenance: Dict[str, Any]) -> "Result":
+        result = cls(values)
+        result.settings, result.version = provenance, __version__
+        return result
+
+
+def _provenance(options: Dict[str, Any]) -> Dict[str, Any]:
+    """What made a result: the model's settings (defaults filled in), the bird's name, the
+    version, and the options as given (a Bird or Polar by its repr)."""
+    made = _wingbeat.settings({k: v for k, v in options.items() if OPTIONS.get(k, {}).get("set", "model") == "model"})
+    made["options"] = {k: v if isinstance(v, (str, int, float, bool, list, dict, tuple)) else repr(v)
+                       for k, v in options.items()}
+    return made

@@ -1,0 +1,253 @@
+"""The compute API: a wingbeat's evaluation, its trace, the optimum of a condition and the
+drawing of a wingbeat, each over NumPy arrays or pandas columns."""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Any, Dict, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _wingbeat
+from ._errors import InputError
+from ._common import (
+    ASYMMETRY,
+    KINEMATICS,
+    PathLike,
+    Result,
+    TRACE_COLUMNS,
+    Table,
+    __version__,
+    _columns,
+    _current_names,
+    _is_scalar,
+    _options,
+    _pandas,
+    _provenance,
+    _table,
+    _variables,
+    _wingbeat_arguments,
+    _wingbeat_table,
+)
+
+if TYPE_CHECKING:
+    from typing import Unpack
+
+    from ._options import Options
+
+
+
+def settings(**options: Unpack[Options]) -> Dict[str, Any]:
+    """The settings the model options make (defaults filled in), the bird's name, the version
+    and the options as given: what every result records."""
+    return _provenance(_options(_current_names(options, "settings")))
+
+
+def evaluate(
+    speed_mps: Any = None,
+    frequency_hz: Any = None,
+    elevation_amplitude_deg: Any = None,
+    pronation_amplitude_deg: Any = None,
+    stroke_plane_deg: Any = None,
+    extension_amplitude: Any = None,
+    climb_deg: Any = 0.0,
+    *,
+    elevation_offset_deg: Any = None,
+    pronation_offset_deg: Any = None,
+    downstroke_share: Any = None,
+    threads: int = 2,
+    **options: Unpack[Options],
+) -> Any:
+    """Evaluate wingbeats: the forces, the power and its parts, and the energy budget.
+
+    Scalars give one :class:`Result` (``eval --json``'s keys). Arrays or pandas columns for any
+    argument broadcast and give a DataFrame with one row per wingbeat (a :class:`Table` of
+    arrays without pandas; pairs such as ``residual_n`` become ``residual_x_n`` and
+    ``residual_z_n``), computed on ``threads`` cores. The beat's asymmetry
+    (``elevation_offset_deg``, ``pronation_offset_deg``, ``downstroke_share``) is the paper's
+    where not given, and a result carries its keys where it is not. ``options`` are the model's
+    keywords (``power``, ``induced``, ``bird``, ``polar``, ...; ``wingbeat.OPTIONS``).
+    """
+    values, arguments = _wingbeat_arguments("evaluate", locals(), options)
+    model = _options(arguments)
+    packed, rows, scalar = _wingbeat_table(values)
+    provenance = _provenance(model)
+    if scalar:
+        one = _wingbeat.evaluate(float(values["speed_mps"]), float(values["climb_deg"]),
+                                 _variables(values), model)
+        return Result._made(one, provenance)
+    numbers, text = _wingbeat.evaluate_table(packed, rows, threads, model)
+    columns: Dict[str, Any] = _columns(numbers)
+    for key, value in text.items():
+        columns[key] = np.full(rows, value, dtype=object)
+    return _table(columns, provenance)
+
+
+def trace(
+    speed_mps: Any = None,
+    frequency_hz: Any = None,
+    elevation_amplitude_deg: Any = None,
+    pronation_amplitude_deg: Any = None,
+    stroke_plane_deg: Any = None,
+    extension_amplitude: Any = None,
+    climb_deg: Any = 0.0,
+    *,
+    elevation_offset_deg: Any = None,
+    pronation_offset_deg: Any = None,
+    downstroke_share: Any = None,
+    threads: int = 2,
+    **options: Unpack[Options],
+) -> Any:
+    """The wingbeat through its cycle: one row per time step with ``TRACE_COLUMNS`` (angles,
+    the tip's path, the angle of attack, the profile power), as a DataFrame (a :class:`Table`
+    without pandas). The wingbeat is given as ``evaluate`` takes it. Arrays give every wingbeat's rows one after another, with a ``wingbeat``
+    column numbering the wingbeats from 0."""
+    values, arguments = _wingbeat_arguments("trace", locals(), options)
+    model = _options(arguments)
+    packed, rows, scalar = _wingbeat_table(values)
+    columns: Dict[str, Any] = _columns(_wingbeat.trace_table(packed, rows, threads, model))
+    if not scalar:
+        steps = len(columns[TRACE_COLUMNS[0]]) // max(rows, 1)
+        columns = {"wingbeat": np.repeat(np.arange(rows), steps), **columns}
+    return _table(columns, _provenance(model))
+
+
+class Solution(Result):
+    """The power-optimal wingbeat of one condition: ``solve --json``'s keys (``speed_mps``,
+    ``climb_deg``, ``global``, the list ``runs``), with ``settings`` and ``version``."""
+
+    @property
+    def runs(self) -> Any:
+        """Every start's run as a DataFrame, one row per start (a list of dicts without
+        pandas); ``self["runs"]`` stays the JSON's list."""
+        pandas = _pandas()
+        runs = self["runs"]
+        return pandas.DataFrame(runs) if pandas is not None else list(runs)
+
+    @property
+    def best(self) -> Optional[Dict[str, Any]]:
+        """The global run (``self["global"]``), or None where no start converged."""
+        return self["global"]
+
+
+class Solutions(list):
+    """The solutions of many conditions (a list of :class:`Solution`), with ``globals`` (one
+    row per condition) and ``runs`` (one row per start) as tables."""
+
+    settings: Dict[str, Any]
+    version: str
+
+    @property
+    def globals(self) -> Any:
+        """One row per condition: its ``speed_mps`` and ``climb_deg`` and its global run's
+        keys (NaN where no start converged), as a DataFrame (a list of dicts without
+        pandas)."""
+        rows = []
+        for s in self:
+            row = {"speed_mps": s["speed_mps"], "climb_deg": s["climb_deg"]}
+            row.update(s["global"] or {"power_w": float("nan")})
+            rows.append(row)
+        pandas = _pandas()
+        return pandas.DataFrame(rows) if pandas is not None else rows
+
+    @property
+    def runs(self) -> Any:
+        """Every start of every condition, with its ``speed_mps`` and ``climb_deg``."""
+        rows = [dict(speed_mps=s["speed_mps"], climb_deg=s["climb_deg"], **run)
+                for s in self for run in s["runs"]]
+        pandas = _pandas()
+        return pandas.DataFrame(rows) if pandas is not None else rows
+
+
+def solve(
+    speed_mps: Any = None,
+    climb_deg: Any = 0.0,
+    *,
+    starts: Optional[Sequence[int]] = None,
+    threads: int = 2,
+    **options: Unpack[Options],
+) -> Union[Solution, Solutions]:
+    """The power-optimal wingbeat of a flight condition, from every start (243 by default).
+
+    Scalars give one :class:`Solution`; arrays (broadcast) give :class:`Solutions`, one per
+    condition, in order: ``solve(speed_mps=np.arange(0, 31))`` is a power curve.
+    ``options`` are the model's, the problem's (``levels``, ``fixed``, ``bounds``, ...) and the
+    solver's (``accuracy``, ...) keywords. Ctrl-C stops it and raises ``KeyboardInterrupt``;
+    nothing partial is returned."""
+    arguments = _current_names(dict(options, speed_mps=speed_mps, climb_deg=climb_deg), "solve")
+    speed, climb = arguments.pop("speed_mps"), arguments.pop("climb_deg")
+    if speed is None:
+        raise InputError("missing speed_mps: solve needs a flight speed (m/s)")
+    try:
+        speeds, climbs = np.broadcast_arrays(np.asarray(speed, dtype=float),
+                                             np.asarray(climb, dtype=float))
+    except (ValueError, TypeError) as error:
+        raise InputError(f"invalid value for speed_mps and climb_deg: {error}") from None
+    conditions = list(zip(speeds.ravel().tolist(), climbs.ravel().tolist()))
+    starts_list = None if starts is None else [int(i) for i in starts]
+    given = _options(arguments)
+    out = _wingbeat.solve(conditions, starts_list, threads, given)
+    provenance = dict(out["settings"], options=_provenance(given)["options"])
+    solutions = [Solution._made(r, provenance) for r in out["results"]]
+    if _is_scalar(speed) and _is_scalar(climb):
+        return solutions[0]
+    many = Solutions(solutions)
+    many.settings, many.version = provenance, __version__
+    return many
+
+
+class SVG(str):
+    """An SVG drawing (a string); Jupyter shows it inline."""
+
+    def _repr_svg_(self) -> str:
+        return str(self)
+
+    def save(self, path: PathLike) -> None:
+        """Writes the drawing to `path`."""
+        with open(path, "w", encoding="utf-8") as file:
+            file.write(self)
+
+
+def draw(
+    speed_mps: Any = None,
+    frequency_hz: Optional[float] = None,
+    elevation_amplitude_deg: Optional[float] = None,
+    pronation_amplitude_deg: Optional[float] = None,
+    stroke_plane_deg: Optional[float] = None,
+    extension_amplitude: Optional[float] = None,
+    climb_deg: float = 0.0,
+    *,
+    elevation_offset_deg: Optional[float] = None,
+    pronation_offset_deg: Optional[float] = None,
+    downstroke_share: Optional[float] = None,
+    phases: int = 8,
+    views: Optional[Sequence[str]] = None,
+    animate: bool = False,
+    slow: float = 10.0,
+    solution: Optional[int] = None,
+    sweep: Optional[str] = None,
+    db: PathLike = "wingbeat.db",
+    **options: Unpack[Options],
+) -> SVG:
+    """Both wings drawn through the beat (``wingbeat draw``), as an :class:`SVG`.
+
+    The wingbeat is given by its numbers (as ``evaluate`` takes them, or ``**run``), or stored:
+    ``solution=`` a solution's id, or ``sweep=`` and ``speed_mps=`` (and ``climb_deg=``) for a
+    sweep's global solution, read from ``db``. ``phases`` moments (1 to 64) in the ``views``
+    (``front``, ``side``, ``top``), or with ``animate`` one looping animation ``slow`` times
+    slower than the real beat."""
+    values, arguments = _wingbeat_arguments("draw", locals(), options)
+    view_list = None if views is None else [str(v) for v in views]
+    if solution is not None or sweep is not None:
+        given = [k for k in KINEMATICS + ASYMMETRY if values[k] is not None]
+        if given or arguments:
+            raise InputError(f"invalid value for {(given + list(arguments))[0]}: a stored "
+                             "solution is drawn with its own kinematics and model")
+        speed = None if values["speed_mps"] is None else float(values["speed_mps"])
+        return SVG(_wingbeat.draw_stored(os.fspath(db), solution, sweep, speed,
+                                         float(values["climb_deg"]), phases, view_list,
+                                         animate, slow))
+    _wingbeat_table(values)  # names what is missing
+    return SVG(_wingbeat.draw(float(values["speed_mps"]), float(values["climb_deg"]),
+                              _variables(values), phases, view_list,
+                              animate, slow, _options(arguments)))

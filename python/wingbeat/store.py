@@ -1,0 +1,53 @@
+"""The database from Python: read-only queries, a sweep's status, its figures and the report."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, List, Optional, Sequence
+
+from . import _wingbeat
+from ._common import PathLike, _pandas
+from .compute import SVG
+
+
+def _rows(columns: List[str], rows: List[List[Any]]) -> Any:
+    pandas = _pandas()
+    if pandas is not None:
+        return pandas.DataFrame(rows, columns=columns)
+    return [dict(zip(columns, row)) for row in rows]
+
+
+def query(
+    sql: str,
+    params: Sequence[Any] = (),
+    db: PathLike = "wingbeat.db",
+    *,
+    raw: bool = False,
+) -> Any:
+    """A read-only SQL query of the store, with ``params`` bound to ``$1``, ``$2``, ...; a
+    DataFrame (a list of dicts without pandas). JSON columns (``parameters``, ``*_json``) come
+    back decoded unless ``raw``. A query that would write is refused."""
+    columns, rows = _wingbeat.query(sql, os.fspath(db), list(params), raw)
+    return _rows(columns, rows)
+
+
+def status(db: PathLike = "wingbeat.db", name: Optional[str] = None) -> Any:
+    """``wingbeat sweep status``: each sweep's (or sweep ``name``'s) jobs by state and its
+    conditions, as a DataFrame (a list of dicts without pandas)."""
+    rows = _wingbeat.status(os.fspath(db), name)
+    pandas = _pandas()
+    return pandas.DataFrame(rows) if pandas is not None else rows
+
+
+def plot(db: PathLike = "wingbeat.db", out: PathLike = "plots", *, sweep: Optional[str] = None,
+         solution: Optional[int] = None) -> List[str]:
+    """``wingbeat plot``: a sweep's figures (or a stored solution's wingbeat) as SVG files in
+    ``out``; the files written."""
+    return _wingbeat.plot(os.fspath(db), os.fspath(out), sweep, solution)
+
+
+def report(db: PathLike = "wingbeat.db", out: PathLike = "report.md", *,
+           only: Optional[str] = None) -> List[str]:
+    """``wingbeat report``: the Markdown report ``out`` with its figures beside it (``only``
+    one section: ``paper``, ``sensitivity``, ``birds``, ``validation``); the files written."""
+    return _wingbeat.report(os.fspath(db), os.fspath(out), only)
