@@ -140,7 +140,11 @@ impl Store {
         let sql = format!(
             "SELECT s.id, s.checksum, {} FROM solutions s JOIN conditions c ON c.id = s.condition_id \
              WHERE c.sweep_id = $1 ORDER BY s.id",
-            SOLUTION_VALUE_COLUMNS.map(|c| format!("s.{c}")).join(", ")
+            SOLUTION_VALUE_COLUMNS
+                .iter()
+                .map(|c| format!("s.{c}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
         let rows: Vec<Row> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep_id).fetch_all(pool).await?);
         let mut changed = Vec::new();

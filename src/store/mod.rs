@@ -46,7 +46,10 @@ pub use rows::{
     StoredBudget, StoredCondition, StoredSweep, SweepListing, SweepStatus, UnbudgetedSolution,
     Work,
 };
-pub use rows::{ReadLimits, SOLUTION_VALUE_COLUMNS, SolutionValues, Table, Truncated, value_bytes};
+pub use rows::{
+    ReadLimits, RunJson, SOLUTION_VALUE_COLUMNS, STORED_QUANTITIES, SolutionValues, StoredQuantity,
+    Table, Truncated, value_bytes,
+};
 pub use sqlite::LOG_LIMIT_BYTES;
 
 use crate::optimise::SolverSettings;

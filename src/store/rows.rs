@@ -1,6 +1,6 @@
 //! Rows as the store reads them (`FromRow`, by column name), and what it hands out.
 
-use crate::optimise::{RunResult, SolverSettings};
+use crate::optimise::{RunResult, SolverSettings, Variable};
 
 /// A sweep as stored.
 #[derive(Debug, Clone, sqlx::FromRow)]
@@ -278,154 +278,193 @@ pub struct SolutionRow {
     pub downstroke_share: f64,
 }
 
-/// The values a solution row stores beside its keys, as one record: what is inserted for a
-/// run, copied by `db pull`, and covered by the row's checksum, in the order of
-/// [`SOLUTION_VALUE_COLUMNS`].
-#[derive(Debug, Clone, Default, PartialEq, sqlx::FromRow)]
-pub struct SolutionValues {
-    /// Wingbeat frequency, Hz.
-    pub frequency_hz: f64,
-    /// Elevation amplitude, degrees.
-    pub elevation_amplitude_deg: f64,
-    /// Pronation amplitude, degrees.
-    pub pronation_amplitude_deg: f64,
-    /// Stroke-plane angle, degrees.
-    pub stroke_plane_deg: f64,
-    /// Upstroke extension amplitude.
-    pub extension_amplitude: f64,
-    /// Mean mechanical power, W.
-    pub power_w: f64,
-    /// Force residual along the path, N.
-    pub residual_x_n: f64,
-    /// Force residual normal to it, N.
-    pub residual_z_n: f64,
-    /// The hand's least clearance of the body's mid-plane, m.
-    pub min_hand_clearance_m: f64,
-    /// Solver iterations.
-    pub iterations: i64,
-    /// Model evaluations.
-    pub evaluations: i64,
-    /// `V·F̄x`, W (NULL before the budget existed).
-    pub flight_power_w: Option<f64>,
-    /// `-F̄·v_i`, W.
-    pub induced_power_w: Option<f64>,
-    /// The mean profile dissipation, W.
-    pub profile_power_w: Option<f64>,
-    /// The signed mean aerodynamic work, W.
-    pub aerodynamic_work_w: Option<f64>,
-    /// The floor less the aerodynamic work, W.
-    pub energy_deficit_w: Option<f64>,
-    /// Elevation offset, degrees.
-    pub elevation_offset_deg: f64,
-    /// Pronation offset, degrees.
-    pub pronation_offset_deg: f64,
-    /// The downstroke's share of the beat.
-    pub downstroke_share: f64,
-}
-
-/// The columns of a solution row that [`SolutionValues`] holds, in its order.
-pub const SOLUTION_VALUE_COLUMNS: [&str; 19] = [
-    "frequency_hz",
-    "elevation_amplitude_deg",
-    "pronation_amplitude_deg",
-    "stroke_plane_deg",
-    "extension_amplitude",
-    "power_w",
-    "residual_x_n",
-    "residual_z_n",
-    "min_hand_clearance_m",
-    "iterations",
-    "evaluations",
-    "flight_power_w",
-    "induced_power_w",
-    "profile_power_w",
-    "aerodynamic_work_w",
-    "energy_deficit_w",
-    "elevation_offset_deg",
-    "pronation_offset_deg",
-    "downstroke_share",
-];
-
-impl SolutionValues {
-    /// The stored values of a converged run.
-    pub fn of_run(run: &RunResult) -> Self {
-        use crate::optimise::Variable;
-        let v = &run.variables;
-        Self {
-            frequency_hz: v[Variable::Frequency.index()],
-            elevation_amplitude_deg: v[Variable::ElevationAmplitude.index()],
-            pronation_amplitude_deg: v[Variable::PronationAmplitude.index()],
-            stroke_plane_deg: v[Variable::StrokePlane.index()],
-            extension_amplitude: v[Variable::ExtensionAmplitude.index()],
-            power_w: run.power_w,
-            residual_x_n: run.residual_n[0],
-            residual_z_n: run.residual_n[1],
-            min_hand_clearance_m: run.min_hand_clearance_m,
-            iterations: run.iterations as i64,
-            evaluations: run.evaluations as i64,
-            flight_power_w: Some(run.energy.flight_power_w),
-            induced_power_w: Some(run.energy.induced_power_w),
-            profile_power_w: Some(run.energy.profile_power_w),
-            aerodynamic_work_w: Some(run.energy.aerodynamic_work_w),
-            energy_deficit_w: Some(run.energy.energy_deficit_w()),
-            elevation_offset_deg: v[Variable::ElevationOffset.index()],
-            pronation_offset_deg: v[Variable::PronationOffset.index()],
-            downstroke_share: v[Variable::DownstrokeShare.index()],
+/// Defines the quantities a solution row stores beside its keys, each once: its doc, its type,
+/// its unit, where `solve --json`'s runs carry it, and how a run gives it. From it come
+/// [`SolutionValues`] (what is inserted for a run, copied by `db pull` and covered by the row's
+/// checksum), [`SOLUTION_VALUE_COLUMNS`] (the columns, in its order), the checksum itself and
+/// [`STORED_QUANTITIES`], the table that docs/database.md's column list and a test of every
+/// face are made from. A new stored output is one migration, one entry here and its physics.
+macro_rules! stored_quantities {
+    (
+        $(
+            $(#[doc = $doc:literal])*
+            $field:ident: $ty:ty, unit $unit:literal, json $json:ident, of |$run:ident, $v:ident| $of:expr;
+        )*
+    ) => {
+        /// The values a solution row stores beside its keys, as one record, in the order of
+        /// [`SOLUTION_VALUE_COLUMNS`].
+        #[derive(Debug, Clone, Default, PartialEq, sqlx::FromRow)]
+        pub struct SolutionValues {
+            $(
+                $(#[doc = $doc])*
+                pub $field: $ty,
+            )*
         }
-    }
 
-    /// The checksum of these values: the first 16 bytes of SHA-256 over each value's exact
-    /// bits (little-endian; a missing value as one zero byte, a present one after a one), in
-    /// hex. Equal on every backend: each stores a double's bits exactly, but for the sign of
-    /// a zero (SQLite keeps a whole-numbered REAL as an integer, so `-0.0` reads back as
-    /// `0.0`), which is left out.
-    pub fn checksum(&self) -> String {
-        use sha2::{Digest, Sha256};
-        let bits = |x: f64| (x + 0.0).to_bits().to_le_bytes();
-        let mut hash = Sha256::new();
-        let mut real = |x: f64| hash.update(bits(x));
-        for x in [
-            self.frequency_hz,
-            self.elevation_amplitude_deg,
-            self.pronation_amplitude_deg,
-            self.stroke_plane_deg,
-            self.extension_amplitude,
-            self.power_w,
-            self.residual_x_n,
-            self.residual_z_n,
-            self.min_hand_clearance_m,
-        ] {
-            real(x);
-        }
-        hash.update(self.iterations.to_le_bytes());
-        hash.update(self.evaluations.to_le_bytes());
-        for x in [
-            self.flight_power_w,
-            self.induced_power_w,
-            self.profile_power_w,
-            self.aerodynamic_work_w,
-            self.energy_deficit_w,
-        ] {
-            match x {
-                None => hash.update([0u8]),
-                Some(x) => {
-                    hash.update([1u8]);
-                    hash.update(bits(x));
+        impl SolutionValues {
+            /// The stored values of a converged run.
+            #[allow(unused_variables)]
+            pub fn of_run(run: &RunResult) -> Self {
+                Self {
+                    $($field: { let $run = run; let $v = &run.variables; $of },)*
                 }
             }
+
+            /// The checksum of these values: the first 16 bytes of SHA-256 over each value's
+            /// exact bits, in column order (little-endian; a missing value as one zero byte, a
+            /// present one after a one), in hex. Equal on every backend: each stores a
+            /// double's bits exactly, but for the sign of a zero (SQLite keeps a
+            /// whole-numbered REAL as an integer, so `-0.0` reads back as `0.0`), which is
+            /// left out.
+            pub fn checksum(&self) -> String {
+                use sha2::{Digest, Sha256};
+                let mut hash = Sha256::new();
+                $(Stored::hash_into(&self.$field, &mut hash);)*
+                hash.finalize()[..16]
+                    .iter()
+                    .map(|b| format!("{b:02x}"))
+                    .collect()
+            }
         }
-        for x in [
-            self.elevation_offset_deg,
-            self.pronation_offset_deg,
-            self.downstroke_share,
-        ] {
-            hash.update(bits(x));
-        }
-        hash.finalize()[..16]
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect()
+
+        /// The columns of a solution row that [`SolutionValues`] holds, in its order.
+        pub const SOLUTION_VALUE_COLUMNS: &[&str] = &[$(stringify!($field)),*];
+
+        /// Every stored quantity of a solution row, in column order.
+        pub const STORED_QUANTITIES: &[StoredQuantity] = &[
+            $(
+                StoredQuantity {
+                    column: stringify!($field),
+                    unit: $unit,
+                    doc: concat!($($doc),*),
+                    sql_type: <$ty as Stored>::SQL_TYPE,
+                    nullable: <$ty as Stored>::NULLABLE,
+                    json: RunJson::$json,
+                },
+            )*
+        ];
+    };
+}
+
+/// One stored quantity of a solution row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StoredQuantity {
+    /// Its column in `solutions` and the views, and its key in `solve --json`'s runs.
+    pub column: &'static str,
+    /// Its unit (`""` for a pure number).
+    pub unit: &'static str,
+    /// What it is.
+    pub doc: &'static str,
+    /// Its SQL type, as both dialects of the migrations declare it (`DOUBLE PRECISION`,
+    /// `BIGINT`).
+    pub sql_type: &'static str,
+    /// Whether it may be NULL (a row stored before the quantity existed).
+    pub nullable: bool,
+    /// Where `solve --json`'s runs carry it.
+    pub json: RunJson,
+}
+
+/// Where `solve --json`'s runs carry a stored quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunJson {
+    /// In every run.
+    Always,
+    /// Where some run's value is not the paper's (the asymmetry's values: a problem that frees
+    /// them moves them off it).
+    WhereAsymmetric,
+    /// Not there (the database and `eval` have it).
+    Never,
+}
+
+/// A type a solution row stores: its SQL type and its bytes in the checksum.
+trait Stored {
+    const SQL_TYPE: &'static str;
+    const NULLABLE: bool;
+    fn hash_into(&self, hash: &mut sha2::Sha256);
+}
+
+impl Stored for f64 {
+    const SQL_TYPE: &'static str = "DOUBLE PRECISION";
+    const NULLABLE: bool = false;
+    fn hash_into(&self, hash: &mut sha2::Sha256) {
+        use sha2::Digest;
+        hash.update((self + 0.0).to_bits().to_le_bytes());
     }
+}
+
+impl Stored for i64 {
+    const SQL_TYPE: &'static str = "BIGINT";
+    const NULLABLE: bool = false;
+    fn hash_into(&self, hash: &mut sha2::Sha256) {
+        use sha2::Digest;
+        hash.update(self.to_le_bytes());
+    }
+}
+
+impl Stored for Option<f64> {
+    const SQL_TYPE: &'static str = "DOUBLE PRECISION";
+    const NULLABLE: bool = true;
+    fn hash_into(&self, hash: &mut sha2::Sha256) {
+        use sha2::Digest;
+        match self {
+            None => hash.update([0u8]),
+            Some(x) => {
+                hash.update([1u8]);
+                x.hash_into(hash);
+            }
+        }
+    }
+}
+
+stored_quantities! {
+    /// Wingbeat frequency.
+    frequency_hz: f64, unit "Hz", json Always, of |run, v| v[Variable::Frequency.index()];
+    /// Elevation amplitude.
+    elevation_amplitude_deg: f64, unit "deg", json Always,
+        of |run, v| v[Variable::ElevationAmplitude.index()];
+    /// Pronation amplitude.
+    pronation_amplitude_deg: f64, unit "deg", json Always,
+        of |run, v| v[Variable::PronationAmplitude.index()];
+    /// Stroke-plane angle.
+    stroke_plane_deg: f64, unit "deg", json Always, of |run, v| v[Variable::StrokePlane.index()];
+    /// Upstroke extension amplitude.
+    extension_amplitude: f64, unit "", json Always,
+        of |run, v| v[Variable::ExtensionAmplitude.index()];
+    /// Mean mechanical power.
+    power_w: f64, unit "W", json Always, of |run, v| run.power_w;
+    /// Force residual along the flight path.
+    residual_x_n: f64, unit "N", json Always, of |run, v| run.residual_n[0];
+    /// Force residual normal to it.
+    residual_z_n: f64, unit "N", json Always, of |run, v| run.residual_n[1];
+    /// The hand's least clearance of the body's mid-plane.
+    min_hand_clearance_m: f64, unit "m", json Never, of |run, v| run.min_hand_clearance_m;
+    /// Solver iterations.
+    iterations: i64, unit "", json Always, of |run, v| run.iterations as i64;
+    /// Model evaluations.
+    evaluations: i64, unit "", json Always, of |run, v| run.evaluations as i64;
+    /// `V·F̄x` (NULL before the budget existed).
+    flight_power_w: Option<f64>, unit "W", json Always, of |run, v| Some(run.energy.flight_power_w);
+    /// `-F̄·v_i`.
+    induced_power_w: Option<f64>, unit "W", json Always,
+        of |run, v| Some(run.energy.induced_power_w);
+    /// The mean profile dissipation.
+    profile_power_w: Option<f64>, unit "W", json Always,
+        of |run, v| Some(run.energy.profile_power_w);
+    /// The signed mean aerodynamic work.
+    aerodynamic_work_w: Option<f64>, unit "W", json Always,
+        of |run, v| Some(run.energy.aerodynamic_work_w);
+    /// The floor less the aerodynamic work.
+    energy_deficit_w: Option<f64>, unit "W", json Always,
+        of |run, v| Some(run.energy.energy_deficit_w());
+    /// Elevation offset (the paper's 0 unless the problem set or freed it).
+    elevation_offset_deg: f64, unit "deg", json WhereAsymmetric,
+        of |run, v| v[Variable::ElevationOffset.index()];
+    /// Pronation offset.
+    pronation_offset_deg: f64, unit "deg", json WhereAsymmetric,
+        of |run, v| v[Variable::PronationOffset.index()];
+    /// The downstroke's share of the beat (the paper's 1/2).
+    downstroke_share: f64, unit "", json WhereAsymmetric,
+        of |run, v| v[Variable::DownstrokeShare.index()];
 }
 
 /// The columns of `solutions_view` a [`SolutionRow`] reads, in its order.

@@ -14,6 +14,7 @@ mod optimiser;
 mod options;
 mod parameters;
 mod postgres;
+mod quantities;
 mod report;
 mod serve;
 mod store;
