@@ -117,11 +117,19 @@ pub fn formulation_twin<'a>(
     sweep: &StoredSweep,
     sweeps: &'a [StoredSweep],
 ) -> Option<&'a StoredSweep> {
-    let this = Formulation::of(&sweep.definition_json)?;
-    sweeps.iter().find(|other| {
-        other.name != sweep.name
-            && Formulation::of(&other.definition_json).is_some_and(|f| this.is_twin_of(&f))
-    })
+    twin_by(sweep, sweeps, |s| Formulation::of(&s.definition_json))
+}
+
+/// [`formulation_twin`]'s rule, each sweep's formulation given by `of` (a cache of them, say).
+pub fn twin_by<'a>(
+    sweep: &StoredSweep,
+    sweeps: &'a [StoredSweep],
+    mut of: impl FnMut(&StoredSweep) -> Option<Formulation>,
+) -> Option<&'a StoredSweep> {
+    let this = of(sweep)?;
+    sweeps
+        .iter()
+        .find(|other| other.name != sweep.name && of(other).is_some_and(|f| this.is_twin_of(&f)))
 }
 
 /// The stored sweep that is `sweep` with `power`: itself, where it has that power, or its twin.

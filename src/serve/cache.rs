@@ -82,15 +82,11 @@ impl Definitions {
         if known.len() >= MOST_ENTRIES {
             known.clear();
         }
-        let mut of = |s: &crate::store::StoredSweep| {
+        crate::stored::twin_by(sweep, sweeps, |s| {
             known
                 .entry(s.definition_hash.clone())
                 .or_insert_with(|| crate::stored::Formulation::of(&s.definition_json))
                 .clone()
-        };
-        let this = of(sweep)?;
-        sweeps.iter().find(|other| {
-            other.name != sweep.name && of(other).is_some_and(|f| this.is_twin_of(&f))
         })
     }
 
