@@ -393,8 +393,8 @@ async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
     let rows: Vec<Vec<serde_json::Value>> = globals
         .iter()
         .map(|(_, g)| {
-            let budget = g.energy.budget();
-            if let Some(short) = budget.and_then(|b| b.shortfall_w(g.power_w)) {
+            let budget = g.values.budget();
+            if let Some(short) = budget.and_then(|b| b.shortfall_w(g.values.power_w)) {
                 below.push(format!(
                     "{} m/s, climb {} deg by {short:.2} W",
                     g.speed_mps, g.climb_deg
@@ -404,7 +404,7 @@ async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
             vec![
                 round(g.speed_mps, 1),
                 round(g.climb_deg, 1),
-                round(g.power_w, 4),
+                round(g.values.power_w, 4),
                 round(v[0], 3),
                 round(v[1], 2),
                 round(v[2], 2),
@@ -433,46 +433,7 @@ async fn print_answer(store: &Store, name: &str, conditions: i64) -> CliResult {
 /// `wingbeat sweep ...`.
 pub fn run(command: SweepCommand) -> CliResult {
     match command {
-        SweepCommand::Run(args) => {
-            check_threads("--workers", args.workers)?;
-            if !(1..=10_000).contains(&args.batch) {
-                return Err(UsageError(format!(
-                    "invalid value for --batch: {}; allowed 1 to 10000",
-                    args.batch
-                ))
-                .into());
-            }
-            // Everything is validated, and the grid counted, before the database is touched.
-            let definition = args.size.load(&args.file)?;
-            let hint = format!(
-                "wingbeat sweep run {} --db {}",
-                args.file.display(),
-                args.db.db
-            );
-            let ended = runtime()?.block_on(async {
-                let stop = stop::install();
-                Store::writing(
-                    &args.db.db,
-                    async |store: &Store| -> anyhow::Result<Ended> {
-                        let expansion = expand(store, &definition, args.replace, &stop).await?;
-                        if !expansion.complete {
-                            return Ok(Ended::Stopped);
-                        }
-                        run_expanded(
-                            store,
-                            &definition,
-                            expansion.sweep.id,
-                            args.workers,
-                            args.batch,
-                            stop,
-                        )
-                        .await
-                    },
-                )
-                .await
-            })?;
-            finish(ended, &args.db.db, &hint)
-        }
+        SweepCommand::Run(args) => run_sweep(args),
         SweepCommand::Expand {
             file,
             db,
@@ -482,79 +443,129 @@ pub fn run(command: SweepCommand) -> CliResult {
             let definition = size.load(&file)?;
             expand_only(&db.db, &definition, replace, &file)
         }
-        SweepCommand::Retry(args) => {
-            check_threads("--workers", args.workers)?;
-            let request = wingbeat::commands::RetryRequest {
-                conditions: args
-                    .condition
-                    .iter()
-                    .map(|text| parse_condition(text))
-                    .collect::<Result<_, _>>()?,
-                solver: args.solver.clone(),
-                infeasible: args.infeasible,
-            };
-            let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db);
-            let ended = runtime()?.block_on(async {
-                let stop = stop::install();
-                Store::writing(
-                    &args.db.db,
-                    async |store: &Store| -> anyhow::Result<Ended> {
-                        let (definition, sweep_id, count) =
-                            wingbeat::commands::retry_failed(store, &args.name, &request).await?;
-                        say!(
-                            "{count} failed jobs of `{}` back to pending, each from its start moved by a new perturbation (recorded in jobs.solver_json)",
-                            args.name
-                        );
-                        let batch = RunOptions::default().batch;
-                        run_expanded(store, &definition, sweep_id, args.workers, batch, stop).await
-                    },
+        SweepCommand::Retry(args) => retry(args),
+        SweepCommand::Status { name, db } => status(name, db),
+        SweepCommand::List { db } => list(db),
+    }
+}
+
+/// `wingbeat sweep run`.
+fn run_sweep(args: RunArgs) -> CliResult {
+    check_threads("--workers", args.workers)?;
+    if !(1..=10_000).contains(&args.batch) {
+        return Err(UsageError(format!(
+            "invalid value for --batch: {}; allowed 1 to 10000",
+            args.batch
+        ))
+        .into());
+    }
+    // Everything is validated, and the grid counted, before the database is touched.
+    let definition = args.size.load(&args.file)?;
+    let hint = format!(
+        "wingbeat sweep run {} --db {}",
+        args.file.display(),
+        args.db.db
+    );
+    let ended = runtime()?.block_on(async {
+        let stop = stop::install();
+        Store::writing(
+            &args.db.db,
+            async |store: &Store| -> anyhow::Result<Ended> {
+                let expansion = expand(store, &definition, args.replace, &stop).await?;
+                if !expansion.complete {
+                    return Ok(Ended::Stopped);
+                }
+                run_expanded(
+                    store,
+                    &definition,
+                    expansion.sweep.id,
+                    args.workers,
+                    args.batch,
+                    stop,
                 )
                 .await
-            })?;
-            finish(ended, &args.db.db, &hint)
+            },
+        )
+        .await
+    })?;
+    finish(ended, &args.db.db, &hint)
+}
+
+/// `wingbeat sweep retry`.
+fn retry(args: RetryArgs) -> CliResult {
+    check_threads("--workers", args.workers)?;
+    let request = wingbeat::commands::RetryRequest {
+        conditions: args
+            .condition
+            .iter()
+            .map(|text| parse_condition(text))
+            .collect::<Result<_, _>>()?,
+        solver: args.solver.clone(),
+        infeasible: args.infeasible,
+    };
+    let hint = format!("wingbeat sweep retry {} --db {}", args.name, args.db.db);
+    let ended = runtime()?.block_on(async {
+        let stop = stop::install();
+        Store::writing(
+            &args.db.db,
+            async |store: &Store| -> anyhow::Result<Ended> {
+                let (definition, sweep_id, count) =
+                    wingbeat::commands::retry_failed(store, &args.name, &request).await?;
+                say!(
+                    "{count} failed jobs of `{}` back to pending, each from its start moved by a new perturbation (recorded in jobs.solver_json)",
+                    args.name
+                );
+                let batch = RunOptions::default().batch;
+                run_expanded(store, &definition, sweep_id, args.workers, batch, stop).await
+            },
+        )
+        .await
+    })?;
+    finish(ended, &args.db.db, &hint)
+}
+
+/// `wingbeat sweep status`.
+fn status(name: Option<String>, db: DbArgs) -> CliResult {
+    runtime()?.block_on(Store::reading(&db.db, async |store: &Store| -> CliResult {
+        // A damaged file's tallies may still read whole: it is said to be damaged.
+        store
+            .refuse_if_damaged(wingbeat::store::QUERY_CHECK_LIMIT_BYTES)
+            .await?;
+        let statuses = store.status(name.as_deref()).await?;
+        if statuses.is_empty() {
+            return Err(UsageError(match name {
+                Some(n) => format!("no sweep `{n}` in {}", db.db),
+                None => format!("no sweeps in {}", db.db),
+            })
+            .into());
         }
-        SweepCommand::Status { name, db } => {
-            runtime()?.block_on(Store::reading(&db.db, async |store: &Store| -> CliResult {
-                // A damaged file's tallies may still read whole: it is said to be damaged.
-                store
-                    .refuse_if_damaged(wingbeat::store::QUERY_CHECK_LIMIT_BYTES)
-                    .await?;
-                let statuses = store.status(name.as_deref()).await?;
-                if statuses.is_empty() {
-                    return Err(UsageError(match name {
-                        Some(n) => format!("no sweep `{n}` in {}", db.db),
-                        None => format!("no sweeps in {}", db.db),
-                    })
-                    .into());
-                }
-                print_status(&statuses, &mut std::io::stdout().lock())?;
-                Ok(())
-            }))
-        }
-        SweepCommand::List { db } => {
-            runtime()?.block_on(Store::reading(&db.db, async |store: &Store| -> CliResult {
-                let columns =
-                    ["name", "program_version", "conditions", "jobs", "hash"].map(String::from);
-                let rows: Vec<Vec<serde_json::Value>> = store
-                    .sweep_listing()
-                    .await?
-                    .into_iter()
-                    .map(|s| {
-                        let hash: String = s.definition_hash.chars().take(12).collect();
-                        vec![
-                            s.name.into(),
-                            s.program_version.into(),
-                            s.conditions.into(),
-                            s.jobs.into(),
-                            hash.into(),
-                        ]
-                    })
-                    .collect();
-                print_table(&columns, &rows, &mut std::io::stdout().lock())?;
-                Ok(())
-            }))
-        }
-    }
+        print_status(&statuses, &mut std::io::stdout().lock())?;
+        Ok(())
+    }))
+}
+
+/// `wingbeat sweep list`.
+fn list(db: DbArgs) -> CliResult {
+    runtime()?.block_on(Store::reading(&db.db, async |store: &Store| -> CliResult {
+        let columns = ["name", "program_version", "conditions", "jobs", "hash"].map(String::from);
+        let rows: Vec<Vec<serde_json::Value>> = store
+            .sweep_listing()
+            .await?
+            .into_iter()
+            .map(|s| {
+                let hash: String = s.definition_hash.chars().take(12).collect();
+                vec![
+                    s.name.into(),
+                    s.program_version.into(),
+                    s.conditions.into(),
+                    s.jobs.into(),
+                    hash.into(),
+                ]
+            })
+            .collect();
+        print_table(&columns, &rows, &mut std::io::stdout().lock())?;
+        Ok(())
+    }))
 }
 
 /// `sweep status`'s table: jobs by state, conditions finished and found infeasible, wall time

@@ -32,7 +32,7 @@ impl OnCurve for SolutionRow {
         self.speed_mps
     }
     fn power_w(&self) -> f64 {
-        self.power_w
+        self.values.power_w
     }
 }
 

@@ -74,8 +74,8 @@ pub async fn load_solutions(store: &Store, sweep: &str) -> crate::Result<Vec<Sol
             speed_mps: r.speed_mps,
             climb_deg: r.climb_deg,
             variables: r.all_variables(),
-            power_w: r.power_w,
-            energy: r.energy.budget(),
+            power_w: r.values.power_w,
+            energy: r.values.budget(),
             class: r.class,
         })
         .collect())

@@ -78,7 +78,10 @@ fn inputs(curves: &[Curve]) -> Vec<&str> {
 pub fn family_figures(name: &str, curves: &[Curve]) -> Vec<(String, Chart)> {
     let default = curves.iter().find(|c| c.parameter.is_none());
     let line = |c: &Curve| -> Vec<(f64, f64)> {
-        c.points.iter().map(|p| (p.speed_mps, p.power_w)).collect()
+        c.points
+            .iter()
+            .map(|p| (p.speed_mps, p.values.power_w))
+            .collect()
     };
     inputs(curves)
         .into_iter()
@@ -194,8 +197,8 @@ fn summary_table(md: &mut String, definition: &SweepDefinition, free: &[Curve], 
     };
     let control_of = |c: &Curve| control.iter().find(|k| k.parameter == c.parameter);
     let excess = |c: &Curve, speed: f64| -> Option<f64> {
-        let free = c.at(speed)?.power_w;
-        let fixed = control_of(c)?.at(speed)?.power_w;
+        let free = c.at(speed)?.values.power_w;
+        let fixed = control_of(c)?.at(speed)?.values.power_w;
         Some(fixed / free - 1.0)
     };
     let _ = writeln!(
@@ -210,7 +213,7 @@ fn summary_table(md: &mut String, definition: &SweepDefinition, free: &[Curve], 
         };
         let at_paper = c
             .at(PAPER_MIN_POWER_SPEED_MPS)
-            .map(|p| format!("{:.3}", p.power_w))
+            .map(|p| format!("{:.3}", p.values.power_w))
             .unwrap_or_default();
         let control = excess(c, PAPER_MIN_POWER_SPEED_MPS)
             .map(|e| format!("{:.0}%", 100.0 * e))
@@ -218,10 +221,10 @@ fn summary_table(md: &mut String, definition: &SweepDefinition, free: &[Curve], 
         let _ = writeln!(
             md,
             "| {input} | {value} | {:.3} | {} | {at_paper} | {:.2} Hz, {:.2} | {} | {control} |",
-            min.power_w,
+            min.values.power_w,
             min.speed_mps,
-            min.frequency_hz,
-            min.extension_amplitude,
+            min.values.frequency_hz,
+            min.values.extension_amplitude,
             active_bounds(min, &problem_of(c))
         );
     }
@@ -253,14 +256,14 @@ fn elasticity_table(md: &mut String, free: &[Curve]) {
             .iter()
             .filter_map(|c| {
                 let m = c.minimum()?;
-                (m.extension_amplitude >= crate::report::modes::EXTENDED)
+                (m.values.extension_amplitude >= crate::report::modes::EXTENDED)
                     .then(|| format!("at {} = {}", input, c.parameter.as_ref().unwrap().1))
             })
             .collect();
         let _ = writeln!(
             md,
             "| {input} | {x}, {y} | {:.2} | {:.2} | {} |",
-            elasticity(a.power_w, b.power_w, x, y),
+            elasticity(a.values.power_w, b.values.power_w, x, y),
             elasticity(a.speed_mps, b.speed_mps, x, y),
             if stiff.is_empty() {
                 "no".to_string()
@@ -283,9 +286,9 @@ fn active_bounds_table(md: &mut String, definition: &SweepDefinition, base: &Cur
             md,
             "| {} | {:.3} | {:.2} | {:.3} | {} |",
             p.speed_mps,
-            p.power_w,
-            p.frequency_hz,
-            p.extension_amplitude,
+            p.values.power_w,
+            p.values.frequency_hz,
+            p.values.extension_amplitude,
             active_bounds(p, &definition.problem)
         );
     }
@@ -293,7 +296,7 @@ fn active_bounds_table(md: &mut String, definition: &SweepDefinition, base: &Cur
 
 /// Which single input, or pair, comes closest to the paper's 5 W at 13.6 m/s.
 fn closest_to_paper(md: &mut String, free: &[Curve], base: &Curve) {
-    let Some(base_at) = base.at(PAPER_MIN_POWER_SPEED_MPS).map(|p| p.power_w) else {
+    let Some(base_at) = base.at(PAPER_MIN_POWER_SPEED_MPS).map(|p| p.values.power_w) else {
         return;
     };
     let singles: Vec<(String, f64)> = free
@@ -302,7 +305,7 @@ fn closest_to_paper(md: &mut String, free: &[Curve], base: &Curve) {
             let (p, v) = c.parameter.as_ref()?;
             Some((
                 format!("{p} = {v}"),
-                c.at(PAPER_MIN_POWER_SPEED_MPS)?.power_w,
+                c.at(PAPER_MIN_POWER_SPEED_MPS)?.values.power_w,
             ))
         })
         .collect();

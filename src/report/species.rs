@@ -29,7 +29,7 @@ impl Species {
     pub fn minimum(&self) -> Option<(f64, f64)> {
         crate::report::curve::PowerCurve::new(&self.globals)
             .cheapest()
-            .map(|g| (g.speed_mps, g.power_w))
+            .map(|g| (g.speed_mps, g.values.power_w))
     }
 }
 
@@ -82,17 +82,15 @@ mod tests {
         let row = |speed_mps: f64, power_w: f64| SolutionRow {
             speed_mps,
             climb_deg: 0.0,
-            frequency_hz: 3.0,
-            elevation_amplitude_deg: 50.0,
-            pronation_amplitude_deg: 10.0,
-            stroke_plane_deg: 0.0,
-            extension_amplitude: 0.0,
-            power_w,
             class: crate::optimise::OptimumClass::Global,
-            energy: Default::default(),
-            elevation_offset_deg: 0.0,
-            pronation_offset_deg: 0.0,
-            downstroke_share: 0.5,
+            values: crate::store::SolutionValues {
+                frequency_hz: 3.0,
+                elevation_amplitude_deg: 50.0,
+                pronation_amplitude_deg: 10.0,
+                power_w,
+                downstroke_share: 0.5,
+                ..Default::default()
+            },
             ..Default::default()
         };
         let species = Species {

@@ -41,7 +41,7 @@ pub fn power_curve(
             let at: Vec<&SolutionRow> = globals.iter().filter(|g| curve_of(g) == value).collect();
             let colour = colours[colour_index % colours.len()];
             colour_index += 1;
-            let floor = |g: &SolutionRow| g.energy.budget().map_or(f64::NAN, |b| b.floor_w());
+            let floor = |g: &SolutionRow| g.values.budget().map_or(f64::NAN, |b| b.floor_w());
             series.push(Series {
                 name: String::new(),
                 points: at.iter().map(|g| (x(g), floor(g))).collect(),
@@ -54,7 +54,7 @@ pub fn power_curve(
             links.push(Vec::new());
             series.push(Series {
                 name: format!("{sweep}, {}", curve_label(value)),
-                points: at.iter().map(|g| (x(g), g.power_w)).collect(),
+                points: at.iter().map(|g| (x(g), g.values.power_w)).collect(),
                 style: if s == 0 {
                     Style::Points {
                         colour,

@@ -341,13 +341,13 @@ fn live_part(name: &str, curves: &[(String, Vec<SolutionRow>)], globals: &[Solut
                 tr {
                     td { a href=(condition_href(name, g.condition_index)) { (short(g.speed_mps)) } }
                     td { (short(g.climb_deg)) }
-                    td { a href=(solution_href(g.solution_id)) { (format!("{:.3}", g.power_w)) } }
-                    td { (format!("{:.2}", g.frequency_hz)) }
-                    td { (format!("{:.1}", g.elevation_amplitude_deg)) }
-                    td { (format!("{:.1}", g.pronation_amplitude_deg)) }
-                    td { (format!("{:.1}", g.stroke_plane_deg)) }
-                    td { (format!("{:.2}", g.extension_amplitude)) }
-                    td { @if let Some(b) = g.energy.budget() { (format!("{:.2}", b.floor_w())) } }
+                    td { a href=(solution_href(g.solution_id)) { (format!("{:.3}", g.values.power_w)) } }
+                    td { (format!("{:.2}", g.values.frequency_hz)) }
+                    td { (format!("{:.1}", g.values.elevation_amplitude_deg)) }
+                    td { (format!("{:.1}", g.values.pronation_amplitude_deg)) }
+                    td { (format!("{:.1}", g.values.stroke_plane_deg)) }
+                    td { (format!("{:.2}", g.values.extension_amplitude)) }
+                    td { @if let Some(b) = g.values.budget() { (format!("{:.2}", b.floor_w())) } }
                 }
             }
         }
@@ -400,8 +400,13 @@ fn distinct_optima<'a>(
     for &run in runs {
         let values = run.all_variables();
         let same = optima.iter_mut().find(|(best, _, best_values)| {
-            problem
-                .is_some_and(|p| same_point((best_values, best.power_w), (&values, run.power_w), p))
+            problem.is_some_and(|p| {
+                same_point(
+                    (best_values, best.values.power_w),
+                    (&values, run.values.power_w),
+                    p,
+                )
+            })
         });
         match same {
             Some((_, count, _)) => *count += 1,
@@ -473,16 +478,16 @@ fn condition_body(name: &str, runs: &[SolutionRow], problem: Option<&ProblemSpec
                         th { "profile (W)" } th { "deficit (W)" }
                     }
                     @for (r, count) in &optima {
-                        @let budget = r.energy.budget();
+                        @let budget = r.values.budget();
                         tr {
                             td { a href=(solution_href(r.solution_id)) { (r.start_index) } }
                             td class="count" { (count) }
-                            td { (format!("{:.3}", r.power_w)) }
-                            td { (format!("{:.2}", r.frequency_hz)) }
-                            td { (format!("{:.1}", r.elevation_amplitude_deg)) }
-                            td { (format!("{:.1}", r.pronation_amplitude_deg)) }
-                            td { (format!("{:.1}", r.stroke_plane_deg)) }
-                            td { (format!("{:.2}", r.extension_amplitude)) }
+                            td { (format!("{:.3}", r.values.power_w)) }
+                            td { (format!("{:.2}", r.values.frequency_hz)) }
+                            td { (format!("{:.1}", r.values.elevation_amplitude_deg)) }
+                            td { (format!("{:.1}", r.values.pronation_amplitude_deg)) }
+                            td { (format!("{:.1}", r.values.stroke_plane_deg)) }
+                            td { (format!("{:.2}", r.values.extension_amplitude)) }
                             @match budget {
                                 Some(b) => {
                                     td { (format!("{:.2}", b.flight_power_w)) }
@@ -547,14 +552,14 @@ fn solution_body(detail: &crate::store::SolutionDetail) -> crate::Result<String>
         },
     )?;
     let names = crate::optimise::Variable::EVERY.map(|v| v.key());
-    let budget = row.energy.budget();
+    let budget = row.values.budget();
     let part = |f: fn(&wingbeat_physics::EnergyBudget) -> f64| budget.as_ref().map_or(f64::NAN, f);
     let bars = [
         ("flight", part(|b| b.flight_power_w)),
         ("induced", part(|b| b.induced_power_w)),
         ("profile", part(|b| b.profile_power_w)),
         ("aerodynamic work", part(|b| b.aerodynamic_work_w)),
-        ("power", row.power_w),
+        ("power", row.values.power_w),
     ];
     let sweep = &detail.sweep;
     Ok(html! {
@@ -574,12 +579,23 @@ fn solution_body(detail: &crate::store::SolutionDetail) -> crate::Result<String>
             tr { th { "" } th { "x (N)" } th { "z (N)" } }
             tr { th class="text" { "required" } td { (format!("{:.4}", evaluation.required_force_n[0])) } td { (format!("{:.4}", evaluation.required_force_n[1])) } }
             tr { th class="text" { "mean wing force" } td { (format!("{:.4}", evaluation.mean_force_n[0])) } td { (format!("{:.4}", evaluation.mean_force_n[1])) } }
-            tr { th class="text" { "stored residual" } td { (format!("{:.2e}", row.residual_x_n)) } td { (format!("{:.2e}", row.residual_z_n)) } }
+            tr { th class="text" { "stored residual" } td { (format!("{:.2e}", row.values.residual_x_n)) } td { (format!("{:.2e}", row.values.residual_z_n)) } }
         }
         h2 { "Energy budget" }
         (PreEscaped(budget_bars(&bars)))
         @if let Some(b) = budget {
             p { "The floor is flight + induced + profile; the deficit, " (format!("{:.3}", b.energy_deficit_w())) " W, is the floor less the aerodynamic work." }
+        }
+        h2 { "Stored quantities" }
+        table class="stored" {
+            tr { th class="text" { "column" } th { "value" } th class="text" { "unit" } }
+            @for (quantity, value) in row.values.each() {
+                tr id=(quantity.column) {
+                    th class="text" { (quantity.column) }
+                    td { (value.map_or_else(|| "NULL".to_string(), |v| format!("{v:.6}"))) }
+                    td class="text" { (quantity.unit) }
+                }
+            }
         }
     }
     .into_string())

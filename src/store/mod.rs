@@ -42,9 +42,8 @@ pub use open::known_migrations;
 pub use pull::PullSummary;
 pub use queue::Committed;
 pub use rows::{
-    ClaimedJob, Holder, JobOutcome, RunnerHealth, SOLUTION_COLUMNS, SolutionDetail, SolutionRow,
-    StoredBudget, StoredCondition, StoredSweep, SweepListing, SweepStatus, UnbudgetedSolution,
-    Work,
+    ClaimedJob, Holder, JobOutcome, RunnerHealth, SolutionDetail, SolutionRow, StoredCondition,
+    StoredSweep, SweepListing, SweepStatus, UnbudgetedSolution, Work, solution_columns,
 };
 pub use rows::{
     ReadLimits, RunJson, SOLUTION_VALUE_COLUMNS, STORED_QUANTITIES, SolutionValues, StoredQuantity,

@@ -57,7 +57,8 @@ impl Store {
     /// Every converged run of a sweep, with its class, in condition and start order.
     pub async fn solutions(&self, sweep: &str) -> StoreResult<Vec<SolutionRow>> {
         let sql = format!(
-            "SELECT {SOLUTION_COLUMNS} FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index"
+            "SELECT {} FROM solutions_view WHERE sweep = $1 ORDER BY condition_index, start_index",
+            solution_columns()
         );
         Ok(
             on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep).fetch_all(pool).await?),
@@ -68,7 +69,8 @@ impl Store {
     /// each climb angle of the grid), by climb angle, then speed.
     pub async fn global_solutions(&self, sweep: &str) -> StoreResult<Vec<SolutionRow>> {
         let sql = format!(
-            "SELECT {SOLUTION_COLUMNS} FROM global_solutions WHERE sweep = $1 ORDER BY climb_deg, speed_mps"
+            "SELECT {} FROM global_solutions WHERE sweep = $1 ORDER BY climb_deg, speed_mps",
+            solution_columns()
         );
         Ok(
             on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep).fetch_all(pool).await?),
@@ -82,8 +84,9 @@ impl Store {
         condition_index: i64,
     ) -> StoreResult<Vec<SolutionRow>> {
         let sql = format!(
-            "SELECT {SOLUTION_COLUMNS} FROM solutions_view WHERE sweep = $1 AND condition_index = $2 \
-             ORDER BY power_w, start_index"
+            "SELECT {} FROM solutions_view WHERE sweep = $1 AND condition_index = $2 \
+             ORDER BY power_w, start_index",
+            solution_columns()
         );
         Ok(
             on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql))
@@ -155,7 +158,8 @@ impl Store {
             solution: SolutionRow,
         }
         let sql = format!(
-            "SELECT parameters, {SOLUTION_COLUMNS} FROM global_solutions WHERE sweep = $1 ORDER BY condition_index"
+            "SELECT parameters, {} FROM global_solutions WHERE sweep = $1 ORDER BY condition_index",
+            solution_columns()
         );
         let rows: Vec<Row> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(sweep).fetch_all(pool).await?);
         Ok(rows
@@ -167,9 +171,10 @@ impl Store {
     /// One converged run by its id, with the definition of its sweep.
     pub async fn solution(&self, solution_id: i64) -> StoreResult<Option<SolutionDetail>> {
         let sql = format!(
-            "SELECT sweep, {SOLUTION_COLUMNS}, parameters, \
+            "SELECT sweep, {}, parameters, \
              (SELECT sw.definition_json FROM sweeps sw WHERE sw.name = v.sweep) AS definition_json \
-             FROM solutions_view v WHERE solution_id = $1"
+             FROM solutions_view v WHERE solution_id = $1",
+            solution_columns()
         );
         Ok(
             on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(solution_id).fetch_optional(pool).await?),

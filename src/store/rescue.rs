@@ -187,177 +187,14 @@ impl Store {
             .await?;
         let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
         let plan = definition.plan();
-
-        // Conditions: read, else made again from the grid.
-        let read: Salvage<ConditionRow> = salvage(
-            pool,
-            "conditions",
-            "id, sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps, parameters_json, \
-             infeasible_reason, solve_time_s, first_start_ms, last_finish_ms",
-        )
-        .await?;
-        let mut index_of: HashMap<i64, i64> = HashMap::new();
-        let mut conditions: BTreeMap<i64, ConditionRecord> = BTreeMap::new();
-        let (lost_conditions, lost_any_condition) = (read.lost_text(), !read.lost.is_empty());
-        for row in read.rows.into_iter().filter(|r| r.sweep_id == sweep_id) {
-            index_of.insert(row.id, row.record.condition_index);
-            conditions.insert(row.record.condition_index, row.record);
-        }
-        let read_conditions = conditions.len();
-        let total = plan.condition_count();
-        let mut aliases = Vec::new();
-        for index in 0..total {
-            let planned = plan.condition(index);
-            for &climb_deg in &planned.alias_climbs_deg {
-                aliases.push(AliasRecord {
-                    condition_index: index as i64,
-                    climb_deg,
-                });
-            }
-            conditions.entry(index as i64).or_insert_with(|| {
-                let flight = FlightCondition::new(planned.speed_mps, planned.climb_deg);
-                ConditionRecord {
-                    condition_index: index as i64,
-                    speed_mps: planned.speed_mps,
-                    climb_deg: planned.climb_deg,
-                    vertical_speed_mps: planned.speed_mps * flight.climb_rad.sin(),
-                    parameters_json: planned.parameters.to_json(),
-                    infeasible_reason: None,
-                    solve_time_s: 0.0,
-                    first_start_ms: None,
-                    last_finish_ms: None,
-                }
-            });
-        }
-        if lost_any_condition || read_conditions < total {
-            unreadable.push(format!(
-                "`{name}`: conditions: {read_conditions} of {total} rows read; the rest are made again from the grid (lost: {lost_conditions})"
-            ));
-        }
-
-        // Jobs: read, else pending again from their starts.
-        let columns = "id, sweep_id, condition_id, start_index, start_frequency_hz, start_elevation_amplitude_deg, \
-             start_pronation_amplitude_deg, start_stroke_plane_deg, start_extension_amplitude, state, attempts, \
-             last_error, solver_json, started_ms, finished_ms, wall_time_s, evaluations, claim_rank, infeasibility";
-        let read: Salvage<JobRow> = salvage(pool, "jobs", columns).await?;
-        let lost_jobs = read.lost_text();
-        let mut place: HashMap<i64, (i64, i64)> = HashMap::new();
-        let mut jobs: BTreeMap<(i64, i64), JobRecord> = BTreeMap::new();
-        for row in read.rows.into_iter().filter(|r| r.sweep_id == sweep_id) {
-            let Some(&condition_index) = index_of.get(&row.condition_id) else {
-                continue;
-            };
-            let j = row.record;
-            place.insert(row.id, (condition_index, j.start_index));
-            jobs.insert(
-                (condition_index, j.start_index),
-                JobRecord {
-                    condition_index,
-                    start_index: j.start_index,
-                    start_frequency_hz: j.start_frequency_hz,
-                    start_elevation_amplitude_deg: j.start_elevation_amplitude_deg,
-                    start_pronation_amplitude_deg: j.start_pronation_amplitude_deg,
-                    start_stroke_plane_deg: j.start_stroke_plane_deg,
-                    start_extension_amplitude: j.start_extension_amplitude,
-                    state: j.state,
-                    attempts: j.attempts,
-                    last_error: j.last_error,
-                    solver_json: j.solver_json,
-                    started_ms: j.started_ms,
-                    finished_ms: j.finished_ms,
-                    wall_time_s: j.wall_time_s,
-                    evaluations: j.evaluations,
-                    claim_rank: j.claim_rank,
-                    infeasibility: j.infeasibility,
-                },
-            );
-        }
+        let (conditions, aliases, index_of) =
+            rescue_conditions(pool, sweep_id, &plan, name, unreadable).await?;
+        let (jobs, place, lost_jobs) = read_jobs(pool, sweep_id, &index_of).await?;
         let read_jobs = jobs.len();
-
-        // Solutions: read, each placed by its job's row or, where that is lost, by its id.
-        let columns = format!(
-            "job_id, condition_id, checksum, {}",
-            SOLUTION_VALUE_COLUMNS.join(", ")
-        );
-        let read: Salvage<SolutionRow> = salvage(pool, "solutions", &columns).await?;
-        let (lost_solutions, lost_any_solution) = (read.lost_text(), !read.lost.is_empty());
         let starts_per_condition = definition.problem.start_count() as i64;
-        let placer = Placer::of(&place, starts_per_condition);
-        let mut solutions = Vec::new();
-        let mut unplaced = 0;
-        let mut placed_by_id = 0;
-        for row in read.rows {
-            let Some(&condition_index) = index_of.get(&row.condition_id) else {
-                continue;
-            };
-            let start_index = match place.get(&row.job_id) {
-                Some(&(_, start)) => start,
-                None => match placer.start_of(row.job_id, condition_index) {
-                    Some(start) => {
-                        placed_by_id += 1;
-                        start
-                    }
-                    None => {
-                        unplaced += 1;
-                        continue;
-                    }
-                },
-            };
-            solutions.push(SolutionRecord {
-                condition_index,
-                start_index,
-                values: row.values,
-                checksum: row.checksum,
-            });
-        }
-
-        // Every job of the grid: its row where it was read, else pending from its start, or
-        // done where its solution was read.
-        let done: BTreeSet<(i64, i64)> = solutions
-            .iter()
-            .map(|s| (s.condition_index, s.start_index))
-            .collect();
-        let mut all_jobs = Vec::with_capacity(plan.job_count());
-        let mut starts: Option<(usize, crate::sweep::StartSet)> = None;
-        for index in 0..total {
-            let planned = plan.condition(index);
-            if starts
-                .as_ref()
-                .is_none_or(|(id, _)| *id != planned.start_set)
-            {
-                starts = Some((planned.start_set, plan.start_set(planned.start_set)));
-            }
-            let set = &starts.as_ref().expect("set above").1;
-            for (start, point) in set.points.iter().enumerate() {
-                let key = (index as i64, start as i64);
-                let mut job = jobs.remove(&key).unwrap_or_else(|| JobRecord {
-                    condition_index: key.0,
-                    start_index: key.1,
-                    start_frequency_hz: point[0],
-                    start_elevation_amplitude_deg: point[1],
-                    start_pronation_amplitude_deg: point[2],
-                    start_stroke_plane_deg: point[3],
-                    start_extension_amplitude: point[4],
-                    state: "pending".to_string(),
-                    attempts: 0,
-                    last_error: None,
-                    solver_json: None,
-                    started_ms: None,
-                    finished_ms: None,
-                    wall_time_s: None,
-                    evaluations: None,
-                    claim_rank: set.claim_ranks[start],
-                    infeasibility: None,
-                });
-                if done.contains(&key) {
-                    job.state = "done".to_string();
-                } else if job.state == "done" {
-                    // Done, but its solution is lost: solved again by the next run.
-                    job.state = "pending".to_string();
-                }
-                all_jobs.push(job);
-            }
-        }
+        let (solutions, solutions_line) =
+            read_solutions(pool, &index_of, &place, starts_per_condition, name).await?;
+        let all_jobs = every_job(&plan, jobs, &solutions);
         let expected = plan.job_count();
         if read_jobs < expected {
             unreadable.push(format!(
@@ -365,30 +202,239 @@ impl Store {
                 expected - read_jobs
             ));
         }
-        if lost_any_solution || unplaced > 0 || placed_by_id > 0 {
-            let mut line = format!(
-                "`{name}`: solutions: {} rows read and copied",
-                solutions.len()
-            );
-            if placed_by_id > 0 {
-                line += &format!(", {placed_by_id} of them placed by their job's id");
-            }
-            if unplaced > 0 {
-                line += &format!(", {unplaced} that could not be placed left out");
-            }
-            if lost_any_solution {
-                line += &format!("; lost: {lost_solutions}");
-            }
-            unreadable.push(line);
-        }
+        unreadable.extend(solutions_line);
         Ok(Records {
             sweep,
-            conditions: conditions.into_values().collect(),
+            conditions,
             aliases,
             jobs: all_jobs,
             solutions,
         })
     }
+}
+
+/// The sweep's conditions: read, else made again from the grid; with the aliases of the plan
+/// and each read condition's place by its row id.
+async fn rescue_conditions(
+    pool: &sqlx::SqlitePool,
+    sweep_id: i64,
+    plan: &crate::sweep::ExpansionPlan,
+    name: &str,
+    unreadable: &mut Vec<String>,
+) -> StoreResult<(Vec<ConditionRecord>, Vec<AliasRecord>, HashMap<i64, i64>)> {
+    let read: Salvage<ConditionRow> = salvage(
+        pool,
+        "conditions",
+        "id, sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps, parameters_json, \
+         infeasible_reason, solve_time_s, first_start_ms, last_finish_ms",
+    )
+    .await?;
+    let mut index_of: HashMap<i64, i64> = HashMap::new();
+    let mut conditions: BTreeMap<i64, ConditionRecord> = BTreeMap::new();
+    let (lost_conditions, lost_any_condition) = (read.lost_text(), !read.lost.is_empty());
+    for row in read.rows.into_iter().filter(|r| r.sweep_id == sweep_id) {
+        index_of.insert(row.id, row.record.condition_index);
+        conditions.insert(row.record.condition_index, row.record);
+    }
+    let read_conditions = conditions.len();
+    let total = plan.condition_count();
+    let mut aliases = Vec::new();
+    for index in 0..total {
+        let planned = plan.condition(index);
+        for &climb_deg in &planned.alias_climbs_deg {
+            aliases.push(AliasRecord {
+                condition_index: index as i64,
+                climb_deg,
+            });
+        }
+        conditions.entry(index as i64).or_insert_with(|| {
+            let flight = FlightCondition::new(planned.speed_mps, planned.climb_deg);
+            ConditionRecord {
+                condition_index: index as i64,
+                speed_mps: planned.speed_mps,
+                climb_deg: planned.climb_deg,
+                vertical_speed_mps: planned.speed_mps * flight.climb_rad.sin(),
+                parameters_json: planned.parameters.to_json(),
+                infeasible_reason: None,
+                solve_time_s: 0.0,
+                first_start_ms: None,
+                last_finish_ms: None,
+            }
+        });
+    }
+    if lost_any_condition || read_conditions < total {
+        unreadable.push(format!(
+            "`{name}`: conditions: {read_conditions} of {total} rows read; the rest are made again from the grid (lost: {lost_conditions})"
+        ));
+    }
+    Ok((conditions.into_values().collect(), aliases, index_of))
+}
+
+/// The sweep's readable jobs by their place, each job row's place by its id, and what was lost.
+async fn read_jobs(
+    pool: &sqlx::SqlitePool,
+    sweep_id: i64,
+    index_of: &HashMap<i64, i64>,
+) -> StoreResult<(
+    BTreeMap<(i64, i64), JobRecord>,
+    HashMap<i64, (i64, i64)>,
+    String,
+)> {
+    let columns = "id, sweep_id, condition_id, start_index, start_frequency_hz, start_elevation_amplitude_deg, \
+         start_pronation_amplitude_deg, start_stroke_plane_deg, start_extension_amplitude, state, attempts, \
+         last_error, solver_json, started_ms, finished_ms, wall_time_s, evaluations, claim_rank, infeasibility";
+    let read: Salvage<JobRow> = salvage(pool, "jobs", columns).await?;
+    let lost_jobs = read.lost_text();
+    let mut place: HashMap<i64, (i64, i64)> = HashMap::new();
+    let mut jobs: BTreeMap<(i64, i64), JobRecord> = BTreeMap::new();
+    for row in read.rows.into_iter().filter(|r| r.sweep_id == sweep_id) {
+        let Some(&condition_index) = index_of.get(&row.condition_id) else {
+            continue;
+        };
+        let j = row.record;
+        place.insert(row.id, (condition_index, j.start_index));
+        jobs.insert(
+            (condition_index, j.start_index),
+            JobRecord {
+                condition_index,
+                start_index: j.start_index,
+                start_frequency_hz: j.start_frequency_hz,
+                start_elevation_amplitude_deg: j.start_elevation_amplitude_deg,
+                start_pronation_amplitude_deg: j.start_pronation_amplitude_deg,
+                start_stroke_plane_deg: j.start_stroke_plane_deg,
+                start_extension_amplitude: j.start_extension_amplitude,
+                state: j.state,
+                attempts: j.attempts,
+                last_error: j.last_error,
+                solver_json: j.solver_json,
+                started_ms: j.started_ms,
+                finished_ms: j.finished_ms,
+                wall_time_s: j.wall_time_s,
+                evaluations: j.evaluations,
+                claim_rank: j.claim_rank,
+                infeasibility: j.infeasibility,
+            },
+        );
+    }
+    Ok((jobs, place, lost_jobs))
+}
+
+/// The sweep's readable solutions, each placed by its job's row or, where that is lost, by
+/// its id; with the line that says what was lost, if anything was.
+async fn read_solutions(
+    pool: &sqlx::SqlitePool,
+    index_of: &HashMap<i64, i64>,
+    place: &HashMap<i64, (i64, i64)>,
+    starts_per_condition: i64,
+    name: &str,
+) -> StoreResult<(Vec<SolutionRecord>, Option<String>)> {
+    let columns = format!(
+        "job_id, condition_id, checksum, {}",
+        SOLUTION_VALUE_COLUMNS.join(", ")
+    );
+    let read: Salvage<SolutionRow> = salvage(pool, "solutions", &columns).await?;
+    let (lost_solutions, lost_any_solution) = (read.lost_text(), !read.lost.is_empty());
+    let placer = Placer::of(place, starts_per_condition);
+    let mut solutions = Vec::new();
+    let mut unplaced = 0;
+    let mut placed_by_id = 0;
+    for row in read.rows {
+        let Some(&condition_index) = index_of.get(&row.condition_id) else {
+            continue;
+        };
+        let start_index = match place.get(&row.job_id) {
+            Some(&(_, start)) => start,
+            None => match placer.start_of(row.job_id, condition_index) {
+                Some(start) => {
+                    placed_by_id += 1;
+                    start
+                }
+                None => {
+                    unplaced += 1;
+                    continue;
+                }
+            },
+        };
+        solutions.push(SolutionRecord {
+            condition_index,
+            start_index,
+            values: row.values,
+            checksum: row.checksum,
+        });
+    }
+    let mut line = None;
+    if lost_any_solution || unplaced > 0 || placed_by_id > 0 {
+        let mut text = format!(
+            "`{name}`: solutions: {} rows read and copied",
+            solutions.len()
+        );
+        if placed_by_id > 0 {
+            text += &format!(", {placed_by_id} of them placed by their job's id");
+        }
+        if unplaced > 0 {
+            text += &format!(", {unplaced} that could not be placed left out");
+        }
+        if lost_any_solution {
+            text += &format!("; lost: {lost_solutions}");
+        }
+        line = Some(text);
+    }
+    Ok((solutions, line))
+}
+
+/// Every job of the grid: its row where it was read, else pending from its start, or done
+/// where its solution was read.
+fn every_job(
+    plan: &crate::sweep::ExpansionPlan,
+    mut jobs: BTreeMap<(i64, i64), JobRecord>,
+    solutions: &[SolutionRecord],
+) -> Vec<JobRecord> {
+    let done: BTreeSet<(i64, i64)> = solutions
+        .iter()
+        .map(|s| (s.condition_index, s.start_index))
+        .collect();
+    let mut all_jobs = Vec::with_capacity(plan.job_count());
+    let mut starts: Option<(usize, crate::sweep::StartSet)> = None;
+    for index in 0..plan.condition_count() {
+        let planned = plan.condition(index);
+        if starts
+            .as_ref()
+            .is_none_or(|(id, _)| *id != planned.start_set)
+        {
+            starts = Some((planned.start_set, plan.start_set(planned.start_set)));
+        }
+        let set = &starts.as_ref().expect("set above").1;
+        for (start, point) in set.points.iter().enumerate() {
+            let key = (index as i64, start as i64);
+            let mut job = jobs.remove(&key).unwrap_or_else(|| JobRecord {
+                condition_index: key.0,
+                start_index: key.1,
+                start_frequency_hz: point[0],
+                start_elevation_amplitude_deg: point[1],
+                start_pronation_amplitude_deg: point[2],
+                start_stroke_plane_deg: point[3],
+                start_extension_amplitude: point[4],
+                state: "pending".to_string(),
+                attempts: 0,
+                last_error: None,
+                solver_json: None,
+                started_ms: None,
+                finished_ms: None,
+                wall_time_s: None,
+                evaluations: None,
+                claim_rank: set.claim_ranks[start],
+                infeasibility: None,
+            });
+            if done.contains(&key) {
+                job.state = "done".to_string();
+            } else if job.state == "done" {
+                // Done, but its solution is lost: solved again by the next run.
+                job.state = "pending".to_string();
+            }
+            all_jobs.push(job);
+        }
+    }
+    all_jobs
 }
 
 /// Places a job by its id where its row is lost: within a condition a job's id is the id of

@@ -234,8 +234,8 @@ impl Work {
 }
 
 /// One converged run of a sweep, with its class (`solutions_view`): every read of a stored
-/// solution selects [`SOLUTION_COLUMNS`] into it, so that a column added here reaches every
-/// face that reads solutions.
+/// solution selects [`solution_columns`] into it. Its quantities are [`SolutionValues`], so a
+/// quantity added to `stored_quantities!` reaches every face that reads solutions.
 #[derive(Debug, Clone, Default, PartialEq, sqlx::FromRow)]
 pub struct SolutionRow {
     /// The solution's row id.
@@ -248,34 +248,36 @@ pub struct SolutionRow {
     pub speed_mps: f64,
     /// Climb angle, degrees.
     pub climb_deg: f64,
-    /// Wingbeat frequency, Hz.
-    pub frequency_hz: f64,
-    /// Elevation amplitude, degrees.
-    pub elevation_amplitude_deg: f64,
-    /// Pronation amplitude, degrees.
-    pub pronation_amplitude_deg: f64,
-    /// Stroke-plane angle, degrees.
-    pub stroke_plane_deg: f64,
-    /// Upstroke extension amplitude.
-    pub extension_amplitude: f64,
-    /// Mean mechanical power, W.
-    pub power_w: f64,
-    /// Force residual along the flight path, N.
-    pub residual_x_n: f64,
-    /// Force residual normal to it, N.
-    pub residual_z_n: f64,
     /// Global, near-global or local.
     #[sqlx(try_from = "String")]
     pub class: crate::optimise::OptimumClass,
-    /// Its energy budget.
+    /// Every stored quantity.
     #[sqlx(flatten)]
-    pub energy: StoredBudget,
-    /// Elevation offset, degrees (the paper's 0 unless the problem set or freed it).
-    pub elevation_offset_deg: f64,
-    /// Pronation offset, degrees.
-    pub pronation_offset_deg: f64,
-    /// The downstroke's share of the beat (the paper's 1/2).
-    pub downstroke_share: f64,
+    pub values: SolutionValues,
+}
+
+/// The columns of a [`SolutionRow`] before its values: its keys and its class.
+const SOLUTION_KEY_COLUMNS: &[&str] = &[
+    "solution_id",
+    "condition_index",
+    "start_index",
+    "speed_mps",
+    "climb_deg",
+    "class",
+];
+
+/// The columns of `solutions_view` (and `global_solutions`) a [`SolutionRow`] reads, comma
+/// separated: its keys, its class and [`SOLUTION_VALUE_COLUMNS`].
+pub fn solution_columns() -> &'static str {
+    static COLUMNS: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+        SOLUTION_KEY_COLUMNS
+            .iter()
+            .chain(SOLUTION_VALUE_COLUMNS)
+            .copied()
+            .collect::<Vec<_>>()
+            .join(", ")
+    });
+    &COLUMNS
 }
 
 /// Defines the quantities a solution row stores beside its keys, each once: its doc, its type,
@@ -324,6 +326,14 @@ macro_rules! stored_quantities {
                     .iter()
                     .map(|b| format!("{b:02x}"))
                     .collect()
+            }
+
+            /// Every stored quantity with its value, in column order (`None`: NULL), for a
+            /// face that shows them all.
+            pub fn each(&self) -> impl Iterator<Item = (&'static StoredQuantity, Option<f64>)> {
+                STORED_QUANTITIES
+                    .iter()
+                    .zip([$(Stored::as_number(&self.$field)),*])
             }
         }
 
@@ -381,6 +391,7 @@ trait Stored {
     const SQL_TYPE: &'static str;
     const NULLABLE: bool;
     fn hash_into(&self, hash: &mut sha2::Sha256);
+    fn as_number(&self) -> Option<f64>;
 }
 
 impl Stored for f64 {
@@ -390,6 +401,9 @@ impl Stored for f64 {
         use sha2::Digest;
         hash.update((self + 0.0).to_bits().to_le_bytes());
     }
+    fn as_number(&self) -> Option<f64> {
+        Some(*self)
+    }
 }
 
 impl Stored for i64 {
@@ -398,6 +412,9 @@ impl Stored for i64 {
     fn hash_into(&self, hash: &mut sha2::Sha256) {
         use sha2::Digest;
         hash.update(self.to_le_bytes());
+    }
+    fn as_number(&self) -> Option<f64> {
+        Some(*self as f64)
     }
 }
 
@@ -413,6 +430,9 @@ impl Stored for Option<f64> {
                 x.hash_into(hash);
             }
         }
+    }
+    fn as_number(&self) -> Option<f64> {
+        *self
     }
 }
 
@@ -467,12 +487,6 @@ stored_quantities! {
         of |run, v| v[Variable::DownstrokeShare.index()];
 }
 
-/// The columns of `solutions_view` a [`SolutionRow`] reads, in its order.
-pub const SOLUTION_COLUMNS: &str = "solution_id, condition_index, start_index, speed_mps, climb_deg, \
-     frequency_hz, elevation_amplitude_deg, pronation_amplitude_deg, stroke_plane_deg, extension_amplitude, \
-     power_w, residual_x_n, residual_z_n, class, flight_power_w, induced_power_w, profile_power_w, \
-     aerodynamic_work_w, elevation_offset_deg, pronation_offset_deg, downstroke_share";
-
 /// Running jobs of a sweep held by one runner (`host` and the heartbeat's age are missing
 /// where the runner is no longer registered).
 #[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
@@ -500,32 +514,6 @@ pub struct RunnerHealth {
     pub pid: i64,
     /// Milliseconds since its last heartbeat.
     pub age_ms: i64,
-}
-
-/// A stored solution's energy budget: NULL in a database stored before the budget existed,
-/// until `wingbeat db upgrade` fills it in.
-#[derive(Debug, Clone, Copy, PartialEq, Default, sqlx::FromRow)]
-pub struct StoredBudget {
-    /// `V·F̄x`, W.
-    pub flight_power_w: Option<f64>,
-    /// `-F̄·v_i`, W.
-    pub induced_power_w: Option<f64>,
-    /// The mean profile dissipation, W.
-    pub profile_power_w: Option<f64>,
-    /// The signed mean aerodynamic work, W.
-    pub aerodynamic_work_w: Option<f64>,
-}
-
-impl StoredBudget {
-    /// The budget, if it is stored.
-    pub fn budget(&self) -> Option<wingbeat_physics::EnergyBudget> {
-        Some(wingbeat_physics::EnergyBudget {
-            flight_power_w: self.flight_power_w?,
-            induced_power_w: self.induced_power_w?,
-            profile_power_w: self.profile_power_w?,
-            aerodynamic_work_w: self.aerodynamic_work_w?,
-        })
-    }
 }
 
 /// A stored solution with no energy budget yet, with its kinematics.
@@ -560,7 +548,7 @@ impl UnbudgetedSolution {
     }
 }
 
-impl SolutionRow {
+impl SolutionValues {
     /// The paper's five variables in user units, in the order of `Variable::ALL`.
     pub fn variables(&self) -> [f64; 5] {
         [
@@ -585,6 +573,28 @@ impl SolutionRow {
             self.pronation_offset_deg,
             self.downstroke_share,
         ]
+    }
+
+    /// The energy budget, if it is stored.
+    pub fn budget(&self) -> Option<wingbeat_physics::EnergyBudget> {
+        Some(wingbeat_physics::EnergyBudget {
+            flight_power_w: self.flight_power_w?,
+            induced_power_w: self.induced_power_w?,
+            profile_power_w: self.profile_power_w?,
+            aerodynamic_work_w: self.aerodynamic_work_w?,
+        })
+    }
+}
+
+impl SolutionRow {
+    /// The paper's five variables in user units, in the order of `Variable::ALL`.
+    pub fn variables(&self) -> [f64; 5] {
+        self.values.variables()
+    }
+
+    /// All eight variables in user units, in the order of `Variable::EVERY`.
+    pub fn all_variables(&self) -> [f64; wingbeat_physics::VARIABLE_COUNT] {
+        self.values.all_variables()
     }
 }
 

@@ -352,6 +352,26 @@ strips = 16
     let drawn = std::fs::read_to_string(&svg).unwrap();
     assert!(drawn.contains("Φ0 5.0°"), "the caption names the asymmetry");
     assert!(drawn.contains(&format!("τ {share:.2}")));
+    // The solution page shows every stored quantity, the freed share and the fixed offset
+    // among them, with its stored value.
+    let server = crate::serve::Server::start(&db, &[]);
+    let page = server.get(&format!("/solution/{id}"), &[]);
+    assert_eq!(page.status, 200, "{}", page.body);
+    for q in wingbeat::store::STORED_QUANTITIES {
+        assert!(
+            page.body.contains(&format!("<tr id=\"{}\">", q.column)),
+            "the solution page misses {}",
+            q.column
+        );
+    }
+    for (column, value) in [
+        ("downstroke_share", share),
+        ("elevation_offset_deg", 5.0),
+        ("pronation_offset_deg", 0.0),
+    ] {
+        let shown = format!("<th class=\"text\">{column}</th><td>{value:.6}</td>");
+        assert!(page.body.contains(&shown), "{shown} is not on the page");
+    }
     // Bounds outside the physical range are refused by key and range.
     let bad = write_sweep(
         dir.path(),

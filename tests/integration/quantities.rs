@@ -56,19 +56,25 @@ fn docs_list_every_stored_quantity() {
     );
 }
 
-#[test]
-fn the_schema_the_views_and_solve_json_have_every_stored_quantity() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("q.db");
-    let db = db.to_str().unwrap();
+/// sweeps/smoke.toml solved into a database in `dir`.
+fn smoke_database(dir: &Path) -> String {
+    let db = dir.join("smoke.db").to_str().unwrap().to_string();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     wingbeat_ok(&[
         "sweep",
         "run",
         root.join("sweeps/smoke.toml").to_str().unwrap(),
         "--db",
-        db,
+        &db,
     ]);
+    db
+}
+
+#[test]
+fn the_schema_the_views_and_solve_json_have_every_stored_quantity() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = smoke_database(dir.path());
+    let db = db.as_str();
     // The table as the migrations built it: each column there, of its type.
     let columns = query_json(
         db,
@@ -144,5 +150,65 @@ fn the_schema_the_views_and_solve_json_have_every_stored_quantity() {
                 assert_eq!(carried, claimed, "`{}` in a run of {all:?}", q.column);
             }
         }
+    }
+}
+
+/// The stored quantities that count the solver's work, which an evaluation does not have.
+const SOLVER_COUNTERS: [&str; 2] = ["iterations", "evaluations"];
+
+#[test]
+fn eval_at_a_stored_optimum_gives_every_stored_quantity_of_a_wingbeat() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = smoke_database(dir.path());
+    let db = db.as_str();
+    let stored = query_json(
+        db,
+        "SELECT * FROM global_solutions WHERE sweep = 'smoke' AND speed_mps = 8",
+    );
+    let stored = &stored[0];
+    let arg = |column: &str| stored[column].to_string();
+    let out: serde_json::Value = TestCommand::new(&["eval", "--json", "--speed", "8"])
+        .args(&[
+            "--frequency",
+            &arg("frequency_hz"),
+            "--elevation-amplitude",
+            &arg("elevation_amplitude_deg"),
+            "--pronation-amplitude",
+            &arg("pronation_amplitude_deg"),
+            "--stroke-plane",
+            &arg("stroke_plane_deg"),
+            "--extension-amplitude",
+            &arg("extension_amplitude"),
+        ])
+        .stdout_json();
+    for q in STORED_QUANTITIES {
+        if SOLVER_COUNTERS.contains(&q.column) {
+            continue;
+        }
+        // A pair's components are stored as columns of their own.
+        let value = out.get(q.column).cloned().or_else(|| {
+            let (pair, index) = match q.column {
+                "residual_x_n" => ("residual_n", 0),
+                "residual_z_n" => ("residual_n", 1),
+                _ => return None,
+            };
+            out[pair].get(index).cloned()
+        });
+        let want = stored[q.column].as_f64().unwrap();
+        // Like `solve --json`, `eval` shows an asymmetry value only off the paper's.
+        let paper = wingbeat::optimise::Variable::EVERY
+            .iter()
+            .find(|v| v.key() == q.column)
+            .and_then(|v| v.paper_value());
+        let value = match value.and_then(|v| v.as_f64()) {
+            Some(value) => value,
+            None if q.json == RunJson::WhereAsymmetric && paper == Some(want) => continue,
+            None => panic!("`eval --json` has no `{}`", q.column),
+        };
+        assert!(
+            (value - want).abs() <= 1e-9 * (1.0 + want.abs()),
+            "{}: eval {value}, stored {want}",
+            q.column
+        );
     }
 }

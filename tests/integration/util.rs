@@ -41,6 +41,11 @@ impl TestCommand {
         self
     }
 
+    /// More arguments.
+    pub fn args(self, args: &[&str]) -> Self {
+        args.iter().fold(self, |command, arg| command.arg(arg))
+    }
+
     /// `--db DB`.
     pub fn db(self, db: impl AsRef<OsStr>) -> Self {
         self.arg("--db").arg(db)

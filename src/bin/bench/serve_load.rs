@@ -151,26 +151,7 @@ pub fn rows(program: &Path) -> Vec<(String, String)> {
     let begin = Instant::now();
     assert!(run(&running("alone")).status().expect("run").success());
     let alone_s = begin.elapsed().as_secs_f64();
-    let mut server = Command::new(program)
-        .args(["serve", "--port", "0", "--db"])
-        .arg(&db)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("serve");
-    let mut line = String::new();
-    std::io::BufReader::new(server.stdout.take().expect("stdout"))
-        .read_line(&mut line)
-        .expect("address");
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("http://"))
-        .expect("an address");
-    let (address, token) = url
-        .trim_start_matches("http://")
-        .split_once("/?token=")
-        .expect("a token");
-    let (address, token) = (address.to_string(), token.to_string());
+    let (mut server, address, token) = start_server(program, &db);
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -245,7 +226,52 @@ pub fn rows(program: &Path) -> Vec<(String, String)> {
     }
     let _ = server.kill();
     let _ = server.wait();
-    let (pages, times, load_s, (server_cpu, own_cpu)) = burst.expect("a burst");
+    let _ = std::fs::remove_dir_all(&dir);
+    measured_rows(burst.expect("a burst"), alone_s, under_load)
+}
+
+/// Pages, their times, the burst's seconds and the server's and the clients' CPU seconds.
+type Burst = (
+    Vec<(&'static str, String)>,
+    Vec<Vec<(usize, f64, u16)>>,
+    f64,
+    (f64, f64),
+);
+
+/// `wingbeat serve` on `db`, once it prints its address: the child, `127.0.0.1:PORT` and the
+/// token.
+fn start_server(program: &Path, db: &Path) -> (std::process::Child, String, String) {
+    let mut server = Command::new(program)
+        .args(["serve", "--port", "0", "--db"])
+        .arg(db)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("serve");
+    let mut line = String::new();
+    std::io::BufReader::new(server.stdout.take().expect("stdout"))
+        .read_line(&mut line)
+        .expect("address");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .expect("an address");
+    let (address, token) = url
+        .trim_start_matches("http://")
+        .split_once("/?token=")
+        .expect("a token");
+    let (address, token) = (address.to_string(), token.to_string());
+    (server, address, token)
+}
+
+/// The rows of the measurement from the burst, the sweep's time alone and its times under
+/// load.
+fn measured_rows(
+    burst: Burst,
+    alone_s: f64,
+    under_load: Vec<(Option<Duration>, f64, f64)>,
+) -> Vec<(String, String)> {
+    let (pages, times, load_s, (server_cpu, own_cpu)) = burst;
     let mut rows = Vec::new();
     let all: Vec<(usize, f64, u16)> = times.into_iter().flatten().collect();
     let failed = all.iter().filter(|(_, _, status)| *status != 200).count();
@@ -292,6 +318,5 @@ pub fn rows(program: &Path) -> Vec<(String, String)> {
             ),
         ));
     }
-    let _ = std::fs::remove_dir_all(&dir);
     rows
 }
