@@ -1,7 +1,9 @@
 //! A wing with distributed mass (docs/model.md section 7): the strips' masses move on the span
 //! axis, so the inertial power is the point mass's with the wing's moment of inertia; all the
 //! mass at one strip at `r_m·e` is the paper's point mass; the shipped pigeon distribution has
-//! van den Berg & Rayner's centre of mass and radius of gyration; bad tables are refused.
+//! van den Berg & Rayner's centre of mass and radius of gyration; a wing that folds at its
+//! elbow keeps its arm's inertia at every extension, its inertial power that of its own masses
+//! summed one by one; the measured pigeon wing has its parts' moments; bad tables are refused.
 
 use std::path::Path;
 use wingbeat::input::{load_bird, parse_bird};
@@ -55,6 +57,7 @@ fn all_the_mass_at_one_strip_at_r_m_is_the_point_mass_to_1e_9() {
         wing_mass_distribution: Some(MassDistribution {
             span_fraction: vec![0.0, at - half_width, at, at + half_width, 1.0],
             density: vec![0.0, 0.0, 1.0, 0.0, 0.0],
+            fold_span_fraction: 0.0,
         }),
         ..pigeon.clone()
     };
@@ -85,6 +88,7 @@ fn a_distribution_is_the_point_mass_that_has_its_moment_of_inertia() {
         wing_mass_distribution: Some(MassDistribution {
             span_fraction: vec![0.0, 1.0],
             density: vec![1.0, 1.0],
+            fold_span_fraction: 0.0,
         }),
         ..pigeon.clone()
     };
@@ -191,4 +195,215 @@ fn bad_distributions_are_refused_with_the_file_and_the_key() {
         message.contains("wing_mass_span_m") && message.contains("above 0"),
         "{message}"
     );
+}
+
+/// The inertial power at each step of a beat, W (one wing, as a trace has it): the distributed power's trace
+/// with the wing's mass less the same beat's without it (the aerodynamic part does not depend
+/// on the mass), with each step's phase as a time fraction.
+fn inertial_trace(bird: &Bird, speed_mps: f64, x: [f64; 5]) -> Vec<(f64, f64)> {
+    let condition = FlightCondition::new(speed_mps, 0.0);
+    let beat = Wingbeat::from_degrees(x[0], x[1], x[2], x[3], x[4]);
+    let with = model(bird.clone(), PowerMode::Distributed, None).trace(&condition, &beat);
+    let without = model(bird.clone(), PowerMode::Distributed, Some(0.0)).trace(&condition, &beat);
+    with.rows
+        .iter()
+        .zip(&without.rows)
+        .map(|(a, b)| (a.phase, a.power_w - b.power_w))
+        .collect()
+}
+
+/// The same inertial power from the wing's masses one by one, independently of the model: the
+/// distribution cut into `pieces` point masses on the span axis, each at its own radius
+/// (`eta·R` inboard of the fold, `(a + (eta - a)·e)·R` outboard), the kinetic energy
+/// `½·Σ m·(y'² + y²·phi'²)` of the paper's kinematics and its rate by a central difference in
+/// time. One wing, as the trace's powers.
+fn inertial_by_masses(bird: &Bird, x: [f64; 5], phase: f64, pieces: usize) -> f64 {
+    use std::f64::consts::PI;
+    let distribution = bird.wing_mass_distribution.as_ref().unwrap();
+    let density = |eta: f64| {
+        let xs = &distribution.span_fraction;
+        let k = xs.windows(2).position(|w| eta <= w[1]).unwrap();
+        let (x0, x1) = (xs[k], xs[k + 1]);
+        let (d0, d1) = (distribution.density[k], distribution.density[k + 1]);
+        d0 + (d1 - d0) * (eta - x0) / (x1 - x0)
+    };
+    let etas: Vec<f64> = (0..pieces)
+        .map(|i| (i as f64 + 0.5) / pieces as f64)
+        .collect();
+    let total: f64 = etas.iter().map(|&eta| density(eta)).sum();
+    let masses: Vec<f64> = etas
+        .iter()
+        .map(|&eta| bird.wing_mass_kg * density(eta) / total)
+        .collect();
+    let (f, amplitude, extension) = (x[0], x[1].to_radians(), x[4]);
+    let fold = distribution.fold_span_fraction;
+    let length = bird.wing_length_m;
+    let kinetic = |t: f64| {
+        let p = 2.0 * PI * f * t;
+        let phi_dot = -amplitude * 2.0 * PI * f * p.sin();
+        let e = (1.0 + extension) / 2.0 + (1.0 - extension) / 2.0 * p.sin();
+        let e_dot = (1.0 - extension) / 2.0 * 2.0 * PI * f * p.cos();
+        etas.iter()
+            .zip(&masses)
+            .map(|(&eta, &m)| {
+                let (y, y_dot) = if eta <= fold {
+                    (eta * length, 0.0)
+                } else {
+                    (
+                        (fold + (eta - fold) * e) * length,
+                        (eta - fold) * e_dot * length,
+                    )
+                };
+                0.5 * m * (y_dot * y_dot + y * y * phi_dot * phi_dot)
+            })
+            .sum::<f64>()
+    };
+    let (t, h) = (phase / f, 1e-6 / f);
+    (kinetic(t + h) - kinetic(t - h)) / (2.0 * h)
+}
+
+#[test]
+fn a_wing_that_folds_at_its_elbow_has_the_inertial_power_of_its_masses_one_by_one() {
+    let measured = load_bird(&repo("birds/pigeon-measured-wing.toml")).unwrap();
+    let folding_at = |fold: f64| Bird {
+        wing_mass_distribution: measured
+            .wing_mass_distribution
+            .clone()
+            .map(|d| MassDistribution {
+                fold_span_fraction: fold,
+                ..d
+            }),
+        ..measured.clone()
+    };
+    let (unfolding, shoulder) = (folding_at(1.0), folding_at(0.0));
+    for bird in [&measured, &unfolding, &shoulder] {
+        for (speed, x) in [
+            (0.0, [8.0, 60.0, 40.0, -80.0, 0.0]),
+            (6.0, [9.0, 75.0, 35.0, -45.0, 0.56]),
+            (15.0, [3.0, 47.0, 9.0, -8.0, 1.0]),
+        ] {
+            let trace = inertial_trace(bird, speed, x);
+            let peak = trace.iter().fold(0.0f64, |m, (_, p)| m.max(p.abs()));
+            for &(phase, power) in trace.iter().step_by(7) {
+                let reference = inertial_by_masses(bird, x, phase, 20_000);
+                assert!(
+                    (power - reference).abs() <= 1e-4 * peak,
+                    "{} at {x:?}, phase {phase}: {power} W against {reference} W",
+                    bird.name
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_segment_that_does_not_fold_keeps_its_inertia_at_e_0() {
+    // All the mass inboard of the fold: the wing's inertia is its moment about the shoulder
+    // at every extension, so the inertial power is I·phi'·phi'' whether the upstroke extends
+    // the wing (E = 1) or folds it away (E = 0), where folding about the shoulder leaves the
+    // upstroke none.
+    let pigeon = Bird::pigeon();
+    let uniform_arm = |fold: f64| Bird {
+        wing_mass_distribution: Some(MassDistribution {
+            span_fraction: vec![0.0, 1.0],
+            density: vec![1.0, 1.0],
+            fold_span_fraction: fold,
+        }),
+        ..pigeon.clone()
+    };
+    let inertia = pigeon.wing_mass_kg * pigeon.wing_length_m.powi(2) / 3.0;
+    let x_of = |extension: f64| [6.0, 60.0, 20.0, -30.0, extension];
+    let stiff = uniform_arm(1.0);
+    let extended = inertial_trace(&stiff, 10.0, x_of(1.0));
+    let folded = inertial_trace(&stiff, 10.0, x_of(0.0));
+    let mut upstroke_at_shoulder_fold = 0.0f64;
+    let at_shoulder = inertial_trace(&uniform_arm(0.0), 10.0, x_of(0.0));
+    for ((a, b), c) in extended.iter().zip(&folded).zip(&at_shoulder) {
+        let p = 2.0 * std::f64::consts::PI * a.0;
+        let (amplitude, w) = (60f64.to_radians(), 2.0 * std::f64::consts::PI * 6.0);
+        let (phi_dot, phi_ddot) = (-amplitude * w * p.sin(), -amplitude * w * w * p.cos());
+        let expected = inertia * phi_dot * phi_ddot;
+        assert!(
+            (a.1 - expected).abs() <= 1e-9 * expected.abs().max(1.0),
+            "{a:?}"
+        );
+        assert!(
+            (b.1 - expected).abs() <= 1e-9 * expected.abs().max(1.0),
+            "{b:?}"
+        );
+        // Mid-upstroke (phase 3/4), e = E = 0: folded about the shoulder, no inertia is left.
+        if (a.0 - 0.75).abs() < 1e-12 {
+            upstroke_at_shoulder_fold = c.1;
+        }
+    }
+    assert!(
+        upstroke_at_shoulder_fold.abs() < 1e-12,
+        "{upstroke_at_shoulder_fold}"
+    );
+}
+
+#[test]
+fn the_measured_pigeon_wing_has_its_parts_moments_and_its_fast_gradients_are_exact() {
+    let bird = load_bird(&repo("birds/pigeon-measured-wing.toml")).unwrap();
+    let distribution = bird.wing_mass_distribution.as_ref().unwrap();
+    // The parts of AvInertia's specimen 20_0300 as the file's comment spreads them: 24.40 g,
+    // the centre of mass at 0.270 R, the radius of gyration 0.336 R, 36% on the arm.
+    let [mass, ..] = distribution.moments();
+    let [arm, ..] = distribution.moments_between(0.0, distribution.fold_span_fraction);
+    let (centre, gyration) = distribution.centre_and_gyration();
+    assert!((mass - 24.40).abs() < 0.01, "{mass}");
+    assert!((centre - 0.270).abs() < 5e-4, "{centre}");
+    assert!((gyration - 0.336).abs() < 5e-4, "{gyration}");
+    assert!((arm / mass - 0.364).abs() < 1e-3, "{}", arm / mass);
+    // The fold's moments sum to the wing's moment of inertia at full extension.
+    let inertia = distribution.folded_inertia(bird.wing_mass_kg, bird.wing_length_m);
+    let whole = bird.wing_mass_kg * (gyration * bird.wing_length_m).powi(2);
+    let at_one = inertia.fixed_kgm2 + 2.0 * inertia.cross_kgm2 + inertia.folding_kgm2;
+    assert!(
+        (at_one - whole).abs() < 1e-12 * whole,
+        "{at_one} against {whole}"
+    );
+    // The fast gradient passes (five and eight directions) against the all-dual reference.
+    for power in [PowerMode::Point, PowerMode::Distributed] {
+        let fast = model(bird.clone(), power, None);
+        let reference = fast.clone().with_reference_strip_loop();
+        for (speed, x) in [
+            (0.0, [8.0, 60.0, 40.0, -80.0, 0.1, 5.0, -3.0, 0.45]),
+            (10.0, [6.0, 55.0, 20.0, -30.0, 0.4, 0.0, 0.0, 0.5]),
+        ] {
+            let condition = FlightCondition::new(speed, 0.0);
+            let five: [f64; 5] = x[..5].try_into().unwrap();
+            for (a, b) in [(
+                fast.evaluate(&condition, &Wingbeat::<Gradient5>::seeded(five))
+                    .power_w,
+                reference
+                    .evaluate(&condition, &Wingbeat::<Gradient5>::seeded(five))
+                    .power_w,
+            )] {
+                assert!((a.re - b.re).abs() <= 1e-10 * b.re.abs(), "{power:?} {x:?}");
+                for (p, q) in a.eps.iter().zip(&b.eps) {
+                    assert!((p - q).abs() <= 1e-9 * q.abs().max(1.0), "{p} vs {q}");
+                }
+            }
+            let a = fast
+                .evaluate(
+                    &condition,
+                    &Wingbeat::<wingbeat::physics::Gradient8>::seeded_all(x),
+                )
+                .power_w;
+            let b = reference
+                .evaluate(
+                    &condition,
+                    &Wingbeat::<wingbeat::physics::Gradient8>::seeded_all(x),
+                )
+                .power_w;
+            assert!((a.re - b.re).abs() <= 1e-10 * b.re.abs(), "{power:?} {x:?}");
+            for (p, q) in a.eps.iter().zip(&b.eps) {
+                assert!(
+                    (p - q).abs() <= 1e-9 * q.abs().max(1.0),
+                    "eight: {p} vs {q}"
+                );
+            }
+        }
+    }
 }

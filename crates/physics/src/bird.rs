@@ -48,6 +48,29 @@ pub struct MassDistribution {
     /// Mass per unit span at each span fraction, in any unit (only the shape counts); at least
     /// 0, not all 0.
     pub density: Vec<f64>,
+    /// Where the wing folds, as a span fraction `a` (the elbow): the mass inboard of it (the
+    /// arm) stays at its own radius `eta·R` whatever the extension, and the mass outboard
+    /// (forearm and hand) folds about it, at `(a + (eta - a)·e)·R`. 0, the default, folds the
+    /// whole wing about the shoulder, every strip at `eta·R·e` (the model's strips).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub fold_span_fraction: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// A wing's mass moments about the shoulder that its inertial power needs, kg·m²: each mass
+/// element sits at the radius `y = alpha + beta·e` on the span axis, and these are
+/// `Σ m·alpha²`, `Σ m·alpha·beta` and `Σ m·beta²` (docs/model.md section 7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FoldedInertia {
+    /// `Σ m·alpha²`: the part that does not move with the extension.
+    pub fixed_kgm2: f64,
+    /// `Σ m·alpha·beta`.
+    pub cross_kgm2: f64,
+    /// `Σ m·beta²`: the part that moves with the extension.
+    pub folding_kgm2: f64,
 }
 
 impl MassDistribution {
@@ -64,6 +87,42 @@ impl MassDistribution {
             }
         }
         moments
+    }
+
+    /// `∫ density·eta^k d(eta)` over `[lo, hi]` for `k` = 0, 1, 2, exact as [`Self::moments`]
+    /// (a piece that the interval cuts is cut where its density is interpolated).
+    pub fn moments_between(&self, lo: f64, hi: f64) -> [f64; 3] {
+        let mut moments = [0.0; 3];
+        for (x, d) in self.span_fraction.windows(2).zip(self.density.windows(2)) {
+            let (a, b) = (x[0].max(lo), x[1].min(hi));
+            if b <= a {
+                continue;
+            }
+            let at = |t: f64| d[0] + (d[1] - d[0]) * (t - x[0]) / (x[1] - x[0]);
+            let (da, db) = (at(a), at(b));
+            let (mid_x, mid_d) = (0.5 * (a + b), 0.5 * (da + db));
+            let width = b - a;
+            for (k, moment) in moments.iter_mut().enumerate() {
+                let f = |x: f64, d: f64| d * x.powi(k as i32);
+                *moment += width / 6.0 * (f(a, da) + 4.0 * f(mid_x, mid_d) + f(b, db));
+            }
+        }
+        moments
+    }
+
+    /// The wing's [`FoldedInertia`] for a wing of mass `wing_mass_kg` and length
+    /// `wing_length_m`: inboard of the fold `alpha = eta·R`, `beta = 0`; outboard
+    /// `alpha = a·R`, `beta = (eta - a)·R`.
+    pub fn folded_inertia(&self, wing_mass_kg: f64, wing_length_m: f64) -> FoldedInertia {
+        let a = self.fold_span_fraction;
+        let scale = wing_mass_kg * wing_length_m * wing_length_m / self.moments()[0];
+        let [_, _, arm_second] = self.moments_between(0.0, a);
+        let [m0, m1, m2] = self.moments_between(a, 1.0);
+        FoldedInertia {
+            fixed_kgm2: scale * (arm_second + a * a * m0),
+            cross_kgm2: scale * a * (m1 - a * m0),
+            folding_kgm2: scale * (m2 - 2.0 * a * m1 + a * a * m0),
+        }
     }
 
     /// The centre of mass and the radius of gyration about the shoulder, as fractions of the
@@ -89,6 +148,7 @@ impl MassDistribution {
                 "the wing must have some mass: a density above 0",
             ));
         }
+        FOLD_SPAN_FRACTION.check("fold_span_fraction", self.fold_span_fraction)?;
         Ok(())
     }
 }
@@ -199,16 +259,42 @@ impl Bird {
     /// The mass that, on the point at `r_m·e`, has the wing's inertial power, kg: the wing's
     /// mass with the paper's point mass; with a distribution, `m_w·R²·(∫μ·eta²/∫μ)/r_m²`, the
     /// wing's moment of inertia about the shoulder over `r_m²` (every strip moves on the span
-    /// axis at `eta·R·e`, so its rates are `eta·R/r_m` times the point's).
+    /// axis at `eta·R·e`, so its rates are `eta·R/r_m` times the point's). With a fold, the
+    /// moment that moves with the extension over `r_m²` (the rest is
+    /// [`Bird::fixed_inertia`]'s).
     pub fn inertial_mass_kg(&self, wing_mass_kg: f64) -> f64 {
         match &self.wing_mass_distribution {
             None => wing_mass_kg,
+            Some(distribution) if distribution.fold_span_fraction > 0.0 => {
+                let r_m = self.wing_mass_span_m;
+                distribution
+                    .folded_inertia(wing_mass_kg, self.wing_length_m)
+                    .folding_kgm2
+                    / (r_m * r_m)
+            }
             Some(distribution) => {
                 let (_, gyration) = distribution.centre_and_gyration();
                 let ratio = gyration * self.wing_length_m / self.wing_mass_span_m;
                 wing_mass_kg * ratio * ratio
             }
         }
+    }
+}
+
+impl Bird {
+    /// The inertial power's terms that a fold adds, `(Σ m·alpha², Σ m·alpha·beta / r_m)`, in
+    /// kg·m² and kg·m: `None` without a fold (the inertia is then [`Bird::inertial_mass_kg`]'s
+    /// alone, the paper's arithmetic).
+    pub fn fixed_inertia(&self, wing_mass_kg: f64) -> Option<(f64, f64)> {
+        let distribution = self.wing_mass_distribution.as_ref()?;
+        if distribution.fold_span_fraction == 0.0 {
+            return None;
+        }
+        let inertia = distribution.folded_inertia(wing_mass_kg, self.wing_length_m);
+        Some((
+            inertia.fixed_kgm2,
+            inertia.cross_kgm2 / self.wing_mass_span_m,
+        ))
     }
 }
 
@@ -264,6 +350,9 @@ pub const WING_LENGTH_M: Limit = Limit::positive(10.0, "m");
 pub const WING_MASS_SPAN_M: Limit = Limit::new(0.0, 10.0, "m");
 /// Hand : wing length ratio.
 pub const HAND_WING_RATIO: Limit = Limit::new(0.0, 1.0, "");
+/// Where the wing's mass distribution folds, a span fraction (0: about the shoulder; 1: not
+/// at all).
+pub const FOLD_SPAN_FRACTION: Limit = Limit::new(0.0, 1.0, "");
 /// Air density, kg/m³.
 pub const AIR_DENSITY_KGPM3: Limit = Limit::positive(100.0, "kg/m^3");
 /// Kinematic viscosity of air, m²/s.

@@ -400,6 +400,10 @@ fn ingredient_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
             "the distributed wing mass",
             "bird = \"birds/pigeon-distributed-mass.toml\"",
         ),
+        (
+            "the measured wing folding at the elbow",
+            "bird = \"birds/pigeon-measured-wing.toml\"",
+        ),
         ("the time-resolved wake", "wake = \"time-resolved\""),
     ]
     .map(|(name, table)| {

@@ -30,7 +30,7 @@
 
 use super::kinematics::{Beat, QuarterTrig, Step, mass_point_rates, uneven_halves};
 use super::pass::{
-    Pass, Segment, WakeDisc, distributed_work, point_work, step_nodes, to_wind_axes,
+    Pass, Segment, WakeDisc, distributed_work, folded_terms, point_work, step_nodes, to_wind_axes,
 };
 use super::{Model, ModelNumber, PowerMode, Wingbeat};
 use crate::condition::FlightCondition;
@@ -280,6 +280,35 @@ fn mass_point<const M: usize>(
     )
 }
 
+/// The in-plane rates of the unit radius that does not move with the extension
+/// ([`fixed_point_rates`](super::pass::fixed_point_rates)) in dual numbers over
+/// [`MASS_LANES`]' first `M`: it moves with `phi` alone.
+#[inline(always)]
+fn fixed_point<const M: usize>(step: &Step<f64>, slopes: &StepSlopes) -> [Dual<M>; 4] {
+    let lanes = |re: f64, d: [f64; 4]| {
+        let mut eps = [0.0; M];
+        for (e, x) in eps.iter_mut().zip(d) {
+            *e = x;
+        }
+        Dual::<M> { re, eps }
+    };
+    let (sin_phi, cos_phi) = (step.sin_phi, step.cos_phi);
+    let zero = lanes(0.0, [0.0; 4]);
+    mass_point_rates(
+        [lanes(1.0, [0.0; 4]), zero, zero],
+        lanes(sin_phi, [0.0, slopes.d_sin_phi, 0.0, cos_phi]),
+        lanes(cos_phi, [0.0, slopes.d_cos_phi, 0.0, -sin_phi]),
+        lanes(
+            step.phi_dot,
+            [slopes.d_phi_dot[0], slopes.d_phi_dot[1], 0.0, 0.0],
+        ),
+        lanes(
+            step.phi_ddot,
+            [slopes.d_phi_ddot[0], slopes.d_phi_ddot[1], 0.0, 0.0],
+        ),
+    )
+}
+
 /// The lanes of a step's aerodynamic power: in distributed power the profile dissipation less
 /// `F·(air in wind axes)`; in point power `-F·v` with `v = (sin gamma·s', c', cos gamma·s')`
 /// from the point mass's rates `[s', c']`.
@@ -520,14 +549,21 @@ impl Model {
                 } else {
                     point_work(&beat, rates, force)
                 };
-                let power = self.inertial_power(rates) + aerodynamic_power;
+                let power = self.inertial_power(rates, &step) + aerodynamic_power;
                 let power_weight = self.work_weight(power);
                 let aero_weight = self.work_weight(aerodynamic_power);
                 power_sum += power * power_weight * wt;
                 aero_power_sum += aerodynamic_power * aero_weight * wt;
                 work_sum += aerodynamic_power * wt;
                 profile_sum += sums.profile * wt;
-                let inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
+                let mut inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
+                if let Some(folded) = self.fixed_inertia {
+                    inertial += folded_terms(
+                        [s_dot, s_ddot, c_dot, c_ddot],
+                        fixed_point::<M>(&step, &slopes),
+                        folded,
+                    );
+                }
                 let d_aero = aerodynamic_lanes(
                     distributed,
                     (&d_wing, &d_force),

@@ -79,6 +79,9 @@ pub struct Model {
     /// The mass on the point at `r_m·e` that has the wing's inertial power
     /// ([`Bird::inertial_mass_kg`](crate::Bird::inertial_mass_kg)).
     inertial_mass_kg: f64,
+    /// A folding wing's further inertia, `(Σ m·alpha², Σ m·alpha·beta / r_m)`
+    /// ([`Bird::fixed_inertia`](crate::Bird::fixed_inertia)): `None` for the paper's wing.
+    fixed_inertia: Option<(f64, f64)>,
     /// Run every strip through the generic loop (see [`Model::with_reference_strip_loop`]).
     reference: bool,
 }
@@ -111,6 +114,7 @@ impl Model {
         let clearance_points = clearance_candidates(&hand_points(&strips[first_hand_strip..]));
         let wing_mass_kg = settings.wing_mass_override_kg.unwrap_or(bird.wing_mass_kg);
         let inertial_mass_kg = bird.inertial_mass_kg(wing_mass_kg);
+        let fixed_inertia = bird.fixed_inertia(wing_mass_kg);
         let polar = if settings.lift_scale == 1.0 && settings.drag_scale == 1.0 {
             polar
         } else {
@@ -134,6 +138,7 @@ impl Model {
             clearance_points,
             wing_mass_kg,
             inertial_mass_kg,
+            fixed_inertia,
             reference: false,
         }
     }

@@ -320,18 +320,22 @@ impl Model {
                 .work
                 .unwrap_or_else(|| distributed_work(beat, load.force, load.profile)),
         };
-        (self.inertial_power(rates) + aerodynamic, aerodynamic)
+        (self.inertial_power(rates, step) + aerodynamic, aerodynamic)
     }
 
-    /// The power of the wing's point mass's inertia, `m_w·a·v`, from its in-plane rates
-    /// `[s', s'', c', c'']` ([`mass_point_rates`]): `a·v` over the stroke plane, whose in-plane
-    /// parts are `(s, c)` rotated by gamma.
+    /// The power of the wing's inertia, `Σ m·a·v`, from the in-plane rates `[s', s'', c', c'']`
+    /// ([`mass_point_rates`]) of the point at `r_m·e`: `a·v` over the stroke plane, whose
+    /// in-plane parts are `(s, c)` rotated by gamma. A folding wing adds the terms of the
+    /// unit radius that does not move with the extension ([`fixed_point_rates`];
+    /// docs/model.md section 7).
     #[inline(always)]
-    pub(super) fn inertial_power<T: ModelNumber>(
-        &self,
-        [s_dot, s_ddot, c_dot, c_ddot]: [T; 4],
-    ) -> T {
-        (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg
+    pub(super) fn inertial_power<T: ModelNumber>(&self, rates: [T; 4], step: &Step<T>) -> T {
+        let [s_dot, s_ddot, c_dot, c_ddot] = rates;
+        let paper = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
+        match self.fixed_inertia {
+            None => paper,
+            Some(inertia) => paper + folded_terms(rates, fixed_point_rates(step), inertia),
+        }
     }
 
     /// The factor a step's power counts with in the beat's mean: 1 for positive work, and for
@@ -538,6 +542,41 @@ pub(super) fn to_wind_axes<T: ModelNumber>(segment: &Segment<T>, f: [T; 2]) -> [
         r[1][0] * f[0] + r[1][2] * f[1],
         r[2][0] * f[0] + r[2][2] * f[1],
     ]
+}
+
+/// The in-plane rates `[s', s'', c', c'']` of a unit radius on the span axis that does not
+/// move with the extension: the arm's points of a folding wing, per metre of radius.
+#[inline(always)]
+pub(super) fn fixed_point_rates<T: crate::number::Number>(step: &Step<T>) -> [T; 4] {
+    let zero = step.e_dot * 0.0;
+    mass_point_rates(
+        [zero + 1.0, zero, zero],
+        step.sin_phi,
+        step.cos_phi,
+        step.phi_dot,
+        step.phi_ddot,
+    )
+}
+
+/// A folding wing's inertial power beyond the moving part's: `Σ m·alpha²` times the fixed
+/// radius's `a·v`, and `Σ m·alpha·beta / r_m` times the cross terms of the fixed radius and
+/// the point at `r_m·e`. Any number type with `*` and `+` (the gradient pass's duals too).
+#[inline(always)]
+pub(super) fn folded_terms<T>(
+    [s_dot, s_ddot, c_dot, c_ddot]: [T; 4],
+    [f_s_dot, f_s_ddot, f_c_dot, f_c_ddot]: [T; 4],
+    (fixed_kgm2, cross_kgm): (f64, f64),
+) -> T
+where
+    T: Copy
+        + std::ops::Add<Output = T>
+        + std::ops::Mul<Output = T>
+        + std::ops::Mul<f64, Output = T>,
+{
+    let fixed = (f_s_ddot * f_s_dot + f_c_ddot * f_c_dot) * fixed_kgm2;
+    let cross =
+        (f_s_ddot * s_dot + f_c_ddot * c_dot + s_ddot * f_s_dot + c_ddot * f_c_dot) * cross_kgm;
+    fixed + cross
 }
 
 #[cfg(test)]
