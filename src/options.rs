@@ -177,6 +177,10 @@ option_set! {
         /// (0, the paper's; docs/model.md section 7).
         elastic_storage: f64, flag "elastic-storage", value "ETA",
             axis "model.elastic_storage" => |s, v| s.elastic_storage = v;
+        /// Share of the net work stored elastically and returned, up to the negative work,
+        /// 0 to 1 (0; Tobalske & Biewener 2008 measure 0.06 to 0.10; not with elastic_storage).
+        elastic_storage_net: f64, flag "elastic-storage-net", value "S",
+            axis "model.elastic_storage_net" => |s, v| s.elastic_storage_net = v;
         /// Hand-wing circumduction at full flexion, degrees (0).
         sigma_max_deg: f64, flag "sigma-max", value "DEG", axis "model.sigma_max_deg"
             => |s, v| s.sigma_max_rad = v.to_radians();

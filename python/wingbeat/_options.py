@@ -53,6 +53,10 @@ class ModelOptions(TypedDict, total=False):
     #: (0, the paper's; docs/model.md section 7).
     elastic_storage: float
 
+    #: Share of the net work stored elastically and returned, up to the negative work,
+    #: 0 to 1 (0; Tobalske & Biewener 2008 measure 0.06 to 0.10; not with elastic_storage).
+    elastic_storage_net: float
+
     #: Hand-wing circumduction at full flexion, degrees (0).
     sigma_max_deg: float
 

@@ -404,6 +404,16 @@ fn the_fast_gradient_passes_of_an_asymmetry_are_the_reference_passs() {
             negative_work_factor: 0.5,
             ..Default::default()
         }),
+        pigeon_with(ModelSettings {
+            power: PowerMode::Distributed,
+            elastic_storage_net: 0.3,
+            ..Default::default()
+        }),
+        pigeon_with(ModelSettings {
+            elastic_storage_net: 0.08,
+            negative_work_factor: 0.5,
+            ..Default::default()
+        }),
     ];
     let mut paper = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5];
     paper[..5].copy_from_slice(&ASYMMETRIC[..5]);

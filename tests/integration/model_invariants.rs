@@ -298,7 +298,7 @@ fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
 /// The model modes the fast strip path runs in: the default, distributed power, circumduction
 /// (the wing split into two segments, with distributed power too) and the iterated induced
 /// velocity with negative work counted.
-fn fast_path_modes() -> [ModelSettings; 10] {
+fn fast_path_modes() -> [ModelSettings; 12] {
     [
         ModelSettings::default(),
         ModelSettings {
@@ -323,6 +323,16 @@ fn fast_path_modes() -> [ModelSettings; 10] {
             power: wingbeat::physics::PowerMode::Distributed,
             negative_work_factor: 0.5,
             elastic_storage: 0.08,
+            ..Default::default()
+        },
+        ModelSettings {
+            power: wingbeat::physics::PowerMode::Distributed,
+            elastic_storage_net: 0.3,
+            ..Default::default()
+        },
+        ModelSettings {
+            negative_work_factor: 0.5,
+            elastic_storage_net: 0.08,
             ..Default::default()
         },
         ModelSettings {
@@ -398,6 +408,65 @@ fn elastic_storage_returns_its_share_of_the_negative_work() {
         // Storage lowers the cost, and full storage leaves the net work.
         assert!(cost(1.0, 0.08) < cost(1.0, 0.0));
     }
+}
+
+#[test]
+fn net_elastic_storage_returns_its_share_of_the_net_work_up_to_the_negative_work() {
+    // Storing a share s of the net work W+ - W- (Tobalske & Biewener's measure), up to the
+    // negative work W- there is to store, costs W+ + k_neg·W- - (1 + k_neg)·min(s·(W+ - W-), W-)
+    // (docs/model.md section 7). W+ and W- from the per-step powers of a trace, both wings.
+    let beats = [
+        // A hovering beat with heavy wings, whose power goes well below zero.
+        (0.0, [8.7, 1.2, 1.1, -1.3, 0.3]),
+        // A cruising beat, whose negative work is small beside its net work.
+        (12.0, [5.0, 0.9, 0.3, -0.2, 0.6]),
+    ];
+    for power in [
+        wingbeat::physics::PowerMode::Point,
+        wingbeat::physics::PowerMode::Distributed,
+    ] {
+        for (speed, x) in beats {
+            let condition = FlightCondition::new(speed, 0.0);
+            let beat = Wingbeat::from_array(x);
+            let model = |negative_work_factor: f64, elastic_storage_net: f64| {
+                let settings = ModelSettings {
+                    power,
+                    negative_work_factor,
+                    elastic_storage_net,
+                    ..Default::default()
+                };
+                Model::new(Bird::pigeon(), Polar::default_naca6409(), settings)
+            };
+            let rows = model(1.0, 0.0).trace(&condition, &beat).rows;
+            let n = rows.len() as f64;
+            let positive: f64 = rows.iter().map(|r| 2.0 * r.power_w.max(0.0) / n).sum();
+            let negative: f64 = rows.iter().map(|r| 2.0 * (-r.power_w).max(0.0) / n).sum();
+            assert!(
+                negative > 0.0,
+                "{power:?} at {speed} m/s: some negative work"
+            );
+            for (k_neg, share) in [(1.0, 0.08), (0.5, 0.1), (0.0, 0.3), (1.0, 1.0)] {
+                let stored = (share * (positive - negative)).clamp(0.0, negative);
+                let expected = positive + k_neg * negative - (1.0 + k_neg) * stored;
+                let got = model(k_neg, share).evaluate(&condition, &beat).power_w;
+                assert!(
+                    (got - expected).abs() <= 1e-12 * positive,
+                    "{power:?} at {speed} m/s, k_neg {k_neg} s {share}: {got} vs {expected}"
+                );
+            }
+        }
+    }
+    // Not with a share of the negative work as well, refused by key.
+    let both = ModelSettings {
+        elastic_storage: 0.1,
+        elastic_storage_net: 0.1,
+        ..Default::default()
+    };
+    let refused = both.validate().unwrap_err().to_string();
+    assert!(
+        refused.contains("elastic_storage_net") && refused.contains("not both"),
+        "{refused}"
+    );
 }
 
 /// A wingbeat `(f, Phi, Theta, gamma, E)` drawn uniformly from the paper's bounds.

@@ -226,7 +226,20 @@ fn validation_sweeps_switch_on_what_their_names_say() {
             let model = &sweep.model;
             assert_eq!(model.power, formulation, "{name}");
             assert_eq!(model.wake == WakeMode::TimeResolved, on("wake"), "{name}");
-            assert_eq!(model.elastic_storage == 0.08, on("elastic"), "{name}");
+            // Storage of 8% of the net work (Tobalske & Biewener's measure), none of the
+            // negative work's share.
+            assert_eq!(model.elastic_storage_net == 0.08, on("elastic"), "{name}");
+            assert_eq!(model.elastic_storage, 0.0, "{name}");
+            // The measured wing, folding at its elbow.
+            assert_eq!(
+                sweep
+                    .bird
+                    .wing_mass_distribution
+                    .as_ref()
+                    .is_some_and(|d| d.fold_span_fraction > 0.0),
+                on("wing-mass"),
+                "{name}"
+            );
             assert_eq!(
                 sweep.bird.wing_mass_distribution.is_some(),
                 on("wing-mass"),
@@ -243,6 +256,12 @@ fn validation_sweeps_switch_on_what_their_names_say() {
             // The asymmetry, free only in its own configuration (by Sobol starts).
             assert_eq!(
                 sweep.problem.frees_asymmetry(),
+                configuration.key == "asymmetry",
+                "{name}"
+            );
+            // A free asymmetry keeps the wings from crossing.
+            assert_eq!(
+                sweep.problem.intersection,
                 configuration.key == "asymmetry",
                 "{name}"
             );

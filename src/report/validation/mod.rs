@@ -46,7 +46,7 @@ pub const CONFIGURATIONS: [Configuration; 7] = [
     },
     Configuration {
         key: "elastic",
-        label: "elastic 0.08",
+        label: "elastic 0.08 of net work",
     },
     Configuration {
         key: "wing-mass",
@@ -58,7 +58,7 @@ pub const CONFIGURATIONS: [Configuration; 7] = [
     },
     Configuration {
         key: "asymmetry",
-        label: "free asymmetry",
+        label: "free asymmetry, wings apart",
     },
 ];
 
@@ -281,7 +281,9 @@ mod tests {
         let same = curve("elastic", curves[0].globals.clone());
         let md = markdown(&[curves[0].clone(), same], &m);
         assert!(
-            md.contains("Within 0.5% of the paper's power at every speed: elastic 0.08."),
+            md.contains(
+                "Within 0.5% of the paper's power at every speed: elastic 0.08 of net work."
+            ),
             "{md}"
         );
     }

@@ -250,10 +250,12 @@ impl EnergyBudget {
 
     /// How far a mean power `power_w` falls below [`EnergyBudget::floor_w`], where it does:
     /// then it pays the air less than the air takes (possible for the `point` power, whose
-    /// deficit is not counted). The one rule every report of it uses.
+    /// deficit is not counted). The one rule every report of it uses. Within 1e-9 of the
+    /// floor is rounding, not a shortfall: distributed power with all its negative work stored
+    /// pays exactly the floor, which the budget's identity gives to rounding.
     pub fn shortfall_w(&self, power_w: f64) -> Option<f64> {
         let floor = self.floor_w();
-        (power_w < floor).then_some(floor - power_w)
+        (power_w < floor - 1e-9 * floor.abs().max(1.0)).then_some(floor - power_w)
     }
 
     /// A budget of NaNs (for a run with no final point).

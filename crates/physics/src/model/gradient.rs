@@ -280,6 +280,84 @@ fn mass_point<const M: usize>(
     )
 }
 
+/// The beat's signed power sums and their lanes, for storage of a share of the net work
+/// ([`Model::net_stored`]): the power and its aerodynamic part, each step's at weight 1.
+struct NetSums<const L: usize> {
+    power: f64,
+    aero: f64,
+    d_power: [f64; L],
+    d_aero: [f64; L],
+}
+
+impl<const L: usize> NetSums<L> {
+    /// The signed means of the power and of its aerodynamic part as duals (zero without net
+    /// storage, which then leaves them unused).
+    #[inline(always)]
+    fn finish<const N: usize>(net: Option<&Self>, chain: &Chain<N, L>, scale: f64) -> [Dual<N>; 2]
+    where
+        Dual<N>: ModelNumber,
+    {
+        net.map_or([Dual::<N>::zero(); 2], |n| {
+            [
+                chain.of(n.power * scale, &n.d_power, scale),
+                chain.of(n.aero * scale, &n.d_aero, scale),
+            ]
+        })
+    }
+
+    fn new() -> Self {
+        Self {
+            power: 0.0,
+            aero: 0.0,
+            d_power: [0.0; L],
+            d_aero: [0.0; L],
+        }
+    }
+
+    /// Adds one step's power and aerodynamic power at its weight `wt` (its slope in tau `d_wt`,
+    /// `rho` the step's tau per f), from the aerodynamic lanes and the inertial power's dual,
+    /// as the weighted sums take them.
+    #[inline(always)]
+    fn add<const M: usize>(
+        &mut self,
+        (wt, d_wt, rho): (f64, f64, f64),
+        (power, aerodynamic_power): (f64, f64),
+        d_aero: &[f64; L],
+        inertial: &Dual<M>,
+    ) {
+        self.power += power * wt;
+        self.aero += aerodynamic_power * wt;
+        axpy(wt, d_aero, &mut self.d_power);
+        axpy(wt, d_aero, &mut self.d_aero);
+        for (l, lane) in MASS_LANES.into_iter().enumerate().take(M) {
+            self.d_power[lane] += wt * inertial.eps[l];
+        }
+        if L > TAU {
+            self.d_power[TAU] += wt * rho * inertial.eps[0] + d_wt * power;
+            self.d_aero[TAU] += d_wt * aerodynamic_power;
+        }
+    }
+}
+
+impl Model {
+    /// The inertial power's dual over [`MASS_LANES`]' first `M`, from the point at `r_m·e`'s
+    /// rates, with a folding wing's terms ([`Model::inertial_power`]'s arithmetic).
+    #[inline(always)]
+    fn inertial_dual<const M: usize>(
+        &self,
+        rates: [Dual<M>; 4],
+        step: &Step<f64>,
+        slopes: &StepSlopes,
+    ) -> Dual<M> {
+        let [s_dot, s_ddot, c_dot, c_ddot] = rates;
+        let mut inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
+        if let Some(folded) = self.fixed_inertia {
+            inertial += folded_terms(rates, fixed_point::<M>(step, slopes), folded);
+        }
+        inertial
+    }
+}
+
 /// The in-plane rates of the unit radius that does not move with the extension
 /// ([`fixed_point_rates`](super::pass::fixed_point_rates)) in dual numbers over
 /// [`MASS_LANES`]' first `M`: it moves with `phi` alone.
@@ -477,6 +555,7 @@ impl Model {
         let mut d_force_sum = [[0.0; L]; 2];
         let mut d_power_sum = [0.0; L];
         let mut d_aero_power_sum = [0.0; L];
+        let mut net = (self.settings.elastic_storage_net > 0.0).then(NetSums::<L>::new);
         let mut d_min_clearance = [0.0; L];
         // The time-resolved wake: its disc's `1/(2·rho·A·|U|)` with its slopes in Phi and the
         // air's two components, and the sum of the forces' squares with its lanes.
@@ -556,14 +635,7 @@ impl Model {
                 aero_power_sum += aerodynamic_power * aero_weight * wt;
                 work_sum += aerodynamic_power * wt;
                 profile_sum += sums.profile * wt;
-                let mut inertial = (s_ddot * s_dot + c_ddot * c_dot) * self.inertial_mass_kg;
-                if let Some(folded) = self.fixed_inertia {
-                    inertial += folded_terms(
-                        [s_dot, s_ddot, c_dot, c_ddot],
-                        fixed_point::<M>(&step, &slopes),
-                        folded,
-                    );
-                }
+                let inertial = self.inertial_dual([s_dot, s_ddot, c_dot, c_ddot], &step, &slopes);
                 let d_aero = aerodynamic_lanes(
                     distributed,
                     (&d_wing, &d_force),
@@ -580,6 +652,14 @@ impl Model {
                 if asymmetric {
                     d_power_sum[TAU] += power_weight * (wt * rho * inertial.eps[0] + d_wt * power);
                     d_aero_power_sum[TAU] += aero_weight * d_wt * aerodynamic_power;
+                }
+                if let Some(net) = net.as_mut() {
+                    net.add::<M>(
+                        (wt, d_wt, rho),
+                        (power, aerodynamic_power),
+                        &d_aero,
+                        &inertial,
+                    );
                 }
 
                 let least = if has_hand {
@@ -607,13 +687,18 @@ impl Model {
             }
             None => Dual::<N>::zero(),
         };
+        let [net_power, net_aero] = NetSums::finish(net.as_ref(), &chain, scale);
         Pass {
             mean_force: [
                 chain.of(force_sum[0] * scale, &d_force_sum[0], scale),
                 chain.of(force_sum[1] * scale, &d_force_sum[1], scale),
             ],
-            power: chain.of(power_sum * scale, &d_power_sum, scale) + wake,
-            aerodynamic_power: chain.of(aero_power_sum * scale, &d_aero_power_sum, scale) + wake,
+            power: self.net_stored(chain.of(power_sum * scale, &d_power_sum, scale), net_power)
+                + wake,
+            aerodynamic_power: self.net_stored(
+                chain.of(aero_power_sum * scale, &d_aero_power_sum, scale),
+                net_aero,
+            ) + wake,
             min_clearance: chain.of(min_clearance, &d_min_clearance, 1.0),
             aerodynamic_work: work_sum * scale,
             profile: if profile {

@@ -107,6 +107,10 @@ impl Model {
         let mut force_sum = [T::zero(), T::zero()];
         let mut power_sum = T::zero();
         let mut aero_power_sum = T::zero();
+        // The signed sums, for storage of a share of the net work.
+        let net_storage = self.settings.elastic_storage_net > 0.0;
+        let mut net_sum = T::zero();
+        let mut aero_net_sum = T::zero();
         let mut work_sum = 0.0;
         let mut profile_sum = 0.0;
         let mut min_clearance = T::constant(f64::INFINITY);
@@ -140,6 +144,10 @@ impl Model {
                 let (power, aerodynamic_power) = self.step_power(&beat, &step, &load);
                 power_sum += weighted(cost(power));
                 aero_power_sum += weighted(cost(aerodynamic_power));
+                if net_storage {
+                    net_sum += weighted(power);
+                    aero_net_sum += weighted(aerodynamic_power);
+                }
                 work_sum += weighted(aerodynamic_power).re();
                 profile_sum += weighted(load.profile).re();
                 if self.first_hand_strip < self.strips.len() {
@@ -174,8 +182,8 @@ impl Model {
         };
         Pass {
             mean_force,
-            power: power_sum * scale + wake,
-            aerodynamic_power: aero_power_sum * scale + wake,
+            power: self.net_stored(power_sum * scale, net_sum * scale) + wake,
+            aerodynamic_power: self.net_stored(aero_power_sum * scale, aero_net_sum * scale) + wake,
             min_clearance,
             aerodynamic_work: work_sum * scale,
             profile: if profile {
@@ -357,6 +365,29 @@ impl Model {
             } else {
                 eta - (1.0 - eta) * k_neg
             }
+        }
+    }
+
+    /// The beat's mean cost `cost = W+ + k_neg·W-` (no storage of the negative work) less what
+    /// storing a share `s` of the net work `net = W+ - W-` saves (docs/model.md section 7):
+    /// `W- = (cost - net)/(1 + k_neg)`, the store `E = s·net` up to `W-` (and nothing for a
+    /// beat that does net negative work), each unit of it neither absorbed at `k_neg` nor done
+    /// again, so `cost - (1 + k_neg)·E`. Without net storage `cost` itself.
+    #[inline(always)]
+    pub(super) fn net_stored<T: ModelNumber>(&self, cost: T, net: T) -> T {
+        let share = self.settings.elastic_storage_net;
+        if share == 0.0 {
+            return cost;
+        }
+        let k_neg = self.settings.negative_work_factor;
+        let negative = (cost - net) * (1.0 / (1.0 + k_neg));
+        let stored = net * share;
+        if stored.re() <= 0.0 {
+            cost
+        } else if stored.re() >= negative.re() {
+            cost - negative * (1.0 + k_neg)
+        } else {
+            cost - stored * (1.0 + k_neg)
         }
     }
 

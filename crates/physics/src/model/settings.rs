@@ -145,6 +145,11 @@ pub struct ModelSettings {
     /// [0, 1] (default 0, the paper's; docs/model.md section 7).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub elastic_storage: f64,
+    /// Share of the net work `W+ - W-` stored elastically, `s` in [0, 1], as Tobalske &
+    /// Biewener (2008) measure it, up to the negative work there is to store (default 0;
+    /// docs/model.md section 7). At most one of it and `elastic_storage` is above 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub elastic_storage_net: f64,
     /// Wing mass override, kg (`Some(0.0)` is the paper's massless case).
     #[serde(rename = "wing_mass_kg")]
     pub wing_mass_override_kg: Option<f64>,
@@ -215,6 +220,13 @@ impl ModelSettings {
         STRIPS.check("strips", self.strips as f64)?;
         NEGATIVE_WORK_FACTOR.check("negative_work_factor", self.negative_work_factor)?;
         ELASTIC_STORAGE.check("elastic_storage", self.elastic_storage)?;
+        ELASTIC_STORAGE.check("elastic_storage_net", self.elastic_storage_net)?;
+        if self.elastic_storage > 0.0 && self.elastic_storage_net > 0.0 {
+            return Err(Invalid::new(
+                "elastic_storage_net",
+                "give elastic_storage (a share of the negative work) or elastic_storage_net (of the net work), not both",
+            ));
+        }
         if let Some(mass) = self.wing_mass_override_kg {
             WING_MASS_OVERRIDE_KG.check("wing_mass_kg", mass)?;
         }
@@ -246,6 +258,7 @@ impl Default for ModelSettings {
             wake: WakeMode::Mean,
             negative_work_factor: 1.0,
             elastic_storage: 0.0,
+            elastic_storage_net: 0.0,
             wing_mass_override_kg: None,
             sigma_max_rad: 0.0,
             lift_scale: 1.0,
