@@ -77,20 +77,12 @@ impl MassDistribution {
     /// `∫ density·eta^k d(eta)` over the wing for `k` = 0, 1, 2: exact, since each piece of the
     /// integrand is a cubic and Simpson's rule integrates cubics exactly.
     pub fn moments(&self) -> [f64; 3] {
-        let mut moments = [0.0; 3];
-        for (x, d) in self.span_fraction.windows(2).zip(self.density.windows(2)) {
-            let (mid_x, mid_d) = (0.5 * (x[0] + x[1]), 0.5 * (d[0] + d[1]));
-            let width = x[1] - x[0];
-            for (k, moment) in moments.iter_mut().enumerate() {
-                let f = |x: f64, d: f64| d * x.powi(k as i32);
-                *moment += width / 6.0 * (f(x[0], d[0]) + 4.0 * f(mid_x, mid_d) + f(x[1], d[1]));
-            }
-        }
-        moments
+        self.moments_between(0.0, 1.0)
     }
 
     /// `∫ density·eta^k d(eta)` over `[lo, hi]` for `k` = 0, 1, 2, exact as [`Self::moments`]
-    /// (a piece that the interval cuts is cut where its density is interpolated).
+    /// (a piece that the interval cuts is cut where its density is interpolated; an uncut end
+    /// keeps its table value).
     pub fn moments_between(&self, lo: f64, hi: f64) -> [f64; 3] {
         let mut moments = [0.0; 3];
         for (x, d) in self.span_fraction.windows(2).zip(self.density.windows(2)) {
@@ -98,8 +90,14 @@ impl MassDistribution {
             if b <= a {
                 continue;
             }
-            let at = |t: f64| d[0] + (d[1] - d[0]) * (t - x[0]) / (x[1] - x[0]);
-            let (da, db) = (at(a), at(b));
+            let at = |t: f64, end: usize| {
+                if t == x[end] {
+                    d[end]
+                } else {
+                    d[0] + (d[1] - d[0]) * (t - x[0]) / (x[1] - x[0])
+                }
+            };
+            let (da, db) = (at(a, 0), at(b, 1));
             let (mid_x, mid_d) = (0.5 * (a + b), 0.5 * (da + db));
             let width = b - a;
             for (k, moment) in moments.iter_mut().enumerate() {
@@ -265,12 +263,8 @@ impl Bird {
     pub fn inertial_mass_kg(&self, wing_mass_kg: f64) -> f64 {
         match &self.wing_mass_distribution {
             None => wing_mass_kg,
-            Some(distribution) if distribution.fold_span_fraction > 0.0 => {
-                let r_m = self.wing_mass_span_m;
-                distribution
-                    .folded_inertia(wing_mass_kg, self.wing_length_m)
-                    .folding_kgm2
-                    / (r_m * r_m)
+            Some(_) if let Some(inertia) = self.folding(wing_mass_kg) => {
+                inertia.folding_kgm2 / (self.wing_mass_span_m * self.wing_mass_span_m)
             }
             Some(distribution) => {
                 let (_, gyration) = distribution.centre_and_gyration();
@@ -286,15 +280,19 @@ impl Bird {
     /// kg·m² and kg·m: `None` without a fold (the inertia is then [`Bird::inertial_mass_kg`]'s
     /// alone, the paper's arithmetic).
     pub fn fixed_inertia(&self, wing_mass_kg: f64) -> Option<(f64, f64)> {
+        self.folding(wing_mass_kg).map(|inertia| {
+            (
+                inertia.fixed_kgm2,
+                inertia.cross_kgm2 / self.wing_mass_span_m,
+            )
+        })
+    }
+
+    /// The distribution's [`FoldedInertia`] where it folds (`fold_span_fraction` above 0).
+    fn folding(&self, wing_mass_kg: f64) -> Option<FoldedInertia> {
         let distribution = self.wing_mass_distribution.as_ref()?;
-        if distribution.fold_span_fraction == 0.0 {
-            return None;
-        }
-        let inertia = distribution.folded_inertia(wing_mass_kg, self.wing_length_m);
-        Some((
-            inertia.fixed_kgm2,
-            inertia.cross_kgm2 / self.wing_mass_span_m,
-        ))
+        (distribution.fold_span_fraction > 0.0)
+            .then(|| distribution.folded_inertia(wing_mass_kg, self.wing_length_m))
     }
 }
 

@@ -235,6 +235,16 @@ fn force_lanes<const L: usize>(
     d_force
 }
 
+/// A dual over [`MASS_LANES`]' first `M` with the value `re` and the slopes `d` along them.
+#[inline(always)]
+fn mass_lanes<const M: usize>(re: f64, d: [f64; 4]) -> Dual<M> {
+    let mut eps = [0.0; M];
+    for (e, x) in eps.iter_mut().zip(d) {
+        *e = x;
+    }
+    Dual::<M> { re, eps }
+}
+
 /// The point mass's in-plane rates `[s', s'', c', c'']` in dual numbers over [`MASS_LANES`]'
 /// first `M`, whose values are the generic pass's.
 #[inline(always)]
@@ -243,13 +253,7 @@ fn mass_point<const M: usize>(
     slopes: &StepSlopes,
     mass_span: f64,
 ) -> [Dual<M>; 4] {
-    let lanes = |re: f64, d: [f64; 4]| {
-        let mut eps = [0.0; M];
-        for (e, x) in eps.iter_mut().zip(d) {
-            *e = x;
-        }
-        Dual::<M> { re, eps }
-    };
+    let lanes = mass_lanes::<M>;
     let (sin_phi, cos_phi) = (step.sin_phi, step.cos_phi);
     let StepSlopes {
         d_sin_phi,
@@ -280,31 +284,17 @@ fn mass_point<const M: usize>(
     )
 }
 
-/// The beat's signed power sums and their lanes, for storage of a share of the net work
-/// ([`Model::net_stored`]): the power and its aerodynamic part, each step's at weight 1.
-struct NetSums<const L: usize> {
+/// The beat's power sums and their lanes: the power and its aerodynamic part, each step's at
+/// its own weight, `|P|`'s (the cost) or 1 (the signed sums that storage of a share of the net
+/// work needs, [`Model::net_stored`]).
+struct PowerSums<const L: usize> {
     power: f64,
     aero: f64,
     d_power: [f64; L],
     d_aero: [f64; L],
 }
 
-impl<const L: usize> NetSums<L> {
-    /// The signed means of the power and of its aerodynamic part as duals (zero without net
-    /// storage, which then leaves them unused).
-    #[inline(always)]
-    fn finish<const N: usize>(net: Option<&Self>, chain: &Chain<N, L>, scale: f64) -> [Dual<N>; 2]
-    where
-        Dual<N>: ModelNumber,
-    {
-        net.map_or([Dual::<N>::zero(); 2], |n| {
-            [
-                chain.of(n.power * scale, &n.d_power, scale),
-                chain.of(n.aero * scale, &n.d_aero, scale),
-            ]
-        })
-    }
-
+impl<const L: usize> PowerSums<L> {
     fn new() -> Self {
         Self {
             power: 0.0,
@@ -314,28 +304,42 @@ impl<const L: usize> NetSums<L> {
         }
     }
 
-    /// Adds one step's power and aerodynamic power at its weight `wt` (its slope in tau `d_wt`,
-    /// `rho` the step's tau per f), from the aerodynamic lanes and the inertial power's dual,
-    /// as the weighted sums take them.
+    /// Adds one step's power and aerodynamic power at the weights `(power_weight,
+    /// aero_weight)` and the step's `wt` (its slope in tau `d_wt`, `rho` the step's tau per f),
+    /// from the aerodynamic lanes and the inertial power's dual, in the generic pass's
+    /// arithmetic.
     #[inline(always)]
     fn add<const M: usize>(
         &mut self,
+        (power_weight, aero_weight): (f64, f64),
         (wt, d_wt, rho): (f64, f64, f64),
         (power, aerodynamic_power): (f64, f64),
         d_aero: &[f64; L],
         inertial: &Dual<M>,
     ) {
-        self.power += power * wt;
-        self.aero += aerodynamic_power * wt;
-        axpy(wt, d_aero, &mut self.d_power);
-        axpy(wt, d_aero, &mut self.d_aero);
+        self.power += power * power_weight * wt;
+        self.aero += aerodynamic_power * aero_weight * wt;
+        axpy(aero_weight * wt, d_aero, &mut self.d_aero);
+        axpy(power_weight * wt, d_aero, &mut self.d_power);
         for (l, lane) in MASS_LANES.into_iter().enumerate().take(M) {
-            self.d_power[lane] += wt * inertial.eps[l];
+            self.d_power[lane] += power_weight * wt * inertial.eps[l];
         }
         if L > TAU {
-            self.d_power[TAU] += wt * rho * inertial.eps[0] + d_wt * power;
-            self.d_aero[TAU] += d_wt * aerodynamic_power;
+            self.d_power[TAU] += power_weight * (wt * rho * inertial.eps[0] + d_wt * power);
+            self.d_aero[TAU] += aero_weight * d_wt * aerodynamic_power;
         }
+    }
+
+    /// The means of the power and of its aerodynamic part as duals.
+    #[inline(always)]
+    fn means<const N: usize>(&self, chain: &Chain<N, L>, scale: f64) -> [Dual<N>; 2]
+    where
+        Dual<N>: ModelNumber,
+    {
+        [
+            chain.of(self.power * scale, &self.d_power, scale),
+            chain.of(self.aero * scale, &self.d_aero, scale),
+        ]
     }
 }
 
@@ -363,13 +367,7 @@ impl Model {
 /// [`MASS_LANES`]' first `M`: it moves with `phi` alone.
 #[inline(always)]
 fn fixed_point<const M: usize>(step: &Step<f64>, slopes: &StepSlopes) -> [Dual<M>; 4] {
-    let lanes = |re: f64, d: [f64; 4]| {
-        let mut eps = [0.0; M];
-        for (e, x) in eps.iter_mut().zip(d) {
-            *e = x;
-        }
-        Dual::<M> { re, eps }
-    };
+    let lanes = mass_lanes::<M>;
     let (sin_phi, cos_phi) = (step.sin_phi, step.cos_phi);
     let zero = lanes(0.0, [0.0; 4]);
     mass_point_rates(
@@ -547,15 +545,12 @@ impl Model {
         let distributed = self.settings.power == PowerMode::Distributed;
         let quantities = if profile { 3 } else { 2 };
         let mut force_sum = [0.0; 2];
-        let mut power_sum = 0.0;
-        let mut aero_power_sum = 0.0;
+        let mut costs = PowerSums::<L>::new();
         let mut work_sum = 0.0;
         let mut profile_sum = 0.0;
         let mut min_clearance = f64::INFINITY;
         let mut d_force_sum = [[0.0; L]; 2];
-        let mut d_power_sum = [0.0; L];
-        let mut d_aero_power_sum = [0.0; L];
-        let mut net = (self.settings.elastic_storage_net > 0.0).then(NetSums::<L>::new);
+        let mut net = (self.settings.elastic_storage_net > 0.0).then(PowerSums::<L>::new);
         let mut d_min_clearance = [0.0; L];
         // The time-resolved wake: its disc's `1/(2·rho·A·|U|)` with its slopes in Phi and the
         // air's two components, and the sum of the forces' squares with its lanes.
@@ -631,8 +626,6 @@ impl Model {
                 let power = self.inertial_power(rates, &step) + aerodynamic_power;
                 let power_weight = self.work_weight(power);
                 let aero_weight = self.work_weight(aerodynamic_power);
-                power_sum += power * power_weight * wt;
-                aero_power_sum += aerodynamic_power * aero_weight * wt;
                 work_sum += aerodynamic_power * wt;
                 profile_sum += sums.profile * wt;
                 let inertial = self.inertial_dual([s_dot, s_ddot, c_dot, c_ddot], &step, &slopes);
@@ -644,22 +637,12 @@ impl Model {
                     &beat,
                     rho,
                 );
-                axpy(aero_weight * wt, &d_aero, &mut d_aero_power_sum);
-                axpy(power_weight * wt, &d_aero, &mut d_power_sum);
-                for (l, lane) in MASS_LANES.into_iter().enumerate().take(M) {
-                    d_power_sum[lane] += power_weight * wt * inertial.eps[l];
-                }
-                if asymmetric {
-                    d_power_sum[TAU] += power_weight * (wt * rho * inertial.eps[0] + d_wt * power);
-                    d_aero_power_sum[TAU] += aero_weight * d_wt * aerodynamic_power;
-                }
+                let step_weights = (wt, d_wt, rho);
+                let powers = (power, aerodynamic_power);
+                let weights = (power_weight, aero_weight);
+                costs.add::<M>(weights, step_weights, powers, &d_aero, &inertial);
                 if let Some(net) = net.as_mut() {
-                    net.add::<M>(
-                        (wt, d_wt, rho),
-                        (power, aerodynamic_power),
-                        &d_aero,
-                        &inertial,
-                    );
+                    net.add::<M>((1.0, 1.0), step_weights, powers, &d_aero, &inertial);
                 }
 
                 let least = if has_hand {
@@ -687,18 +670,17 @@ impl Model {
             }
             None => Dual::<N>::zero(),
         };
-        let [net_power, net_aero] = NetSums::finish(net.as_ref(), &chain, scale);
+        let [cost, aero_cost] = costs.means(&chain, scale);
+        let [net_power, net_aero] = net
+            .as_ref()
+            .map_or([Dual::<N>::zero(); 2], |n| n.means(&chain, scale));
         Pass {
             mean_force: [
                 chain.of(force_sum[0] * scale, &d_force_sum[0], scale),
                 chain.of(force_sum[1] * scale, &d_force_sum[1], scale),
             ],
-            power: self.net_stored(chain.of(power_sum * scale, &d_power_sum, scale), net_power)
-                + wake,
-            aerodynamic_power: self.net_stored(
-                chain.of(aero_power_sum * scale, &d_aero_power_sum, scale),
-                net_aero,
-            ) + wake,
+            power: self.net_stored(cost, net_power) + wake,
+            aerodynamic_power: self.net_stored(aero_cost, net_aero) + wake,
             min_clearance: chain.of(min_clearance, &d_min_clearance, 1.0),
             aerodynamic_work: work_sum * scale,
             profile: if profile {
