@@ -60,6 +60,8 @@ impl Error {
             Self::Conflict(c) => c.message(interface),
             #[cfg(feature = "runner")]
             Self::NotFound(n) => n.message(interface),
+            #[cfg(feature = "runner")]
+            Self::Storage(e) => e.message(interface),
             other => other.to_string(),
         }
     }

@@ -169,18 +169,50 @@ impl<'a> Document<'a> {
                         self.value(&key).map(|v| v.get_ref()),
                         Some(DeValue::Table(_))
                     );
-                key = join(if in_table { &key } else { "" }, missing);
-                return InputError::new(self.source, &key, "missing");
+                let table_key = if in_table { key.clone() } else { String::new() };
+                key = join(&table_key, missing);
+                // A key written beside it that is close to the missing name is likely the typo.
+                let table = if in_table {
+                    match self.value(&table_key).map(|v| v.get_ref()) {
+                        Some(DeValue::Table(inner)) => Some(inner),
+                        _ => None,
+                    }
+                } else {
+                    Some(self.root.get_ref())
+                };
+                let near_miss = table.and_then(|table| {
+                    table
+                        .iter()
+                        .map(|(k, _)| k)
+                        .filter(|k| k.get_ref() != missing)
+                        .find(|k| crate::options::closest_name(k.get_ref(), [missing]).is_some())
+                });
+                return match near_miss {
+                    Some(typo) => InputError::new(
+                        self.source,
+                        &key,
+                        format!("missing (is `{}` meant to be `{missing}`?)", typo.get_ref()),
+                    )
+                    .at_line(Some(self.line_at(typo.span().start))),
+                    None => InputError::new(self.source, &key, "missing"),
+                };
             }
             // "unknown field `x`, expected one of `a`, `b`": said as before serde read the files.
             let message = match message.split_once(", expected ") {
-                Some((head, allowed)) if head.starts_with("unknown field") => format!(
-                    "unknown key; allowed keys here: {}",
-                    allowed
+                Some((head, allowed)) if head.starts_with("unknown field") => {
+                    let allowed = allowed
                         .trim_start_matches("one of ")
                         .replace(" or ", ", ")
-                        .replace('`', "")
-                ),
+                        .replace('`', "");
+                    let given = head
+                        .trim_start_matches("unknown field")
+                        .trim()
+                        .trim_matches('`');
+                    format!(
+                        "unknown key{}; allowed keys here: {allowed}",
+                        crate::options::did_you_mean(given, allowed.split(", "))
+                    )
+                }
                 // Rust's type names, said as a person would.
                 _ => message
                     .replace("expected usize", "expected a whole number")
@@ -316,7 +348,8 @@ pub fn read_text(path: &Path) -> Result<String, InputError> {
 pub fn bird_from_value(value: &serde_json::Value, source: &str) -> Result<Bird, InputError> {
     let text = toml::to_string(value)
         .map_err(|e| InputError::new(source, "", format!("not a bird's shape: {e}")))?;
-    parse_bird(&text, source)
+    // The lines are of the TOML text made here, which the caller never saw: the key says where.
+    parse_bird(&text, source).map_err(|e| e.at_line(None))
 }
 
 /// A bird from the text of a bird file named `source`: every key of the pigeon is required

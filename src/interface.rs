@@ -48,12 +48,74 @@ impl Interface {
         }
     }
 
+    /// How this interface checks the database at `db` (`db check`; `db` as it may be printed,
+    /// `None` where the failure was never placed).
+    pub fn check(self, db: Option<&str>) -> String {
+        match self {
+            Self::CommandLine => format!("run `wingbeat db check --db {}`", shell_word(db)),
+            Self::Python => format!("call `wingbeat.check({})`", python_string(db)),
+        }
+    }
+
+    /// How this interface copies every readable row of the database at `db` into a new file.
+    pub fn pull(self, db: Option<&str>) -> String {
+        match self {
+            Self::CommandLine => format!(
+                "`wingbeat db pull --from {} --into RESCUED.db`",
+                shell_word(db)
+            ),
+            Self::Python => format!(
+                "`wingbeat.pull({}, into=\"RESCUED.db\")`",
+                python_string(db)
+            ),
+        }
+    }
+
+    /// How this interface upgrades the schema of the database at `db`.
+    pub fn upgrade(self, db: Option<&str>) -> String {
+        match self {
+            Self::CommandLine => format!("run `wingbeat db upgrade --db {}`", shell_word(db)),
+            Self::Python => format!("call `wingbeat.upgrade({})`", python_string(db)),
+        }
+    }
+
+    /// What to do where no database is at the place given (the reading calls never create one).
+    pub fn no_database(self) -> &'static str {
+        match self {
+            Self::CommandLine => "run a sweep first, or pass --db",
+            Self::Python => "run a sweep into it first with `wingbeat.run_sweep`, or pass db=",
+        }
+    }
+
     /// How this interface resumes what it was doing.
     pub fn run_again(self) -> &'static str {
         match self {
             Self::CommandLine => "run the same command again",
             Self::Python => "call the same function again",
         }
+    }
+}
+
+/// The database as a command's `--db` argument: quoted for a shell where it needs it, or
+/// `PATH` where it is not known (the caller's own message names it then).
+fn shell_word(db: Option<&str>) -> String {
+    match db {
+        None => "PATH".to_string(),
+        Some(l)
+            if l.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "/._-:@+=,".contains(c)) =>
+        {
+            l.to_string()
+        }
+        Some(l) => format!("'{}'", l.replace('\'', "'\\''")),
+    }
+}
+
+/// The database as a Python string literal, or `db` where it is not known.
+fn python_string(db: Option<&str>) -> String {
+    match db {
+        None => "db".to_string(),
+        Some(l) => format!("{l:?}"),
     }
 }
 

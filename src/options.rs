@@ -578,6 +578,23 @@ pub fn markdown_table(keys: &[OptionKey]) -> String {
     table
 }
 
+/// The known name most like `given`, where one is close enough to be what was meant (a typo,
+/// a missing unit): for "did you mean" in every refusal of an unknown key. Jaro-Winkler
+/// similarity above 0.8, the measure and threshold clap's suggestions use.
+pub fn closest_name<'a>(given: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    known
+        .into_iter()
+        .map(|name| (strsim::jaro_winkler(given, name), name))
+        .filter(|(similarity, _)| *similarity > 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, name)| name)
+}
+
+/// `" (did you mean `x`?)"` where [`closest_name`] finds one, else nothing.
+pub fn did_you_mean<'a>(given: &str, known: impl IntoIterator<Item = &'a str>) -> String {
+    closest_name(given, known).map_or(String::new(), |name| format!(" (did you mean `{name}`?)"))
+}
+
 /// Names the Python package took before its arguments carried their units, each with the key
 /// that replaces it (accepted, with a `DeprecationWarning`, for one release): the flight
 /// condition's, the five variables' bare names, and two model options'.

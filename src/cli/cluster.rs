@@ -269,13 +269,11 @@ pub fn db(command: DbCommand) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         match command {
             DbCommand::Pull { from, into, sweeps } => {
-                let into_location = Location::Sqlite(into.clone());
-                let summary = Store::reading(&from, async |source: &Store| {
-                    Store::writing(&into_location, async |target: &Store| {
-                        source.pull_into(target, &sweeps).await
-                    })
-                    .await
-                })
+                let summary = wingbeat::commands::pull_database(
+                    &from,
+                    &Location::Sqlite(into.clone()),
+                    &sweeps,
+                )
                 .await?;
                 println!(
                     "pulled {} sweeps from {from} into {}: {} job rows changed, {} solutions added",
@@ -305,18 +303,19 @@ pub fn db(command: DbCommand) -> anyhow::Result<()> {
             }
             // Opening for writing applies the migrations.
             DbCommand::Upgrade { db } => {
-                let (filled, summed) = Store::writing(&db, async |store: &Store| {
-                    store.ensure_reader_role().await?;
-                    let filled = wingbeat::runner::fill_energy_budgets(store).await?;
-                    Ok::<_, wingbeat::Error>((filled, store.fill_checksums().await?))
-                })
-                .await?;
+                let done = wingbeat::commands::upgrade_database(&db).await?;
                 println!("{db}: the schema is up to date");
-                if filled > 0 {
-                    println!("  energy budgets computed for {filled} solutions stored without one");
+                if done.budgets_filled > 0 {
+                    println!(
+                        "  energy budgets computed for {} solutions stored without one",
+                        done.budgets_filled
+                    );
                 }
-                if summed > 0 {
-                    println!("  checksums computed for {summed} solutions stored without one");
+                if done.checksums_filled > 0 {
+                    println!(
+                        "  checksums computed for {} solutions stored without one",
+                        done.checksums_filled
+                    );
                 }
             }
         }

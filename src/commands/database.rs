@@ -61,6 +61,47 @@ pub async fn check_database(location: &Location) -> Result<crate::store::CheckRe
     Ok(report)
 }
 
+/// `db pull`: every sweep of `from` (or those named in `sweeps`) copied into the SQLite file
+/// `into`, created where it does not exist; from a damaged file, every row that can still be
+/// read ([`Store::pull_into`]).
+pub async fn pull_database(
+    from: &Location,
+    into: &Location,
+    sweeps: &[String],
+) -> Result<crate::store::PullSummary> {
+    Store::reading(from, async |source: &Store| {
+        Store::writing(into, async |target: &Store| {
+            Ok::<_, crate::Error>(source.pull_into(target, sweeps).await?)
+        })
+        .await
+    })
+    .await
+}
+
+/// What `db upgrade` did besides the migrations: solutions given an energy budget and a
+/// checksum that were stored without one.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Upgrade {
+    /// Solutions whose energy budget was computed.
+    pub budgets_filled: usize,
+    /// Solutions whose checksum was computed.
+    pub checksums_filled: usize,
+}
+
+/// `db upgrade`: opening for writing applies the migrations; then the reader role (PostgreSQL),
+/// and the energy budgets and checksums of solutions stored before they existed.
+pub async fn upgrade_database(location: &Location) -> Result<Upgrade> {
+    Store::writing(location, async |store: &Store| {
+        store.ensure_reader_role().await?;
+        let budgets_filled = crate::runner::fill_energy_budgets(store).await?;
+        Ok::<_, crate::Error>(Upgrade {
+            budgets_filled,
+            checksums_filled: store.fill_checksums().await?,
+        })
+    })
+    .await
+}
+
 /// A query's cell as text: nothing for NULL, a string as it is, anything else as JSON writes it
 /// (numbers in full).
 pub fn query_cell(value: &Value) -> String {

@@ -3,6 +3,7 @@
 //! database's own words once, and what the caller had committed. Each kind prints as one
 //! sentence that says what happened to the user's results and what to do.
 
+use crate::interface::Interface;
 use crate::store::Location;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -133,22 +134,6 @@ impl StorageError {
         self.location.as_deref().unwrap_or("the database")
     }
 
-    /// The database as a command's `--db` argument: its location, quoted for a shell where it
-    /// needs it, or `PATH` where the failure was never placed (the caller's own message names
-    /// the database then).
-    fn db_argument(&self) -> String {
-        match &self.location {
-            None => "PATH".to_string(),
-            Some(l)
-                if l.chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "/._-:@+=,".contains(c)) =>
-            {
-                l.clone()
-            }
-            Some(l) => format!("'{}'", l.replace('\'', "'\\''")),
-        }
-    }
-
     fn detail_suffix(&self) -> String {
         if self.detail.is_empty() {
             String::new()
@@ -193,13 +178,21 @@ impl StorageError {
 }
 
 impl fmt::Display for StorageError {
-    /// One sentence: what happened, what became of the results, and what to do.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message(Interface::CommandLine))
+    }
+}
+
+impl StorageError {
+    /// One sentence: what happened, what became of the results, and what to do, in the words
+    /// of `interface` (a command to run, or a function to call).
+    pub fn message(&self, interface: Interface) -> String {
         let db = self.what();
+        let again = interface.run_again();
+        let database = self.location.as_deref();
         match &self.fault {
-            StorageFault::DiskFull => write!(
-                f,
-                "{db}: the disk is full; {}{}; free space, then run the same command again to resume",
+            StorageFault::DiskFull => format!(
+                "{db}: the disk is full; {}{}; free space, then {again} to resume",
                 self.kept(),
                 self.log_kept()
             ),
@@ -219,69 +212,57 @@ impl fmt::Display for StorageError {
                     }
                     _ => "the database is read-only".to_string(),
                 };
-                write!(
-                    f,
-                    "{db}: {place}, so nothing was written and {}; make it writable or copy it somewhere writable, then run the same command again",
+                format!(
+                    "{db}: {place}, so nothing was written and {}; make it writable or copy it somewhere writable, then {again}",
                     self.kept()
                 )
             }
-            StorageFault::Malformed => write!(
-                f,
-                "{db}: the database is damaged{}, and no command writes to a damaged file; run `wingbeat db check --db {}` to see what is wrong, and `wingbeat db pull --from {} --into RESCUED.db` to copy every row that can still be read",
+            StorageFault::Malformed => format!(
+                "{db}: the database is damaged{}, and nothing writes to a damaged file; {} to see what is wrong, and {} to copy every row that can still be read",
                 self.detail_suffix(),
-                self.db_argument(),
-                self.db_argument()
+                interface.check(database),
+                interface.pull(database)
             ),
-            StorageFault::Locked { waited_s } => write!(
-                f,
-                "{db}: another program held the database's write lock for all of the {waited_s} s this command waited{}; {}; run the same command again once the other writer is done",
+            StorageFault::Locked { waited_s } => format!(
+                "{db}: another program held the database's write lock for all of the {waited_s} s this program waited{}; {}; {again} once the other writer is done",
                 self.detail_suffix(),
                 self.kept()
             ),
-            StorageFault::ConnectionLost => write!(
-                f,
-                "{db}: the connection to the database was lost or could not be made{}; {}; run the same command again once the server is reachable",
+            StorageFault::ConnectionLost => format!(
+                "{db}: the connection to the database was lost or could not be made{}; {}; {again} once the server is reachable",
                 self.detail_suffix(),
                 self.kept()
             ),
-            StorageFault::TimedOut { limit_ms } => write!(
-                f,
+            StorageFault::TimedOut { limit_ms } => format!(
                 "{db}: the query ran longer than its limit of {} s and was cancelled; narrow it (a WHERE clause or a LIMIT)",
                 seconds(*limit_ms)
             ),
-            StorageFault::TooBig { limit_bytes } => write!(
-                f,
+            StorageFault::TooBig { limit_bytes } => format!(
                 "{db}: the query made a value larger than the limit of {} MB on one value, and was cancelled; read a part of it (substr) or its length",
                 limit_bytes / (1024 * 1024)
             ),
-            StorageFault::SchemaTooOld { applied, needed } => write!(
-                f,
-                "{db}: its schema is at migration {applied} of {needed}, older than this program's; run `wingbeat db upgrade --db {}` once to upgrade it",
-                self.db_argument()
+            StorageFault::SchemaTooOld { applied, needed } => format!(
+                "{db}: its schema is at migration {applied} of {needed}, older than this program's; {} once to upgrade it",
+                interface.upgrade(database)
             ),
-            StorageFault::SchemaTooNew { known, found } => write!(
-                f,
+            StorageFault::SchemaTooNew { known, found } => format!(
                 "{db}: it was written by a newer wingbeat (it has migration {found}; this program knows {known}), so this program leaves it alone; use that version or a newer one"
             ),
-            StorageFault::FolderMissing => write!(
-                f,
+            StorageFault::FolderMissing => format!(
                 "{db}: its folder {} does not exist, so nothing was written; create the folder, or name a database in a folder that exists",
                 self.path.as_deref().map_or(".".into(), folder_of).display()
             ),
-            StorageFault::Missing => write!(
-                f,
-                "{db}: no such database (run a sweep first, or pass --db)"
-            ),
-            StorageFault::NoSchema => write!(
-                f,
+            StorageFault::Missing => {
+                format!("{db}: no such database ({})", interface.no_database())
+            }
+            StorageFault::NoSchema => format!(
                 "{db}: it holds no wingbeat schema (no `_sqlx_migrations` table), so it is empty or not a wingbeat database"
             ),
-            StorageFault::PermissionDenied => write!(
-                f,
+            StorageFault::PermissionDenied => format!(
                 "{db}: the database refused this for lack of a privilege{}",
                 self.detail_suffix()
             ),
-            StorageFault::Other => write!(f, "{db}: {}", self.detail),
+            StorageFault::Other => format!("{db}: {}", self.detail),
         }
     }
 }
@@ -292,10 +273,31 @@ impl std::error::Error for StorageError {}
 
 /// A read-only query refused before it ran: what was refused, in the user's words.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("query refused: {what}; `query` only reads (it never creates, changes or attaches a file)")]
+#[error("query refused: {what}{}", if *.parameters { "" } else { "; `query` only reads (it never creates, changes or attaches a file)" })]
 pub struct QueryRefusal {
     /// What was refused, and why.
     pub what: String,
+    /// Refused for its parameters (the values given do not match its placeholders), not for
+    /// what it would do.
+    pub parameters: bool,
+}
+
+impl QueryRefusal {
+    /// A statement refused for what it would do (write, or run more than one statement).
+    pub fn writes(what: impl Into<String>) -> Self {
+        Self {
+            what: what.into(),
+            parameters: false,
+        }
+    }
+
+    /// A statement whose placeholders do not match the values given.
+    pub fn parameters(what: impl Into<String>) -> Self {
+        Self {
+            what: what.into(),
+            parameters: true,
+        }
+    }
 }
 
 /// SQLite's primary result codes that say what kind of failure a statement met

@@ -144,6 +144,24 @@ pub const QUERY_TIME_LIMIT: Duration = Duration::from_secs(30);
 /// largest, a definition of a 100,000-value axis, is about 1 MB).
 pub const VALUE_LIMIT_BYTES: usize = 16 * 1024 * 1024;
 
+/// What is wrong where a read-only query names parameters up to `$highest` and `given` values
+/// came for them (`None` where they match): each backend's one rule, so that too few values
+/// never bind NULL and match nothing.
+pub(crate) fn parameter_mismatch(highest: usize, given: usize) -> Option<String> {
+    if highest == given {
+        return None;
+    }
+    let takes = match highest {
+        0 => "no values".to_string(),
+        1 => "1 value ($1)".to_string(),
+        n => format!("{n} values ($1 to ${n})"),
+    };
+    let were = if given == 1 { "was" } else { "were" };
+    Some(format!(
+        "the statement takes {takes}, but {given} {were} given"
+    ))
+}
+
 /// Whether a query's column `name` holds JSON text: the stored definitions and settings
 /// (`*_json`) and the views' `parameters`. The Python package decodes these.
 pub fn is_json_column(name: &str) -> bool {

@@ -58,6 +58,7 @@ pub fn inline_parameters(sql: &str, params: &[&str]) -> Result<String, String> {
     let mut out = String::with_capacity(sql.len());
     let mut i = 0;
     let mut used = vec![false; params.len()];
+    let mut highest = 0;
     while i < bytes.len() {
         let rest = &sql[i..];
         let skip = if rest.starts_with("--") {
@@ -77,19 +78,17 @@ pub fn inline_parameters(sql: &str, params: &[&str]) -> Result<String, String> {
                 .find(|c: char| !c.is_ascii_digit())
                 .unwrap_or(rest.len() - 1);
             let n: usize = rest[1..1 + digits].parse().map_err(|e| format!("{e}"))?;
-            let value = n
-                .checked_sub(1)
-                .and_then(|k| params.get(k))
-                .ok_or_else(|| {
-                    format!(
-                        "the statement names ${n}, but {} values were given",
-                        params.len()
-                    )
-                })?;
-            used[n - 1] = true;
-            out.push('\'');
-            out.push_str(&value.replace('\'', "''"));
-            out.push('\'');
+            if n == 0 {
+                return Err("$0 is not a placeholder: they are numbered from $1".to_string());
+            }
+            highest = highest.max(n);
+            // Past the values given: scan on for the highest placeholder, to name it.
+            if let Some(value) = params.get(n - 1) {
+                used[n - 1] = true;
+                out.push('\'');
+                out.push_str(&value.replace('\'', "''"));
+                out.push('\'');
+            }
             i += 1 + digits;
             continue;
         } else {
@@ -98,10 +97,12 @@ pub fn inline_parameters(sql: &str, params: &[&str]) -> Result<String, String> {
         out.push_str(&rest[..skip]);
         i += skip;
     }
+    if let Some(mismatch) = super::parameter_mismatch(highest, params.len()) {
+        return Err(mismatch);
+    }
     if let Some(k) = used.iter().position(|u| !u) {
         return Err(format!(
-            "{} values were given, but the statement has no ${}",
-            params.len(),
+            "the statement takes {highest} values ($1 to ${highest}) but never names ${}",
             k + 1
         ));
     }
@@ -211,11 +212,9 @@ pub async fn guarded_rows(
         .unwrap_or("")
         .to_ascii_uppercase();
     if !["SELECT", "WITH", "VALUES", "TABLE"].contains(&first.as_str()) {
-        return Err(super::QueryRefusal {
-            what: format!(
-                "`{first}` is not a query that returns rows (on PostgreSQL only SELECT, WITH, VALUES and TABLE run)"
-            ),
-        }
+        return Err(super::QueryRefusal::writes(format!(
+            "`{first}` is not a query that returns rows (on PostgreSQL only SELECT, WITH, VALUES and TABLE run)"
+        ))
         .into());
     }
     let described = (&mut **tx)
@@ -282,8 +281,24 @@ mod tests {
             inline_parameters("SELECT E'\\' $1', $1", &["v"]).unwrap(),
             "SELECT E'\\' $1', 'v'"
         );
-        assert!(inline_parameters("SELECT $2", &["a"]).is_err());
-        assert!(inline_parameters("SELECT 1", &["a"]).is_err());
+        // Too many, too few, a gap and $0, each named.
+        assert_eq!(
+            inline_parameters("SELECT $2, $1, $3", &["a"]).unwrap_err(),
+            "the statement takes 3 values ($1 to $3), but 1 was given"
+        );
+        assert_eq!(
+            inline_parameters("SELECT 1", &["a"]).unwrap_err(),
+            "the statement takes no values, but 1 was given"
+        );
+        assert_eq!(
+            inline_parameters("SELECT $1, $3", &["a", "b", "c"]).unwrap_err(),
+            "the statement takes 3 values ($1 to $3) but never names $2"
+        );
+        assert!(
+            inline_parameters("SELECT $0", &[])
+                .unwrap_err()
+                .contains("$0")
+        );
     }
 
     #[test]

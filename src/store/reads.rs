@@ -376,7 +376,7 @@ impl Store {
         let result = match &self.backend {
             Backend::Sqlite(pool) => {
                 let mut conn = pool.acquire().await?;
-                sqlite::vet(&mut conn, sql).await?;
+                sqlite::vet(&mut conn, sql, params.len()).await?;
                 sqlite::set_time_limit(&mut conn, time_limit).await?;
                 let result = rows_as_json!(conn, sql, params, limits);
                 // Whatever the statement did, the next user of the connection has no limit
@@ -388,8 +388,8 @@ impl Store {
             Backend::Postgres(never) => match *never {},
             #[cfg(feature = "postgres")]
             Backend::Postgres(pool) => {
-                let statement = postgres::inline_parameters(sql, params)
-                    .map_err(|what| QueryRefusal { what })?;
+                let statement =
+                    postgres::inline_parameters(sql, params).map_err(QueryRefusal::parameters)?;
                 let mut tx = pool.begin().await?;
                 sqlx::query(sqlx::AssertSqlSafe(format!(
                     "SET LOCAL statement_timeout = {}",

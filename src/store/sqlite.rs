@@ -231,7 +231,11 @@ pub const LIKE_PATTERN_LIMIT: c_int = 1000;
 /// judgement: prepared (not run) with an authorizer that allows only reading actions and
 /// records what it refused, then asked whether the statement writes (`sqlite3_stmt_readonly`,
 /// which `VACUUM` and the journal-mode pragma fail), and whether any statement follows it.
-pub async fn vet(conn: &mut SqliteConnection, sql: &str) -> Result<(), super::StoreError> {
+pub async fn vet(
+    conn: &mut SqliteConnection,
+    sql: &str,
+    values: usize,
+) -> Result<(), super::StoreError> {
     let mut handle = conn.lock_handle().await?;
     let db = handle.as_raw_handle().as_ptr();
     let refused = RefCell::new(Vec::<String>::new());
@@ -241,13 +245,14 @@ pub async fn vet(conn: &mut SqliteConnection, sql: &str) -> Result<(), super::St
     // in place before `refused` goes out of scope. Every prepared statement is finalized.
     let verdict = unsafe {
         ffi::sqlite3_set_authorizer(db, Some(record), &refused as *const _ as *mut c_void);
-        let verdict = judge(db, sql, &refused);
+        let verdict = judge(db, sql, values, &refused);
         ffi::sqlite3_set_authorizer(db, Some(refuse), std::ptr::null_mut());
         verdict
     };
     match verdict {
         Verdict::Reads | Verdict::LeaveToSqlite => Ok(()),
-        Verdict::Refused(what) => Err(QueryRefusal { what }.into()),
+        Verdict::Refused(what) => Err(QueryRefusal::writes(what).into()),
+        Verdict::Parameters(what) => Err(QueryRefusal::parameters(what).into()),
     }
 }
 
@@ -259,6 +264,8 @@ enum Verdict {
     LeaveToSqlite,
     /// Refused, with what was refused.
     Refused(String),
+    /// Its placeholders do not match the values given.
+    Parameters(String),
 }
 
 /// The checks of [`vet`].
@@ -266,7 +273,12 @@ enum Verdict {
 /// # Safety
 /// `db` must be an open connection on which no other thread makes calls meanwhile, with the
 /// recording authorizer installed whose user data is `refused`.
-unsafe fn judge(db: *mut ffi::sqlite3, sql: &str, refused: &RefCell<Vec<String>>) -> Verdict {
+unsafe fn judge(
+    db: *mut ffi::sqlite3,
+    sql: &str,
+    values: usize,
+    refused: &RefCell<Vec<String>>,
+) -> Verdict {
     let first_refusal = || refused.borrow().first().cloned();
     let mut statement = std::ptr::null_mut();
     let mut tail: *const c_char = std::ptr::null();
@@ -291,12 +303,29 @@ unsafe fn judge(db: *mut ffi::sqlite3, sql: &str, refused: &RefCell<Vec<String>>
     }
     // SAFETY: `statement` is a prepared statement of `db`.
     let writes = unsafe { ffi::sqlite3_stmt_readonly(statement) } == 0;
+    // SQLite would bind NULL to a placeholder given no value, and the query would quietly
+    // match nothing; so the values are counted against the placeholders, read as sqlx binds
+    // them (`$N` and `?N` take value N, a bare `?` the next one).
+    let placeholders = placeholder_numbers(statement);
     // SAFETY: finalized once, and not used after.
     unsafe { ffi::sqlite3_finalize(statement) };
+    let placeholders = match placeholders {
+        Ok(numbers) => numbers,
+        Err(what) => return Verdict::Parameters(what),
+    };
     if writes {
         return Verdict::Refused(format!(
             "`{}` writes (SQLite reports the statement as not read-only)",
             first_words(sql)
+        ));
+    }
+    let highest = placeholders.iter().copied().max().unwrap_or(0);
+    if let Some(mismatch) = super::parameter_mismatch(highest, values) {
+        return Verdict::Parameters(mismatch);
+    }
+    if let Some(missing) = (1..=highest).find(|n| !placeholders.contains(n)) {
+        return Verdict::Parameters(format!(
+            "the statement takes {highest} values ($1 to ${highest}) but never names ${missing}"
         ));
     }
     // Whatever follows the first statement must be nothing but whitespace and comments.
@@ -326,6 +355,35 @@ unsafe fn judge(db: *mut ffi::sqlite3, sql: &str, refused: &RefCell<Vec<String>>
         );
     }
     Verdict::Reads
+}
+
+/// The value number of each placeholder of a prepared `statement`, as sqlx binds them; named
+/// placeholders (`:a`, `@a`, `$a`) and `$0` are refused, as sqlx cannot bind them.
+fn placeholder_numbers(statement: *mut ffi::sqlite3_stmt) -> Result<Vec<usize>, String> {
+    // SAFETY: `statement` is a live prepared statement; the names SQLite returns live as long.
+    let count = unsafe { ffi::sqlite3_bind_parameter_count(statement) }.max(0);
+    let mut next = 0;
+    let mut numbers = Vec::with_capacity(count as usize);
+    for index in 1..=count {
+        let name = unsafe { ffi::sqlite3_bind_parameter_name(statement, index) };
+        let number = if name.is_null() {
+            next += 1;
+            next
+        } else {
+            // SAFETY: a NUL-terminated string owned by the statement.
+            let name = unsafe { std::ffi::CStr::from_ptr(name) }.to_string_lossy();
+            match name[1..].parse::<usize>() {
+                Ok(n) if n > 0 && (name.starts_with('$') || name.starts_with('?')) => n,
+                _ => {
+                    return Err(format!(
+                        "`{name}` is not a placeholder the store binds: use $1, $2, …"
+                    ));
+                }
+            }
+        };
+        numbers.push(number);
+    }
+    Ok(numbers)
 }
 
 /// The statement's first word or two, for a message.

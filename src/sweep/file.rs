@@ -226,7 +226,13 @@ fn parameter_axes(
                 document.source(),
                 &format!("grid.{name}"),
                 format!(
-                    "unknown key; allowed keys here: speed_mps, climb_deg, vary and the parameters {}",
+                    "unknown key{}; allowed keys here: speed_mps, climb_deg, vary and the parameters {}",
+                    crate::options::did_you_mean(
+                        name,
+                        ["speed_mps", "climb_deg", "vary"]
+                            .into_iter()
+                            .chain(parameters::names().iter().map(|n| n.as_ref()))
+                    ),
                     parameters::names().join(", ")
                 ),
             )
@@ -467,5 +473,7 @@ pub fn from_value(
 ) -> Result<SweepDefinition, InputError> {
     let text = toml::to_string(value)
         .map_err(|e| InputError::new(source, "", format!("not a sweep's shape: {e}")))?;
-    parse_with(&text, source, base, given)
+    // The lines are of the TOML text made here, which the caller never saw: the key path says
+    // where.
+    parse_with(&text, source, base, given).map_err(|e| e.at_line(None))
 }

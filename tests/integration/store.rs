@@ -146,6 +146,11 @@ fn query_refuses_every_statement_that_could_write_and_leaves_the_folder_as_it_wa
         ("CREATE TEMP TABLE t (a)".to_string(), "changes the schema"),
         ("DROP VIEW solutions_view".to_string(), "changes the schema"),
         ("BEGIN".to_string(), "transaction control"),
+        // The command line binds no values, so a placeholder is refused before it runs.
+        (
+            "SELECT * FROM jobs WHERE state = $1".to_string(),
+            "takes 1 value ($1), but 0 were given",
+        ),
     ];
     for (sql, named) in &refused {
         TestCommand::query(&db, sql).expect_failure(2, &["query refused", named]);
@@ -256,7 +261,7 @@ fn a_damaged_file_is_found_by_db_check_status_and_serve_and_no_command_writes_it
             2,
             &[
                 "damaged",
-                "no command writes to a damaged file",
+                "nothing writes to a damaged file",
                 &format!("wingbeat db check --db {bad_text}"),
                 &format!("wingbeat db pull --from {bad_text} --into RESCUED.db"),
             ],

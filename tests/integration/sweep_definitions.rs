@@ -86,6 +86,19 @@ fn bad_sweep_files_are_refused_with_file_key_and_line() {
         &format!("{GOOD}colour = 3\n"),
         &["bad.toml:5", "`grid.colour`", "unknown key"],
     );
+    // A near miss names the key it was probably meant to be.
+    refused(
+        &GOOD.replace("climb_deg = 0", "climb_dge = 0"),
+        &[
+            "bad.toml:4",
+            "`grid.climb_deg`",
+            "missing (is `climb_dge` meant to be `climb_deg`?)",
+        ],
+    );
+    refused(
+        &format!("{GOOD}[problem]\nlevles = 2\n"),
+        &["bad.toml:6", "`problem.levles`", "(did you mean `levels`?)"],
+    );
     refused(
         &GOOD.replace("climb_deg = 0", "climb_deg = \"flat\""),
         &["bad.toml:4", "grid.climb_deg", "found string"],
