@@ -55,7 +55,7 @@ macro_rules! option_struct {
         }
     ) => {
         $(#[doc = $struct_doc])*
-        #[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+        #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
         #[serde(deny_unknown_fields)]
         #[cfg_attr(feature = "cli", derive(clap::Args))]
         pub struct $name {
@@ -97,7 +97,8 @@ macro_rules! option_set {
                 $(#[doc = $doc:literal])*
                 $field:ident: $ty:ty, flag $flag:literal, value $value:expr
                     $(, axis $axis:literal)?
-                    => |$s:ident, $v:ident| $set:expr;
+                    => |$s:ident, $v:ident| $set:expr
+                    $(, get |$g:ident| $get:expr)?;
             )*
         }
     ) => {
@@ -126,6 +127,14 @@ macro_rules! option_set {
                 )*
             }
 
+            /// The options that make `target` again: each at its value there, those without
+            /// one of their own in the settings (a file to read) unset.
+            pub fn of(target: &$target) -> Self {
+                Self {
+                    $($field: option_set!(@get target $(|$g| $get)?),)*
+                }
+            }
+
             /// Sets the option of parameter axis `axis` to `value`; says whether it is one.
             pub fn set_axis(&mut self, axis: &str, value: f64) -> bool {
                 $(
@@ -141,6 +150,14 @@ macro_rules! option_set {
             }
         }
     };
+    (@get $target:ident |$g:ident| $get:expr) => {{
+        let $g = $target;
+        $get
+    }};
+    (@get $target:ident) => {{
+        let _ = $target;
+        None
+    }};
 }
 
 option_set! {
@@ -155,64 +172,83 @@ option_set! {
         polar: PathBuf, flag "polar", value "FILE" => |_s, _v| ();
         /// Wing mass override, kg (0 is the paper's massless case); the bird's when not given.
         wing_mass_kg: f64, flag "wing-mass", value "KG", axis "model.wing_mass_kg"
-            => |s, v| s.wing_mass_override_kg = Some(v);
+            => |s, v| s.wing_mass_override_kg = Some(v),
+            get |s| s.wing_mass_override_kg;
         /// How power is formed: `point` (the paper's) or `distributed` (each strip's work at
         /// its own velocity; docs/model.md sections 7 and 11).
-        power: PowerMode, flag "power", value PowerMode::CHOICES => |s, v| s.power = v;
+        power: PowerMode, flag "power", value PowerMode::CHOICES => |s, v| s.power = v,
+            get |s| Some(s.power);
         /// How the induced velocity is found: `required` (from the required force) or
         /// `iterated` (from the wings' own mean force, the paper's procedure).
-        induced: InducedMode, flag "induced", value InducedMode::CHOICES => |s, v| s.induced = v;
+        induced: InducedMode, flag "induced", value InducedMode::CHOICES => |s, v| s.induced = v,
+            get |s| Some(s.induced);
         /// What the wake charges: `mean` (the paper's disc of the mean force),
         /// `time-resolved` (also the induced power of the force's change over the beat) or
         /// `lifting-line` (in forward flight each instant's induced velocity through the wings'
         /// projected span, in the strips' angles; docs/model.md section 5).
-        wake: WakeMode, flag "wake", value WakeMode::CHOICES => |s, v| s.wake = v;
+        wake: WakeMode, flag "wake", value WakeMode::CHOICES => |s, v| s.wake = v,
+            get |s| Some(s.wake);
         /// Time points per wingbeat N (400).
-        time_steps: usize, flag "time-steps", value "N" => |s, v| s.time_steps = v;
+        time_steps: usize, flag "time-steps", value "N" => |s, v| s.time_steps = v,
+            get |s| Some(s.time_steps);
         /// Blade-element strips per wing J (32).
-        strips: usize, flag "strips", value "J" => |s, v| s.strips = v;
+        strips: usize, flag "strips", value "J" => |s, v| s.strips = v,
+            get |s| Some(s.strips);
         /// Cost of negative work relative to positive work, 0 to 1 (1).
         negative_work_factor: f64, flag "negative-work-factor", value "K",
-            axis "model.negative_work_factor" => |s, v| s.negative_work_factor = v;
+            axis "model.negative_work_factor" => |s, v| s.negative_work_factor = v,
+            get |s| Some(s.negative_work_factor);
         /// Share of the negative work stored elastically and returned as positive work, 0 to 1
         /// (0, the paper's; docs/model.md section 7).
         elastic_storage: f64, flag "elastic-storage", value "ETA",
-            axis "model.elastic_storage" => |s, v| s.elastic_storage = v;
+            axis "model.elastic_storage" => |s, v| s.elastic_storage = v,
+            get |s| Some(s.elastic_storage);
         /// Share of the net work stored elastically and returned, up to the negative work,
         /// 0 to 1 (0; Tobalske & Biewener 2008 measure 0.06 to 0.10; not with elastic_storage).
         elastic_storage_net: f64, flag "elastic-storage-net", value "S",
-            axis "model.elastic_storage_net" => |s, v| s.elastic_storage_net = v;
+            axis "model.elastic_storage_net" => |s, v| s.elastic_storage_net = v,
+            get |s| Some(s.elastic_storage_net);
         /// Hand-wing circumduction at full flexion, degrees (0).
         sigma_max_deg: f64, flag "sigma-max", value "DEG", axis "model.sigma_max_deg"
-            => |s, v| s.sigma_max_rad = v.to_radians();
+            => |s, v| s.sigma_max_rad = v.to_radians(),
+            get |s| Some(s.sigma_max_rad.to_degrees());
         /// Multiplies the polar's tabulated lift coefficients (1; docs/model.md section 10).
         lift_scale: f64, flag "lift-scale", value "X", axis "polar.lift_scale"
-            => |s, v| s.lift_scale = v;
+            => |s, v| s.lift_scale = v,
+            get |s| Some(s.lift_scale);
         /// Multiplies the polar's tabulated drag coefficients (1).
         drag_scale: f64, flag "drag-scale", value "X", axis "polar.drag_scale"
-            => |s, v| s.drag_scale = v;
+            => |s, v| s.drag_scale = v,
+            get |s| Some(s.drag_scale);
         /// Multiplies every chord of the planform (1; the wing length is unchanged).
         chord_scale: f64, flag "chord-scale", value "X", axis "planform.chord_scale"
-            => |s, v| s.chord_scale = v;
+            => |s, v| s.chord_scale = v,
+            get |s| Some(s.chord_scale);
         /// Multiplies the actuator disc's area (1).
         disc_area_scale: f64, flag "disc-area-scale", value "X", axis "model.disc_area_scale"
-            => |s, v| s.disc_area_scale = v;
+            => |s, v| s.disc_area_scale = v,
+            get |s| Some(s.disc_area_scale);
         /// The high-angle model's lift peak, 0.5 to 3 (the polar file's, else the paper's 1.64;
         /// docs/model.md section 4).
         high_angle_lift_peak: f64, flag "high-angle-lift-peak", value "CL",
-            axis "polar.high_angle_lift_peak" => |s, v| s.high_angle.lift_peak = Some(v);
+            axis "polar.high_angle_lift_peak" => |s, v| s.high_angle.lift_peak = Some(v),
+            get |s| s.high_angle.lift_peak;
         /// The angle of the high-angle lift peak, 30 to 60 degrees (the paper's 45).
         high_angle_lift_peak_deg: f64, flag "high-angle-lift-peak-angle", value "DEG",
-            axis "polar.high_angle_lift_peak_deg" => |s, v| s.high_angle.lift_peak_deg = Some(v);
+            axis "polar.high_angle_lift_peak_deg" => |s, v| s.high_angle.lift_peak_deg = Some(v),
+            get |s| s.high_angle.lift_peak_deg;
         /// The high-angle drag at 0 and 180 degrees, 0 to 4 (the paper's 0.085).
         high_angle_drag_0: f64, flag "high-angle-drag-0", value "CD",
-            axis "polar.high_angle_drag_0" => |s, v| s.high_angle.drag_0 = Some(v);
+            axis "polar.high_angle_drag_0" => |s, v| s.high_angle.drag_0 = Some(v),
+            get |s| s.high_angle.drag_0;
         /// The high-angle drag at 45 degrees, 0 to 4 (the paper's 1.135).
         high_angle_drag_45: f64, flag "high-angle-drag-45", value "CD",
-            axis "polar.high_angle_drag_45" => |s, v| s.high_angle.drag_45 = Some(v);
+            axis "polar.high_angle_drag_45" => |s, v| s.high_angle.drag_45 = Some(v),
+            get |s| s.high_angle.drag_45;
         /// The high-angle drag at 90 degrees, 0 to 4 (the paper's 2.185).
         high_angle_drag_90: f64, flag "high-angle-drag-90", value "CD",
-            axis "polar.high_angle_drag_90" => |s, v| s.high_angle.drag_90 = Some(v);
+            axis "polar.high_angle_drag_90" => |s, v| s.high_angle.drag_90 = Some(v),
+            get |s| s.high_angle.drag_90;
     }
 }
 
@@ -221,11 +257,14 @@ option_set! {
     /// keywords).
     SolverOptions for SolverSettings {
         /// SLSQP's accuracy, 1e-14 to 1e-2 (1e-10; docs/optimiser.md).
-        accuracy: f64, flag "accuracy", value "X" => |s, v| s.accuracy = v;
+        accuracy: f64, flag "accuracy", value "X" => |s, v| s.accuracy = v,
+            get |s| Some(s.accuracy);
         /// Most model evaluations per run, 1 to 100000 (400).
-        max_evaluations: u32, flag "max-evaluations", value "N" => |s, v| s.max_evaluations = v;
+        max_evaluations: u32, flag "max-evaluations", value "N" => |s, v| s.max_evaluations = v,
+            get |s| Some(s.max_evaluations);
         /// Further runs for a start that fails, 0 to 10 (5).
-        restarts: u32, flag "restarts", value "N" => |s, v| s.restarts = v;
+        restarts: u32, flag "restarts", value "N" => |s, v| s.restarts = v,
+            get |s| Some(s.restarts);
     }
 }
 
@@ -306,15 +345,51 @@ option_struct! {
         /// (`elevation_offset_deg`, `pronation_offset_deg`, `downstroke_share`), fixed at the
         /// paper's 0, 0 and 0.5 otherwise.
         bounds: Vec<Bound>, flag "bound", value "NAME=LO:HI",
-            serde(default, deserialize_with = "bounds_table");
+            serde(default, deserialize_with = "bounds_table", serialize_with = "bounds_to_table");
         /// A variable fixed at a value, user units: `extension_amplitude=0.25` (repeatable; a
         /// sweep file's `fix = { extension_amplitude = 0.25 }`); it leaves the problem.
         fix: Vec<Fixed>, flag "fix", value "NAME=VALUE",
-            serde(default, deserialize_with = "fix_table");
+            serde(default, deserialize_with = "fix_table", serialize_with = "fix_to_table");
     }
 }
 
 impl ProblemOptions {
+    /// The options that make `spec` again, every one given: the five variables' box, an
+    /// asymmetry variable's where it is free (its bounds free it), and every fixed value but
+    /// an asymmetry variable's paper value.
+    pub fn of(spec: &crate::optimise::ProblemSpec) -> Self {
+        use crate::optimise::Variable;
+        let sobol = spec.sobol.as_ref();
+        Self {
+            levels: Some(spec.levels),
+            start_design: Some(if sobol.is_some() {
+                StartDesign::Sobol
+            } else {
+                StartDesign::Grid
+            }),
+            sobol_starts: sobol.map(|d| d.count),
+            sobol_seed: sobol.map(|d| d.seed),
+            frequency_ceiling: Some(Ceiling::Hz(spec.upper[Variable::ALL[0].index()])),
+            intersection: Some(spec.intersection),
+            bounds: Variable::EVERY
+                .into_iter()
+                .filter(|v| v.paper_value().is_none() || spec.fixed[v.index()].is_none())
+                .map(|variable| Bound {
+                    variable,
+                    lower: spec.lower[variable.index()],
+                    upper: spec.upper[variable.index()],
+                })
+                .collect(),
+            fix: Variable::EVERY
+                .into_iter()
+                .filter_map(|variable| {
+                    let value = spec.fixed[variable.index()]?;
+                    (variable.paper_value() != Some(value)).then_some(Fixed { variable, value })
+                })
+                .collect(),
+        }
+    }
+
     /// The problem: the paper's with every value given, checked (a refusal names
     /// `bounds.<variable>`, `fix.<variable>` or `levels`).
     pub fn spec(&self) -> Result<crate::optimise::ProblemSpec, Invalid> {
@@ -398,6 +473,16 @@ impl std::str::FromStr for StartDesign {
     }
 }
 
+impl serde::Serialize for StartDesign {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let (name, _) = Self::NAMES
+            .iter()
+            .find(|(_, design)| design == self)
+            .expect("every design is named");
+        serializer.serialize_str(name)
+    }
+}
+
 impl<'de> serde::Deserialize<'de> for StartDesign {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         String::deserialize(deserializer)?
@@ -424,6 +509,15 @@ impl std::str::FromStr for Ceiling {
         text.parse::<f64>()
             .map(Self::Hz)
             .map_err(|_| format!("`{text}`: expected a frequency in Hz or \"none\""))
+    }
+}
+
+impl serde::Serialize for Ceiling {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Hz(hz) => serializer.serialize_f64(*hz),
+            Self::None => serializer.serialize_str("none"),
+        }
     }
 }
 
@@ -544,6 +638,23 @@ fn bounds_table<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec
         .collect()
 }
 
+/// Bounds as the table [`bounds_table`] reads.
+fn bounds_to_table<S: serde::Serializer>(
+    bounds: &[Bound],
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    serializer.collect_map(
+        bounds
+            .iter()
+            .map(|b| (b.variable.key(), [b.lower, b.upper])),
+    )
+}
+
+/// Fixed values as the table [`fix_table`] reads.
+fn fix_to_table<S: serde::Serializer>(fix: &[Fixed], serializer: S) -> Result<S::Ok, S::Error> {
+    serializer.collect_map(fix.iter().map(|f| (f.variable.key(), f.value)))
+}
+
 /// `fix = { extension_amplitude = 0.25 }`.
 fn fix_table<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<Vec<Fixed>, D::Error> {
     use serde::Deserialize;
@@ -612,4 +723,58 @@ pub fn deprecated_names() -> Vec<(&'static str, &'static str)> {
             .map(|v| (v.name(), v.key())),
     );
     names
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_options_of_settings_make_the_same_settings() {
+        let given: ModelOptions = serde_json::from_str(
+            r#"{"power": "distributed", "wake": "lifting-line", "time_steps": 60, "strips": 8,
+                "sigma_max_deg": 20, "wing_mass_kg": 0.02, "lift_scale": 1.1,
+                "high_angle_drag_45": 1.2}"#,
+        )
+        .unwrap();
+        let settings = given.settings().unwrap();
+        let again = ModelOptions::of(&settings);
+        assert_eq!(again.settings().unwrap(), settings);
+        // Every option with a value in the settings is given; the files are not.
+        assert_eq!(again.time_steps, Some(60));
+        assert_eq!(again.high_angle_lift_peak, None);
+        assert_eq!((again.bird.as_ref(), again.polar.as_ref()), (None, None));
+        let defaults = ModelOptions::of(&ModelSettings::default());
+        assert_eq!(defaults.settings().unwrap(), ModelSettings::default());
+
+        let solver = SolverOptions {
+            accuracy: Some(1e-8),
+            ..Default::default()
+        }
+        .settings()
+        .unwrap();
+        assert_eq!(SolverOptions::of(&solver).settings().unwrap(), solver);
+    }
+
+    #[test]
+    fn the_options_of_a_problem_make_the_same_problem() {
+        for text in [
+            "{}",
+            r#"{"levels": 2, "intersection": true, "frequency_ceiling": "none"}"#,
+            r#"{"start_design": "sobol", "sobol_starts": 9, "sobol_seed": 3,
+                "fix": {"extension_amplitude": 0.25}, "bounds": {"downstroke_share": [0.4, 0.6]}}"#,
+            r#"{"fix": {"downstroke_share": 0.45}, "bounds": {"frequency_hz": [4, 8]}}"#,
+        ] {
+            let spec = serde_json::from_str::<ProblemOptions>(text)
+                .unwrap()
+                .spec()
+                .unwrap();
+            let again = ProblemOptions::of(&spec);
+            assert_eq!(again.spec().unwrap(), spec, "{text}");
+            // Through the keywords' JSON, as the Python package passes them back.
+            let json = serde_json::to_value(&again).unwrap();
+            let read: ProblemOptions = serde_json::from_value(json).unwrap();
+            assert_eq!(read.spec().unwrap(), spec, "{text}");
+        }
+    }
 }

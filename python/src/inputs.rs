@@ -128,6 +128,39 @@ impl Bird {
         self.bird == other.bird
     }
 
+    /// A field by its bird-file key: `bird.body_mass_kg`.
+    fn __getattr__(&self, py: Python<'_>, key: &str) -> PyResult<Py<PyAny>> {
+        let value = serde_json::to_value(&*self.bird).map_err(|e| crate::failure(e.to_string()))?;
+        match value.get(key) {
+            Some(field) => to_python(py, field),
+            None => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+                "a Bird has no field `{key}`{}",
+                wingbeat::options::did_you_mean(
+                    key,
+                    value
+                        .as_object()
+                        .into_iter()
+                        .flat_map(|m| m.keys().map(String::as_str))
+                )
+            ))),
+        }
+    }
+
+    // Frozen: a copy may be the object itself (pandas deep-copies a frame's `attrs`).
+    fn __copy__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    fn __deepcopy__(slf: Py<Self>, _memo: &Bound<'_, PyAny>) -> Py<Self> {
+        slf
+    }
+
+    /// Pickled as its numbers, made again by `Bird.from_dict`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Py<PyAny>,))> {
+        let from_dict = py.get_type::<Self>().getattr("from_dict")?;
+        Ok((from_dict, (self.to_dict(py)?,)))
+    }
+
     /// Its name.
     #[getter]
     fn name(&self) -> String {
@@ -143,6 +176,11 @@ impl Bird {
 }
 
 impl Bird {
+    /// The object for a bird the library holds.
+    pub(crate) fn wrap(bird: Arc<wingbeat::physics::Bird>) -> Self {
+        Self { bird }
+    }
+
     fn from_value(value: &serde_json::Value, source: &str) -> PyResult<Self> {
         let bird = wingbeat::input::bird_from_value(value, source).map_err(|e| raised(e.into()))?;
         Ok(Self {
@@ -179,6 +217,13 @@ pub(crate) struct Polar {
     polar: Arc<wingbeat::physics::Polar>,
 }
 
+impl Polar {
+    /// The object for a polar the library holds.
+    pub(crate) fn wrap(polar: Arc<wingbeat::physics::Polar>) -> Self {
+        Self { polar }
+    }
+}
+
 #[pymethods]
 impl Polar {
     /// The built-in polar.
@@ -212,6 +257,19 @@ impl Polar {
             .map(|(key, _)| *key)
             .zip(values)
             .collect()
+    }
+
+    /// The same table: a polar is compared as the object it was read into.
+    fn __eq__(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.polar, &other.polar)
+    }
+
+    fn __copy__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    fn __deepcopy__(slf: Py<Self>, _memo: &Bound<'_, PyAny>) -> Py<Self> {
+        slf
     }
 
     fn __repr__(&self) -> String {

@@ -67,8 +67,8 @@ impl Fields {
                 path: e.location.clone(),
                 ..Self::default()
             },
-            wingbeat::Error::QueryRefused(_) => Self {
-                key: Some("sql".into()),
+            wingbeat::Error::QueryRefused(refusal) => Self {
+                key: Some(if refusal.parameters { "params" } else { "sql" }.into()),
                 ..Self::default()
             },
             wingbeat::Error::NotFound(NotFound::Sweep { name, database }) => Self {
@@ -243,6 +243,9 @@ pub(crate) struct CallOptions {
     pub solver: SolverOptions,
     pub bird: Option<Arc<wingbeat::physics::Bird>>,
     pub polar: Option<Arc<wingbeat::physics::Polar>>,
+    /// The keywords given, as given (the model's, the problem's and the solver's): what a
+    /// result's settings keep exactly, so that passing them back gives the same numbers.
+    pub given: serde_json::Map<String, serde_json::Value>,
 }
 
 /// Which option set a keyword belongs to.
@@ -281,6 +284,7 @@ pub(crate) fn call_options(
 ) -> PyResult<CallOptions> {
     let mut sets: [serde_json::Map<String, serde_json::Value>; 3] = Default::default();
     let (mut bird, mut polar) = (None, None);
+    let mut given = serde_json::Map::new();
     for (k, v) in options.into_iter().flat_map(|d| d.iter()) {
         let key: String = k.extract()?;
         if v.is_none() {
@@ -295,7 +299,9 @@ pub(crate) fn call_options(
                         .iter()
                         .position(|s| *s == set)
                         .expect("a set");
-                    sets[slot].insert(key.clone(), to_json(&v, &key)?);
+                    let value = to_json(&v, &key)?;
+                    given.insert(key.clone(), value.clone());
+                    sets[slot].insert(key.clone(), value);
                 }
                 None => {
                     let mut known: Vec<&str> = vec!["bird", "polar"];
@@ -308,9 +314,15 @@ pub(crate) fn call_options(
                             known.extend(keys.iter().map(|k| k.key));
                         }
                     }
+                    let mut seen = std::collections::HashSet::new();
+                    known.retain(|k| seen.insert(*k));
                     return Err(refused_argument(
                         &key,
-                        format!("unknown keyword; this call takes {}", known.join(", ")),
+                        format!(
+                            "unknown keyword{}; this call takes {}",
+                            wingbeat::options::did_you_mean(&key, known.iter().copied()),
+                            known.join(", ")
+                        ),
                     ));
                 }
             },
@@ -323,6 +335,7 @@ pub(crate) fn call_options(
         solver: read_set(solver)?,
         bird,
         polar,
+        given,
     })
 }
 
@@ -401,6 +414,13 @@ pub(crate) fn runtime() -> PyResult<tokio::runtime::Runtime> {
         .map_err(|e| failure(e.to_string()))
 }
 
+/// `" (did you mean `x`?)"` where one of `known` is close to `given`, else `""`: the library's
+/// one rule for suggestions, for the package's own keyword checks.
+#[pyfunction]
+fn did_you_mean(given: &str, known: Vec<String>) -> String {
+    wingbeat::options::did_you_mean(given, known.iter().map(String::as_str))
+}
+
 /// Every option as a dict (key, set, flag, doc, axis), for the package's signatures and
 /// docstrings.
 fn option_table(py: Python<'_>) -> PyResult<Py<PyList>> {
@@ -431,6 +451,7 @@ fn option_table(py: Python<'_>) -> PyResult<Py<PyList>> {
 fn _wingbeat(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_function(wrap_pyfunction!(register_exceptions, m)?)?;
+    m.add_function(wrap_pyfunction!(did_you_mean, m)?)?;
     m.add_class::<inputs::Bird>()?;
     m.add_class::<inputs::Polar>()?;
     m.add_function(wrap_pyfunction!(model::evaluate, m)?)?;
@@ -447,6 +468,9 @@ fn _wingbeat(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(store::query, m)?)?;
     m.add_function(wrap_pyfunction!(store::report, m)?)?;
     m.add_function(wrap_pyfunction!(store::plot, m)?)?;
+    m.add_function(wrap_pyfunction!(store::check, m)?)?;
+    m.add_function(wrap_pyfunction!(store::pull, m)?)?;
+    m.add_function(wrap_pyfunction!(store::upgrade, m)?)?;
     m.add("TRACE_COLUMNS", wingbeat::commands::TRACE_COLUMNS.to_vec())?;
     m.add(
         "KINEMATICS",

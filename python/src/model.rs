@@ -69,14 +69,50 @@ pub(crate) fn model_of(options: &CallOptions) -> PyResult<Arc<Model>> {
     Ok(model)
 }
 
-/// What made a result: the model's settings, the bird's name and the package's version (a
-/// result's `settings`).
-pub(crate) fn model_provenance(model: &Model) -> serde_json::Value {
-    serde_json::json!({
-        "model": model.settings(),
-        "bird": model.bird().name,
-        "version": wingbeat::store::PROGRAM_VERSION,
-    })
+/// What made a result, as the keywords that make it again (a result's `settings`): every
+/// model keyword (what was given, as given; the rest at the value the model used), `bird` as a
+/// `Bird` and `polar` as the `Polar` given (None for the built-in one), and for a solve every
+/// problem and solver keyword the same way. `**settings` passed back gives the same numbers.
+pub(crate) fn keyword_settings<'py>(
+    py: Python<'py>,
+    options: &CallOptions,
+    model: &Model,
+    solve: Option<(
+        &wingbeat::optimise::ProblemSpec,
+        &wingbeat::optimise::SolverSettings,
+    )>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use wingbeat::options::{ModelOptions, ProblemOptions, SolverOptions};
+    let json = |value: Result<serde_json::Value, serde_json::Error>| match value {
+        Ok(serde_json::Value::Object(map)) => Ok(map),
+        Ok(_) => Err(failure("an option set is not a table")),
+        Err(e) => Err(failure(e.to_string())),
+    };
+    let mut made = json(serde_json::to_value(ModelOptions::of(model.settings())))?;
+    if let Some((spec, solver)) = solve {
+        made.extend(json(serde_json::to_value(ProblemOptions::of(spec)))?);
+        made.extend(json(serde_json::to_value(SolverOptions::of(solver)))?);
+    }
+    // A model keyword given stays as given: a value through radians and back may not
+    // round-trip. (The problem's are kept whole: given bounds are only some of the box.)
+    for (key, value) in &options.given {
+        if ModelOptions::KEYS.iter().any(|k| k.key == key) {
+            made.insert(key.clone(), value.clone());
+        }
+    }
+    let dict = crate::to_python(py, &serde_json::Value::Object(made))?
+        .into_bound(py)
+        .cast_into::<PyDict>()?;
+    let bird = options
+        .bird
+        .clone()
+        .unwrap_or_else(|| Arc::clone(crate::inputs::pigeon()));
+    dict.set_item("bird", crate::inputs::Bird::wrap(bird))?;
+    dict.set_item(
+        "polar",
+        options.polar.clone().map(crate::inputs::Polar::wrap),
+    )?;
+    Ok(dict)
 }
 
 /// One wingbeat in user units, checked: its condition and kinematics. `row` names the row of a
@@ -138,36 +174,60 @@ pub(crate) fn evaluate<'py>(
     let (condition, variables, beat) = wingbeat_at(values, None).map_err(raised)?;
     let model = model_of(&options)?;
     let (evaluation, budget) = commands::evaluate(&model, &condition, &beat);
+    // Every variable, asymmetry too, and pairs as components: the keys of a table's columns.
     let fields = commands::eval_fields(
         &model,
         &condition,
         (climb_deg, variables),
-        &commands::shown_variables([&variables]),
+        &[true; VARIABLE_COUNT],
         &evaluation,
         &budget,
     );
-    // The keys made once: a loop of evaluations pays little more than the evaluations.
-    static KEYS: pyo3::sync::PyOnceLock<Vec<(&'static str, Py<PyString>)>> =
-        pyo3::sync::PyOnceLock::new();
-    let keys = KEYS.get_or_init(py, || {
-        fields
-            .iter()
-            .map(|(key, _)| (*key, PyString::new(py, key).unbind()))
-            .collect()
+    let scalars = fields.into_iter().flat_map(|(key, field)| match field {
+        Field::Pair(p) => [
+            Some((Key::Component(key, 'x'), Field::Number(p[0]))),
+            Some((Key::Component(key, 'z'), Field::Number(p[1]))),
+        ],
+        other => [Some((Key::Whole(key), other)), None],
     });
+    let scalars = scalars.flatten();
+    // The keys made once: a loop of evaluations pays little more than the evaluations.
+    static KEYS: pyo3::sync::PyOnceLock<Vec<Py<PyString>>> = pyo3::sync::PyOnceLock::new();
     let dict = PyDict::new(py);
-    for (i, (key, field)) in fields.into_iter().enumerate() {
-        let key = match keys.get(i) {
-            Some((made, object)) if *made == key => object.bind(py).clone(),
-            _ => PyString::new(py, key),
+    let mut made = KEYS.get(py).is_none().then(Vec::new);
+    for (i, (key, field)) in scalars.enumerate() {
+        let name = match KEYS.get(py).and_then(|keys| keys.get(i)) {
+            Some(object) => object.bind(py).clone(),
+            None => PyString::new(py, &key.text()),
         };
+        if let Some(made) = made.as_mut() {
+            made.push(name.clone().unbind());
+        }
         match field {
-            Field::Number(x) => dict.set_item(key, x)?,
-            Field::Pair(p) => dict.set_item(key, PyList::new(py, p)?)?,
-            Field::Text(t) => dict.set_item(key, PyString::intern(py, t))?,
+            Field::Number(x) => dict.set_item(name, x)?,
+            Field::Pair(p) => dict.set_item(name, PyList::new(py, p)?)?,
+            Field::Text(t) => dict.set_item(name, PyString::intern(py, t))?,
         }
     }
+    if let Some(made) = made {
+        let _ = KEYS.get_or_init(py, || made);
+    }
     Ok(dict.into_any().unbind())
+}
+
+/// A result's key: a field's, or one component of a pair's.
+enum Key {
+    Whole(&'static str),
+    Component(&'static str, char),
+}
+
+impl Key {
+    fn text(&self) -> String {
+        match self {
+            Key::Whole(key) => (*key).to_string(),
+            Key::Component(key, axis) => commands::pair_component_key(key, *axis),
+        }
+    }
 }
 
 /// The rows of a packed table: `INPUT_COLUMNS` columns of `rows` native-endian doubles each,
@@ -254,9 +314,8 @@ pub(crate) fn evaluate_table<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(Py<PyAny>, Py<PyAny>)> {
     let (inputs, model, threads) = table_work(table, rows, threads, options)?;
-    // Every row has the same columns: an asymmetry's where any row has one.
-    let variables: Vec<_> = inputs.iter().map(variables_of).collect();
-    let shown = commands::shown_variables(&variables);
+    // Every variable, asymmetry too: the columns do not depend on the values.
+    let shown = [true; VARIABLE_COUNT];
     let evaluated = py
         .detach(|| {
             in_parallel(&inputs, threads, |row, values| {
@@ -434,8 +493,8 @@ pub(crate) fn draw_stored(
         .map_err(raised)
 }
 
-/// The settings a call's options make (a result's `settings`): the model's, the bird's name
-/// and the version.
+/// The settings a call's options make (a result's `settings`): every model keyword, the bird
+/// and the polar ([`keyword_settings`]).
 #[pyfunction]
 #[pyo3(signature = (options=None))]
 pub(crate) fn settings<'py>(
@@ -444,7 +503,9 @@ pub(crate) fn settings<'py>(
 ) -> PyResult<Py<PyAny>> {
     let options = call_options(options, MODEL_SETS)?;
     let model = model_of(&options)?;
-    crate::to_python(py, &model_provenance(&model))
+    Ok(keyword_settings(py, &options, &model, None)?
+        .into_any()
+        .unbind())
 }
 
 /// Seconds a plain Rust loop takes over the wingbeats of `table` on one thread, building the

@@ -2,7 +2,7 @@
 //! every start, as `solve --json` gives it.
 
 use crate::model::model_of;
-use crate::{call_options, failure, interruptible, raised, to_python};
+use crate::{call_options, interruptible, raised, to_python};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -15,7 +15,7 @@ use wingbeat::physics::FlightCondition;
 const SOLVE_SETS: &[&str] = &["model", "problem", "solver"];
 
 /// `solve` of `conditions` (a list of `(speed_mps, climb_deg)`): `{"results": [solve --json's
-/// object per condition], "settings": {model, problem, solver, bird, version}}`. Ctrl-C stops
+/// object per condition], "settings": every keyword that makes it again}`. Ctrl-C stops
 /// the starts not yet begun and raises `KeyboardInterrupt`; nothing partial is returned.
 #[pyfunction]
 #[pyo3(signature = (conditions, starts=None, threads=2.0, options=None))]
@@ -42,9 +42,8 @@ pub(crate) fn solve<'py>(
         wingbeat::commands::problem(&options.problem, &options.solver, starts.as_deref())
             .map_err(raised)?;
     let model = model_of(&options)?;
-    let mut provenance = crate::model::model_provenance(&model);
-    provenance["problem"] = serde_json::to_value(&spec).map_err(|e| failure(e.to_string()))?;
-    provenance["solver"] = serde_json::to_value(settings).map_err(|e| failure(e.to_string()))?;
+    let provenance =
+        crate::model::keyword_settings(py, &options, &model, Some((&spec, &settings)))?;
 
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
@@ -78,6 +77,11 @@ pub(crate) fn solve<'py>(
             ));
         }
     };
-    let value = serde_json::json!({ "results": results, "settings": provenance });
-    to_python(py, &value)
+    let out = PyDict::new(py);
+    out.set_item(
+        "results",
+        to_python(py, &serde_json::Value::Array(results))?,
+    )?;
+    out.set_item("settings", provenance)?;
+    Ok(out.into_any().unbind())
 }

@@ -173,16 +173,25 @@ fn runtime_block<T, F: std::future::Future<Output = wingbeat::Result<T>>>(
     runtime.block_on(make())
 }
 
+/// One of the library's database commands on the location `db` names, without the GIL.
+fn at_location<T: Send>(
+    py: Python<'_>,
+    db: &str,
+    work: impl AsyncFnOnce(&Location) -> wingbeat::Result<T> + Send,
+) -> PyResult<T> {
+    let location = location(db)?;
+    let runtime = runtime()?;
+    py.detach(|| runtime.block_on(work(&location)))
+        .map_err(raised)
+}
+
 /// A read of the store without the GIL.
 fn reading<T: Send>(
     py: Python<'_>,
     db: &str,
     work: impl AsyncFnOnce(&Store) -> wingbeat::Result<T> + Send,
 ) -> PyResult<T> {
-    let location = location(db)?;
-    let runtime = runtime()?;
-    py.detach(|| runtime.block_on(Store::reading(&location, work)))
-        .map_err(raised)
+    at_location(py, db, async |at: &Location| Store::reading(at, work).await)
 }
 
 /// `status`: `sweep status`'s rows as dicts (one sweep, or every sweep).
@@ -201,6 +210,72 @@ pub(crate) fn status(py: Python<'_>, db: String, name: Option<String>) -> PyResu
         }
     })?;
     let value = serde_json::to_value(&statuses).map_err(|e| failure(e.to_string()))?;
+    to_python(py, &value)
+}
+
+/// `check`: what `db check` finds, as a dict: `whole`, SQLite's `integrity` findings (and
+/// whether it ran), what was `unreadable`, and each sweep's `problems` and `notes`.
+#[pyfunction]
+pub(crate) fn check(py: Python<'_>, db: String) -> PyResult<Py<PyAny>> {
+    let report = at_location(py, &db, async |at: &Location| {
+        commands::check_database(at).await
+    })?;
+    let sweeps: Vec<serde_json::Value> = report
+        .sweeps
+        .iter()
+        .map(|s| {
+            serde_json::json!({
+                "name": s.name, "jobs": s.jobs, "solutions": s.solutions,
+                "problems": s.problems, "notes": s.notes,
+            })
+        })
+        .collect();
+    let value = serde_json::json!({
+        "database": location(&db)?.to_string(),
+        "whole": report.is_whole(),
+        "integrity_checked": report.integrity_checked,
+        "integrity": report.integrity,
+        "unreadable": report.unreadable,
+        "sweeps": sweeps,
+    });
+    to_python(py, &value)
+}
+
+/// `pull`: `db pull`, every sweep of `source` (or those named) copied into the SQLite file
+/// `into`; what was copied, and from a damaged source what could not be read.
+#[pyfunction]
+#[pyo3(signature = (source, into, sweeps=None))]
+pub(crate) fn pull(
+    py: Python<'_>,
+    source: String,
+    into: PathBuf,
+    sweeps: Option<Vec<String>>,
+) -> PyResult<Py<PyAny>> {
+    let target = Location::Sqlite(into);
+    let names = sweeps.unwrap_or_default();
+    let summary = at_location(py, &source, async |from: &Location| {
+        commands::pull_database(from, &target, &names).await
+    })?;
+    let value = serde_json::json!({
+        "sweeps_copied": summary.sweeps,
+        "jobs_changed": summary.jobs_changed,
+        "solutions_added": summary.solutions_added,
+        "unreadable": summary.unreadable,
+    });
+    to_python(py, &value)
+}
+
+/// `upgrade`: `db upgrade`, the schema brought up to date; how many solutions stored without
+/// an energy budget or a checksum were given one.
+#[pyfunction]
+pub(crate) fn upgrade(py: Python<'_>, db: String) -> PyResult<Py<PyAny>> {
+    let done = at_location(py, &db, async |at: &Location| {
+        commands::upgrade_database(at).await
+    })?;
+    let value = serde_json::json!({
+        "budgets_filled": done.budgets_filled,
+        "checksums_filled": done.checksums_filled,
+    });
     to_python(py, &value)
 }
 

@@ -55,10 +55,32 @@ def cli(pytestconfig):
     return run
 
 
+def _in_package_keys(value):
+    """The command line's JSON in the package's keys: pairs as their components
+    (`residual_n` as `residual_x_n`, `residual_z_n`) and every wingbeat with its asymmetry."""
+    import wingbeat
+
+    if isinstance(value, list):
+        return [_in_package_keys(v) for v in value]
+    if not isinstance(value, dict):
+        return value
+    out = {}
+    for key, item in value.items():
+        name, _, unit = key.rpartition("_")
+        if isinstance(item, list) and len(item) == 2 and f"{name}_x_{unit}" in wingbeat.OUTPUT_KEYS:
+            out[f"{name}_x_{unit}"], out[f"{name}_z_{unit}"] = item
+        else:
+            out[key] = _in_package_keys(item)
+    if "frequency_hz" in out:
+        for key, paper in wingbeat.PAPER_ASYMMETRY.items():
+            out.setdefault(key, paper)
+    return out
+
+
 @pytest.fixture(scope="session")
 def cli_json(cli):
-    """`wingbeat ARGS --json` parsed."""
-    return lambda *args: json.loads(cli(*args, "--json").stdout)
+    """`wingbeat ARGS --json` parsed, in the package's keys (`_in_package_keys`)."""
+    return lambda *args: _in_package_keys(json.loads(cli(*args, "--json").stdout))
 
 
 FAST = {

@@ -121,9 +121,11 @@ def test_each_old_name_alone_works_with_its_warning(call, old):
 def test_results_carry_their_settings_and_the_version():
     result = wingbeat.evaluate(**STIFF_WING, time_steps=100)
     assert result.version == wingbeat.__version__ and wingbeat.__version__
-    assert result.settings["model"]["time_steps"] == 100
-    assert result.settings["bird"] == wingbeat.Bird.pigeon().name
+    assert result.settings["time_steps"] == 100 and result.settings["strips"] == 32
+    assert result.settings["bird"] == wingbeat.Bird.pigeon() and result.settings["polar"] is None
     assert result.settings == wingbeat.settings(time_steps=100)
+    model_keys = {k for k, o in wingbeat.OPTIONS.items() if o["set"] == "model"}
+    assert set(result.settings) == model_keys
 
 
 def test_arrays_broadcast_into_a_table_computed_in_rust_to_the_bit():
@@ -133,8 +135,8 @@ def test_arrays_broadcast_into_a_table_computed_in_rust_to_the_bit():
     assert isinstance(frame, pandas.DataFrame) and len(frame) == 4
     for i, row in frame.iterrows():
         one = wingbeat.evaluate(**{**STIFF_WING, "speed_mps": speeds[i], "stroke_plane_deg": [-10, -5, 0, 5][i]})
-        assert row["power_w"] == one["power_w"] and row["residual_x_n"] == one["residual_n"][0]
-        assert row["residual_z_n"] == one["residual_n"][1] and row["power_mode"] == "point"
+        assert row.to_dict() == one, "a table's row and a scalar result have the same keys and values"
+        assert row["power_mode"] == "point"
     assert frame.attrs["version"] == wingbeat.__version__
     # Threads change nothing but the time.
     single = wingbeat.evaluate(**{**STIFF_WING, "speed_mps": speeds}, threads=1)
@@ -147,7 +149,7 @@ def test_arrays_without_pandas_give_a_dict_of_arrays(monkeypatch):
     table = wingbeat.evaluate(**{**STIFF_WING, "frequency_hz": np.linspace(4, 8, 5)})
     assert isinstance(table, dict) and isinstance(table["power_w"], np.ndarray)
     assert table["power_w"].shape == (5,) and list(table["frequency_hz"]) == list(np.linspace(4, 8, 5))
-    assert table.settings["model"]["power"] == "point"
+    assert table.settings["power"] == "point"
 
 
 def test_a_bad_row_of_an_array_is_named():
@@ -254,7 +256,7 @@ def test_traces_of_many_wingbeats_are_one_long_table():
         ({"bird": 3}, "bird", "a path or a wingbeat.Bird"),
         ({"speed_mps": "fast"}, "speed_mps", ""),
         ({"colour": 3}, "colour", "unknown keyword"),
-        ({"levels": 2}, "levels", "unknown keyword"),
+        ({"levles": 2}, "levles", "unknown keyword"),
     ],
 )
 def test_every_bad_value_raises_input_error_naming_its_argument(change, argument, allowed):
@@ -314,29 +316,29 @@ ASYMMETRIC = dict(elevation_offset_deg=8, pronation_offset_deg=-5, downstroke_sh
 @pytest.mark.parametrize("model", [{}, {"power": "distributed"}])
 def test_the_asymmetry_is_taken_by_keyword_as_eval_takes_its_flags(cli_json, model):
     # The paper's values where not given; given, the command line's numbers to the bit, and the
-    # result carries the asymmetry's keys where it is not the paper's.
+    # result carries the asymmetry's keys whatever their values.
     assert wingbeat.PAPER_ASYMMETRY == dict(elevation_offset_deg=0, pronation_offset_deg=0, downstroke_share=0.5)
     paper = wingbeat.evaluate(**STIFF_WING, **model)
-    assert not set(wingbeat.ASYMMETRY) & set(paper)
+    assert {k: paper[k] for k in wingbeat.ASYMMETRY} == wingbeat.PAPER_ASYMMETRY
     assert wingbeat.evaluate(**STIFF_WING, **wingbeat.PAPER_ASYMMETRY, **model) == paper
     ours = wingbeat.evaluate(**STIFF_WING, **ASYMMETRIC, **model)
     assert ours == cli_json("eval", *cli_args({**STIFF_WING, **ASYMMETRIC}, **model))
     assert {k: ours[k] for k in wingbeat.ASYMMETRY} == ASYMMETRIC
     assert ours["power_w"] != paper["power_w"]
     share_only = wingbeat.evaluate(**STIFF_WING, downstroke_share=0.6, **model)
-    assert [k for k in wingbeat.ASYMMETRY if k in share_only] == ["downstroke_share"]
+    assert {k: share_only[k] for k in wingbeat.ASYMMETRY} == {**wingbeat.PAPER_ASYMMETRY, "downstroke_share": 0.6}
 
 
 def test_an_array_of_asymmetries_is_a_table_of_the_scalar_results():
     shares = np.array([0.4, 0.5, 0.6])
     table = wingbeat.evaluate(**STIFF_WING, downstroke_share=shares, elevation_offset_deg=[0, 5, 10])
-    # Every row has the columns of the asymmetry any row has (the paper's share among them).
+    # Every row has every asymmetry column, whatever the values.
     assert list(table["downstroke_share"]) == list(shares)
-    assert "pronation_offset_deg" not in table
+    assert list(table["pronation_offset_deg"]) == [0, 0, 0]
     for i, share in enumerate(shares):
         one = wingbeat.evaluate(**STIFF_WING, downstroke_share=share, elevation_offset_deg=5 * i)
         assert table["power_w"][i] == one["power_w"]
-    assert "downstroke_share" not in wingbeat.evaluate(**{**STIFF_WING, "speed_mps": [6, 13.6]})
+    assert list(wingbeat.evaluate(**{**STIFF_WING, "speed_mps": [6, 13.6]})["downstroke_share"]) == [0.5, 0.5]
     with pytest.raises(wingbeat.InputError, match="downstroke_share") as refused:
         wingbeat.evaluate(**STIFF_WING, downstroke_share=[0.5, 0.95])
     assert "row 1" in str(refused.value) and "0.1 to 0.9" in str(refused.value)

@@ -17,8 +17,8 @@ def test_solve_is_solve_json_to_the_bit(cli_json):
     theirs = cli_json("solve", "--speed", 16, "--levels", 2)
     assert ours == theirs
     assert len(ours["runs"]) == 32 and ours["global"]["class"] == "global"
-    assert ours.settings["problem"]["levels"] == 2 and ours.version == wingbeat.__version__
-    assert "accuracy" in str(ours.settings["solver"]) or ours.settings["solver"]
+    assert ours.settings["levels"] == 2 and ours.version == wingbeat.__version__
+    assert ours.settings["accuracy"] == 1e-10 and ours.settings["time_steps"] == 400
 
 
 def test_runs_are_a_table_and_an_optimum_feeds_back_into_evaluate():
@@ -29,7 +29,7 @@ def test_runs_are_a_table_and_an_optimum_feeds_back_into_evaluate():
     best = solution["global"]
     again = wingbeat.evaluate(speed_mps=10, **{k: best[k] for k in wingbeat.KINEMATICS})
     assert again["power_w"] == pytest.approx(best["power_w"], rel=1e-12)
-    assert abs(again["residual_n"][0]) < 1e-6 and abs(again["residual_n"][1]) < 1e-6
+    assert abs(again["residual_x_n"]) < 1e-6 and abs(again["residual_z_n"]) < 1e-6
 
 
 def test_arrays_of_conditions_are_one_solve_each():
@@ -117,15 +117,63 @@ def test_ctrl_c_interrupts_a_solve_within_a_second_and_returns_nothing_partial()
 
 
 def test_a_freed_asymmetry_feeds_back_into_evaluate_and_draw():
-    # A problem that frees the share carries it in its runs; the optimum re-evaluates to its
-    # stored power with the same keys.
+    # A problem that frees the share carries it in its runs, with the paper's offsets; the
+    # optimum re-evaluates to its stored power with the same keys.
     solution = wingbeat.solve(speed_mps=10, bounds={"downstroke_share": [0.35, 0.65]},
                               start_design="sobol", sobol_starts=4)
     best = solution.best
-    assert best is not None and "downstroke_share" in best and "elevation_offset_deg" not in best
+    assert best is not None and best["elevation_offset_deg"] == 0 and best["pronation_offset_deg"] == 0
     beat = {k: best[k] for k in ("speed_mps", *wingbeat.KINEMATICS, *wingbeat.ASYMMETRY) if k in best}
     beat["speed_mps"] = 10
     again = wingbeat.evaluate(**beat)
     assert abs(again["power_w"] - best["power_w"]) <= 1e-9 * best["power_w"]
     assert again["downstroke_share"] == best["downstroke_share"]
     assert f"τ {best['downstroke_share']:.2f}" in wingbeat.draw(**beat, phases=2)
+
+
+COARSE = dict(levels=2, time_steps=60, strips=8)
+
+
+def test_every_key_a_result_has_passes_back_and_outputs_are_ignored_by_name():
+    solution = wingbeat.solve(speed_mps=10, starts=[0, 9, 20], **COARSE)
+    best = solution.best
+    # The optimum of a coarse solve, re-evaluated with its settings, is its own power.
+    again = wingbeat.evaluate(speed_mps=solution["speed_mps"], **solution.settings, **best)
+    assert again["power_w"] == pytest.approx(best["power_w"], rel=1e-12)
+    assert wingbeat.evaluate(**again, **again.settings) == again
+    # A run feeds `draw` and `trace` as it is (the issue's `draw(speed_mps=10, **run)`).
+    run = solution.runs.iloc[0].to_dict() if wingbeat._common._pandas() else solution["runs"][0]
+    assert wingbeat.draw(speed_mps=10, **run, phases=1).startswith("<svg")
+    trace = wingbeat.trace(speed_mps=10, **run, **solution.settings)
+    assert len(trace) == COARSE["time_steps"]
+    # A solve's result and settings give the same solve again.
+    assert wingbeat.solve(**solution, **solution.settings, starts=[0, 9, 20]) == solution
+    # Every key a result has is an input, a setting or a named output.
+    inputs = {"speed_mps", "climb_deg", *wingbeat.KINEMATICS, *wingbeat.ASYMMETRY}
+    keys = set(again) | set(best) | set(solution)
+    table = wingbeat.evaluate(**{**again, "speed_mps": [8, 10]})
+    keys |= set(table.keys() if isinstance(table, dict) else table.columns)
+    assert keys - inputs - set(wingbeat.OUTPUT_KEYS) == set()
+    assert set(table.keys() if isinstance(table, dict) else table.columns) == set(again)
+    # solve finds the wingbeat: a variable passed to it is refused with the way to hold it.
+    with pytest.raises(wingbeat.InputError, match=r"fix=\{'frequency_hz': value\}"):
+        wingbeat.solve(speed_mps=10, frequency_hz=8, **COARSE)
+
+
+def test_settings_use_the_keywords_names_and_reproduce_a_sobol_solve_with_a_fixed_variable():
+    solution = wingbeat.solve(speed_mps=12, start_design="sobol", sobol_starts=3, sobol_seed=7,
+                              fix={"extension_amplitude": 0.5}, sigma_max_deg=10,
+                              bird=wingbeat.Bird.pigeon().replace(body_mass_kg=0.45),
+                              time_steps=60, strips=8)
+    settings = solution.settings
+    option_keys = set(wingbeat.OPTIONS)
+    assert set(settings) == option_keys, set(settings) ^ option_keys
+    assert settings["fix"] == {"extension_amplitude": 0.5} and settings["sobol_seed"] == 7
+    assert settings["sigma_max_deg"] == 10 and settings["bird"].body_mass_kg == 0.45
+    assert set(settings["bounds"]) == set(wingbeat.KINEMATICS)
+    assert wingbeat.solve(**solution, **settings) == solution
+    # An asymmetry variable a problem frees is in its bounds; the others keep the paper's.
+    freed = wingbeat.solve(speed_mps=12, bounds={"downstroke_share": [0.4, 0.6]}, starts=[0],
+                           time_steps=60, strips=8)
+    assert set(freed.settings["bounds"]) == {*wingbeat.KINEMATICS, "downstroke_share"}
+    assert wingbeat.solve(**freed, **freed.settings, starts=[0]) == freed

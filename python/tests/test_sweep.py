@@ -16,6 +16,9 @@ import pytest
 import wingbeat
 from conftest import FAST
 
+KINEMATICS_AT_10 = dict(frequency_hz=5.1, elevation_amplitude_deg=36, pronation_amplitude_deg=20,
+                        stroke_plane_deg=-10, extension_amplitude=1)
+
 
 def test_a_sweep_round_trip_and_its_results_in_pandas(cli, fast_sweep, tmp_path):
     db = tmp_path / "fast.db"
@@ -149,7 +152,8 @@ def test_ctrl_c_stops_a_sweep_within_a_second_says_how_to_resume_and_it_resumes(
         wingbeat.run_sweep(long, db=db, progress=False)
     assert time.perf_counter() - begin < 0.5 + 1.0
     message = str(interrupted.value)
-    assert "this run committed" in message and f"wingbeat sweep run {long} --db {db}" in message, message
+    assert "this run committed" in message and f"wingbeat.run_sweep({str(long)!r}, db={str(db)!r})" in message, message
+    assert "--db" not in message
     partial = wingbeat.query("SELECT COUNT(*) AS n FROM jobs WHERE state = 'done'", db=db)["n"][0]
     assert f"committed {partial} done" in message
     assert wingbeat.query("SELECT COUNT(*) AS n FROM jobs WHERE state = 'running'", db=db)["n"][0] == 0
@@ -222,3 +226,102 @@ def test_a_missing_folder_is_named_as_missing(tmp_path):
     with pytest.raises(wingbeat.DatabaseError, match="no-such-folder does not exist") as raised:
         wingbeat.run_sweep(wingbeat.Sweep("missing-folder", speed_mps=[10], levels=1), db=db)
     assert "read-only" not in str(raised.value)
+
+
+def test_query_parameters_are_positional_and_must_match_the_placeholders(tmp_path):
+    db = tmp_path / "fast.db"
+    wingbeat.run_sweep(FAST, db=db, progress=False)
+    with pytest.raises(wingbeat.InputError, match="by position") as refused:
+        wingbeat.query("SELECT * FROM jobs WHERE state = $1", {"state": "done"}, db=db)
+    assert refused.value.key == "params"
+    with pytest.raises(wingbeat.InputError, match="by position"):
+        wingbeat.query("SELECT * FROM jobs WHERE state = $1", "done", db=db)
+    # Too few and too many are refused alike, naming what the query asks for.
+    for params in ([], ["done", 3]):
+        with pytest.raises(wingbeat.InputError) as refused:
+            wingbeat.query("SELECT COUNT(*) AS n FROM jobs WHERE state = $1", params, db=db)
+        assert refused.value.key == "params" and "$1" in str(refused.value), str(refused.value)
+    assert wingbeat.query("SELECT COUNT(*) AS n FROM jobs WHERE state = $1", ("done",), db=db)["n"][0] == 64
+
+
+def test_check_pull_and_upgrade_from_python(tmp_path):
+    db = tmp_path / "fast.db"
+    wingbeat.run_sweep(FAST, db=db, progress=False)
+    report = wingbeat.check(db)
+    assert report["whole"] and report["integrity_checked"] and report["unreadable"] == []
+    assert [(s["name"], s["jobs"], s["problems"]) for s in report["sweeps"]] == [("fast", 64, [])]
+    copy = tmp_path / "copy.db"
+    pulled = wingbeat.pull(db, copy)
+    assert pulled["sweeps_copied"] == 1 and pulled["solutions_added"] == report["sweeps"][0]["solutions"]
+    # Pulled again it duplicates nothing.
+    assert wingbeat.pull(db, copy)["solutions_added"] == 0
+    assert wingbeat.query("SELECT COUNT(*) AS n FROM solutions", db=copy)["n"][0] == pulled["solutions_added"]
+    assert wingbeat.upgrade(copy) == {"budgets_filled": 0, "checksums_filled": 0}
+    with pytest.raises(wingbeat.InputError, match="nowhere"):
+        wingbeat.pull(db, copy, sweeps=["nowhere"])
+
+
+def test_messages_speak_python_not_the_command_line(tmp_path):
+    missing = tmp_path / "missing.db"
+    with pytest.raises(wingbeat.DatabaseError) as raised:
+        wingbeat.status(db=missing)
+    assert "wingbeat.run_sweep" in str(raised.value) and "--db" not in str(raised.value)
+    # A damaged file: the advice is a call of this package, not a shell command.
+    db = tmp_path / "fast.db"
+    wingbeat.run_sweep(FAST, db=db, progress=False)
+    data = bytearray(db.read_bytes())
+    page = 4096
+    for start in range(2 * page, len(data) - page, page):
+        data[start + 100:start + 400] = b"\xff" * 300
+    db.write_bytes(bytes(data))
+    with pytest.raises(wingbeat.DatabaseError) as raised:
+        wingbeat.query("SELECT * FROM solutions", db=db)
+    message = str(raised.value)
+    assert "wingbeat.check(" in message and "wingbeat db" not in message and "--" not in message, message
+    assert not wingbeat.check(db)["whole"]
+
+
+def test_unknown_keywords_suggest_the_closest_name(tmp_path):
+    with pytest.raises(wingbeat.InputError, match="did you mean `levels`") as refused:
+        wingbeat.Sweep("typo", speed_mps=[3], levles=2)
+    assert refused.value.key == "levles"
+    listed = str(refused.value).split("takes ")[1].split(", ")
+    assert len(listed) == len(set(listed)) and "bird" in listed, listed
+    with pytest.raises(wingbeat.InputError, match="did you mean `time_steps`"):
+        wingbeat.evaluate(speed_mps=10, time_step=100, **KINEMATICS_AT_10)
+    # A key of a dict sweep is named by its path in the dict; there is no file line to name.
+    never = tmp_path / "never.db"
+    with pytest.raises(wingbeat.InputError) as refused:
+        wingbeat.run_sweep({**FAST, "grid": {"speed_mps": [6], "climb_dge": 0}}, db=never, progress=False)
+    assert refused.value.key == "grid.climb_deg" and refused.value.line is None
+    assert "missing (is `climb_dge` meant to be `climb_deg`?)" in str(refused.value)
+    with pytest.raises(wingbeat.InputError, match="did you mean `climb_deg`") as refused:
+        wingbeat.run_sweep({**FAST, "grid": {"speed_mps": [6], "climb_deg": 0, "climb_dg": 0}},
+                           db=never, progress=False)
+    assert refused.value.key == "grid.climb_dg"
+    assert not never.exists()
+
+
+def test_a_dict_sweep_takes_bird_and_polar_objects_where_the_file_takes_paths(tmp_path):
+    heavy = wingbeat.Bird.pigeon().replace(body_mass_kg=0.45)
+    db = tmp_path / "objects.db"
+    sweep = {**FAST, "grid": {"speed_mps": [10], "climb_deg": 0},
+             "model": {**FAST["model"], "bird": heavy, "polar": wingbeat.Polar.default()}}
+    wingbeat.run_sweep(sweep, db=db, progress=False)
+    stored = wingbeat.query("SELECT definition_json FROM sweeps", db=db)["definition_json"][0]
+    assert stored["bird"]["body_mass_kg"] == 0.45
+
+
+def test_a_bird_pickles_copies_and_shows_its_fields(tmp_path):
+    import copy
+    import pickle
+    heavy = wingbeat.Bird.pigeon().replace(body_mass_kg=0.45)
+    assert pickle.loads(pickle.dumps(heavy)) == heavy and copy.deepcopy(heavy) == heavy
+    assert heavy.body_mass_kg == 0.45 and heavy != wingbeat.Bird.pigeon()
+    with pytest.raises(AttributeError, match="did you mean `body_mass_kg`"):
+        heavy.body_mass
+    # A frame's settings hold the bird: pandas deep-copies them with the frame.
+    pandas = pytest.importorskip("pandas")
+    frame = wingbeat.evaluate(speed_mps=[8, 10], bird=heavy, **KINEMATICS_AT_10)
+    assert frame.head(1).attrs["settings"]["bird"] == heavy
+    assert copy.deepcopy(frame).attrs["settings"]["bird"] == heavy

@@ -30,6 +30,7 @@ from ._common import (
     DEPRECATED_NAMES,
     KINEMATICS,
     OPTIONS,
+    OUTPUT_KEYS,
     PAPER_ASYMMETRY,
     TRACE_COLUMNS,
     Bird,
@@ -40,7 +41,7 @@ from ._common import (
 )
 from .compute import SVG, Solution, Solutions, draw, evaluate, settings, solve, trace
 from .sweeps import Sweep, retry, run_sweep
-from .store import plot, query, report, status
+from .store import check, plot, pull, query, report, status, upgrade
 
 __all__ = [
     "ASYMMETRY",
@@ -51,14 +52,17 @@ __all__ = [
     "InputError",
     "KINEMATICS",
     "OPTIONS",
+    "OUTPUT_KEYS",
     "PAPER_ASYMMETRY",
     "Polar",
     "SVG",
     "Sweep",
     "TRACE_COLUMNS",
+    "check",
     "draw",
     "evaluate",
     "plot",
+    "pull",
     "query",
     "report",
     "retry",
@@ -67,6 +71,7 @@ __all__ = [
     "solve",
     "status",
     "trace",
+    "upgrade",
 ]
 
 # The public names are the package's, wherever they are defined (tracebacks, reprs, pickles).

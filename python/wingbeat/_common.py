@@ -35,6 +35,23 @@ OPTIONS: Dict[str, Dict[str, Any]] = {o["key"]: o for o in _wingbeat.OPTIONS}
 #: Names of the previous release, still taken with a ``DeprecationWarning``: old -> new.
 DEPRECATED_NAMES: Dict[str, str] = dict(_wingbeat.DEPRECATED_NAMES)
 
+#: The keys a result carries that are not inputs: what a wingbeat's evaluation and a solve's
+#: runs compute. Passed back (``evaluate(**run)``), they are ignored by name.
+OUTPUT_KEYS: frozenset = frozenset(
+    ["power_mode", "induced_mode", "disc_area_m2", "power_w", "aerodynamic_power_w",
+     "inertial_power_w", "min_hand_clearance_m", "flight_power_w", "induced_power_w",
+     "profile_power_w", "aerodynamic_work_w", "energy_deficit_w",
+     "class", "converged", "detail", "evaluations", "gradient_passes", "iterations", "reason",
+     "start_index", "value_passes", "global", "runs"]
+    + [f"{name}{part}" for name, unit in [("required_force", "n"), ("mean_force", "n"),
+                                          ("residual", "n"), ("induced_velocity", "mps")]
+       for part in (f"_{unit}", f"_x_{unit}", f"_z_{unit}")]
+)
+#: The problem's and the solver's keywords: a solve's settings, which ``evaluate``, ``trace``
+#: and ``draw`` accept and ignore, so that ``evaluate(**solution.settings, **solution.best)``
+#: re-evaluates a solve's optimum.
+_SOLVE_ONLY = frozenset(k for k, o in OPTIONS.items() if o["set"] in ("problem", "solver"))
+
 #: What ``evaluate``, ``trace`` and ``draw`` take to name a wingbeat (the asymmetry's keys
 #: optional).
 _WINGBEAT_KEYS = ("speed_mps", "climb_deg") + KINEMATICS + ASYMMETRY
@@ -84,6 +101,7 @@ def _options(arguments: Dict[str, Any]) -> Dict[str, Any]:
 def _wingbeat_arguments(call: str, given: Dict[str, Any], options: Dict[str, Any]) -> tuple:
     """A call's wingbeat (its `_WINGBEAT_KEYS` among `given`, the call's locals) and its other
     keywords, old names renamed."""
+    options = {k: v for k, v in options.items() if k not in OUTPUT_KEYS and k not in _SOLVE_ONLY}
     arguments = _current_names(dict(options, **{k: given[k] for k in _WINGBEAT_KEYS}), call)
     values = {k: arguments.pop(k) for k in _WINGBEAT_KEYS}
     # Level flight where no climb is given: the default is None in the signatures, so that a
@@ -170,9 +188,6 @@ class Result(dict):
 
 
 def _provenance(options: Dict[str, Any]) -> Dict[str, Any]:
-    """What made a result: the model's settings (defaults filled in), the bird's name, the
-    version, and the options as given (a Bird or Polar by its repr)."""
-    made = _wingbeat.settings({k: v for k, v in options.items() if OPTIONS.get(k, {}).get("set", "model") == "model"})
-    made["options"] = {k: v if isinstance(v, (str, int, float, bool, list, dict, tuple)) else repr(v)
-                       for k, v in options.items()}
-    return made
+    """What made a result, as the keywords that make it again: every model keyword (those
+    given as given, the rest at the value used), ``bird`` and ``polar``."""
+    return _wingbeat.settings(options)

@@ -39,3 +39,10 @@ class DatabaseError(Error):
 class ConflictError(Error):
     """The database already holds something else under that name (a sweep of another
     definition: pass ``replace=True``)."""
+
+
+def _refused(key: str, message: str) -> InputError:
+    """An :class:`InputError` about argument ``key``, with ``key`` set as the native ones are."""
+    error = InputError(message)
+    error.key = key
+    return error

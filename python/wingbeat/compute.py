@@ -13,6 +13,8 @@ from ._errors import InputError
 from ._common import (
     ASYMMETRY,
     KINEMATICS,
+    OUTPUT_KEYS,
+    PAPER_ASYMMETRY,
     PathLike,
     Result,
     TRACE_COLUMNS,
@@ -38,8 +40,10 @@ if TYPE_CHECKING:
 
 
 def settings(**options: Unpack[Options]) -> Dict[str, Any]:
-    """The settings the model options make (defaults filled in), the bird's name, the version
-    and the options as given: what every result records."""
+    """What every result's ``settings`` holds: each model keyword at its value (those given as
+    given, the rest at the model's default), ``bird`` (a :class:`Bird`) and ``polar`` (the
+    :class:`Polar` given, None for the built-in one). ``evaluate(**settings, ...)`` passes
+    them back."""
     return _provenance(_options(_current_names(options, "settings")))
 
 
@@ -62,11 +66,13 @@ def evaluate(
 
     Scalars give one :class:`Result` (``eval --json``'s keys). Arrays or pandas columns for any
     argument broadcast and give a DataFrame with one row per wingbeat (a :class:`Table` of
-    arrays without pandas; pairs such as ``residual_n`` become ``residual_x_n`` and
-    ``residual_z_n``), computed on ``threads`` cores. The beat's asymmetry
+    arrays without pandas), computed on ``threads`` cores; a scalar result and a table have the
+    same keys (pairs as components: ``residual_x_n``, ``residual_z_n``). The beat's asymmetry
     (``elevation_offset_deg``, ``pronation_offset_deg``, ``downstroke_share``) is the paper's
-    where not given, and a result carries its keys where it is not. ``options`` are the model's
-    keywords (``power``, ``induced``, ``bird``, ``polar``, ...; ``wingbeat.OPTIONS``).
+    where not given, and every result carries its keys. ``options`` are the model's keywords
+    (``power``, ``induced``, ``bird``, ``polar``, ...; ``wingbeat.OPTIONS``). A result passes
+    back: ``evaluate(**result, **result.settings)`` gives it again, its outputs
+    (``wingbeat.OUTPUT_KEYS``) and a solve's problem and solver keywords ignored by name.
     """
     values, arguments = _wingbeat_arguments("evaluate", locals(), options)
     model = _options(arguments)
@@ -171,10 +177,17 @@ def solve(
 
     Scalars give one :class:`Solution`; arrays (broadcast) give :class:`Solutions`, one per
     condition, in order: ``solve(speed_mps=np.arange(0, 31))`` is a power curve.
-    ``options`` are the model's, the problem's (``levels``, ``fixed``, ``bounds``, ...) and the
-    solver's (``accuracy``, ...) keywords. Ctrl-C stops it and raises ``KeyboardInterrupt``;
-    nothing partial is returned."""
+    ``options`` are the model's, the problem's (``levels``, ``fix``, ``bounds``, ...) and the
+    solver's (``accuracy``, ...) keywords. A result's ``settings`` pass back
+    (``solve(**solution, **solution.settings)`` solves it again; its outputs are ignored by
+    name). Every run carries the asymmetry's keys. Ctrl-C stops it and raises
+    ``KeyboardInterrupt``; nothing partial is returned."""
+    options = {k: v for k, v in options.items() if k not in OUTPUT_KEYS}
     arguments = _current_names(dict(options, speed_mps=speed_mps, climb_deg=climb_deg), "solve")
+    held = [k for k in KINEMATICS + ASYMMETRY if k in arguments]
+    if held:
+        raise InputError(f"invalid value for {held[0]}: solve finds the wingbeat; to hold a "
+                         f"variable, pass fix={{{held[0]!r}: value}}")
     speed, climb = arguments.pop("speed_mps"), arguments.pop("climb_deg")
     climb = 0.0 if climb is None else climb
     if speed is None:
@@ -188,7 +201,11 @@ def solve(
     starts_list = None if starts is None else [int(i) for i in starts]
     given = _options(arguments)
     out = _wingbeat.solve(conditions, starts_list, threads, given)
-    provenance = dict(out["settings"], options=_provenance(given)["options"])
+    provenance = out["settings"]
+    for result in out["results"]:
+        for run in result["runs"] + ([result["global"]] if result["global"] else []):
+            for key, paper in PAPER_ASYMMETRY.items():
+                run.setdefault(key, paper)
     solutions = [Solution._made(r, provenance) for r in out["results"]]
     if _is_scalar(speed) and _is_scalar(climb):
         return solutions[0]

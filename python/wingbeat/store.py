@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import os
-from typing import Any, List, Optional, Sequence
+from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 from . import _wingbeat
 from ._common import PathLike, _pandas
+from ._errors import _refused
 from .compute import SVG
 
 
@@ -26,7 +27,11 @@ def query(
 ) -> Any:
     """A read-only SQL query of the store, with ``params`` bound to ``$1``, ``$2``, ...; a
     DataFrame (a list of dicts without pandas). JSON columns (``parameters``, ``*_json``) come
-    back decoded unless ``raw``. A query that would write is refused."""
+    back decoded unless ``raw``. A query that would write is refused, and so is one whose
+    placeholders and ``params`` do not match in number."""
+    if isinstance(params, (str, bytes, Mapping)):
+        raise _refused("params", f"invalid value for params: {type(params).__name__}; a query "
+                       "binds its parameters by position ($1, $2, ...): pass a list or tuple")
     columns, rows = _wingbeat.query(sql, os.fspath(db), list(params), raw)
     return _rows(columns, rows)
 
@@ -51,3 +56,29 @@ def report(db: PathLike = "wingbeat.db", out: PathLike = "report.md", *,
     """``wingbeat report``: the Markdown report ``out`` with its figures beside it (``only``
     one section: ``paper``, ``sensitivity``, ``birds``, ``validation``); the files written."""
     return _wingbeat.report(os.fspath(db), os.fspath(out), only)
+
+
+def check(db: PathLike = "wingbeat.db") -> Dict[str, Any]:
+    """``wingbeat db check``: whether ``db`` is whole (``whole``), SQLite's own integrity
+    findings (``integrity``, and ``integrity_checked``), what could not be read
+    (``unreadable``), and each sweep's jobs, solutions, ``problems`` and ``notes``. It only
+    reads: a damaged file is reported, not raised."""
+    return _wingbeat.check(os.fspath(db))
+
+
+def pull(source: PathLike, into: PathLike, *, sweeps: Optional[Sequence[str]] = None
+         ) -> Dict[str, Any]:
+    """``wingbeat db pull``: copy every sweep of ``source`` (a SQLite file or a
+    ``postgres://`` URL), or those named in ``sweeps``, into the SQLite file ``into``; resumes
+    and duplicates nothing, and from a damaged file copies what can still be read. Returns the
+    counts ``sweeps_copied``, ``jobs_changed``, ``solutions_added`` and the lines of
+    ``unreadable``."""
+    names = None if sweeps is None else [sweeps] if isinstance(sweeps, str) else list(sweeps)
+    return _wingbeat.pull(os.fspath(source), os.fspath(into), names)
+
+
+def upgrade(db: PathLike = "wingbeat.db") -> Dict[str, int]:
+    """``wingbeat db upgrade``: bring ``db``'s schema up to date and give each solution stored
+    without an energy budget or a checksum one; how many were filled (``budgets_filled``,
+    ``checksums_filled``)."""
+    return _wingbeat.upgrade(os.fspath(db))

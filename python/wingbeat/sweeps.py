@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any, Callable, Dict, Iterable, Mapping, Option
 import numpy as np
 
 from . import _wingbeat
-from ._errors import InputError
+from ._errors import InputError, _refused
 from ._common import OPTIONS, PathLike, _current_names, _log, _options
 from ._wingbeat import Bird, Polar
 
@@ -56,9 +56,11 @@ class Sweep:
         self.tables: Dict[str, Dict[str, Any]] = {}
         for key, value in options.items():
             if key not in OPTIONS:
-                raise InputError(f"invalid value for {key}: unknown keyword; a sweep takes "
-                                 f"name, grid, description, bird, polar, speed_mps, "
-                                 f"climb_deg and {', '.join(OPTIONS)}")
+                own = ["name", "grid", "description", "bird", "polar", "speed_mps", "climb_deg"]
+                known = list(dict.fromkeys(own + list(OPTIONS)))  # once each, in order
+                hint = _wingbeat.did_you_mean(key, known)
+                raise _refused(key, f"invalid value for {key}: unknown keyword{hint}; a sweep "
+                               f"takes {', '.join(known)}")
             self.tables.setdefault(OPTIONS[key]["set"], {})[key] = _plain(value)
         self.bird = bird
         self.polar = polar
@@ -135,9 +137,8 @@ def _finished(report: Dict[str, Any], db: PathLike, resume: str) -> Dict[str, An
         raise KeyboardInterrupt(
             f"sweep {report['sweep']} interrupted: this run committed {report['done_this_run']} "
             f"done, {report['failed_this_run']} failed and {report['skipped_this_run']} skipped "
-            f"jobs; {report['pending']} are pending. Resume with {resume} (or `wingbeat sweep "
-            f"run` on the same definition with --db {os.fspath(db)}); nothing committed is "
-            "lost or repeated.")
+            f"jobs; {report['pending']} are pending. Resume with {resume}; nothing committed "
+            "is lost or repeated.")
     return report
 
 
@@ -167,7 +168,19 @@ def run_sweep(
         definition: Any = sweep.to_dict()
         what = sweep.name
     elif isinstance(sweep, Mapping):
-        definition = _plain(dict(sweep))
+        # Bird and Polar objects in the dict's [model] go to the run as objects, as a Sweep's do.
+        sweep = dict(sweep)
+        model = sweep.get("model")
+        if isinstance(model, Mapping):
+            model = dict(model)
+            if isinstance(model.get("bird"), Bird):
+                bird = model.pop("bird") if bird is None else bird
+                model.pop("bird", None)
+            if isinstance(model.get("polar"), Polar):
+                polar = model.pop("polar") if polar is None else polar
+                model.pop("polar", None)
+            sweep["model"] = model
+        definition = _plain(sweep)
         what = str(definition.get("name", "sweep"))
     else:
         definition = os.fspath(sweep)
@@ -176,7 +189,7 @@ def run_sweep(
     report = _wingbeat.run_sweep(definition, os.fspath(db), threads, replace, callback, bird,
                                  polar, base)
     resume = ("the same run_sweep call" if not isinstance(definition, str)
-              else f"`wingbeat sweep run {definition} --db {os.fspath(db)}`")
+              else f"wingbeat.run_sweep({definition!r}, db={os.fspath(db)!r})")
     return _finished(report, db, resume)
 
 
