@@ -70,21 +70,31 @@ impl Bird {
         })
     }
 
-    /// A bird from body mass (kg), span tip to tip (m) and the area of both wings (m²), by the
-    /// published allometry `wingbeat bird` uses.
+    /// A bird from its body mass (kg), span tip to tip (m) and the area of both wings (m²),
+    /// by the published allometry `wingbeat bird` uses. The previous release's `mass`, `span`,
+    /// `area` and `body_drag` are still taken, with a `DeprecationWarning`.
     #[staticmethod]
-    #[pyo3(signature = (mass, span, area, name, passerine=false, body_drag=None))]
+    #[pyo3(signature = (body_mass_kg=None, wing_span_m=None, wing_area_m2=None, name=None,
+                        passerine=false, body_drag_coefficient=None, **old))]
+    #[allow(clippy::too_many_arguments)]
     fn allometric(
-        mass: f64,
-        span: f64,
-        area: f64,
-        name: String,
+        py: Python<'_>,
+        body_mass_kg: Option<f64>,
+        wing_span_m: Option<f64>,
+        wing_area_m2: Option<f64>,
+        name: Option<String>,
         passerine: bool,
-        body_drag: Option<f64>,
+        body_drag_coefficient: Option<f64>,
+        old: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let bird = measurements(mass, span, area, name, passerine, body_drag)
-            .bird()
-            .map_err(refused)?;
+        let given = [
+            body_mass_kg,
+            wing_span_m,
+            wing_area_m2,
+            body_drag_coefficient,
+        ];
+        let (measured, _) = allometric_measurements(py, given, name, passerine, old, "allometric")?;
+        let bird = measured.bird().map_err(refused)?;
         Ok(Self {
             bird: Arc::new(bird),
         })
@@ -93,23 +103,34 @@ impl Bird {
     /// The bird file of a bird made by `allometric` (what `wingbeat bird` writes), with the
     /// source of every number in its comments.
     #[staticmethod]
-    #[pyo3(signature = (mass, span, area, name, passerine=false, body_drag=None, source=None))]
+    #[pyo3(signature = (body_mass_kg=None, wing_span_m=None, wing_area_m2=None, name=None,
+                        passerine=false, body_drag_coefficient=None, source=None, **old))]
+    #[allow(clippy::too_many_arguments)]
     fn allometric_file(
-        mass: f64,
-        span: f64,
-        area: f64,
-        name: String,
+        py: Python<'_>,
+        body_mass_kg: Option<f64>,
+        wing_span_m: Option<f64>,
+        wing_area_m2: Option<f64>,
+        name: Option<String>,
         passerine: bool,
-        body_drag: Option<f64>,
+        body_drag_coefficient: Option<f64>,
         source: Option<String>,
+        old: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<String> {
-        let measured = measurements(mass, span, area, name, passerine, body_drag);
+        let given = [
+            body_mass_kg,
+            wing_span_m,
+            wing_area_m2,
+            body_drag_coefficient,
+        ];
+        let (measured, drag_given) =
+            allometric_measurements(py, given, name, passerine, old, "allometric_file")?;
         let bird = measured.bird().map_err(refused)?;
         Ok(allometric_bird_file(
             &bird,
             &measured,
             source.as_deref(),
-            body_drag.is_some(),
+            drag_given,
         ))
     }
 
@@ -167,11 +188,22 @@ impl Bird {
         self.bird.name.clone()
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Bird({:?}, body mass {} kg, wing length {} m)",
-            self.bird.name, self.bird.body_mass_kg, self.bird.wing_length_m
-        )
+    /// The first 12 hex digits of the SHA-256 of its numbers (as `to_dict` gives them): two
+    /// birds of the same name but other numbers differ here.
+    #[getter]
+    fn hash(&self) -> PyResult<String> {
+        let text = serde_json::to_string(&*self.bird).map_err(|e| crate::failure(e.to_string()))?;
+        Ok(wingbeat::store::sha256_hex(&text)[..12].to_string())
+    }
+
+    fn __repr__(&self) -> PyResult<String> {
+        Ok(format!(
+            "Bird({:?}, body mass {} kg, wing length {} m, numbers {})",
+            self.bird.name,
+            self.bird.body_mass_kg,
+            self.bird.wing_length_m,
+            self.hash()?
+        ))
     }
 }
 
@@ -189,26 +221,91 @@ impl Bird {
     }
 }
 
-fn measurements(
-    mass: f64,
-    span: f64,
-    area: f64,
-    name: String,
+/// The measurements `allometric` and `allometric_file` take, by their keys (the previous
+/// release's names among `old`, with a warning); and whether a body drag was given.
+fn allometric_measurements(
+    py: Python<'_>,
+    [mass, span, area, drag]: [Option<f64>; 4],
+    name: Option<String>,
     passerine: bool,
-    body_drag: Option<f64>,
-) -> Measurements {
-    Measurements {
+    old: Option<&Bound<'_, PyDict>>,
+    call: &str,
+) -> PyResult<(Measurements, bool)> {
+    let mut values = [mass, span, area, drag];
+    let mut renamed = Vec::new();
+    const KEYS: [(&str, &str); 4] = [
+        ("mass", "body_mass_kg"),
+        ("span", "wing_span_m"),
+        ("area", "wing_area_m2"),
+        ("body_drag", "body_drag_coefficient"),
+    ];
+    for (k, v) in old.into_iter().flat_map(|d| d.iter()) {
+        let key: String = k.extract()?;
+        let Some(i) = KEYS.iter().position(|(before, _)| *before == key) else {
+            return Err(refused_argument(
+                &key,
+                format!(
+                    "unknown keyword{}; Bird.{call} takes body_mass_kg, wing_span_m, \
+                     wing_area_m2, name, passerine, body_drag_coefficient",
+                    wingbeat::options::did_you_mean(&key, KEYS.iter().map(|(_, now)| *now))
+                ),
+            ));
+        };
+        let now = KEYS[i].1;
+        if values[i].is_some() {
+            return Err(refused_argument(
+                &key,
+                format!("give {now} or {key}, not both"),
+            ));
+        }
+        values[i] = Some(v.extract()?);
+        renamed.push(format!("`{key}` is now `{now}`"));
+    }
+    if !renamed.is_empty() {
+        // One warning for the call, as the package's other calls give.
+        let message = format!(
+            "Bird.{call}: {}; the old names go in the next release",
+            renamed.join(", ")
+        );
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyDeprecationWarning>(),
+            &std::ffi::CString::new(message).map_err(|e| crate::failure(e.to_string()))?,
+            1,
+        )?;
+    }
+    let [mass, span, area, drag] = values;
+    let missing: Vec<&str> = [mass, span, area]
+        .iter()
+        .zip(KEYS)
+        .filter(|(v, _)| v.is_none())
+        .map(|(_, (_, now))| now)
+        .collect();
+    if !missing.is_empty() {
+        return Err(refused_argument(
+            missing[0],
+            format!("Bird.{call} needs {}", missing.join(", ")),
+        ));
+    }
+    let Some(name) = name else {
+        return Err(refused_argument(
+            "name",
+            format!("Bird.{call} needs the bird's name"),
+        ));
+    };
+    let measured = Measurements {
         name,
-        body_mass_kg: mass,
-        span_m: span,
-        wing_area_m2: area,
-        body_drag_coefficient: body_drag.unwrap_or(DEFAULT_BODY_DRAG_COEFFICIENT),
+        body_mass_kg: mass.unwrap_or_default(),
+        span_m: span.unwrap_or_default(),
+        wing_area_m2: area.unwrap_or_default(),
+        body_drag_coefficient: drag.unwrap_or(DEFAULT_BODY_DRAG_COEFFICIENT),
         body_plan: if passerine {
             BodyPlan::Passerine
         } else {
             BodyPlan::NonPasserine
         },
-    }
+    };
+    Ok((measured, drag.is_some()))
 }
 
 /// A section polar: the built-in NACA 6409 table or a CSV file (`reynolds,alpha_deg,cl,cd`).

@@ -296,6 +296,20 @@ def test_birds_from_numbers_files_and_the_pigeon():
     with pytest.raises(wingbeat.InputError, match="span") as refused:
         wingbeat.Bird.allometric(0.2, -0.7, 0.06, "kestrel")
     assert "greater than 0 and at most 20 m" in str(refused.value)
+    # The measurements by their keys, with units; the old names still work, with a warning.
+    by_keys = wingbeat.Bird.allometric(body_mass_kg=0.2, wing_span_m=0.7, wing_area_m2=0.06, name="kestrel")
+    assert by_keys == kestrel
+    with pytest.warns(DeprecationWarning, match="`span` is now `wing_span_m`"):
+        assert wingbeat.Bird.allometric(mass=0.2, span=0.7, area=0.06, name="kestrel") == kestrel
+    with pytest.raises(wingbeat.InputError, match="did you mean `wing_span_m`"):
+        wingbeat.Bird.allometric(0.2, wing_spam_m=0.7, wing_area_m2=0.06, name="kestrel")
+    with pytest.raises(wingbeat.InputError, match="needs wing_area_m2"):
+        wingbeat.Bird.allometric(0.2, 0.7, name="kestrel")
+    # A changed bird is visible in its repr and in a result's settings.
+    dragged = pigeon.replace(body_drag_coefficient=0.4)
+    assert dragged.name == pigeon.name and dragged.hash != pigeon.hash and len(pigeon.hash) == 12
+    assert dragged.hash in repr(dragged)
+    assert wingbeat.evaluate(**STIFF_WING, bird=dragged).settings["bird"] != wingbeat.evaluate(**STIFF_WING).settings["bird"]
     with pytest.raises(wingbeat.InputError, match="nonexistent"):
         wingbeat.Bird.from_file("/nonexistent.toml")
 

@@ -177,3 +177,49 @@ def test_settings_use_the_keywords_names_and_reproduce_a_sobol_solve_with_a_fixe
                            time_steps=60, strips=8)
     assert set(freed.settings["bounds"]) == {*wingbeat.KINEMATICS, "downstroke_share"}
     assert wingbeat.solve(**freed, **freed.settings, starts=[0]) == freed
+
+
+def test_results_suit_a_notebook():
+    solution = wingbeat.solve(speed_mps=10, starts=[0, 9], **COARSE)
+    shown = repr(solution)
+    assert shown.startswith("Solution(speed_mps=10.0, climb_deg=0.0: ") and "2 of 2 starts converged" in shown
+    assert "\n" not in shown
+    page = solution._repr_html_()
+    assert f"{solution.best['power_w']:.4g}" in page and "levels=2" not in page and "2 levels" in page
+    assert "time_steps=60" in page and "pigeon" in page
+    beat = wingbeat.evaluate(speed_mps=10, **solution.best, **solution.settings)
+    assert "time_steps=60" in beat._repr_html_() and "<table>" in beat._repr_html_()
+    svg = wingbeat.draw(speed_mps=10, **solution.best, phases=1)
+    assert repr(svg) == f"<SVG drawing, {len(svg)} characters>" and svg._repr_svg_() == str(svg)
+
+
+def test_an_infeasible_condition_says_why_in_globals_and_an_input_index_is_kept():
+    pandas = pytest.importorskip("pandas")
+    # At most 4 Hz the pigeon cannot hover, but can cruise at 15 m/s.
+    speeds = pandas.Series([0.0, 15.0], index=["hover", "cruise"])
+    many = wingbeat.solve(speed_mps=speeds, frequency_ceiling=4, levels=2, time_steps=60, strips=8)
+    table = many.globals
+    assert list(table.index) == ["hover", "cruise"]
+    assert "the force balance cannot be met within the bounds: 32 starts failed" in table.loc["hover", "infeasible"]
+    assert pandas.isna(table.loc["cruise", "infeasible"]) and table.loc["cruise", "power_w"] > 0
+    assert "1 with an optimum" in repr(many) and "hover" in many._repr_html_()
+    frame = wingbeat.evaluate(speed_mps=speeds, frequency_hz=5, elevation_amplitude_deg=40,
+                              pronation_amplitude_deg=20, stroke_plane_deg=-10, extension_amplitude=1)
+    assert list(frame.index) == ["hover", "cruise"]
+
+
+def test_solve_reports_progress_like_run_sweep(monkeypatch):
+    records = []
+    wingbeat.solve(speed_mps=[8, 12], starts=[0, 9, 20], progress=records.append, **COARSE)
+    assert records and records[-1]["last"] and records[-1]["finished"] == records[-1]["total"] == 6
+    assert records[-1]["done"] + records[-1]["failed"] == 6
+    assert [r["finished"] for r in records] == sorted(r["finished"] for r in records)
+    import contextlib
+    import io
+    import sys
+    monkeypatch.setitem(sys.modules, "tqdm", None)
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)
+    plain = io.StringIO()
+    with contextlib.redirect_stderr(plain):
+        wingbeat.solve(speed_mps=8, starts=[0, 9], progress=True, **COARSE)
+    assert "solve: 2 of 2 jobs" in plain.getvalue(), plain.getvalue()

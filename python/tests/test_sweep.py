@@ -4,7 +4,6 @@ replacing, progress through Python, bound queries, the read-only refusals, an in
 import contextlib
 import io
 import json
-import logging
 import os
 import signal
 import sys
@@ -108,7 +107,7 @@ def test_query_refuses_what_the_command_line_refuses(cli, tmp_path):
     assert wingbeat.query("SELECT COUNT(*) AS n FROM jobs WHERE state = 'done'", db=db)["n"][0] == 64
 
 
-def test_progress_reaches_a_callback_tqdm_and_logging(tmp_path, monkeypatch, caplog):
+def test_progress_reaches_a_callback_tqdm_and_stderr(tmp_path, monkeypatch):
     records = []
     wingbeat.run_sweep(FAST, db=tmp_path / "a.db", progress=records.append)
     assert records and records[-1]["finished"] == records[-1]["total"] == 64 and records[-1]["last"]
@@ -120,9 +119,11 @@ def test_progress_reaches_a_callback_tqdm_and_logging(tmp_path, monkeypatch, cap
     assert "64/64" in captured.getvalue(), captured.getvalue()
     monkeypatch.setitem(sys.modules, "tqdm", None)
     monkeypatch.setitem(sys.modules, "tqdm.auto", None)
-    with caplog.at_level(logging.INFO, logger="wingbeat"):
+    # Without tqdm, a plain line on stderr, through Python (so that a notebook shows it).
+    plain = io.StringIO()
+    with contextlib.redirect_stderr(plain):
         wingbeat.run_sweep(FAST, db=tmp_path / "c.db", progress=True)
-    assert "64 of 64 jobs" in caplog.text
+    assert "fast: 64 of 64 jobs (64 done, 0 failed, 0 skipped)" in plain.getvalue(), plain.getvalue()
 
 
 def test_a_bad_sweep_is_refused_naming_the_file_and_key_and_writes_nothing(tmp_path):

@@ -3,10 +3,10 @@ result types."""
 
 from __future__ import annotations
 
-import logging
+import html
 import os
 import warnings
-from typing import Any, Dict, Mapping, Union
+from typing import Any, Dict, Mapping, Sequence, Union
 
 import numpy as np
 
@@ -58,9 +58,6 @@ _WINGBEAT_KEYS = ("speed_mps", "climb_deg") + KINEMATICS + ASYMMETRY
 _REQUIRED_KEYS = ("speed_mps", "climb_deg") + KINEMATICS
 
 PathLike = Union[str, "os.PathLike[str]"]
-
-_log = logging.getLogger("wingbeat")
-
 
 def _pandas() -> Any:
     """pandas, or None where it is not installed."""
@@ -158,12 +155,24 @@ class Table(dict):
     version: str
 
 
-def _table(columns: Dict[str, Any], provenance: Dict[str, Any]) -> Any:
-    """`columns` as a DataFrame (its ``attrs`` holding the settings and version), or a
-    :class:`Table` without pandas."""
+def _input_index(values: Any, rows: int) -> Any:
+    """The index of the first pandas Series (or DataFrame column) among `values` that has one
+    row per output row, so that the output frame keeps the input's index; None without one."""
+    pandas = _pandas()
+    if pandas is None:
+        return None
+    for value in values:
+        if isinstance(value, pandas.Series) and len(value) == rows:
+            return value.index
+    return None
+
+
+def _table(columns: Dict[str, Any], provenance: Dict[str, Any], index: Any = None) -> Any:
+    """`columns` as a DataFrame (its ``attrs`` holding the settings and version; `index` the
+    inputs' where they had one), or a :class:`Table` without pandas."""
     pandas = _pandas()
     if pandas is not None:
-        frame = pandas.DataFrame(columns)
+        frame = pandas.DataFrame(columns, index=index)
         frame.attrs["settings"] = provenance
         frame.attrs["version"] = __version__
         return frame
@@ -172,10 +181,46 @@ def _table(columns: Dict[str, Any], provenance: Dict[str, Any]) -> Any:
     return table
 
 
+def _settings_line(settings: Dict[str, Any]) -> str:
+    """`settings` in one line: the bird, and each model keyword not at its default (with the
+    problem's start design, for a solve)."""
+    defaults = _default_settings()
+    bird = settings.get("bird")
+    parts = [f"{bird.name} (numbers {bird.hash})" if isinstance(bird, Bird) else str(bird)]
+    parts += [f"{k}={v}" for k, v in settings.items()
+              if k in defaults and k not in ("bird", "polar") and v != defaults[k]]
+    if settings.get("polar") is not None:
+        parts.append("polar given")
+    if "levels" in settings:
+        parts.append(f"{settings['start_design']} design" + (
+            f", {settings['levels']} levels" if settings["start_design"] == "grid"
+            else f", {settings['sobol_starts']} starts"))
+    return "; ".join(parts)
+
+
+_DEFAULTS: Dict[str, Any] = {}
+
+
+def _default_settings() -> Dict[str, Any]:
+    if not _DEFAULTS:
+        _DEFAULTS.update(_wingbeat.settings({}))
+    return _DEFAULTS
+
+
+def _html_table(title: str, rows: Sequence[tuple]) -> str:
+    cells = "".join(f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
+                    f"<td style='text-align:left'>{html.escape(str(v))}</td></tr>" for k, v in rows)
+    return f"<table><caption style='text-align:left'><b>{html.escape(title)}</b></caption>{cells}</table>"
+
+
+def _number(value: Any, digits: int = 4) -> str:
+    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
+
+
 class Result(dict):
     """One result: a dict with the keys of the command line's ``--json`` output, and
-    ``settings`` (the model's, the bird's and, for a solve, the problem's and solver's) and
-    ``version``, which made it."""
+    ``settings`` (every keyword that made it: ``**result.settings`` passes them back) and
+    ``version``. A notebook shows it as a short table."""
 
     settings: Dict[str, Any]
     version: str
@@ -185,6 +230,14 @@ class Result(dict):
         result = cls(values)
         result.settings, result.version = provenance, __version__
         return result
+
+    def _repr_html_(self) -> str:
+        shown = [k for k in ("speed_mps", "climb_deg", *KINEMATICS, *ASYMMETRY, "power_w",
+                             "aerodynamic_power_w", "inertial_power_w", "residual_x_n",
+                             "residual_z_n") if k in self]
+        rows = [(k, _number(self[k])) for k in shown]
+        rows.append(("settings", _settings_line(getattr(self, "settings", {}))))
+        return _html_table("wingbeat evaluation", rows)
 
 
 def _provenance(options: Dict[str, Any]) -> Dict[str, Any]:

@@ -24,27 +24,30 @@ class Bird:
     def from_file(path: str) -> "Bird": ...
     @staticmethod
     def allometric(
-        mass: float,
-        span: float,
-        area: float,
+        body_mass_kg: float,
+        wing_span_m: float,
+        wing_area_m2: float,
         name: str,
         passerine: bool = False,
-        body_drag: Optional[float] = None,
+        body_drag_coefficient: Optional[float] = None,
     ) -> "Bird": ...
     @staticmethod
     def allometric_file(
-        mass: float,
-        span: float,
-        area: float,
+        body_mass_kg: float,
+        wing_span_m: float,
+        wing_area_m2: float,
         name: str,
         passerine: bool = False,
-        body_drag: Optional[float] = None,
+        body_drag_coefficient: Optional[float] = None,
         source: Optional[str] = None,
     ) -> str: ...
     def to_toml(self) -> str: ...
     def to_dict(self) -> Dict[str, Any]: ...
     @property
     def name(self) -> str: ...
+    @property
+    def hash(self) -> str:
+        """The first 12 hex digits of the SHA-256 of its numbers."""
     def __getattr__(self, key: str) -> Any:
         """A field by its bird-file key (``bird.body_mass_kg``)."""
     def __eq__(self, other: object) -> bool: ...
@@ -79,7 +82,8 @@ def draw_stored(db: str, solution: Optional[int], sweep: Optional[str], speed_mp
                 climb_deg: float, phases: int, views: Optional[List[str]], animate: bool,
                 slow: float) -> str: ...
 def solve(conditions: List[Tuple[float, float]], starts: Optional[List[int]] = None,
-          threads: float = 2.0, options: Optional[Dict[str, Any]] = None) -> Dict[str, Any]: ...
+          threads: float = 2.0, options: Optional[Dict[str, Any]] = None,
+          progress: Optional[Callable[[Dict[str, Any]], None]] = None) -> Dict[str, Any]: ...
 def run_sweep(sweep: Any, db: str, threads: float = 2.0, replace: bool = False,
               progress: Optional[Callable[[Dict[str, Any]], None]] = None, bird: Any = None,
               polar: Any = None, base: Optional[str] = None) -> Dict[str, Any]: ...

@@ -22,6 +22,7 @@ from ._common import (
     __version__,
     _columns,
     _current_names,
+    _input_index,
     _is_scalar,
     _options,
     _pandas,
@@ -86,7 +87,7 @@ def evaluate(
     columns: Dict[str, Any] = _columns(numbers)
     for key, value in text.items():
         columns[key] = np.full(rows, value, dtype=object)
-    return _table(columns, provenance)
+    return _table(columns, provenance, _input_index(values.values(), rows))
 
 
 def trace(
@@ -135,6 +136,38 @@ class Solution(Result):
         """The global run (``self["global"]``), or None where no start converged."""
         return self["global"]
 
+    def _summary(self) -> tuple:
+        runs = self["runs"]
+        converged = sum(1 for r in runs if r["converged"])
+        counts = f"{converged} of {len(runs)} starts converged"
+        classes = [r["class"] for r in runs if r["class"]]
+        if classes:
+            counts += " (" + ", ".join(f"{classes.count(c)} {c}" for c in dict.fromkeys(classes)) + ")"
+        return counts, self.get("infeasible")
+
+    def __repr__(self) -> str:
+        best = self["global"]
+        counts, infeasible = self._summary()
+        optimum = (f"{best['power_w']:.4g} W at {best['frequency_hz']:.4g} Hz" if best
+                   else f"no optimum{': ' + infeasible if infeasible else ''}")
+        return (f"Solution(speed_mps={self['speed_mps']}, climb_deg={self['climb_deg']}: "
+                f"{optimum}; {counts})")
+
+    def _repr_pretty_(self, printer: Any, cycle: bool) -> None:
+        printer.text(repr(self))
+
+    def _repr_html_(self) -> str:
+        from ._common import _html_table, _number, _settings_line
+        best = self["global"]
+        counts, infeasible = self._summary()
+        rows = [("speed_mps", self["speed_mps"]), ("climb_deg", self["climb_deg"])]
+        if best:
+            rows += [(k, _number(best[k])) for k in ("power_w", *KINEMATICS, *ASYMMETRY) if k in best]
+        else:
+            rows.append(("global", infeasible or "no start converged"))
+        rows += [("runs", counts), ("settings", _settings_line(self.settings))]
+        return _html_table("wingbeat solution", rows)
+
 
 class Solutions(list):
     """The solutions of many conditions (a list of :class:`Solution`), with ``globals`` (one
@@ -142,6 +175,8 @@ class Solutions(list):
 
     settings: Dict[str, Any]
     version: str
+    #: The input's pandas index, which ``globals`` keeps (None for plain arrays).
+    index: Any = None
 
     @property
     def globals(self) -> Any:
@@ -152,9 +187,29 @@ class Solutions(list):
         for s in self:
             row = {"speed_mps": s["speed_mps"], "climb_deg": s["climb_deg"]}
             row.update(s["global"] or {"power_w": float("nan")})
+            # Why a condition has no optimum, in words (None where it has one).
+            row["infeasible"] = None if s["global"] else s._summary()[1] or "no start converged"
             rows.append(row)
         pandas = _pandas()
-        return pandas.DataFrame(rows) if pandas is not None else rows
+        if pandas is None:
+            return rows
+        return pandas.DataFrame(rows, index=getattr(self, "index", None))
+
+    def __repr__(self) -> str:
+        solved = sum(1 for s in self if s["global"])
+        return f"Solutions({len(self)} conditions, {solved} with an optimum)"
+
+    def _repr_pretty_(self, printer: Any, cycle: bool) -> None:
+        printer.text(repr(self))
+
+    def _repr_html_(self) -> str:
+        from ._common import _html_table, _settings_line
+        pandas = _pandas()
+        table = self.globals
+        shown = (table[[c for c in ("speed_mps", "climb_deg", "power_w", *KINEMATICS, "infeasible")
+                        if c in table]].to_html(float_format="%.4g")
+                 if pandas is not None else "")
+        return _html_table(repr(self), [("settings", _settings_line(self.settings))]) + shown
 
     @property
     def runs(self) -> Any:
@@ -171,6 +226,7 @@ def solve(
     *,
     starts: Optional[Sequence[int]] = None,
     threads: int = 2,
+    progress: Any = False,
     **options: Unpack[Options],
 ) -> Union[Solution, Solutions]:
     """The power-optimal wingbeat of a flight condition, from every start (243 by default).
@@ -180,8 +236,10 @@ def solve(
     ``options`` are the model's, the problem's (``levels``, ``fix``, ``bounds``, ...) and the
     solver's (``accuracy``, ...) keywords. A result's ``settings`` pass back
     (``solve(**solution, **solution.settings)`` solves it again; its outputs are ignored by
-    name). Every run carries the asymmetry's keys. Ctrl-C stops it and raises
-    ``KeyboardInterrupt``; nothing partial is returned."""
+    name). Every run carries the asymmetry's keys; a condition with no optimum carries
+    ``infeasible``, the reason in words. ``progress`` as ``run_sweep`` takes it (``True``: a
+    tqdm bar over the starts, or a plain line on stderr; a callable gets each record). Ctrl-C
+    stops it and raises ``KeyboardInterrupt``; nothing partial is returned."""
     options = {k: v for k, v in options.items() if k not in OUTPUT_KEYS}
     arguments = _current_names(dict(options, speed_mps=speed_mps, climb_deg=climb_deg), "solve")
     held = [k for k in KINEMATICS + ASYMMETRY if k in arguments]
@@ -200,7 +258,9 @@ def solve(
     conditions = list(zip(speeds.ravel().tolist(), climbs.ravel().tolist()))
     starts_list = None if starts is None else [int(i) for i in starts]
     given = _options(arguments)
-    out = _wingbeat.solve(conditions, starts_list, threads, given)
+    from .sweeps import _progress_callback
+    out = _wingbeat.solve(conditions, starts_list, threads, given,
+                          _progress_callback(progress, "solve"))
     provenance = out["settings"]
     for result in out["results"]:
         for run in result["runs"] + ([result["global"]] if result["global"] else []):
@@ -211,14 +271,22 @@ def solve(
         return solutions[0]
     many = Solutions(solutions)
     many.settings, many.version = provenance, __version__
+    many.index = _input_index((speed, climb), len(many))
     return many
 
 
 class SVG(str):
-    """An SVG drawing (a string); Jupyter shows it inline."""
+    """An SVG drawing (a string); Jupyter shows it inline, once: its plain text form is a
+    one-line summary, not the drawing again."""
 
     def _repr_svg_(self) -> str:
         return str(self)
+
+    def __repr__(self) -> str:
+        return f"<SVG drawing, {len(self)} characters>"
+
+    def _repr_pretty_(self, printer: Any, cycle: bool) -> None:
+        printer.text(repr(self))
 
     def save(self, path: PathLike) -> None:
         """Writes the drawing to `path`."""

@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-import logging
 import os
+import sys
+import time
 from typing import TYPE_CHECKING, Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
 from . import _wingbeat
 from ._errors import InputError, _refused
-from ._common import OPTIONS, PathLike, _current_names, _log, _options
+from ._common import OPTIONS, PathLike, _current_names, _options
 from ._wingbeat import Bird, Polar
 
 if TYPE_CHECKING:
@@ -98,10 +99,27 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _plain_progress(what: str, every_s: float = 5.0) -> Callable[[Dict[str, Any]], None]:
+    """Progress without tqdm: a plain line on ``sys.stderr`` (which a notebook shows) at most
+    every ``every_s`` seconds, and the last one."""
+    said = {"at": None}
+
+    def say(record: Dict[str, Any]) -> None:
+        now = time.monotonic()
+        last = record["finished"] >= record["total"] or record.get("last")
+        if not last and said["at"] is not None and now - said["at"] < every_s:
+            return
+        said["at"] = now
+        print(f"{what}: {record['finished']} of {record['total']} jobs ({record['done']} done, "
+              f"{record['failed']} failed, {record['skipped']} skipped), "
+              f"{record.get('rate_per_s') or 0.0:.1f} jobs/s", file=sys.stderr, flush=True)
+    return say
+
+
 def _progress_callback(progress: Any, what: str) -> Optional[Callable[[Dict[str, Any]], None]]:
     """The callable a ``progress=`` argument means: ``True`` a tqdm bar (where tqdm is
-    installed, else ``logging`` at INFO on the ``wingbeat`` logger), ``False``/None nothing, or
-    the caller's callable."""
+    installed, else a plain line on stderr), ``False``/None nothing, or the caller's
+    callable."""
     if progress is None or progress is False:
         return None
     if callable(progress):
@@ -112,11 +130,7 @@ def _progress_callback(progress: Any, what: str) -> Optional[Callable[[Dict[str,
     try:
         from tqdm.auto import tqdm
     except ImportError:
-        def log(record: Dict[str, Any]) -> None:
-            _log.info("%s: %d of %d jobs (%d done, %d failed, %d skipped), %.1f jobs/s",
-                      what, record["finished"], record["total"], record["done"],
-                      record["failed"], record["skipped"], record["rate_per_s"] or 0.0)
-        return log
+        return _plain_progress(what)
     bar: Dict[str, Any] = {}
 
     def update(record: Dict[str, Any]) -> None:
@@ -156,7 +170,7 @@ def run_sweep(
     with the file's shape, or a :class:`Sweep`. Run again, it resumes; ``replace=True``
     discards a stored sweep of the same name but another definition.
 
-    ``progress``: ``True`` (a tqdm bar, or ``logging``), ``False``, or a callable called with a
+    ``progress``: ``True`` (a tqdm bar, or a plain line on stderr without tqdm), ``False``, or a callable called with a
     progress record (``finished``, ``total``, ``done``, ``failed``, ``skipped``, ``elapsed_s``,
     ``rate_per_s``, ``eta_s``, ``last``) at most four times a second, on the calling thread.
     Ctrl-C commits what finished and raises ``KeyboardInterrupt`` saying how to resume.

@@ -10,8 +10,8 @@ pub mod wingbeat_problem;
 
 pub use infeasibility::{BoundCrossing, Infeasibility, Probe, infeasible_after, probe};
 pub use multistart::{
-    ConditionResult, OptimumClass, RunReason, RunResult, UnknownClass, same_point, solve_condition,
-    solve_condition_until, solve_start,
+    ConditionResult, OptimumClass, RunReason, RunResult, StartCounts, UnknownClass, same_point,
+    solve_condition, solve_condition_until, solve_start,
 };
 pub use problem::{ConstrainedProblem, PointValues};
 pub use slsqp::{Passes, Slsqp, SolverSettings};

@@ -480,12 +480,26 @@ pub fn solve_condition(
     threads: usize,
 ) -> ConditionResult {
     let never = std::sync::atomic::AtomicBool::new(false);
-    solve_condition_until(model, condition, spec, settings, starts, threads, &never)
-        .expect("never stopped")
+    let counts = StartCounts::default();
+    solve_condition_until(
+        model, condition, spec, settings, starts, threads, &never, &counts,
+    )
+    .expect("never stopped")
+}
+
+/// Starts finished so far, converged and not, counted as they finish (for progress).
+#[derive(Debug, Default)]
+pub struct StartCounts {
+    /// Starts that converged.
+    pub converged: std::sync::atomic::AtomicU64,
+    /// Starts that did not.
+    pub failed: std::sync::atomic::AtomicU64,
 }
 
 /// [`solve_condition`] that stops when `stop` is set: the starts not yet begun are skipped and
 /// the result is `None` (a caller that is interrupted, such as a Python session on Ctrl-C).
+/// Each start adds itself to `counts` as it finishes.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_condition_until(
     model: &Model,
     condition: FlightCondition,
@@ -494,6 +508,7 @@ pub fn solve_condition_until(
     starts: Option<&[usize]>,
     threads: usize,
     stop: &std::sync::atomic::AtomicBool,
+    counts: &StartCounts,
 ) -> Option<ConditionResult> {
     use std::sync::atomic::Ordering;
     let begin = std::time::Instant::now();
@@ -509,8 +524,16 @@ pub fn solve_condition_until(
         indices
             .par_iter()
             .map(|&i| {
-                (!stop.load(Ordering::Relaxed))
-                    .then(|| solve_start(model, condition, spec, settings, i))
+                (!stop.load(Ordering::Relaxed)).then(|| {
+                    let run = solve_start(model, condition, spec, settings, i);
+                    let count = if run.converged {
+                        &counts.converged
+                    } else {
+                        &counts.failed
+                    };
+                    count.fetch_add(1, Ordering::Relaxed);
+                    run
+                })
             })
             .collect()
     });
