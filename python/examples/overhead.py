@@ -15,6 +15,7 @@ import numpy as np
 
 import wingbeat
 from wingbeat import _wingbeat
+from wingbeat._common import _wingbeat_table
 
 ROWS = 10_000
 rng = np.random.default_rng(1)
@@ -39,7 +40,7 @@ def best_of(runs, work):
 
 
 def compare(**model):
-    packed, rows, _ = wingbeat._wingbeat_table(BEATS)
+    packed, rows, _ = _wingbeat_table(BEATS)
     rust = min(_wingbeat.rust_loop_seconds(packed, rows, model) for _ in range(5))
     python = best_of(5, lambda: wingbeat.evaluate(**BEATS, threads=1, **model))
     return rust, python
@@ -49,3 +50,14 @@ for label, model in [("N = 400, J = 32", {}), ("N = 4, J = 1", dict(time_steps=4
     rust, python = compare(**model)
     print(f"{ROWS} evaluations at {label}: Rust loop {rust * 1e3:.1f} ms, "
           f"wingbeat.evaluate {python * 1e3:.1f} ms, ratio {python / rust:.3f}")
+
+# One wingbeat of plain numbers per call, as scipy.optimize calls it: the call's cost beyond
+# the Rust work of the same evaluation (the Rust loop's time per row).
+ONE = {k: float(v[0]) for k, v in BEATS.items()}
+for label, model in [("N = 400, J = 32", {}), ("N = 4, J = 1", dict(time_steps=4, strips=1))]:
+    calls = 2000
+    per_call = best_of(5, lambda: [wingbeat.evaluate(**ONE, **model) for _ in range(calls)]) / calls
+    packed, rows, _ = _wingbeat_table(BEATS)
+    per_row = min(_wingbeat.rust_loop_seconds(packed, rows, model) for _ in range(5)) / rows
+    print(f"one scalar evaluate at {label}: {per_call * 1e6:.1f} us a call, of which "
+          f"{(per_call - per_row) * 1e6:.1f} us beyond the Rust work ({per_row * 1e6:.1f} us)")

@@ -460,6 +460,7 @@ fn _wingbeat(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::draw, m)?)?;
     m.add_function(wrap_pyfunction!(model::draw_stored, m)?)?;
     m.add_function(wrap_pyfunction!(model::settings, m)?)?;
+    m.add_function(wrap_pyfunction!(model::option_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(model::rust_loop_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve, m)?)?;
     m.add_function(wrap_pyfunction!(store::run_sweep, m)?)?;

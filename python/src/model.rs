@@ -508,6 +508,31 @@ pub(crate) fn settings<'py>(
         .unbind())
 }
 
+/// Every option's default, by its keyword: the model's, the problem's and the solver's at
+/// the values a call that gives none uses (None where the default is a file's, or the bird's
+/// own). What the package's generated signatures show.
+#[pyfunction]
+pub(crate) fn option_defaults(py: Python<'_>) -> PyResult<Py<PyAny>> {
+    use wingbeat::options::{ModelOptions, ProblemOptions, SolverOptions};
+    let values = [
+        serde_json::to_value(ModelOptions::of(&ModelSettings::default())),
+        serde_json::to_value(ProblemOptions::of(
+            &wingbeat::optimise::ProblemSpec::default(),
+        )),
+        serde_json::to_value(SolverOptions::of(
+            &wingbeat::optimise::SolverSettings::default(),
+        )),
+    ];
+    let mut all = serde_json::Map::new();
+    for value in values {
+        match value.map_err(|e| failure(e.to_string()))? {
+            serde_json::Value::Object(map) => all.extend(map),
+            _ => return Err(failure("an option set is not a table")),
+        }
+    }
+    crate::to_python(py, &serde_json::Value::Object(all))
+}
+
 /// Seconds a plain Rust loop takes over the wingbeats of `table` on one thread, building the
 /// same fields as `evaluate_table` but no Python objects: the yardstick of
 /// `examples/overhead.py`.

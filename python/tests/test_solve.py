@@ -223,3 +223,26 @@ def test_solve_reports_progress_like_run_sweep(monkeypatch):
     with contextlib.redirect_stderr(plain):
         wingbeat.solve(speed_mps=8, starts=[0, 9], progress=True, **COARSE)
     assert "solve: 2 of 2 jobs" in plain.getvalue(), plain.getvalue()
+
+
+def test_every_option_is_in_the_signatures_and_docstrings_with_its_default():
+    import inspect
+    defaults = wingbeat._wingbeat.option_defaults()
+    assert defaults["time_steps"] == 400 and defaults["levels"] == 3 and defaults["accuracy"] == 1e-10
+    calls = {wingbeat.evaluate: {"model"}, wingbeat.trace: {"model"}, wingbeat.draw: {"model"},
+             wingbeat.settings: {"model"}, wingbeat.solve: {"model", "problem", "solver"},
+             wingbeat.Sweep: {"model", "problem", "solver"}, wingbeat.retry: {"solver"}}
+    for call, sets in calls.items():
+        parameters = inspect.signature(call).parameters
+        doc = (call.__init__ if isinstance(call, type) else call).__doc__
+        for key, option in wingbeat.OPTIONS.items():
+            if option["set"] not in sets:
+                assert key not in parameters, (call, key)
+                continue
+            assert key in parameters, (call, key)
+            if parameters[key].kind == inspect.Parameter.KEYWORD_ONLY and key not in ("bird", "polar"):
+                assert parameters[key].default == defaults[key], (call, key)
+                assert f"``{key}`` (default {defaults[key]!r})" in doc, (call, key)
+    # The defaults are the values a call that gives none uses.
+    made = {k: v for k, v in wingbeat.settings().items() if k not in ("bird", "polar")}
+    assert made == {k: defaults[k] for k in made}

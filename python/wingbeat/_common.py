@@ -71,6 +71,8 @@ def _pandas() -> Any:
 def _current_names(arguments: Dict[str, Any], call: str) -> Dict[str, Any]:
     """`arguments` with the previous release's names renamed, with one DeprecationWarning
     naming them."""
+    if arguments.keys().isdisjoint(DEPRECATED_NAMES):  # the common case, checked cheaply
+        return arguments
     renamed = []
     for old, new in DEPRECATED_NAMES.items():
         if old not in arguments:
@@ -110,6 +112,14 @@ def _wingbeat_arguments(call: str, given: Dict[str, Any], options: Dict[str, Any
 
 def _is_scalar(value: Any) -> bool:
     return np.ndim(value) == 0
+
+
+def _plain_numbers(values: Dict[str, Any]) -> bool:
+    """Whether one wingbeat is given by plain numbers (the scalar fast path: no arrays)."""
+    for key in _REQUIRED_KEYS:
+        if not isinstance(values[key], (float, int)):
+            return False
+    return all(values[k] is None or isinstance(values[k], (float, int)) for k in ASYMMETRY)
 
 
 def _with_paper_asymmetry(values: Dict[str, Any]) -> Dict[str, Any]:
@@ -222,14 +232,30 @@ class Result(dict):
     ``settings`` (every keyword that made it: ``**result.settings`` passes them back) and
     ``version``. A notebook shows it as a short table."""
 
-    settings: Dict[str, Any]
-    version: str
+    version: str = __version__
+    _settings: Any = None
+    _options: Any = None
 
     @classmethod
     def _made(cls, values: Mapping[str, Any], provenance: Dict[str, Any]) -> "Result":
         result = cls(values)
-        result.settings, result.version = provenance, __version__
+        result._settings = provenance
         return result
+
+    @classmethod
+    def _of_options(cls, values: Mapping[str, Any], options: Dict[str, Any]) -> "Result":
+        """A result whose settings are made from `options` when first asked for: a loop of
+        scalar evaluations does not pay for them."""
+        result = cls(values)
+        result._options = options
+        return result
+
+    @property
+    def settings(self) -> Dict[str, Any]:
+        """Every keyword that made the result (``**result.settings`` passes them back)."""
+        if self._settings is None:
+            self._settings = _provenance(self._options or {})
+        return self._settings
 
     def _repr_html_(self) -> str:
         shown = [k for k in ("speed_mps", "climb_deg", *KINEMATICS, *ASYMMETRY, "power_w",
@@ -244,3 +270,32 @@ def _provenance(options: Dict[str, Any]) -> Dict[str, Any]:
     """What made a result, as the keywords that make it again: every model keyword (those
     given as given, the rest at the value used), ``bird`` and ``polar``."""
     return _wingbeat.settings(options)
+
+
+def _with_options(func: Any, sets: Sequence[str]) -> Any:
+    """`func` with every option of `sets` in its signature as a keyword with its default, and
+    listed in its docstring: made from the options' one definition (``OPTIONS``, the typed
+    keywords of ``_options`` and the defaults the native side gives), so that ``help``, an
+    editor and IPython's completion see them. The function still takes them as ``**options``."""
+    import inspect
+
+    from . import _options as typed
+
+    defaults = _wingbeat.option_defaults()
+    annotations: Dict[str, Any] = {}
+    for table in (typed.ModelOptions, typed.ProblemOptions, typed.SolverOptions):
+        annotations.update({k: getattr(v, "__forward_arg__", v)
+                            for k, v in table.__annotations__.items()})
+    own = inspect.signature(func)
+    named = [p for p in own.parameters.values() if p.kind != p.VAR_KEYWORD]
+    rest = [p for p in own.parameters.values() if p.kind == p.VAR_KEYWORD]
+    taken = {p.name for p in named}
+    keys = [k for k, o in OPTIONS.items() if o["set"] in sets and k not in taken]
+    added = [inspect.Parameter(k, inspect.Parameter.KEYWORD_ONLY, default=defaults.get(k),
+                               annotation=annotations.get(k, Any)) for k in keys]
+    func.__signature__ = own.replace(parameters=named + added + rest)
+    listed = "\n".join(f"    ``{k}`` (default {defaults.get(k)!r}): {' '.join(OPTIONS[k]['doc'].split())}"
+                       for k in keys)
+    func.__doc__ = (f"{(func.__doc__ or '').rstrip()}\n\n    Options (``wingbeat.OPTIONS``, "
+                    f"generated from their definition):\n\n{listed}\n")
+    return func

@@ -26,9 +26,11 @@ from ._common import (
     _is_scalar,
     _options,
     _pandas,
+    _plain_numbers,
     _provenance,
     _table,
     _variables,
+    _with_options,
     _wingbeat_arguments,
     _wingbeat_table,
 )
@@ -77,12 +79,17 @@ def evaluate(
     """
     values, arguments = _wingbeat_arguments("evaluate", locals(), options)
     model = _options(arguments)
+    # One wingbeat of plain numbers goes straight to the native call (scipy.optimize loops).
+    if _plain_numbers(values):
+        one = _wingbeat.evaluate(float(values["speed_mps"]), float(values["climb_deg"]),
+                                 _variables(values), model)
+        return Result._of_options(one, model)
     packed, rows, scalar = _wingbeat_table(values)
-    provenance = _provenance(model)
     if scalar:
         one = _wingbeat.evaluate(float(values["speed_mps"]), float(values["climb_deg"]),
                                  _variables(values), model)
-        return Result._made(one, provenance)
+        return Result._of_options(one, model)
+    provenance = _provenance(model)
     numbers, text = _wingbeat.evaluate_table(packed, rows, threads, model)
     columns: Dict[str, Any] = _columns(numbers)
     for key, value in text.items():
@@ -337,3 +344,10 @@ def draw(
     return SVG(_wingbeat.draw(float(values["speed_mps"]), float(values["climb_deg"]),
                               _variables(values), phases, view_list,
                               animate, slow, _options(arguments)))
+
+
+# Every option in the signatures and docstrings, from the options' own definition.
+for _call, _sets in ((settings, ("model",)), (evaluate, ("model",)), (trace, ("model",)),
+                     (draw, ("model",)), (solve, ("model", "problem", "solver"))):
+    _with_options(_call, _sets)
+del _call, _sets

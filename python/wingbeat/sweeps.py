@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _wingbeat
 from ._errors import InputError, _refused
-from ._common import OPTIONS, PathLike, _current_names, _options
+from ._common import OPTIONS, PathLike, _current_names, _options, _with_options
 from ._wingbeat import Bird, Polar
 
 if TYPE_CHECKING:
@@ -225,3 +225,8 @@ def retry(
     report = _wingbeat.retry(name, os.fspath(db), pairs, infeasible, threads, callback,
                              _options(solver))
     return _finished(report, db, "the same retry call")
+
+
+# Every option in the signatures and docstrings, from the options' own definition.
+_with_options(Sweep.__init__, ("model", "problem", "solver"))
+_with_options(retry, ("solver",))
