@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
-use wingbeat::input::{allometric_bird_file, bird_to_toml, load_bird, load_polar};
+use wingbeat::input::{InputError, allometric_bird_file, bird_to_toml, load_bird, load_polar};
 use wingbeat::physics::allometry::{BodyPlan, DEFAULT_BODY_DRAG_COEFFICIENT, Measurements};
 
 /// A bird: the built-in pigeon, a bird file, or one made from measurements by allometry.
@@ -356,9 +356,32 @@ impl Polar {
             .collect()
     }
 
-    /// The same table: a polar is compared as the object it was read into.
+    /// A polar from the text of a polar file (CSV).
+    #[staticmethod]
+    fn from_text(text: &str) -> PyResult<Self> {
+        let polar = wingbeat::physics::Polar::from_csv_str(text)
+            .map_err(|e| raised(InputError::from_invalid("Polar.from_text(...)", e).into()))?;
+        Ok(Self {
+            polar: Arc::new(polar),
+        })
+    }
+
+    /// The text of the polar file it was read from.
+    #[getter]
+    fn text(&self) -> &str {
+        self.polar.source_csv()
+    }
+
+    /// Equal when read from the same text (which holds the whole polar).
     fn __eq__(&self, other: &Self) -> bool {
         Arc::ptr_eq(&self.polar, &other.polar)
+            || self.polar.source_csv() == other.polar.source_csv()
+    }
+
+    /// Pickled as its text, made again by `Polar.from_text`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_text = py.get_type::<Self>().getattr("from_text")?;
+        Ok((from_text, (self.polar.source_csv().to_string(),)))
     }
 
     fn __copy__(slf: Py<Self>) -> Py<Self> {

@@ -321,6 +321,13 @@ def test_a_bird_pickles_copies_and_shows_its_fields(tmp_path):
     assert heavy.body_mass_kg == 0.45 and heavy != wingbeat.Bird.pigeon()
     with pytest.raises(AttributeError, match="did you mean `body_mass_kg`"):
         heavy.body_mass
+    polar = wingbeat.Polar.default()
+    assert pickle.loads(pickle.dumps(polar)) == polar and copy.deepcopy(polar) == polar
+    csv = tmp_path / "polar.csv"
+    csv.write_text(polar.text)
+    assert wingbeat.Polar.from_csv(csv) == wingbeat.Polar.from_csv(csv) == polar
+    again = wingbeat.Polar.from_text(polar.text)
+    assert again == polar and again.coefficients(5, 1e5) == polar.coefficients(5, 1e5)
     # A frame's settings hold the bird: pandas deep-copies them with the frame.
     pandas = pytest.importorskip("pandas")
     frame = wingbeat.evaluate(speed_mps=[8, 10], bird=heavy, **KINEMATICS_AT_10)
