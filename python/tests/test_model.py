@@ -2,6 +2,7 @@
 the bit, and every refusal."""
 
 import pathlib
+import re
 import warnings
 
 import numpy as np
@@ -287,7 +288,9 @@ def test_birds_from_numbers_files_and_the_pigeon():
     assert wingbeat.evaluate(**STIFF_WING, bird=heavier)["power_w"] != wingbeat.evaluate(**STIFF_WING)["power_w"]
     with pytest.raises(wingbeat.InputError, match="body_mass_kg") as refused:
         pigeon.replace(body_mass_kg=-1)
-    assert "Bird.replace" in str(refused.value)
+    # Named by the call and the key, with no line of a TOML text the user never wrote.
+    assert "Bird.replace" in str(refused.value) and refused.value.line is None
+    assert refused.value.key == "body_mass_kg" and not re.search(r"\):\d+:", str(refused.value))
     with pytest.raises(wingbeat.InputError, match="colour"):
         wingbeat.Bird(**numbers, colour="grey")
     kestrel = wingbeat.Bird.allometric(0.2, 0.7, 0.06, "kestrel")

@@ -148,6 +148,8 @@ def test_every_key_a_result_has_passes_back_and_outputs_are_ignored_by_name():
     assert len(trace) == COARSE["time_steps"]
     # A solve's result and settings give the same solve again.
     assert wingbeat.solve(**solution, **solution.settings, starts=[0, 9, 20]) == solution
+    # The docstring names the keywords solve takes.
+    assert "``fix``" in wingbeat.solve.__doc__ and "``fixed``" not in wingbeat.solve.__doc__
     # Every key a result has is an input, a setting or a named output.
     inputs = {"speed_mps", "climb_deg", *wingbeat.KINEMATICS, *wingbeat.ASYMMETRY}
     keys = set(again) | set(best) | set(solution)
