@@ -57,7 +57,8 @@ ONE = {k: float(v[0]) for k, v in BEATS.items()}
 for label, model in [("N = 400, J = 32", {}), ("N = 4, J = 1", dict(time_steps=4, strips=1))]:
     calls = 2000
     per_call = best_of(5, lambda: [wingbeat.evaluate(**ONE, **model) for _ in range(calls)]) / calls
-    packed, rows, _ = _wingbeat_table(BEATS)
+    # The Rust work of this same wingbeat, `calls` times over.
+    packed, rows, _ = _wingbeat_table({k: np.full(calls, v) for k, v in ONE.items()})
     per_row = min(_wingbeat.rust_loop_seconds(packed, rows, model) for _ in range(5)) / rows
     print(f"one scalar evaluate at {label}: {per_call * 1e6:.1f} us a call, of which "
           f"{(per_call - per_row) * 1e6:.1f} us beyond the Rust work ({per_row * 1e6:.1f} us)")
