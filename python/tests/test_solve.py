@@ -187,7 +187,7 @@ def test_results_suit_a_notebook():
     assert shown.startswith("Solution(speed_mps=10.0, climb_deg=0.0: ") and "2 of 2 starts converged" in shown
     assert "\n" not in shown
     page = solution._repr_html_()
-    assert f"{solution.best['power_w']:.4g}" in page and "levels=2" not in page and "2 levels" in page
+    assert f"{solution.best['power_w']:.4g}" in page and "levels=2" in page and "accuracy" not in page
     assert "time_steps=60" in page and "pigeon" in page
     beat = wingbeat.evaluate(speed_mps=10, **solution.best, **solution.settings)
     assert "time_steps=60" in beat._repr_html_() and "<table>" in beat._repr_html_()

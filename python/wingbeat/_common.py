@@ -192,8 +192,8 @@ def _table(columns: Dict[str, Any], provenance: Dict[str, Any], index: Any = Non
 
 
 def _settings_line(settings: Dict[str, Any]) -> str:
-    """`settings` in one line: the bird, and each model keyword not at its default (with the
-    problem's start design, for a solve)."""
+    """`settings` in one line: the bird (with its numbers' hash), and each keyword not at its
+    default."""
     defaults = _default_settings()
     bird = settings.get("bird")
     parts = [f"{bird.name} (numbers {bird.hash})" if isinstance(bird, Bird) else str(bird)]
@@ -201,10 +201,6 @@ def _settings_line(settings: Dict[str, Any]) -> str:
               if k in defaults and k not in ("bird", "polar") and v != defaults[k]]
     if settings.get("polar") is not None:
         parts.append("polar given")
-    if "levels" in settings:
-        parts.append(f"{settings['start_design']} design" + (
-            f", {settings['levels']} levels" if settings["start_design"] == "grid"
-            else f", {settings['sobol_starts']} starts"))
     return "; ".join(parts)
 
 
@@ -212,8 +208,9 @@ _DEFAULTS: Dict[str, Any] = {}
 
 
 def _default_settings() -> Dict[str, Any]:
+    """Every option's default (the native side's), read once."""
     if not _DEFAULTS:
-        _DEFAULTS.update(_wingbeat.settings({}))
+        _DEFAULTS.update(_wingbeat.option_defaults())
     return _DEFAULTS
 
 
