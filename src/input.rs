@@ -164,29 +164,18 @@ impl<'a> Document<'a> {
             {
                 // The table's own key, where serde points at a sub-table; else the top level.
                 let whole_file = span.as_ref() == Some(&self.root.span());
-                let in_table = !whole_file
-                    && matches!(
-                        self.value(&key).map(|v| v.get_ref()),
-                        Some(DeValue::Table(_))
-                    );
-                let table_key = if in_table { key.clone() } else { String::new() };
-                key = join(&table_key, missing);
-                // A key written beside it that is close to the missing name is likely the typo.
-                let table = if in_table {
-                    match self.value(&table_key).map(|v| v.get_ref()) {
-                        Some(DeValue::Table(inner)) => Some(inner),
-                        _ => None,
-                    }
-                } else {
-                    Some(self.root.get_ref())
+                let sub_table = match self.value(&key).map(|v| v.get_ref()) {
+                    Some(DeValue::Table(inner)) if !whole_file => Some(inner),
+                    _ => None,
                 };
-                let near_miss = table.and_then(|table| {
-                    table
-                        .iter()
-                        .map(|(k, _)| k)
-                        .filter(|k| k.get_ref() != missing)
-                        .find(|k| crate::options::closest_name(k.get_ref(), [missing]).is_some())
-                });
+                key = join(if sub_table.is_some() { &key } else { "" }, missing);
+                // A key written beside it that is close to the missing name is likely the typo.
+                let near_miss = sub_table
+                    .unwrap_or(self.root.get_ref())
+                    .iter()
+                    .map(|(k, _)| k)
+                    .filter(|k| k.get_ref() != missing)
+                    .find(|k| crate::options::closest_name(k.get_ref(), [missing]).is_some());
                 return match near_miss {
                     Some(typo) => InputError::new(
                         self.source,

@@ -243,9 +243,9 @@ pub(crate) struct CallOptions {
     pub solver: SolverOptions,
     pub bird: Option<Arc<wingbeat::physics::Bird>>,
     pub polar: Option<Arc<wingbeat::physics::Polar>>,
-    /// The keywords given, as given (the model's, the problem's and the solver's): what a
-    /// result's settings keep exactly, so that passing them back gives the same numbers.
-    pub given: serde_json::Map<String, serde_json::Value>,
+    /// The model's keywords given, as given: what a result's settings keep exactly, so that
+    /// passing them back gives the same numbers.
+    pub model_given: serde_json::Map<String, serde_json::Value>,
 }
 
 /// Which option set a keyword belongs to.
@@ -284,7 +284,6 @@ pub(crate) fn call_options(
 ) -> PyResult<CallOptions> {
     let mut sets: [serde_json::Map<String, serde_json::Value>; 3] = Default::default();
     let (mut bird, mut polar) = (None, None);
-    let mut given = serde_json::Map::new();
     for (k, v) in options.into_iter().flat_map(|d| d.iter()) {
         let key: String = k.extract()?;
         if v.is_none() {
@@ -299,9 +298,7 @@ pub(crate) fn call_options(
                         .iter()
                         .position(|s| *s == set)
                         .expect("a set");
-                    let value = to_json(&v, &key)?;
-                    given.insert(key.clone(), value.clone());
-                    sets[slot].insert(key.clone(), value);
+                    sets[slot].insert(key.clone(), to_json(&v, &key)?);
                 }
                 None => {
                     let mut known: Vec<&str> = vec!["bird", "polar"];
@@ -330,12 +327,12 @@ pub(crate) fn call_options(
     }
     let [model, problem, solver] = sets;
     Ok(CallOptions {
-        model: read_set(model)?,
+        model: read_set(model.clone())?,
         problem: read_set(problem)?,
         solver: read_set(solver)?,
         bird,
         polar,
-        given,
+        model_given: model,
     })
 }
 

@@ -83,22 +83,13 @@ pub(crate) fn keyword_settings<'py>(
     )>,
 ) -> PyResult<Bound<'py, PyDict>> {
     use wingbeat::options::{ModelOptions, ProblemOptions, SolverOptions};
-    let json = |value: Result<serde_json::Value, serde_json::Error>| match value {
-        Ok(serde_json::Value::Object(map)) => Ok(map),
-        Ok(_) => Err(failure("an option set is not a table")),
-        Err(e) => Err(failure(e.to_string())),
-    };
-    let mut made = json(serde_json::to_value(ModelOptions::of(model.settings())))?;
-    if let Some((spec, solver)) = solve {
-        made.extend(json(serde_json::to_value(ProblemOptions::of(spec)))?);
-        made.extend(json(serde_json::to_value(SolverOptions::of(solver)))?);
-    }
+    let mut made = keywords(&ModelOptions::of(model.settings()))?;
     // A model keyword given stays as given: a value through radians and back may not
     // round-trip. (The problem's are kept whole: given bounds are only some of the box.)
-    for (key, value) in &options.given {
-        if ModelOptions::KEYS.iter().any(|k| k.key == key) {
-            made.insert(key.clone(), value.clone());
-        }
+    made.extend(options.model_given.clone());
+    if let Some((spec, solver)) = solve {
+        made.extend(keywords(&ProblemOptions::of(spec))?);
+        made.extend(keywords(&SolverOptions::of(solver))?);
     }
     let dict = crate::to_python(py, &serde_json::Value::Object(made))?
         .into_bound(py)
@@ -514,23 +505,24 @@ pub(crate) fn settings<'py>(
 #[pyfunction]
 pub(crate) fn option_defaults(py: Python<'_>) -> PyResult<Py<PyAny>> {
     use wingbeat::options::{ModelOptions, ProblemOptions, SolverOptions};
-    let values = [
-        serde_json::to_value(ModelOptions::of(&ModelSettings::default())),
-        serde_json::to_value(ProblemOptions::of(
-            &wingbeat::optimise::ProblemSpec::default(),
-        )),
-        serde_json::to_value(SolverOptions::of(
-            &wingbeat::optimise::SolverSettings::default(),
-        )),
-    ];
-    let mut all = serde_json::Map::new();
-    for value in values {
-        match value.map_err(|e| failure(e.to_string()))? {
-            serde_json::Value::Object(map) => all.extend(map),
-            _ => return Err(failure("an option set is not a table")),
-        }
-    }
+    let mut all = keywords(&ModelOptions::of(&ModelSettings::default()))?;
+    all.extend(keywords(&ProblemOptions::of(
+        &wingbeat::optimise::ProblemSpec::default(),
+    ))?);
+    all.extend(keywords(&SolverOptions::of(
+        &wingbeat::optimise::SolverSettings::default(),
+    ))?);
     crate::to_python(py, &serde_json::Value::Object(all))
+}
+
+/// An option set as its keywords and values.
+fn keywords(
+    options: &impl serde::Serialize,
+) -> PyResult<serde_json::Map<String, serde_json::Value>> {
+    match serde_json::to_value(options).map_err(|e| failure(e.to_string()))? {
+        serde_json::Value::Object(map) => Ok(map),
+        _ => Err(failure("an option set is not a table")),
+    }
 }
 
 /// Seconds a plain Rust loop takes over the wingbeats of `table` on one thread, building the

@@ -217,8 +217,8 @@ pub(crate) fn status(py: Python<'_>, db: String, name: Option<String>) -> PyResu
 /// whether it ran), what was `unreadable`, and each sweep's `problems` and `notes`.
 #[pyfunction]
 pub(crate) fn check(py: Python<'_>, db: String) -> PyResult<Py<PyAny>> {
-    let report = at_location(py, &db, async |at: &Location| {
-        commands::check_database(at).await
+    let (report, database) = at_location(py, &db, async |at: &Location| {
+        Ok((commands::check_database(at).await?, at.to_string()))
     })?;
     let sweeps: Vec<serde_json::Value> = report
         .sweeps
@@ -231,7 +231,7 @@ pub(crate) fn check(py: Python<'_>, db: String) -> PyResult<Py<PyAny>> {
         })
         .collect();
     let value = serde_json::json!({
-        "database": location(&db)?.to_string(),
+        "database": database,
         "whole": report.is_whole(),
         "integrity_checked": report.integrity_checked,
         "integrity": report.integrity,

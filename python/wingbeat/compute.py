@@ -22,12 +22,15 @@ from ._common import (
     __version__,
     _columns,
     _current_names,
+    _html_table,
     _input_index,
     _is_scalar,
+    _number,
     _options,
     _pandas,
     _plain_numbers,
     _provenance,
+    _settings_line,
     _table,
     _variables,
     _with_options,
@@ -79,12 +82,11 @@ def evaluate(
     """
     values, arguments = _wingbeat_arguments("evaluate", locals(), options)
     model = _options(arguments)
-    # One wingbeat of plain numbers goes straight to the native call (scipy.optimize loops).
-    if _plain_numbers(values):
-        one = _wingbeat.evaluate(float(values["speed_mps"]), float(values["climb_deg"]),
-                                 _variables(values), model)
-        return Result._of_options(one, model)
-    packed, rows, scalar = _wingbeat_table(values)
+    # One wingbeat of plain numbers goes straight to the native call, with no table packed
+    # (scipy.optimize loops).
+    scalar = _plain_numbers(values)
+    if not scalar:
+        packed, rows, scalar = _wingbeat_table(values)
     if scalar:
         one = _wingbeat.evaluate(float(values["speed_mps"]), float(values["climb_deg"]),
                                  _variables(values), model)
@@ -143,18 +145,19 @@ class Solution(Result):
         """The global run (``self["global"]``), or None where no start converged."""
         return self["global"]
 
-    def _summary(self) -> tuple:
+    def _counts(self) -> str:
+        """How many starts converged, and of which classes."""
         runs = self["runs"]
         converged = sum(1 for r in runs if r["converged"])
         counts = f"{converged} of {len(runs)} starts converged"
         classes = [r["class"] for r in runs if r["class"]]
         if classes:
             counts += " (" + ", ".join(f"{classes.count(c)} {c}" for c in dict.fromkeys(classes)) + ")"
-        return counts, self.get("infeasible")
+        return counts
 
     def __repr__(self) -> str:
         best = self["global"]
-        counts, infeasible = self._summary()
+        counts, infeasible = self._counts(), self.get("infeasible")
         optimum = (f"{best['power_w']:.4g} W at {best['frequency_hz']:.4g} Hz" if best
                    else f"no optimum{': ' + infeasible if infeasible else ''}")
         return (f"Solution(speed_mps={self['speed_mps']}, climb_deg={self['climb_deg']}: "
@@ -164,9 +167,8 @@ class Solution(Result):
         printer.text(repr(self))
 
     def _repr_html_(self) -> str:
-        from ._common import _html_table, _number, _settings_line
         best = self["global"]
-        counts, infeasible = self._summary()
+        counts, infeasible = self._counts(), self.get("infeasible")
         rows = [("speed_mps", self["speed_mps"]), ("climb_deg", self["climb_deg"])]
         if best:
             rows += [(k, _number(best[k])) for k in ("power_w", *KINEMATICS, *ASYMMETRY) if k in best]
@@ -195,12 +197,12 @@ class Solutions(list):
             row = {"speed_mps": s["speed_mps"], "climb_deg": s["climb_deg"]}
             row.update(s["global"] or {"power_w": float("nan")})
             # Why a condition has no optimum, in words (None where it has one).
-            row["infeasible"] = None if s["global"] else s._summary()[1] or "no start converged"
+            row["infeasible"] = None if s["global"] else s.get("infeasible", "no start converged")
             rows.append(row)
         pandas = _pandas()
         if pandas is None:
             return rows
-        return pandas.DataFrame(rows, index=getattr(self, "index", None))
+        return pandas.DataFrame(rows, index=self.index)
 
     def __repr__(self) -> str:
         solved = sum(1 for s in self if s["global"])
@@ -210,7 +212,6 @@ class Solutions(list):
         printer.text(repr(self))
 
     def _repr_html_(self) -> str:
-        from ._common import _html_table, _settings_line
         pandas = _pandas()
         table = self.globals
         shown = (table[[c for c in ("speed_mps", "climb_deg", "power_w", *KINEMATICS, "infeasible")

@@ -187,12 +187,12 @@ def run_sweep(
         model = sweep.get("model")
         if isinstance(model, Mapping):
             model = dict(model)
-            if isinstance(model.get("bird"), Bird):
-                bird = model.pop("bird") if bird is None else bird
-                model.pop("bird", None)
-            if isinstance(model.get("polar"), Polar):
-                polar = model.pop("polar") if polar is None else polar
-                model.pop("polar", None)
+            objects = {"bird": bird, "polar": polar}
+            for key, kind in (("bird", Bird), ("polar", Polar)):
+                if isinstance(model.get(key), kind):
+                    taken = model.pop(key)
+                    objects[key] = taken if objects[key] is None else objects[key]
+            bird, polar = objects["bird"], objects["polar"]
             sweep["model"] = model
         definition = _plain(sweep)
         what = str(definition.get("name", "sweep"))

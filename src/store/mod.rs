@@ -144,22 +144,27 @@ pub const QUERY_TIME_LIMIT: Duration = Duration::from_secs(30);
 /// largest, a definition of a 100,000-value axis, is about 1 MB).
 pub const VALUE_LIMIT_BYTES: usize = 16 * 1024 * 1024;
 
-/// What is wrong where a read-only query names parameters up to `$highest` and `given` values
-/// came for them (`None` where they match): each backend's one rule, so that too few values
-/// never bind NULL and match nothing.
-pub(crate) fn parameter_mismatch(highest: usize, given: usize) -> Option<String> {
-    if highest == given {
-        return None;
+/// What is wrong where a read-only query names the placeholders `named` (their numbers, `$n`
+/// as n, in any order and repeated) and `given` values came for them (`None` where they
+/// match): each backend's one rule, so that too few values never bind NULL and match nothing.
+pub(crate) fn placeholder_mismatch(named: &[usize], given: usize) -> Option<String> {
+    let highest = named.iter().copied().max().unwrap_or(0);
+    if highest != given {
+        let takes = match highest {
+            0 => "no values".to_string(),
+            1 => "1 value ($1)".to_string(),
+            n => format!("{n} values ($1 to ${n})"),
+        };
+        let were = if given == 1 { "was" } else { "were" };
+        return Some(format!(
+            "the statement takes {takes}, but {given} {were} given"
+        ));
     }
-    let takes = match highest {
-        0 => "no values".to_string(),
-        1 => "1 value ($1)".to_string(),
-        n => format!("{n} values ($1 to ${n})"),
-    };
-    let were = if given == 1 { "was" } else { "were" };
-    Some(format!(
-        "the statement takes {takes}, but {given} {were} given"
-    ))
+    (1..=highest).find(|n| !named.contains(n)).map(|missing| {
+        format!(
+            "the statement takes {highest} values ($1 to ${highest}) but never names ${missing}"
+        )
+    })
 }
 
 /// Whether a query's column `name` holds JSON text: the stored definitions and settings

@@ -57,8 +57,7 @@ pub fn inline_parameters(sql: &str, params: &[&str]) -> Result<String, String> {
     let bytes = sql.as_bytes();
     let mut out = String::with_capacity(sql.len());
     let mut i = 0;
-    let mut used = vec![false; params.len()];
-    let mut highest = 0;
+    let mut named = Vec::new();
     while i < bytes.len() {
         let rest = &sql[i..];
         let skip = if rest.starts_with("--") {
@@ -81,10 +80,9 @@ pub fn inline_parameters(sql: &str, params: &[&str]) -> Result<String, String> {
             if n == 0 {
                 return Err("$0 is not a placeholder: they are numbered from $1".to_string());
             }
-            highest = highest.max(n);
+            named.push(n);
             // Past the values given: scan on for the highest placeholder, to name it.
             if let Some(value) = params.get(n - 1) {
-                used[n - 1] = true;
                 out.push('\'');
                 out.push_str(&value.replace('\'', "''"));
                 out.push('\'');
@@ -97,16 +95,10 @@ pub fn inline_parameters(sql: &str, params: &[&str]) -> Result<String, String> {
         out.push_str(&rest[..skip]);
         i += skip;
     }
-    if let Some(mismatch) = super::parameter_mismatch(highest, params.len()) {
-        return Err(mismatch);
+    match super::placeholder_mismatch(&named, params.len()) {
+        Some(mismatch) => Err(mismatch),
+        None => Ok(out),
     }
-    if let Some(k) = used.iter().position(|u| !u) {
-        return Err(format!(
-            "the statement takes {highest} values ($1 to ${highest}) but never names ${}",
-            k + 1
-        ));
-    }
-    Ok(out)
 }
 
 /// Length of a quoted run starting at `open` (after a prefix of `open` bytes), a doubled quote

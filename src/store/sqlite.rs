@@ -319,14 +319,8 @@ unsafe fn judge(
             first_words(sql)
         ));
     }
-    let highest = placeholders.iter().copied().max().unwrap_or(0);
-    if let Some(mismatch) = super::parameter_mismatch(highest, values) {
+    if let Some(mismatch) = super::placeholder_mismatch(&placeholders, values) {
         return Verdict::Parameters(mismatch);
-    }
-    if let Some(missing) = (1..=highest).find(|n| !placeholders.contains(n)) {
-        return Verdict::Parameters(format!(
-            "the statement takes {highest} values ($1 to ${highest}) but never names ${missing}"
-        ));
     }
     // Whatever follows the first statement must be nothing but whitespace and comments.
     // SAFETY: `tail` points into `sql` at the end of the first statement.
