@@ -5,7 +5,7 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use wingbeat::physics::Bird;
-use wingbeat::report::discretisation;
+use wingbeat::report::{discretisation, wake};
 
 /// `study`.
 #[derive(Debug, Subcommand)]
@@ -13,6 +13,17 @@ pub enum StudyCommand {
     /// The optimum against time steps and strips, in both power formulations, at each one's
     /// minimum-power speed and at 6 m/s (a few minutes).
     Discretisation(DiscretisationArgs),
+    /// The induced power of beats at 3, 5 and 8 Hz and 10 and 15 m/s by an unsteady vortex
+    /// lattice, beside each wake model's (under a minute).
+    Wake(WakeArgs),
+}
+
+/// `study wake`.
+#[derive(Debug, Args)]
+pub struct WakeArgs {
+    /// Worker threads (cores) for the beats' solves.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
 }
 
 /// `study discretisation`.
@@ -31,7 +42,10 @@ pub struct DiscretisationArgs {
 
 /// `wingbeat study ...`.
 pub fn run(command: StudyCommand) -> CliResult {
-    let StudyCommand::Discretisation(args) = command;
+    let args = match command {
+        StudyCommand::Discretisation(args) => args,
+        StudyCommand::Wake(args) => return run_wake(args),
+    };
     check_threads("--threads", args.threads)?;
     let cases = discretisation::study(
         usize::from(args.levels),
@@ -55,5 +69,28 @@ pub fn run(command: StudyCommand) -> CliResult {
     }
     std::fs::write(&args.out, text).with_context(|| format!("--out {}", args.out.display()))?;
     println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// `wingbeat study wake`: prints the table.
+fn run_wake(args: WakeArgs) -> CliResult {
+    check_threads("--threads", args.threads)?;
+    let rows = wake::study(args.threads, &mut |row| match &row.lattice {
+        Some(lattice) => eprintln!(
+            "{} m/s, {:.0} Hz: lattice {:.3} W, mean force x {:.3} N z {:.3} N, in {:.1} s ({} steps a beat)",
+            row.speed_mps,
+            row.wingbeat.frequency_hz,
+            lattice.power_w,
+            row.lattice_thrust_n,
+            lattice.vertical_force_n,
+            row.lattice_s,
+            row.lattice_steps
+        ),
+        None => eprintln!(
+            "{} m/s, {:.0} Hz: the lattice did not run (advance ratio below 1) or diverged",
+            row.speed_mps, row.wingbeat.frequency_hz
+        ),
+    });
+    print!("{}", wake::markdown(&rows));
     Ok(())
 }

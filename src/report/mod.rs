@@ -13,6 +13,7 @@ pub mod sensitivity;
 pub mod species;
 pub mod svg;
 pub mod validation;
+pub mod wake;
 
 /// A Markdown table's head: the row of `cells` and the rule under it.
 pub(crate) fn table_head(cells: &[String]) -> String {

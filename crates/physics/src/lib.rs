@@ -17,6 +17,7 @@ pub mod model;
 pub mod number;
 pub mod polar;
 pub(crate) mod strips;
+pub mod vortex_lattice;
 
 pub use bird::{Bird, Planform};
 pub use condition::FlightCondition;
