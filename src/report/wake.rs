@@ -1,6 +1,6 @@
 //! The wake study (`wingbeat study wake`, docs/model.md section 5): the induced power of a set
 //! of beats by the unsteady vortex lattice (`wingbeat_physics::vortex_lattice`), held beside
-//! each wake model's for the same beat.
+//! each wake model's for the same beat and the periodic wake's best beat at the frequency.
 //!
 //! The beats are the paper's optima (point power, the mean wake, level flight) with the
 //! frequency fixed at 3, 5 and 8 Hz, at 10 and 15 m/s. Each wake model and the lattice give
@@ -26,14 +26,14 @@ pub const LATTICE_CHORDWISE: usize = 3;
 pub const LATTICE_BEATS: usize = 2;
 /// The most the bird moves in a lattice step, as a share of the mean chord.
 ///
-/// These four are the coarser of two resolutions tried. At 24 strips, 4 panels along the
-/// chord, 0.3 of a chord a step and 3 beats the induced power rose by 3-16% where that finer
-/// lattice stayed bounded, and it diverged at 15 m/s and 8 Hz (docs/model.md section 5).
+/// These four are the coarser of two resolutions tried: at 24 strips, 4 panels along the
+/// chord, 0.3 of a chord a step and 3 beats the induced power moves by -2% to +4% where the
+/// advance ratio is at least 1 (docs/model.md section 5).
 pub const LATTICE_CHORD_FRACTION: f64 = 0.5;
 
 /// The least advance ratio at which the lattice runs: below it the wing passes through its
 /// own wake, which a prescribed wake carried by the free stream does not follow (at 10 m/s and
-/// 8 Hz, `J` 0.75, the finer lattice diverged).
+/// 8 Hz, `J` 0.75, two resolutions gave 31 W and 10 W).
 pub const LEAST_ADVANCE_RATIO: f64 = 1.0;
 
 /// One wake model's induced power for a beat.
@@ -49,6 +49,76 @@ impl Induced {
     /// The induced power scaled to the vertical force `required_n`: `P·(F_req/F̄z)²`.
     pub fn at_force_w(&self, required_n: f64) -> f64 {
         self.power_w * (required_n / self.vertical_force_n).powi(2)
+    }
+}
+
+/// The periodic wake's induced power by Klein Heerenbrink, Johansson & Hedenström (2015, Proc.
+/// R. Soc. A 471:20140952): their lifting-line computations of flapping wings with a periodic
+/// wake, fitted (in their R package afpt) as a factor on the steady wing's induced power,
+/// `P = (1 + f(k_f, phi)·T/L)·L²/(q·π·b²)·V` with
+/// `f = (7.517 + 4.913·tan²phi)/k_f^1.135 + 2.573 - 1.259·tan phi`, `k_f = 2·π·f·b/V`, `phi`
+/// the stroke plane's tilt from the vertical and `T/L` the thrust the wings make over their
+/// lift (afpt's: every drag of the non-flapping bird over the lift less the drags' own
+/// flapping factors). Their beats have the amplitude of least induced power at that frequency and fold the
+/// upstroke to `cos` of it, so this is the periodic wake's cost of the best beat at the
+/// frequency, not of the beat in the row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodicWake {
+    /// The induced power at the flight's required force, W.
+    pub power_w: f64,
+    /// The reduced frequency `k_f`.
+    pub reduced_frequency: f64,
+    /// The thrust over the lift `T/L`.
+    pub thrust_over_lift: f64,
+    /// Whether `k_f`, `T/L` and the tilt are inside the fit's range (`1 ≤ k_f ≤ 6`,
+    /// `T/L ≤ 0.3`, `0 ≤ phi ≤ 50°`); outside it the fit is extrapolated.
+    pub inside: bool,
+}
+
+impl PeriodicWake {
+    /// The periodic wake of a beat at `frequency_hz` in a stroke plane tilted `tilt_rad` from
+    /// the vertical, at `speed_mps`, lifting `lift_n` against the body's drag `body_drag_n`,
+    /// with wings of span `span_m` and area `wing_area_m2` (both wings) whose mean chord has
+    /// the Reynolds number `reynolds`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        speed_mps: f64,
+        frequency_hz: f64,
+        tilt_rad: f64,
+        lift_n: f64,
+        body_drag_n: f64,
+        span_m: f64,
+        wing_area_m2: f64,
+        reynolds: f64,
+        density_kgpm3: f64,
+    ) -> Self {
+        let q = 0.5 * density_kgpm3 * speed_mps * speed_mps;
+        let kf = 2.0 * std::f64::consts::PI * frequency_hz * span_m / speed_mps;
+        let t = tilt_rad.tan();
+        // afpt's non-flapping drags: the steady induced drag, a laminar plate's friction
+        // 2.66/sqrt(Re) and its lift-dependent profile drag k_p·L²/(q·S), k_p = 0.03.
+        let induced = lift_n * lift_n / (q * std::f64::consts::PI * span_m * span_m);
+        let profile_zero = q * 2.66 / reynolds.sqrt() * wing_area_m2;
+        let profile_lift = 0.03 * lift_n * lift_n / (q * wing_area_m2);
+        // Their fitted drag factors, for the thrust the wings must make.
+        let f_induced = (9.250 + 2.931 * t * t) / kf - 1.969 * t;
+        let f_profile_zero =
+            (-0.590 - 1.145 * t * t) + (0.239 + 0.197 * t + 0.446 * t * t) * kf - 0.715 / (kf * kf);
+        let f_profile_lift = (9.298 + 1.301 * t * t) / kf - 0.659 - 1.521 * t;
+        let thrust_over_lift = (induced + profile_zero + profile_lift + body_drag_n)
+            / (lift_n
+                - f_induced * induced
+                - f_profile_zero * profile_zero
+                - f_profile_lift * profile_lift);
+        let factor = (7.517 + 4.913 * t * t) / kf.powf(1.135) + 2.573 - 1.259 * t;
+        Self {
+            power_w: (1.0 + factor * thrust_over_lift) * induced * speed_mps,
+            reduced_frequency: kf,
+            thrust_over_lift,
+            inside: (1.0..=6.0).contains(&kf)
+                && thrust_over_lift <= 0.3
+                && (0.0..=50f64.to_radians()).contains(&tilt_rad),
+        }
     }
 }
 
@@ -70,6 +140,8 @@ pub struct Row {
     pub time_resolved: Induced,
     /// `wake = "lifting-line"`.
     pub lifting_line: Induced,
+    /// Klein Heerenbrink et al.'s periodic wake at this frequency.
+    pub periodic: PeriodicWake,
     /// The unsteady vortex lattice, where its prescribed wake holds (an advance ratio of at
     /// least [`LEAST_ADVANCE_RATIO`]) and its answer stayed bounded (a mean force under ten
     /// times the weight).
@@ -157,6 +229,21 @@ pub fn study(threads: usize, progress: &mut dyn FnMut(&Row)) -> Vec<Row> {
                 )
             });
             let row_weight = geometry.bird().weight_n();
+            let bird = geometry.bird();
+            let required = condition.required_force_n(bird);
+            let wing_area_m2 = 2.0 * bird.planform.area_m2(bird.wing_length_m);
+            let mean_chord = wing_area_m2 / (2.0 * bird.wing_length_m);
+            let periodic = PeriodicWake::new(
+                speed_mps,
+                frequency_hz,
+                (-wingbeat.stroke_plane).max(0.0),
+                required[1],
+                required[0],
+                2.0 * bird.wing_length_m,
+                wing_area_m2,
+                speed_mps * mean_chord / bird.kinematic_viscosity_m2ps,
+                bird.air_density_kgpm3,
+            );
             let row = Row {
                 speed_mps,
                 wingbeat,
@@ -165,6 +252,7 @@ pub fn study(threads: usize, progress: &mut dyn FnMut(&Row)) -> Vec<Row> {
                 disc: of(WakeMode::Mean),
                 time_resolved: of(WakeMode::TimeResolved),
                 lifting_line: of(WakeMode::LiftingLine),
+                periodic,
                 lattice: lattice.filter(|l| bounded(l, row_weight)).map(|l| Induced {
                     power_w: l.induced_power_w,
                     vertical_force_n: l.mean_force_n[1],
@@ -202,6 +290,7 @@ pub fn markdown(rows: &[Row]) -> String {
                 "J",
                 "vortex lattice",
                 "lifting-line wake",
+                "periodic wake (afpt's best beat)",
                 "time-resolved disc",
                 "the paper's disc",
             ]
@@ -222,9 +311,19 @@ pub fn markdown(rows: &[Row]) -> String {
         } else {
             format!(" (the {} m/s optimum)", row.solved_at_mps)
         };
+        let periodic = format!(
+            "{:.3} W (k_f {:.2}{})",
+            row.periodic.power_w,
+            row.periodic.reduced_frequency,
+            if row.periodic.inside {
+                ""
+            } else {
+                ", outside its fit"
+            }
+        );
         let _ = writeln!(
             out,
-            "| {} m/s | {:.0} Hz, Φ {:.0}°, E {:.2}{solved} | {:.2} | {} | {} | {} | {} |",
+            "| {} m/s | {:.0} Hz, Φ {:.0}°, E {:.2}{solved} | {:.2} | {} | {} | {periodic} | {} | {} |",
             row.speed_mps,
             b.frequency_hz,
             b.elevation_amplitude.to_degrees(),

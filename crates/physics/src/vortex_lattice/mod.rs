@@ -103,9 +103,10 @@ pub struct LatticeSettings {
     pub time_step_s: f64,
     /// Steps to run, from an impulsive start at `t = 0`.
     pub steps: usize,
-    /// The vortex core, m: a segment induces nothing at its own line and is smoothed within
-    /// this distance of it (`|r1 × r2|²` becomes `|r1 × r2|² + (core·|r0|)²`), so that a point
-    /// passing near the wake sees a finite velocity.
+    /// The wake's vortex core, m: a wake segment is smoothed within this distance of its line
+    /// (`|r1 × r2|²` becomes `|r1 × r2|² + (core·|r0|)²`), so that a wing passing near its
+    /// wake sees a finite velocity. The wing's own rings are not smoothed (a segment induces
+    /// nothing on its own line), so that their influence on the wing stays exact.
     pub core_m: f64,
     /// The sections' zero-lift angle `alpha_0`, rad: the flow may not cross a panel turned
     /// nose-up by `-alpha_0`, so that a flat lattice lifts as a cambered section does in thin
@@ -362,7 +363,7 @@ fn strengths(instant: &Instant, wake: &Wake, air: Vec3, core2: f64) -> Vec<f64> 
             let v = (0..4).fold([0.0; 3], |v, e| {
                 add(
                     v,
-                    segment_velocity(control, corners[e], corners[(e + 1) % 4], 1.0, core2),
+                    segment_velocity(control, corners[e], corners[(e + 1) % 4], 1.0, 0.0),
                 )
             });
             *entry = dot(v, normal);
@@ -411,10 +412,7 @@ fn loads(
             ),
             0.5,
         );
-        let induced = add(
-            instant.induced(gamma, mid, core2),
-            wake.velocity(mid, core2),
-        );
+        let induced = add(instant.induced(gamma, mid, 0.0), wake.velocity(mid, core2));
         let f = scale(cross(add(sub(air, motion), induced), sub(b, a)), rho * g);
         force = add(force, f);
         for &c in columns {
@@ -532,11 +530,19 @@ pub fn both_wings(
     let leading = &pose.outline_m[..stations];
     let trailing: Vec<Vec3> = pose.outline_m[stations..].iter().rev().copied().collect();
     let mirror = |p: Vec3| [p[0], -p[1], p[2]];
+    // A pronated, raised chord swings its ends across the plane of symmetry near the root, so
+    // that panels there would turn inside out (and the lattice's equations would be singular
+    // at the instant they pass through no width): each station keeps at least a thousandth of
+    // the wing's length outboard of the one before.
+    let least_step = 1e-3 * model.bird().wing_length_m;
     let join = |edge: &[Vec3]| -> Vec<Vec3> {
-        let root = scale(add(edge[0], mirror(edge[0])), 0.5);
-        let mut out: Vec<Vec3> = edge[1..].iter().rev().map(|&p| mirror(p)).collect();
-        out.push(root);
-        out.extend_from_slice(&edge[1..]);
+        let mut left: Vec<Vec3> = edge.to_vec();
+        left[0][1] = 0.0;
+        for j in 1..left.len() {
+            left[j][1] = left[j][1].max(left[j - 1][1] + least_step);
+        }
+        let mut out: Vec<Vec3> = left[1..].iter().rev().map(|&p| mirror(p)).collect();
+        out.extend_from_slice(&left);
         out
     };
     Surface::from_chords(&join(leading), &join(&trailing), chordwise)

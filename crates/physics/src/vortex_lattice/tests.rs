@@ -223,7 +223,7 @@ fn the_pigeons_wings_held_still_have_a_lifting_lines_induced_power() {
     // Both wings at no elevation and no pronation, fully extended, gliding at 15 m/s: the
     // lattice of the model's own geometry (the two roots joined at the plane of symmetry)
     // lifts by its camber alone, and gives the air about the elliptic load's induced
-    // power L²/(q·π·b²)·V with b = 2R: a span efficiency of 1.03 at the study's lattice
+    // power L²/(q·π·b²)·V with b = 2R: a span efficiency of 1.02 at the study's lattice
     // (34 panels along the span), as the elliptic wing's 1.04 at 40 panels (the lattice's
     // discretisation error, which makes its induced power a few per cent low).
     let model = Model::pigeon();
