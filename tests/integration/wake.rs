@@ -122,3 +122,42 @@ fn a_wake_name_outside_the_list_is_refused() {
         "{message}"
     );
 }
+
+/// The watts of a table cell such as `5.015 W (0.72)`.
+fn watts(cell: &str) -> Option<f64> {
+    cell.trim().split(" W").next()?.parse().ok()
+}
+
+#[test]
+fn the_wake_study_prints_the_table_docs_model_md_quotes() {
+    // `wingbeat study wake`: six beats, the lattice beside each wake model. Its cruise rows
+    // are the ones docs/model.md section 5 draws its conclusions from (to 2%, the lattice's
+    // own convergence), the beat below an advance ratio of 1 is not run, and the lifting-line
+    // wake is within 2% of the lattice at 15 m/s and 3 Hz.
+    let output = crate::util::wingbeat_ok(&["study", "wake", "--threads", "2"]);
+    let table = String::from_utf8(output.stdout).unwrap();
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .skip(2)
+        .map(|l| l.trim_matches('|').split(" | ").collect())
+        .collect();
+    assert_eq!(rows.len(), 6, "{table}");
+    assert!(table.starts_with("| speed | beat | J | vortex lattice | lifting-line wake"));
+    let eight_at_ten = &rows[2];
+    assert!(eight_at_ten[0].contains("10 m/s") && eight_at_ten[1].contains("8 Hz"));
+    assert_eq!(eight_at_ten[3], "not run (J < 1)");
+    for (row, quoted) in rows[3..].iter().zip([5.015, 5.286, 5.599]) {
+        assert!(row[0].contains("15 m/s"), "{table}");
+        let lattice = watts(row[3]).unwrap();
+        assert!(
+            (lattice / quoted - 1.0).abs() < 0.02,
+            "lattice {lattice} W against {quoted} W"
+        );
+        for cell in &row[4..] {
+            assert!(watts(cell).unwrap() > 0.0, "{table}");
+        }
+    }
+    let three = &rows[3];
+    let (lattice, lifting_line) = (watts(three[3]).unwrap(), watts(three[4]).unwrap());
+    assert!((lifting_line / lattice - 1.0).abs() < 0.02, "{table}");
+}
