@@ -228,11 +228,10 @@ pub fn study(threads: usize, progress: &mut dyn FnMut(&Row)) -> Vec<Row> {
                     LATTICE_CHORD_FRACTION,
                 )
             });
-            let row_weight = geometry.bird().weight_n();
             let bird = geometry.bird();
+            let row_weight = bird.weight_n();
             let required = condition.required_force_n(bird);
             let wing_area_m2 = 2.0 * bird.planform.area_m2(bird.wing_length_m);
-            let mean_chord = wing_area_m2 / (2.0 * bird.wing_length_m);
             let periodic = PeriodicWake::new(
                 speed_mps,
                 frequency_hz,
@@ -241,14 +240,14 @@ pub fn study(threads: usize, progress: &mut dyn FnMut(&Row)) -> Vec<Row> {
                 required[0],
                 2.0 * bird.wing_length_m,
                 wing_area_m2,
-                speed_mps * mean_chord / bird.kinematic_viscosity_m2ps,
+                speed_mps * bird.mean_chord_m() / bird.kinematic_viscosity_m2ps,
                 bird.air_density_kgpm3,
             );
             let row = Row {
                 speed_mps,
                 wingbeat,
                 solved_at_mps,
-                required_n: condition.required_force_n(geometry.bird())[1],
+                required_n: required[1],
                 disc: of(WakeMode::Mean),
                 time_resolved: of(WakeMode::TimeResolved),
                 lifting_line: of(WakeMode::LiftingLine),

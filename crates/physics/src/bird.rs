@@ -214,6 +214,11 @@ impl Bird {
         }
     }
 
+    /// One wing's mean chord, m: its area over its length.
+    pub fn mean_chord_m(&self) -> f64 {
+        self.planform.area_m2(self.wing_length_m) / self.wing_length_m
+    }
+
     /// The bird's weight `m·g`, N.
     pub fn weight_n(&self) -> f64 {
         self.body_mass_kg * self.gravity_mps2

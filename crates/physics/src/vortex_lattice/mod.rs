@@ -150,16 +150,16 @@ fn segment_velocity(p: Vec3, a: Vec3, b: Vec3, gamma: f64, core2: f64) -> Vec3 {
     scale(c, k)
 }
 
-/// A lattice of rings on `rows × cols` nodes, as its segments with their net strengths: a
-/// segment shared by two rings carries the difference of their strengths. `strength` has one
+/// A lattice of rings on `rows × cols` nodes, as its segments (by their end nodes' indices)
+/// with their net strengths: a segment shared by two rings carries the difference of their
+/// strengths. `strength` has one
 /// value per ring, `(rows - 1) × (cols - 1)`. Spanwise segments run `(q, j) → (q, j+1)`,
 /// streamwise ones `(q, j) → (q+1, j)`.
 fn for_each_segment(
-    nodes: &dyn Fn(usize, usize) -> Vec3,
     rows: usize,
     cols: usize,
     strength: &dyn Fn(usize, usize) -> f64,
-    f: &mut dyn FnMut(Vec3, Vec3, f64),
+    f: &mut dyn FnMut((usize, usize), (usize, usize), f64),
 ) {
     let ring = |q: isize, j: isize| -> f64 {
         if q < 0 || j < 0 || q as usize >= rows - 1 || j as usize >= cols - 1 {
@@ -173,7 +173,7 @@ fn for_each_segment(
             let (qi, ji) = (q as isize, j as isize);
             let gamma = ring(qi, ji) - ring(qi - 1, ji);
             if gamma != 0.0 {
-                f(nodes(q, j), nodes(q, j + 1), gamma);
+                f((q, j), (q, j + 1), gamma);
             }
         }
     }
@@ -182,7 +182,7 @@ fn for_each_segment(
             let (qi, ji) = (q as isize, j as isize);
             let gamma = ring(qi, ji - 1) - ring(qi, ji);
             if gamma != 0.0 {
-                f(nodes(q, j), nodes(q + 1, j), gamma);
+                f((q, j), (q + 1, j), gamma);
             }
         }
     }
@@ -293,11 +293,13 @@ impl Instant {
         let mut v = [0.0; 3];
         let s = self.spanwise;
         for_each_segment(
-            &|i, j| self.ring_node(i, j),
             self.chordwise + 1,
             s + 1,
             &|i, j| gamma[i * s + j],
-            &mut |a, b, g| v = add(v, segment_velocity(p, a, b, g, core2)),
+            &mut |(i, j), (k, l), g| {
+                let (a, b) = (self.ring_node(i, j), self.ring_node(k, l));
+                v = add(v, segment_velocity(p, a, b, g, core2));
+            },
         );
         v
     }
@@ -330,11 +332,13 @@ impl Wake {
             return v;
         }
         for_each_segment(
-            &|q, j| self.rows[q][j],
             self.rows.len(),
             self.rows[0].len(),
             &|k, j| self.strength[k][j],
-            &mut |a, b, g| v = add(v, segment_velocity(p, a, b, g, core2)),
+            &mut |(q, j), (r, l), g| {
+                let (a, b) = (self.rows[q][j], self.rows[r][l]);
+                v = add(v, segment_velocity(p, a, b, g, core2));
+            },
         );
         v
     }
@@ -420,37 +424,36 @@ fn loads(
         }
         power -= dot(f, sub(motion, air));
     };
-    let ring = |i: isize, j: isize| -> f64 {
-        if i < 0 || j < 0 || i as usize >= m || j as usize >= s {
-            0.0
-        } else {
-            gamma[i as usize * s + j as usize]
-        }
-    };
-    for i in 0..=m {
-        for j in 0..s {
-            let (ii, ji) = (i as isize, j as isize);
-            let mut g = ring(ii, ji) - ring(ii - 1, ji);
-            if i == m && !wake.strength.is_empty() {
-                g += wake.strength[0][j];
+    // The first wake row's leading segments, which the trailing edge's carry with them.
+    let mut trailing = wake.strength.first().cloned().unwrap_or_default();
+    for_each_segment(
+        m + 1,
+        s + 1,
+        &|i, j| gamma[i * s + j],
+        &mut |start, end, g| {
+            // A spanwise segment belongs to its column, a streamwise one half to each beside it.
+            if start.0 != end.0 {
+                let columns: Vec<usize> =
+                    [start.1.checked_sub(1), (start.1 < s).then_some(start.1)]
+                        .into_iter()
+                        .flatten()
+                        .collect();
+                apply(start, end, g, &columns);
+            } else if start.0 == m && !trailing.is_empty() {
+                apply(
+                    start,
+                    end,
+                    g + std::mem::take(&mut trailing[start.1]),
+                    &[start.1],
+                );
+            } else {
+                apply(start, end, g, &[start.1]);
             }
-            if g != 0.0 {
-                apply((i, j), (i, j + 1), g, &[j]);
-            }
-        }
-    }
-    for i in 0..m {
-        for j in 0..=s {
-            let (ii, ji) = (i as isize, j as isize);
-            let g = ring(ii, ji - 1) - ring(ii, ji);
-            if g != 0.0 {
-                let columns: Vec<usize> = [j.checked_sub(1), (j < s).then_some(j)]
-                    .into_iter()
-                    .flatten()
-                    .collect();
-                apply((i, j), (i + 1, j), g, &columns);
-            }
-        }
+        },
+    );
+    // Those whose trailing-edge segment carried nothing of its own.
+    for (j, g) in trailing.into_iter().enumerate().filter(|&(_, g)| g != 0.0) {
+        apply((m, j), (m, j + 1), g, &[j]);
     }
     if let Some(rate) = rate {
         for (k, &(_, normal, area, _, _)) in instant.panels.iter().enumerate() {
@@ -567,7 +570,7 @@ pub const LEAST_EXTENSION: f64 = 0.1;
 /// at `speed_mps`, rad (bisection between -30° and 20°).
 pub fn zero_lift_angle_rad(model: &Model, speed_mps: f64) -> f64 {
     let bird = model.bird();
-    let mean_chord = bird.planform.area_m2(bird.wing_length_m) / bird.wing_length_m;
+    let mean_chord = bird.mean_chord_m();
     let reynolds = speed_mps.max(1.0) * mean_chord / bird.kinematic_viscosity_m2ps;
     let lift = |alpha: f64| model.polar().coefficients(alpha, reynolds).0;
     let (mut lo, mut hi) = ((-30f64).to_radians(), 20f64.to_radians());
@@ -597,7 +600,7 @@ pub fn beat(
     chord_fraction: f64,
 ) -> LatticeBeat {
     let bird = model.bird();
-    let mean_chord = bird.planform.area_m2(bird.wing_length_m) / bird.wing_length_m;
+    let mean_chord = bird.mean_chord_m();
     let period = 1.0 / wingbeat.frequency_hz;
     let steps_per_beat =
         ((speed_mps * period / (chord_fraction * mean_chord)).ceil() as usize).max(40);
