@@ -183,9 +183,11 @@ option_set! {
         induced: InducedMode, flag "induced", value InducedMode::CHOICES => |s, v| s.induced = v,
             get |s| Some(s.induced);
         /// What the wake charges: `mean` (the paper's disc of the mean force),
-        /// `time-resolved` (also the induced power of the force's change over the beat) or
+        /// `time-resolved` (also the induced power of the force's change over the beat),
         /// `lifting-line` (in forward flight each instant's induced velocity through the wings'
-        /// projected span, in the strips' angles; docs/model.md section 5).
+        /// projected span, in the strips' angles) or `periodic` (in forward flight the steady
+        /// wing's induced velocity times Klein Heerenbrink et al.'s fitted factor of the reduced
+        /// frequency, in the strips' angles; docs/model.md section 5).
         wake: WakeMode, flag "wake", value WakeMode::CHOICES => |s, v| s.wake = v,
             get |s| Some(s.wake);
         /// Time points per wingbeat N (400).

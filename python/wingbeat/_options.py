@@ -36,10 +36,12 @@ class ModelOptions(TypedDict, total=False):
     induced: Literal["required", "iterated"]
 
     #: What the wake charges: `mean` (the paper's disc of the mean force),
-    #: `time-resolved` (also the induced power of the force's change over the beat) or
+    #: `time-resolved` (also the induced power of the force's change over the beat),
     #: `lifting-line` (in forward flight each instant's induced velocity through the wings'
-    #: projected span, in the strips' angles; docs/model.md section 5).
-    wake: Literal["mean", "time-resolved", "lifting-line"]
+    #: projected span, in the strips' angles) or `periodic` (in forward flight the steady
+    #: wing's induced velocity times Klein Heerenbrink et al.'s fitted factor of the reduced
+    #: frequency, in the strips' angles; docs/model.md section 5).
+    wake: Literal["mean", "time-resolved", "lifting-line", "periodic"]
 
     #: Time points per wingbeat N (400).
     time_steps: int

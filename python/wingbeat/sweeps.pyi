@@ -28,7 +28,7 @@ class Sweep:
         wing_mass_kg: Optional[float] = None,
         power: Literal['point', 'distributed'] = 'point',
         induced: Literal['required', 'iterated'] = 'required',
-        wake: Literal['mean', 'time-resolved', 'lifting-line'] = 'mean',
+        wake: Literal['mean', 'time-resolved', 'lifting-line', 'periodic'] = 'mean',
         time_steps: int = 400,
         strips: int = 32,
         negative_work_factor: float = 1.0,

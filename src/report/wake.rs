@@ -10,6 +10,7 @@
 
 use crate::optimise::{ProblemSpec, SolverSettings, Variable, solve_condition};
 use std::fmt::Write;
+use wingbeat_physics::periodic_wake::PeriodicFlight;
 use wingbeat_physics::vortex_lattice;
 use wingbeat_physics::{FlightCondition, Model, ModelSettings, WakeMode, Wingbeat};
 
@@ -53,15 +54,12 @@ impl Induced {
 }
 
 /// The periodic wake's induced power by Klein Heerenbrink, Johansson & Hedenström (2015, Proc.
-/// R. Soc. A 471:20140952): their lifting-line computations of flapping wings with a periodic
-/// wake, fitted (in their R package afpt) as a factor on the steady wing's induced power,
-/// `P = (1 + f(k_f, phi)·T/L)·L²/(q·π·b²)·V` with
-/// `f = (7.517 + 4.913·tan²phi)/k_f^1.135 + 2.573 - 1.259·tan phi`, `k_f = 2·π·f·b/V`, `phi`
-/// the stroke plane's tilt from the vertical and `T/L` the thrust the wings make over their
-/// lift (afpt's: every drag of the non-flapping bird over the lift less the drags' own
-/// flapping factors). Their beats have the amplitude of least induced power at that frequency and fold the
-/// upstroke to `cos` of it, so this is the periodic wake's cost of the best beat at the
-/// frequency, not of the beat in the row.
+/// R. Soc. A 471:20140952; `wingbeat_physics::periodic_wake`, the fit `wake = "periodic"`
+/// charges): the steady wing's induced power at the flight's required lift times their fitted
+/// factor of the reduced frequency, the stroke plane's tilt and the thrust ratio. Their beats
+/// have the amplitude of least induced power at that frequency and fold the upstroke to `cos`
+/// of it, so this is the periodic wake's cost of the best beat at the frequency, not of the
+/// beat in the row.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeriodicWake {
     /// The induced power at the flight's required force, W.
@@ -71,53 +69,21 @@ pub struct PeriodicWake {
     /// The thrust over the lift `T/L`.
     pub thrust_over_lift: f64,
     /// Whether `k_f`, `T/L` and the tilt are inside the fit's range (`1 ≤ k_f ≤ 6`,
-    /// `T/L ≤ 0.3`, `0 ≤ phi ≤ 50°`); outside it the fit is extrapolated.
+    /// `T/L ≤ 0.3`, `0 ≤ phi ≤ 50°`); outside it the factor is continued as
+    /// `wingbeat_physics::periodic_wake` says.
     pub inside: bool,
 }
 
 impl PeriodicWake {
-    /// The periodic wake of a beat at `frequency_hz` in a stroke plane tilted `tilt_rad` from
-    /// the vertical, at `speed_mps`, lifting `lift_n` against the body's drag `body_drag_n`,
-    /// with wings of span `span_m` and area `wing_area_m2` (both wings) whose mean chord has
-    /// the Reynolds number `reynolds`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        speed_mps: f64,
-        frequency_hz: f64,
-        tilt_rad: f64,
-        lift_n: f64,
-        body_drag_n: f64,
-        span_m: f64,
-        wing_area_m2: f64,
-        reynolds: f64,
-        density_kgpm3: f64,
-    ) -> Self {
-        let q = 0.5 * density_kgpm3 * speed_mps * speed_mps;
-        let kf = 2.0 * std::f64::consts::PI * frequency_hz * span_m / speed_mps;
-        let t = tilt_rad.tan();
-        // afpt's non-flapping drags: the steady induced drag, a laminar plate's friction
-        // 2.66/sqrt(Re) and its lift-dependent profile drag k_p·L²/(q·S), k_p = 0.03.
-        let induced = lift_n * lift_n / (q * std::f64::consts::PI * span_m * span_m);
-        let profile_zero = q * 2.66 / reynolds.sqrt() * wing_area_m2;
-        let profile_lift = 0.03 * lift_n * lift_n / (q * wing_area_m2);
-        // Their fitted drag factors, for the thrust the wings must make.
-        let f_induced = (9.250 + 2.931 * t * t) / kf - 1.969 * t;
-        let f_profile_zero =
-            (-0.590 - 1.145 * t * t) + (0.239 + 0.197 * t + 0.446 * t * t) * kf - 0.715 / (kf * kf);
-        let f_profile_lift = (9.298 + 1.301 * t * t) / kf - 0.659 - 1.521 * t;
-        let thrust_over_lift = (induced + profile_zero + profile_lift + body_drag_n)
-            / (lift_n
-                - f_induced * induced
-                - f_profile_zero * profile_zero
-                - f_profile_lift * profile_lift);
-        let factor = (7.517 + 4.913 * t * t) / kf.powf(1.135) + 2.573 - 1.259 * t;
+    /// The periodic wake of a beat at `frequency_hz` whose stroke plane is tilted `tilt_rad`
+    /// from the vertical, in `flight`.
+    pub fn new(flight: &PeriodicFlight, frequency_hz: f64, tilt_rad: f64) -> Self {
+        let fit = flight.factor(frequency_hz, tilt_rad);
         Self {
-            power_w: (1.0 + factor * thrust_over_lift) * induced * speed_mps,
-            reduced_frequency: kf,
-            thrust_over_lift,
-            inside: (1.0..=6.0).contains(&kf)
-                && thrust_over_lift <= 0.3
-                && (0.0..=50f64.to_radians()).contains(&tilt_rad),
+            power_w: fit.factor * flight.steady_induced_drag_n() * flight.speed_mps,
+            reduced_frequency: fit.reduced_frequency,
+            thrust_over_lift: fit.thrust_over_lift,
+            inside: fit.inside,
         }
     }
 }
@@ -231,18 +197,10 @@ pub fn study(threads: usize, progress: &mut dyn FnMut(&Row)) -> Vec<Row> {
             let bird = geometry.bird();
             let row_weight = bird.weight_n();
             let required = condition.required_force_n(bird);
-            let wing_area_m2 = 2.0 * bird.planform.area_m2(bird.wing_length_m);
-            let periodic = PeriodicWake::new(
-                speed_mps,
-                frequency_hz,
-                (-wingbeat.stroke_plane).max(0.0),
-                required[1],
-                required[0],
-                2.0 * bird.wing_length_m,
-                wing_area_m2,
-                speed_mps * bird.mean_chord_m() / bird.kinematic_viscosity_m2ps,
-                bird.air_density_kgpm3,
-            );
+            let flight = model(WakeMode::Periodic)
+                .periodic_flight(&condition)
+                .expect("the study's speeds are above zero");
+            let periodic = PeriodicWake::new(&flight, frequency_hz, -wingbeat.stroke_plane);
             let row = Row {
                 speed_mps,
                 wingbeat,

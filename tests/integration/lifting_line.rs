@@ -1,21 +1,11 @@
 //! The lifting-line wake (docs/model.md section 5): a steady wing pays the lifting line's
 //! induced drag, hover keeps the paper's disc, the energy budget closes with the instants'
-//! induced power, and the beat converges under refinement (its gradients are checked with
-//! every other model's in `model_invariants.rs`).
+//! induced power (and with the periodic wake's), and the beat converges under refinement (its
+//! gradients are checked with every other model's in `model_invariants.rs`).
 
-use wingbeat::physics::{
-    Bird, FlightCondition, Model, ModelSettings, Polar, PowerMode, WakeMode, Wingbeat,
-};
+use wingbeat::physics::{Bird, FlightCondition, PowerMode, WakeMode, Wingbeat};
 
-fn model(power: PowerMode, wake: WakeMode, time_steps: usize) -> Model {
-    let settings = ModelSettings {
-        power,
-        wake,
-        time_steps,
-        ..Default::default()
-    };
-    Model::new(Bird::pigeon(), Polar::default_naca6409(), settings)
-}
+use crate::util::pigeon_model as model;
 
 /// The lifting line's least span as a share of the full span (`LEAST_SPAN_SHARE`).
 const LEAST_SPAN_SHARE: f64 = 0.1;
@@ -90,32 +80,38 @@ fn in_hover_the_lifting_line_is_the_papers_disc_to_the_bit() {
 
 #[test]
 fn the_wings_do_the_wakes_work_and_the_budget_closes() {
-    // Distributed power: the strips see each instant's induced velocity, so the wings' work is
-    // the flight power, the instants' induced power and the profile dissipation, to rounding.
-    let line = model(PowerMode::Distributed, WakeMode::LiftingLine, 400);
+    // Distributed power: the strips see each instant's induced velocity (the lifting line's,
+    // or the periodic wake's mean), so the wings' work is the flight power, the induced power
+    // and the profile dissipation, to rounding.
     let disc = model(PowerMode::Distributed, WakeMode::Mean, 400);
-    for (speed, x) in [
-        (4.0, [9.0, 75.0, 35.0, -45.0, 0.56]),
-        (10.0, [8.0, 60.0, 30.0, -40.0, 0.4]),
-        (15.0, [6.0, 28.0, 4.0, -2.0, 0.38]),
-        (15.0, [3.0, 47.0, 9.0, -8.0, 0.02]),
-        (20.0, [4.0, 46.0, 4.0, 0.0, 0.0]),
-    ] {
-        let condition = FlightCondition::new(speed, 0.0);
-        let beat = Wingbeat::from_degrees(x[0], x[1], x[2], x[3], x[4]);
-        let (evaluation, budget) = line.evaluate_with_budget(&condition, &beat);
-        let deficit = budget.energy_deficit_w();
-        assert!(
-            deficit.abs() < 1e-9 * budget.aerodynamic_work_w.abs().max(1.0),
-            "{speed} m/s: deficit {deficit} W"
-        );
-        // The wake's induced velocity reached the strips: the forces are not the disc's.
-        let (plain, _) = disc.evaluate_with_budget(&condition, &beat);
-        assert!(
-            (evaluation.mean_force_n[1] - plain.mean_force_n[1]).abs() > 1e-3,
-            "{speed} m/s"
-        );
-        assert!(budget.induced_power_w > 0.0, "{speed} m/s: {budget:?}");
+    for wake in [WakeMode::LiftingLine, WakeMode::Periodic] {
+        let forward = model(PowerMode::Distributed, wake, 400);
+        for (speed, x) in [
+            (4.0, [9.0, 75.0, 35.0, -45.0, 0.56]),
+            (10.0, [8.0, 60.0, 30.0, -40.0, 0.4]),
+            (15.0, [6.0, 28.0, 4.0, -2.0, 0.38]),
+            (15.0, [3.0, 47.0, 9.0, -8.0, 0.02]),
+            (20.0, [4.0, 46.0, 4.0, 0.0, 0.0]),
+        ] {
+            let condition = FlightCondition::new(speed, 0.0);
+            let beat = Wingbeat::from_degrees(x[0], x[1], x[2], x[3], x[4]);
+            let (evaluation, budget) = forward.evaluate_with_budget(&condition, &beat);
+            let deficit = budget.energy_deficit_w();
+            assert!(
+                deficit.abs() < 1e-9 * budget.aerodynamic_work_w.abs().max(1.0),
+                "{wake:?} at {speed} m/s: deficit {deficit} W"
+            );
+            // The wake's induced velocity reached the strips: the forces are not the disc's.
+            let (plain, _) = disc.evaluate_with_budget(&condition, &beat);
+            assert!(
+                (evaluation.mean_force_n[1] - plain.mean_force_n[1]).abs() > 1e-3,
+                "{wake:?} at {speed} m/s"
+            );
+            assert!(
+                budget.induced_power_w > 0.0,
+                "{wake:?} at {speed} m/s: {budget:?}"
+            );
+        }
     }
 }
 

@@ -14,6 +14,7 @@ mod model_invariants;
 mod optimiser;
 mod options;
 mod parameters;
+mod periodic_wake;
 mod postgres;
 mod quantities;
 mod report;

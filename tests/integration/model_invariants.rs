@@ -199,6 +199,15 @@ fn dual_gradients_match_central_differences() {
                 ..Default::default()
             },
         ),
+        Model::new(
+            Bird::pigeon(),
+            Polar::default_naca6409(),
+            ModelSettings {
+                wake: wingbeat::physics::WakeMode::Periodic,
+                induced: wingbeat::physics::InducedMode::Iterated,
+                ..Default::default()
+            },
+        ),
     ] {
         dual_gradients_match_central_differences_of(&model);
     }
@@ -306,7 +315,7 @@ fn fast_strip_kernel_matches_the_all_dual_reference_to_1e_10() {
 /// The model modes the fast strip path runs in: the default, distributed power, circumduction
 /// (the wing split into two segments, with distributed power too) and the iterated induced
 /// velocity with negative work counted.
-fn fast_path_modes() -> [ModelSettings; 13] {
+fn fast_path_modes() -> [ModelSettings; 14] {
     [
         ModelSettings::default(),
         ModelSettings {
@@ -365,6 +374,11 @@ fn fast_path_modes() -> [ModelSettings; 13] {
         ModelSettings {
             power: wingbeat::physics::PowerMode::Distributed,
             wake: wingbeat::physics::WakeMode::LiftingLine,
+            ..Default::default()
+        },
+        ModelSettings {
+            power: wingbeat::physics::PowerMode::Distributed,
+            wake: wingbeat::physics::WakeMode::Periodic,
             ..Default::default()
         },
     ]

@@ -335,3 +335,23 @@ pub fn assert_matches_central_differences<const N: usize>(
         }
     }
 }
+
+/// The built-in pigeon with the default polar, in power formulation `power`, with wake `wake`
+/// and `time_steps` steps per beat.
+pub fn pigeon_model(
+    power: wingbeat::physics::PowerMode,
+    wake: wingbeat::physics::WakeMode,
+    time_steps: usize,
+) -> wingbeat::physics::Model {
+    let settings = wingbeat::physics::ModelSettings {
+        power,
+        wake,
+        time_steps,
+        ..Default::default()
+    };
+    wingbeat::physics::Model::new(
+        wingbeat::physics::Bird::pigeon(),
+        wingbeat::physics::Polar::default_naca6409(),
+        settings,
+    )
+}

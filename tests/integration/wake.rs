@@ -4,18 +4,11 @@
 
 use std::path::Path;
 use wingbeat::physics::induced::induced_power;
-use wingbeat::physics::{
-    Bird, FlightCondition, Model, ModelSettings, Polar, PowerMode, WakeMode, Wingbeat,
-};
+use wingbeat::physics::{Bird, FlightCondition, Model, PowerMode, WakeMode, Wingbeat};
 use wingbeat::sweep::SweepDefinition;
 
 fn model(power: PowerMode, wake: WakeMode) -> Model {
-    let settings = ModelSettings {
-        power,
-        wake,
-        ..Default::default()
-    };
-    Model::new(Bird::pigeon(), Polar::default_naca6409(), settings)
+    crate::util::pigeon_model(power, wake, 400)
 }
 
 const BEATS: [(f64, [f64; 5]); 4] = [

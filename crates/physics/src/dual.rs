@@ -90,6 +90,11 @@ impl<const N: usize> Number for Dual<N> {
         let r = self.re.recip();
         self.chain(r, -r * r)
     }
+    #[inline(always)]
+    fn powf(self, n: f64) -> Self {
+        // The value as f64's own, so that value and gradient passes agree to the bit.
+        self.chain(self.re.powf(n), n * self.re.powf(n - 1.0))
+    }
 }
 
 impl<const N: usize> Add for Dual<N> {

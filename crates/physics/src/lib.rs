@@ -15,6 +15,7 @@ pub mod induced;
 pub mod limits;
 pub mod model;
 pub mod number;
+pub mod periodic_wake;
 pub mod polar;
 pub(crate) mod strips;
 pub mod vortex_lattice;

@@ -39,6 +39,8 @@ pub trait Number:
     fn sqrt(self) -> Self;
     /// `1 / x`.
     fn recip(self) -> Self;
+    /// `x^n` for a constant `n`.
+    fn powf(self, n: f64) -> Self;
 }
 
 impl Number for f64 {
@@ -61,6 +63,10 @@ impl Number for f64 {
     #[inline(always)]
     fn recip(self) -> Self {
         f64::recip(self)
+    }
+    #[inline(always)]
+    fn powf(self, n: f64) -> Self {
+        f64::powf(self, n)
     }
 }
 
@@ -86,6 +92,10 @@ impl<const N: usize> Number for num_dual::DualSVec64<N> {
     #[inline(always)]
     fn recip(self) -> Self {
         num_dual::DualNum::recip(&self)
+    }
+    #[inline(always)]
+    fn powf(self, n: f64) -> Self {
+        num_dual::DualNum::powf(&self, n)
     }
 }
 

@@ -406,6 +406,7 @@ fn ingredient_rows(rounds: usize, model: &Model) -> Vec<(String, String)> {
         ),
         ("the time-resolved wake", "wake = \"time-resolved\""),
         ("the lifting-line wake", "wake = \"lifting-line\""),
+        ("the periodic wake", "wake = \"periodic\""),
     ]
     .map(|(name, table)| {
         let options: wingbeat::options::ModelOptions =

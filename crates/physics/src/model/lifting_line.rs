@@ -50,9 +50,7 @@ impl Model {
         }
         let v = condition.speed_mps;
         let radius = self.bird.wing_length_m;
-        // The mean speed of the wing tip over the stroke plane, 4·Phi·R·f.
-        let flapping = wingbeat.elevation_amplitude * wingbeat.frequency_hz * (4.0 * radius);
-        let share = T::constant(v * v) / (flapping * flapping + v * v);
+        let share = self.advance_share(v, wingbeat);
         let full_span_m = 2.0 * radius;
         let required = condition.required_force_n(&self.bird);
         let rho = self.bird.air_density_kgpm3;
@@ -73,6 +71,18 @@ impl Model {
         let per_force = wake.per_force(span, speed);
         wake.state = [per_force * (-required[0]), per_force * (-required[1])];
         Some(wake)
+    }
+}
+
+impl Model {
+    /// A forward-flight wake's share `s = J²/(1 + J²) = V²/(V² + (4·Phi·R·f)²)` of the induced
+    /// velocity at `speed_mps`, the swept disc's `1 - s` (`J` the advance ratio: the flight
+    /// speed over the wing tip's mean speed over the stroke plane, `4·Phi·R·f`).
+    #[inline(always)]
+    pub(super) fn advance_share<T: Number>(&self, speed_mps: f64, wingbeat: &Wingbeat<T>) -> T {
+        let flapping =
+            wingbeat.elevation_amplitude * wingbeat.frequency_hz * (4.0 * self.bird.wing_length_m);
+        T::constant(speed_mps * speed_mps) / (flapping * flapping + speed_mps * speed_mps)
     }
 }
 

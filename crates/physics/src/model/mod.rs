@@ -43,6 +43,7 @@ pub use settings::{
 use crate::bird::Bird;
 use crate::condition::FlightCondition;
 use crate::induced::{disc_area_m2, induced_velocity};
+use crate::periodic_wake::PeriodicFlight;
 use crate::polar::Polar;
 use crate::strips::{KernelVariant, Strip, StripColumns};
 use clearance::{clearance_candidates, hand_points};
@@ -255,10 +256,9 @@ impl Model {
     ) -> (Evaluation<T>, EnergyBudget) {
         let required = condition.required_force_n(&self.bird);
         let area = self.disc_area(wingbeat.elevation_amplitude);
-        let rho = self.bird.air_density_kgpm3;
         let speed = condition.speed_mps;
         let required_t = [T::constant(required[0]), T::constant(required[1])];
-        let mut induced = induced_velocity(required_t, area, speed, rho);
+        let mut induced = self.mean_induced(condition, wingbeat, required_t, area);
         let mut iterations = 0;
         if self.settings.induced == InducedMode::Iterated {
             (induced, iterations) = self.iterate_induced(condition, wingbeat, induced, area);
@@ -287,6 +287,54 @@ impl Model {
         (evaluation, budget)
     }
 
+    /// The uniform induced velocity of the wake that carries `force` (both wings, wind axes
+    /// `[x, z]`): the swept disc's of area `area` (docs/model.md section 5), blended in forward
+    /// flight with the periodic wake's where the model has it (`wake = "periodic"`).
+    #[inline(always)]
+    fn mean_induced<T: ModelNumber>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+        force: [T; 2],
+        area: T,
+    ) -> [T; 2] {
+        let (speed, rho) = (condition.speed_mps, self.bird.air_density_kgpm3);
+        let disc = induced_velocity(force, area, speed, rho);
+        let Some(flight) = self.periodic_flight(condition) else {
+            return disc;
+        };
+        // The steady wing's induced power times the factor: the lifting line's circle of the
+        // full span, its area over the factor.
+        let span = 2.0 * self.bird.wing_length_m;
+        let factor = flight
+            .factor(wingbeat.frequency_hz, -wingbeat.stroke_plane)
+            .factor;
+        let line_area = factor.recip() * (std::f64::consts::PI / 4.0 * span * span);
+        let line = induced_velocity(force, line_area, speed, rho);
+        let share = self.advance_share(speed, wingbeat);
+        [0, 1].map(|i| disc[i] + (line[i] - disc[i]) * share)
+    }
+
+    /// The flight the periodic wake is fitted to at `condition`, if the model has that wake and
+    /// the bird moves forward: the flight's required lift and the drag along its path, both
+    /// wings' span and area, the mean chord's Reynolds number.
+    pub fn periodic_flight(&self, condition: &FlightCondition) -> Option<PeriodicFlight> {
+        if self.settings.wake != WakeMode::Periodic || condition.speed_mps == 0.0 {
+            return None;
+        }
+        let bird = &self.bird;
+        let required = condition.required_force_n(bird);
+        Some(PeriodicFlight {
+            speed_mps: condition.speed_mps,
+            lift_n: required[1],
+            drag_n: required[0],
+            span_m: 2.0 * bird.wing_length_m,
+            wing_area_m2: 2.0 * bird.planform.area_m2(bird.wing_length_m),
+            reynolds: condition.speed_mps * bird.mean_chord_m() / bird.kinematic_viscosity_m2ps,
+            density_kgpm3: bird.air_density_kgpm3,
+        })
+    }
+
     /// The actuator disc's area for elevation amplitude `elevation_amplitude` (docs/model.md
     /// section 5), m².
     #[inline(always)]
@@ -304,14 +352,13 @@ impl Model {
         start: [T; 2],
         area: T,
     ) -> ([T; 2], usize) {
-        let rho = self.bird.air_density_kgpm3;
         let mut induced = start;
         let mut damping = 1.0;
         let mut last_change = f64::INFINITY;
         let mut converged_at = None;
         for iteration in 1..=500 {
             let pass = self.blade_pass::<T, false>(condition, wingbeat, induced, false, &mut []);
-            let next = induced_velocity(pass.mean_force, area, condition.speed_mps, rho);
+            let next = self.mean_induced(condition, wingbeat, pass.mean_force, area);
             let step = [next[0] - induced[0], next[1] - induced[1]];
             let change = step[0].re().hypot(step[1].re());
             if change > last_change && damping > 1.0 / 64.0 {

@@ -50,13 +50,23 @@ pub enum WakeMode {
     /// In forward flight, each instant's induced velocity from a lifting line through the
     /// wings' projected span, in every strip's angle of attack; the swept disc in hover.
     LiftingLine,
+    /// In forward flight, the mean induced velocity of Klein Heerenbrink et al.'s periodic wake
+    /// (the steady wing's through the full span, times their fitted factor of the reduced
+    /// frequency, the stroke plane's tilt and the thrust ratio), in every strip's angle of
+    /// attack; the swept disc in hover.
+    Periodic,
 }
 
 impl WakeMode {
     /// Every mode.
-    pub const ALL: [Self; 3] = [Self::Mean, Self::TimeResolved, Self::LiftingLine];
+    pub const ALL: [Self; 4] = [
+        Self::Mean,
+        Self::TimeResolved,
+        Self::LiftingLine,
+        Self::Periodic,
+    ];
     /// Their names, as a flag's or key's value name (tested against their serde names).
-    pub const CHOICES: &'static str = "mean|time-resolved|lifting-line";
+    pub const CHOICES: &'static str = "mean|time-resolved|lifting-line|periodic";
 
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
@@ -64,6 +74,7 @@ impl WakeMode {
             Self::Mean => "mean",
             Self::TimeResolved => "time-resolved",
             Self::LiftingLine => "lifting-line",
+            Self::Periodic => "periodic",
         }
     }
 }
