@@ -407,3 +407,44 @@ fn the_measured_pigeon_wing_has_its_parts_moments_and_its_fast_gradients_are_exa
         }
     }
 }
+
+/// The shipped measured wing (one AvInertia specimen, spread along the span by the file's
+/// chosen rules) held against the wing inertias measured on two other pigeons
+/// (data/pigeon-wing-inertia.csv): those agree with each other, and the shipped spread's
+/// radius of gyration is a quarter above theirs (docs/model.md section 7 says why it stays).
+#[test]
+fn the_measured_wing_is_held_against_other_specimens_inertia() {
+    let text = std::fs::read_to_string(repo("data/pigeon-wing-inertia.csv")).unwrap();
+    let mut rows = text.lines().filter(|l| !l.starts_with('#')).skip(1);
+    let specimens: Vec<(f64, Option<f64>)> = rows
+        .by_ref()
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            let number = |i: usize| f[i].parse::<f64>().ok();
+            let (mass, length, inertia) = (
+                number(3).unwrap(),
+                number(4).unwrap(),
+                number(5).unwrap(),
+            );
+            ((inertia / mass).sqrt() / length, number(6).map(|c| c / length))
+        })
+        .collect();
+    assert_eq!(specimens.len(), 2);
+    // van den Berg & Rayner's wing: gyration 0.2715 R, centre of mass 0.220 R; Pennycuick's:
+    // 0.2672 R. The two agree to 2%.
+    let gyrations: Vec<f64> = specimens.iter().map(|s| s.0).collect();
+    assert!((gyrations[0] - 0.2715).abs() < 5e-4, "{gyrations:?}");
+    assert!((gyrations[1] - 0.2672).abs() < 5e-4, "{gyrations:?}");
+    assert!((specimens[0].1.unwrap() - 0.2198).abs() < 5e-4);
+    let measured = gyrations.iter().sum::<f64>() / gyrations.len() as f64;
+    let bird = load_bird(&repo("birds/pigeon-measured-wing.toml")).unwrap();
+    let (centre, gyration) = bird
+        .wing_mass_distribution
+        .as_ref()
+        .unwrap()
+        .centre_and_gyration();
+    // The shipped spread: 1.25 times their radius of gyration (1.55 times the moment of
+    // inertia), its centre of mass 1.23 times van den Berg & Rayner's.
+    assert!((gyration / measured - 1.247).abs() < 0.005, "{}", gyration / measured);
+    assert!((centre / specimens[0].1.unwrap() - 1.229).abs() < 0.005);
+}
