@@ -415,18 +415,17 @@ fn the_measured_pigeon_wing_has_its_parts_moments_and_its_fast_gradients_are_exa
 #[test]
 fn the_measured_wing_is_held_against_other_specimens_inertia() {
     let text = std::fs::read_to_string(repo("data/pigeon-wing-inertia.csv")).unwrap();
-    let mut rows = text.lines().filter(|l| !l.starts_with('#')).skip(1);
+    let rows = text.lines().filter(|l| !l.starts_with('#')).skip(1);
     let specimens: Vec<(f64, Option<f64>)> = rows
-        .by_ref()
         .map(|line| {
             let f: Vec<&str> = line.split(',').collect();
             let number = |i: usize| f[i].parse::<f64>().ok();
-            let (mass, length, inertia) = (
-                number(3).unwrap(),
-                number(4).unwrap(),
-                number(5).unwrap(),
-            );
-            ((inertia / mass).sqrt() / length, number(6).map(|c| c / length))
+            let (mass, length, inertia) =
+                (number(3).unwrap(), number(4).unwrap(), number(5).unwrap());
+            (
+                (inertia / mass).sqrt() / length,
+                number(6).map(|c| c / length),
+            )
         })
         .collect();
     assert_eq!(specimens.len(), 2);
@@ -445,6 +444,10 @@ fn the_measured_wing_is_held_against_other_specimens_inertia() {
         .centre_and_gyration();
     // The shipped spread: 1.25 times their radius of gyration (1.55 times the moment of
     // inertia), its centre of mass 1.23 times van den Berg & Rayner's.
-    assert!((gyration / measured - 1.247).abs() < 0.005, "{}", gyration / measured);
+    assert!(
+        (gyration / measured - 1.247).abs() < 0.005,
+        "{}",
+        gyration / measured
+    );
     assert!((centre / specimens[0].1.unwrap() - 1.229).abs() < 0.005);
 }
