@@ -197,9 +197,7 @@ pub fn study(threads: usize, progress: &mut dyn FnMut(&Row)) -> Vec<Row> {
             let bird = geometry.bird();
             let row_weight = bird.weight_n();
             let required = condition.required_force_n(bird);
-            let flight = model(WakeMode::Periodic)
-                .periodic_flight(&condition)
-                .expect("the study's speeds are above zero");
+            let flight = PeriodicFlight::new(bird, &condition);
             let periodic = PeriodicWake::new(&flight, frequency_hz, -wingbeat.stroke_plane);
             let row = Row {
                 speed_mps,

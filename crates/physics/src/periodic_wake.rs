@@ -19,7 +19,9 @@
 //! plane), and `T/L` is floored at 0 (a wing that need make no thrust has the steady wing's
 //! induced power) and continues linearly above 0.3 (the fit is linear in it).
 
-use crate::number::Number;
+use crate::bird::Bird;
+use crate::condition::FlightCondition;
+use crate::number::{Number, max_re};
 use std::f64::consts::PI;
 
 /// The fit's range of reduced frequency `k_f`.
@@ -68,6 +70,21 @@ pub struct PeriodicFactor<T> {
 }
 
 impl PeriodicFlight {
+    /// The flight of `bird` at `condition` (its speed above zero): the required lift and the
+    /// drag along the path, both wings' span and area, the mean chord's Reynolds number.
+    pub fn new(bird: &Bird, condition: &FlightCondition) -> Self {
+        let required = condition.required_force_n(bird);
+        Self {
+            speed_mps: condition.speed_mps,
+            lift_n: required[1],
+            drag_n: required[0],
+            span_m: 2.0 * bird.wing_length_m,
+            wing_area_m2: 2.0 * bird.planform.area_m2(bird.wing_length_m),
+            reynolds: condition.speed_mps * bird.mean_chord_m() / bird.kinematic_viscosity_m2ps,
+            density_kgpm3: bird.air_density_kgpm3,
+        }
+    }
+
     /// `q = ½·rho·V²`, Pa.
     fn dynamic_pressure_pa(&self) -> f64 {
         0.5 * self.density_kgpm3 * self.speed_mps * self.speed_mps
@@ -115,7 +132,7 @@ impl PeriodicFlight {
         let power = if kf.re() < low {
             (kf * -1.135 + 2.135) * low.powf(-1.135)
         } else {
-            clamp_re(kf, low, high).powf(-1.135)
+            k.powf(-1.135)
         };
         let f = a * power + 2.573 - t * 1.259;
         PeriodicFactor {
@@ -139,12 +156,6 @@ fn clamp_re<T: Number>(x: T, low: f64, high: f64) -> T {
     } else {
         x
     }
-}
-
-/// The larger of two numbers by real part.
-#[inline(always)]
-fn max_re<T: Number>(a: T, b: T) -> T {
-    crate::number::max_re(a, b)
 }
 
 #[cfg(test)]

@@ -258,10 +258,12 @@ impl Model {
         let area = self.disc_area(wingbeat.elevation_amplitude);
         let speed = condition.speed_mps;
         let required_t = [T::constant(required[0]), T::constant(required[1])];
-        let mut induced = self.mean_induced(condition, wingbeat, required_t, area);
+        let periodic = self.periodic_line(condition, wingbeat);
+        let mut induced = self.mean_induced(speed, required_t, area, periodic);
         let mut iterations = 0;
         if self.settings.induced == InducedMode::Iterated {
-            (induced, iterations) = self.iterate_induced(condition, wingbeat, induced, area);
+            (induced, iterations) =
+                self.iterate_induced(condition, wingbeat, induced, (area, periodic));
         }
         let pass = self.blade_pass::<T, TRACE>(condition, wingbeat, induced, profile, rows);
         let force = pass.mean_force.map(|f| f.re());
@@ -289,50 +291,47 @@ impl Model {
 
     /// The uniform induced velocity of the wake that carries `force` (both wings, wind axes
     /// `[x, z]`): the swept disc's of area `area` (docs/model.md section 5), blended in forward
-    /// flight with the periodic wake's where the model has it (`wake = "periodic"`).
+    /// flight with the periodic wake's ([`Model::periodic_line`]) where the model has it.
     #[inline(always)]
     fn mean_induced<T: ModelNumber>(
         &self,
-        condition: &FlightCondition,
-        wingbeat: &Wingbeat<T>,
+        speed: f64,
         force: [T; 2],
         area: T,
+        periodic: Option<(T, T)>,
     ) -> [T; 2] {
-        let (speed, rho) = (condition.speed_mps, self.bird.air_density_kgpm3);
+        let rho = self.bird.air_density_kgpm3;
         let disc = induced_velocity(force, area, speed, rho);
-        let Some(flight) = self.periodic_flight(condition) else {
+        let Some((line_area, share)) = periodic else {
             return disc;
         };
-        // The steady wing's induced power times the factor: the lifting line's circle of the
-        // full span, its area over the factor.
-        let span = 2.0 * self.bird.wing_length_m;
-        let factor = flight
-            .factor(wingbeat.frequency_hz, -wingbeat.stroke_plane)
-            .factor;
-        let line_area = factor.recip() * (std::f64::consts::PI / 4.0 * span * span);
         let line = induced_velocity(force, line_area, speed, rho);
-        let share = self.advance_share(speed, wingbeat);
         [0, 1].map(|i| disc[i] + (line[i] - disc[i]) * share)
     }
 
-    /// The flight the periodic wake is fitted to at `condition`, if the model has that wake and
-    /// the bird moves forward: the flight's required lift and the drag along its path, both
-    /// wings' span and area, the mean chord's Reynolds number.
-    pub fn periodic_flight(&self, condition: &FlightCondition) -> Option<PeriodicFlight> {
+    /// The periodic wake of a beat (`wake = "periodic"`, in forward flight): the area of the
+    /// lifting line's circle of the full span over the fitted factor, so that its momentum
+    /// balance charges the steady wing's induced power times the factor, and its share of the
+    /// induced velocity ([`Model::advance_share`]). Once per evaluation: neither depends on the
+    /// force the wake carries.
+    #[inline(always)]
+    fn periodic_line<T: ModelNumber>(
+        &self,
+        condition: &FlightCondition,
+        wingbeat: &Wingbeat<T>,
+    ) -> Option<(T, T)> {
         if self.settings.wake != WakeMode::Periodic || condition.speed_mps == 0.0 {
             return None;
         }
-        let bird = &self.bird;
-        let required = condition.required_force_n(bird);
-        Some(PeriodicFlight {
-            speed_mps: condition.speed_mps,
-            lift_n: required[1],
-            drag_n: required[0],
-            span_m: 2.0 * bird.wing_length_m,
-            wing_area_m2: 2.0 * bird.planform.area_m2(bird.wing_length_m),
-            reynolds: condition.speed_mps * bird.mean_chord_m() / bird.kinematic_viscosity_m2ps,
-            density_kgpm3: bird.air_density_kgpm3,
-        })
+        let flight = PeriodicFlight::new(&self.bird, condition);
+        let factor = flight
+            .factor(wingbeat.frequency_hz, -wingbeat.stroke_plane)
+            .factor;
+        let circle_m2 = std::f64::consts::PI / 4.0 * flight.span_m * flight.span_m;
+        Some((
+            factor.recip() * circle_m2,
+            self.advance_share(condition.speed_mps, wingbeat),
+        ))
     }
 
     /// The actuator disc's area for elevation amplitude `elevation_amplitude` (docs/model.md
@@ -342,15 +341,16 @@ impl Model {
         disc_area_m2(elevation_amplitude, self.bird.wing_length_m) * self.settings.disc_area_scale
     }
 
-    /// The paper's procedure: the disc carries the wings' own mean force. Fixed-point iteration
-    /// from the required-force value, damped when a step does not shrink the change.
+    /// The paper's procedure: the disc (of area `area`, with the periodic wake `periodic` where
+    /// the model has it) carries the wings' own mean force. Fixed-point iteration from the
+    /// required-force value, damped when a step does not shrink the change.
     #[inline(always)]
     fn iterate_induced<T: ModelNumber>(
         &self,
         condition: &FlightCondition,
         wingbeat: &Wingbeat<T>,
         start: [T; 2],
-        area: T,
+        (area, periodic): (T, Option<(T, T)>),
     ) -> ([T; 2], usize) {
         let mut induced = start;
         let mut damping = 1.0;
@@ -358,7 +358,7 @@ impl Model {
         let mut converged_at = None;
         for iteration in 1..=500 {
             let pass = self.blade_pass::<T, false>(condition, wingbeat, induced, false, &mut []);
-            let next = self.mean_induced(condition, wingbeat, pass.mean_force, area);
+            let next = self.mean_induced(condition.speed_mps, pass.mean_force, area, periodic);
             let step = [next[0] - induced[0], next[1] - induced[1]];
             let change = step[0].re().hypot(step[1].re());
             if change > last_change && damping > 1.0 / 64.0 {
