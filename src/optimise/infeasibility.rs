@@ -91,6 +91,9 @@ pub struct Probe {
     pub nearest: Option<Infeasibility>,
     /// Start points probed (the search stops at the first that meets the force balance).
     pub probed: usize,
+    /// Where the search met the force balance, user units in the order of
+    /// [`Variable::EVERY`] (a feasible point to start from).
+    pub balanced_at: Option<[f64; wingbeat_physics::VARIABLE_COUNT]>,
     /// Model evaluations spent.
     pub evaluations: usize,
 }
@@ -130,6 +133,7 @@ pub fn probe(
         feasible: false,
         nearest: None,
         probed: 0,
+        balanced_at: None,
         evaluations: 0,
     };
     let mut least = f64::INFINITY;
@@ -141,9 +145,11 @@ pub fn probe(
         result.probed += 1;
         result.evaluations += spent;
         match search {
-            Search::Balanced => {
+            Search::Balanced(at) => {
                 result.feasible = true;
                 result.nearest = None;
+                let internal = problem.physical(&at);
+                result.balanced_at = Some(Variable::EVERY.map(|v| v.to_user(internal[v.index()])));
                 return result;
             }
             Search::Certified(c) => {
@@ -222,8 +228,8 @@ fn squared_residual(inner: &PointValues, out: &mut PointValues, gradients: bool)
 /// What a least-squares search of the force residual from one point found.
 #[derive(Debug, Clone, PartialEq)]
 enum Search {
-    /// It met the force balance within the tolerance.
-    Balanced,
+    /// It met the force balance within the tolerance, at this point (scaled).
+    Balanced(Vec<f64>),
     /// It ended short of it, on bounds the residual would fall by crossing.
     Certified(Infeasibility),
     /// It ended short of it inside the box, or on non-finite values.
@@ -267,7 +273,7 @@ fn least_squares(
     let residual_n = [values.equalities[0] * weight, values.equalities[1] * weight];
     let feasible = is_balanced(values.equalities.iter().copied());
     if feasible {
-        return (Search::Balanced, evaluations, passes);
+        return (Search::Balanced(outcome.x), evaluations, passes);
     }
     if matches!(outcome.status, SolverStatus::NonFinite) {
         return (Search::Short, evaluations, passes);

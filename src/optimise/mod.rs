@@ -11,7 +11,7 @@ pub mod wingbeat_problem;
 pub use infeasibility::{BoundCrossing, Infeasibility, Probe, infeasible_after, probe};
 pub use multistart::{
     ConditionResult, OptimumClass, RunReason, RunResult, StartCounts, UnknownClass, same_point,
-    solve_condition, solve_condition_until, solve_start,
+    solve_condition, solve_condition_at, solve_condition_until, solve_start, solve_start_at,
 };
 pub use problem::{ConstrainedProblem, PointValues};
 pub use slsqp::{Passes, Slsqp, SolverSettings};

@@ -168,8 +168,32 @@ pub fn solve_start(
     settings: &SolverSettings,
     start_index: usize,
 ) -> RunResult {
+    solve_start_at(
+        model,
+        condition,
+        spec,
+        settings,
+        start_index,
+        spec.start_point(start_index),
+    )
+}
+
+/// [`solve_start`] from a given start point (user units, in the order of [`Variable::EVERY`];
+/// fixed variables take their fixed values, free ones are clamped into their bounds), recorded
+/// as start `start_index`: the continuation design's seeded starts.
+pub fn solve_start_at(
+    model: &Model,
+    condition: FlightCondition,
+    spec: &ProblemSpec,
+    settings: &SolverSettings,
+    start_index: usize,
+    start: [f64; VARIABLE_COUNT],
+) -> RunResult {
     let problem = WingbeatProblem::new(model, condition, spec);
-    let start_user = spec.start_point(start_index);
+    let start_user = Variable::EVERY.map(|v| {
+        let i = v.index();
+        spec.fixed[i].unwrap_or(start[i].clamp(spec.lower[i], spec.upper[i]))
+    });
     let start_internal = Variable::EVERY.map(|v| v.from_user(start_user[v.index()]));
     let mut x = problem.scaled(&start_internal);
     if settings.perturbation > 0 {
@@ -516,16 +540,54 @@ pub fn solve_condition_until(
         Some(list) => list.to_vec(),
         None => (0..spec.start_count()).collect(),
     };
+    let runs = solve_each(&indices, threads, stop, counts, |i| {
+        solve_start(model, condition, spec, settings, i)
+    });
+    let runs = runs.filter(|_| !stop.load(Ordering::Relaxed))?;
+    Some(condition_result(condition, runs, spec, begin))
+}
+
+/// Solves one condition from the given start points (user units), start `i` from
+/// `starts[i]` (each by [`solve_start_at`]), on a pool of `threads` threads: the continuation
+/// design's seeded starts. The result does not depend on the number of threads.
+pub fn solve_condition_at(
+    model: &Model,
+    condition: FlightCondition,
+    spec: &ProblemSpec,
+    settings: &SolverSettings,
+    starts: &[[f64; VARIABLE_COUNT]],
+    threads: usize,
+) -> ConditionResult {
+    let begin = std::time::Instant::now();
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let indices: Vec<usize> = (0..starts.len()).collect();
+    let runs = solve_each(&indices, threads, &never, &StartCounts::default(), |i| {
+        solve_start_at(model, condition, spec, settings, i, starts[i])
+    })
+    .expect("never stopped");
+    condition_result(condition, runs, spec, begin)
+}
+
+/// Runs `solve` for every index on a pool of `threads` threads, in index order, counting each
+/// as it finishes; `None` when `stop` was set before every run began.
+fn solve_each(
+    indices: &[usize],
+    threads: usize,
+    stop: &std::sync::atomic::AtomicBool,
+    counts: &StartCounts,
+    solve: impl Fn(usize) -> RunResult + Sync,
+) -> Option<Vec<RunResult>> {
+    use std::sync::atomic::Ordering;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
         .expect("thread pool");
-    let runs: Option<Vec<RunResult>> = pool.install(|| {
+    pool.install(|| {
         indices
             .par_iter()
             .map(|&i| {
                 (!stop.load(Ordering::Relaxed)).then(|| {
-                    let run = solve_start(model, condition, spec, settings, i);
+                    let run = solve(i);
                     let count = if run.converged {
                         &counts.converged
                     } else {
@@ -536,8 +598,16 @@ pub fn solve_condition_until(
                 })
             })
             .collect()
-    });
-    let runs = runs.filter(|_| !stop.load(Ordering::Relaxed))?;
+    })
+}
+
+/// A condition's runs classed and grouped into optima, timed from `begin`.
+pub fn condition_result(
+    condition: FlightCondition,
+    runs: Vec<RunResult>,
+    spec: &ProblemSpec,
+    begin: std::time::Instant,
+) -> ConditionResult {
     let classes = classify(
         &runs
             .iter()
@@ -545,12 +615,12 @@ pub fn solve_condition_until(
             .collect::<Vec<_>>(),
     );
     let optima = group_optima(&runs, &classes, spec);
-    Some(ConditionResult {
+    ConditionResult {
         speed_mps: condition.speed_mps,
         climb_deg: condition.climb_deg(),
         runs,
         classes,
         optima,
         wall_time_s: begin.elapsed().as_secs_f64(),
-    })
+    }
 }

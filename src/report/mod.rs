@@ -1,6 +1,7 @@
 //! Figures and the comparison with the paper, from sweeps in the database.
 
 pub mod compose;
+pub mod continuation;
 pub mod curve;
 pub mod discretisation;
 pub mod drawing;

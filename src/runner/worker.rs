@@ -66,6 +66,7 @@ pub(super) fn worker(
                         feasible: true,
                         nearest: None,
                         probed: 0,
+                        balanced_at: None,
                         evaluations: 0,
                     };
                     if results

@@ -1,5 +1,6 @@
 //! Sweeps: definitions of families of flight conditions, expanded into optimisation jobs.
 
+pub mod continuation;
 pub mod definition;
 pub mod file;
 pub mod parameters;

@@ -3,6 +3,7 @@
 mod asymmetry;
 mod birds;
 mod cli;
+mod continuation;
 mod distributed_mass;
 mod drawing;
 mod energy_budget;
