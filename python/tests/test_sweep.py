@@ -144,7 +144,10 @@ def test_a_bad_sweep_is_refused_naming_the_file_and_key_and_writes_nothing(tmp_p
 
 def test_ctrl_c_stops_a_sweep_within_a_second_says_how_to_resume_and_it_resumes(fast_sweep, tmp_path):
     long = tmp_path / "long.toml"
-    long.write_text(fast_sweep.read_text().replace("[6, 14]", "[6, 8, 10, 12, 14, 16, 18, 20]").replace('"fast"', '"long"'))
+    # 32 speeds by 32 starts: a couple of seconds, so that the signal at 0.5 s lands mid-run
+    # (8 speeds finish in about 0.5 s, and the signal then lands after the run).
+    speeds = ", ".join(str(6 + 0.5 * i) for i in range(32))
+    long.write_text(fast_sweep.read_text().replace("[6, 14]", f"[{speeds}]").replace('"fast"', '"long"'))
     db = tmp_path / "long.db"
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
@@ -159,7 +162,7 @@ def test_ctrl_c_stops_a_sweep_within_a_second_says_how_to_resume_and_it_resumes(
     assert f"committed {partial} done" in message
     assert wingbeat.query("SELECT COUNT(*) AS n FROM jobs WHERE state = 'running'", db=db)["n"][0] == 0
     resumed = wingbeat.run_sweep(long, db=db, progress=False)
-    assert resumed["done_this_run"] + partial == 256 and resumed["pending"] == 0
+    assert resumed["done_this_run"] + partial == 1024 and resumed["pending"] == 0
     solutions = wingbeat.query("SELECT COUNT(*) AS n, COUNT(DISTINCT job_id) AS jobs FROM solutions", db=db)
     assert solutions["n"][0] == solutions["jobs"][0] == resumed["done"]
 
