@@ -19,7 +19,7 @@ pub enum StudyCommand {
     Wake(WakeArgs),
     /// The continuation start design against the full 243-start design on a speed by climb
     /// grid: the share of conditions with the same global optimum, every miss, and the
-    /// evaluations of each (about half an hour on the default grid and 2 cores).
+    /// evaluations of each (about ten minutes on the default grid and 2 cores).
     Continuation(ContinuationArgs),
 }
 

@@ -342,11 +342,8 @@ fn judge(
 pub fn perturb(x: &mut [f64], start_index: usize, k: u32) {
     let mut state = (start_index as u64) << 32 ^ u64::from(k);
     for v in x.iter_mut() {
-        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
+        let z = splitmix64(state);
+        state = state.wrapping_add(SPLITMIX_GAMMA);
         let unit = (z >> 11) as f64 / (1u64 << 53) as f64;
         let moved = *v + 0.4 * (unit - 0.5);
         *v = if moved < 0.0 {
@@ -357,6 +354,18 @@ pub fn perturb(x: &mut [f64], start_index: usize, k: u32) {
             moved
         };
     }
+}
+
+/// splitmix64's increment (Steele, Lea & Flood 2014).
+const SPLITMIX_GAMMA: u64 = 0x9e37_79b9_7f4a_7c15;
+
+/// splitmix64's output for the generator state `state`: the next state's mix, a value whose
+/// bits are unrelated to those of neighbouring states (no generator to carry, no crate).
+pub fn splitmix64(state: u64) -> u64 {
+    let mut z = state.wrapping_add(SPLITMIX_GAMMA);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
 }
 
 /// A distinct optimum: converged runs that reached the same point.

@@ -10,7 +10,7 @@ use crate::sweep::continuation::{
 };
 use std::collections::HashMap;
 use std::fmt::Write;
-use wingbeat_physics::{Bird, FlightCondition, Model, ModelSettings, Polar};
+use wingbeat_physics::{FlightCondition, Model};
 
 /// Two designs reach the same global optimum when their powers agree to this, relative.
 pub const SAME_POWER: f64 = 1e-6;
@@ -25,12 +25,10 @@ pub struct StudyGrid {
 }
 
 impl StudyGrid {
-    /// `from` to `to` by `step` on each axis (inclusive, to rounding).
+    /// `(from, to, step)` on each axis, as a sweep file's `{ from, to, step }` reads
+    /// ([`crate::sweep::file::stepped`]).
     pub fn stepped(speed: (f64, f64, f64), climb: (f64, f64, f64)) -> Self {
-        let axis = |(from, to, step): (f64, f64, f64)| {
-            let n = ((to - from) / step + 1e-9).floor() as usize;
-            (0..=n).map(|i| from + step * i as f64).collect()
-        };
+        let axis = |(from, to, step)| crate::sweep::file::stepped(from, to, step);
         Self {
             speeds_mps: axis(speed),
             climbs_deg: axis(climb),
@@ -138,15 +136,6 @@ impl Row {
     }
 }
 
-/// The pigeon's default model.
-fn model() -> Model {
-    Model::new(
-        Bird::pigeon(),
-        Polar::default_naca6409(),
-        ModelSettings::default(),
-    )
-}
-
 /// What the study solves with: the pigeon's default model and problem, the default solver for
 /// the full design, and at most one restart for a seeded start.
 struct Solving {
@@ -169,7 +158,7 @@ impl Solving {
     fn new(threads: usize) -> Self {
         let settings = SolverSettings::default();
         Self {
-            model: model(),
+            model: Model::pigeon(),
             spec: ProblemSpec::default(),
             settings,
             // A seeded start that fails is restarted at most once.

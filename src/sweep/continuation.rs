@@ -332,13 +332,10 @@ fn space_filling(count: usize, spec: &ProblemSpec, index: usize) -> Vec<[f64; VA
     (0..count).map(|i| sobol.start_point(i)).collect()
 }
 
-/// A condition's scramble seed from its flat index (splitmix64's finaliser, so that
-/// neighbouring indices give unrelated seeds).
+/// A condition's scramble seed from its flat index (so that neighbouring indices give
+/// unrelated seeds).
 fn scramble_seed(index: usize) -> u32 {
-    let mut z = (index as u64).wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    (z ^ (z >> 31)) as u32
+    crate::optimise::multistart::splitmix64(index as u64) as u32
 }
 
 #[cfg(test)]

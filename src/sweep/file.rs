@@ -452,13 +452,25 @@ fn range_axis(
             "the range is reversed: from {from} is above to {to}"
         )));
     }
-    let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+    let count = stepped_count(from, to, step);
     if count > MOST_VALUES {
         return Err(error(format!("{count} values; at most {MOST_VALUES}")));
     }
-    Ok((0..count)
+    Ok(stepped(from, to, step))
+}
+
+/// How many values [`stepped`] gives.
+fn stepped_count(from: f64, to: f64, step: f64) -> usize {
+    ((to - from) / step + 1e-9).floor() as usize + 1
+}
+
+/// Every `step` from `from` up to `to` (`step > 0`, `from <= to`), `to` included to 1e-9 of a
+/// step, each value rounded to 1e-9 (so that 0.1-steps do not print as 0.30000000000000004):
+/// the one rule for a range axis, of a sweep file's `{ from, to, step }` as of a study's.
+pub fn stepped(from: f64, to: f64, step: f64) -> Vec<f64> {
+    (0..stepped_count(from, to, step))
         .map(|i| ((from + step * i as f64) * 1e9).round() / 1e9)
-        .collect())
+        .collect()
 }
 
 /// A sweep given as a value with the file's shape (the Python package's dict), named `source`

@@ -2,15 +2,14 @@
 //! reaches the full design's global optimum for a fraction of its evaluations, and a seeded
 //! start is the grid's start when given the grid's point.
 
-use crate::util::default_pigeon_model;
 use wingbeat::optimise::{ProblemSpec, SolverSettings, solve_start, solve_start_at};
-use wingbeat::physics::FlightCondition;
+use wingbeat::physics::{FlightCondition, Model};
 use wingbeat::report::continuation::{Kind, StudyGrid, study};
 use wingbeat::sweep::continuation::ContinuationDesign;
 
 #[test]
 fn a_start_given_the_grids_point_is_the_grids_start_to_the_bit() {
-    let model = default_pigeon_model();
+    let model = Model::pigeon();
     let spec = ProblemSpec::default();
     let settings = SolverSettings::default();
     let condition = FlightCondition::new(13.6, 0.0);
@@ -53,4 +52,12 @@ fn a_seeded_condition_reaches_the_full_designs_optimum_for_a_tenth_of_its_evalua
         assert_eq!(coarse.kind, Kind::Full);
         assert_eq!(coarse.continuation, coarse.full);
     }
+}
+
+#[test]
+fn a_study_grid_steps_as_a_sweep_files_range_does() {
+    // 0.1-steps land on the printed values, the last one included, as `{ from, to, step }`.
+    let grid = StudyGrid::stepped((0.0, 0.3, 0.1), (-60.0, 60.0, 20.0));
+    assert_eq!(grid.speeds_mps, vec![0.0, 0.1, 0.2, 0.3]);
+    assert_eq!(grid.climbs_deg.len(), 7);
 }

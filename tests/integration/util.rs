@@ -336,15 +336,6 @@ pub fn assert_matches_central_differences<const N: usize>(
     }
 }
 
-/// The built-in pigeon with the default polar and the default settings: the paper's model.
-pub fn default_pigeon_model() -> wingbeat::physics::Model {
-    wingbeat::physics::Model::new(
-        wingbeat::physics::Bird::pigeon(),
-        wingbeat::physics::Polar::default_naca6409(),
-        wingbeat::physics::ModelSettings::default(),
-    )
-}
-
 /// The built-in pigeon with the default polar, in power formulation `power`, with wake `wake`
 /// and `time_steps` steps per beat.
 pub fn pigeon_model(

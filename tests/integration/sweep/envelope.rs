@@ -2,9 +2,9 @@
 //! start can fly is found from a sixteenth of its starts and a least-squares probe, and its
 //! other starts skipped, while a condition that some starts fly keeps every start.
 
-use crate::util::{TestCommand, count, default_pigeon_model, query_json, sweep_run, write_sweep};
+use crate::util::{TestCommand, count, query_json, sweep_run, write_sweep};
 use wingbeat::optimise::{ProblemSpec, SolverSettings, infeasible_after, probe};
-use wingbeat::physics::FlightCondition;
+use wingbeat::physics::{FlightCondition, Model};
 
 /// Hover, 0.1 m/s and 8 m/s at three climb angles, 32 starts each, coarse numerics: at 0.1 m/s
 /// and -60° the stroke plane's bound (in wind axes) leaves no start able to fly.
@@ -108,7 +108,7 @@ fn an_envelope_merges_its_hover_and_skips_the_condition_no_start_can_fly() {
 
 #[test]
 fn the_probe_tells_an_unflyable_condition_from_one_that_few_starts_fly() {
-    let model = default_pigeon_model();
+    let model = Model::pigeon();
     let spec = ProblemSpec::default();
     let settings = SolverSettings::default();
     // 0.1 m/s, -60°: no least-squares search from any of the 243 start points meets the
