@@ -130,7 +130,7 @@ impl Row {
     pub fn same(&self) -> bool {
         match (self.full.power_w, self.continuation.power_w) {
             (None, None) => true,
-            (Some(_), Some(_)) => self.gap().is_some_and(|g| g <= SAME_POWER),
+            (Some(_), Some(_)) => self.gap().is_some_and(|g| g.abs() <= SAME_POWER),
             _ => false,
         }
     }
