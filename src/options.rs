@@ -328,13 +328,28 @@ option_struct! {
     ProblemOptions {
         /// Start levels per free variable, 1 to 9 (3: the paper's 3⁵ = 243 starts).
         levels: Option<usize>, flag "levels", value "L";
-        /// How the starts fill the box: `grid` (the `levels` grid, the paper's) or `sobol` (a
-        /// seeded space-filling design of `sobol_starts` points).
+        /// How the starts fill the box: `grid` (the `levels` grid, the paper's), `sobol` (a
+        /// seeded space-filling design of `sobol_starts` points) or, in a sweep,
+        /// `continuation` (the coarse lattice by the grid, or by the Sobol design where
+        /// `sobol_starts` is given; every finer condition from its solved neighbours' optima;
+        /// docs/optimiser.md, "Continuation").
         start_design: Option<StartDesign>, flag "start-design", value StartDesign::CHOICES;
         /// The Sobol design's number of starts, 1 to 65536 (243 when not given).
         sobol_starts: Option<usize>, flag "sobol-starts", value "N";
         /// The Sobol design's scramble seed, 0 to 4294967295 (0 when not given).
         sobol_seed: Option<u32>, flag "sobol-seed", value "SEED";
+        /// The continuation's coarse lattice: every k-th point along each axis and the last,
+        /// a power of two, 1 to 1024 (8 when not given).
+        continuation_stride: Option<usize>, flag "continuation-stride", value "K";
+        /// The continuation's seeds: at most this many distinct optima of a condition's solved
+        /// neighbours, 1 to 64 (4 when not given).
+        continuation_seeds: Option<usize>, flag "continuation-seeds", value "N";
+        /// The continuation's space-filling starts beside the seeds, 0 to 1024 (4 when not
+        /// given).
+        continuation_space_filling: Option<usize>, flag "continuation-space-filling", value "N";
+        /// The continuation's space-filling starts at a mode switch, where the neighbours
+        /// disagree, 0 to 1024 (32 when not given).
+        continuation_switch_space_filling: Option<usize>, flag "continuation-switch-space-filling", value "N";
         /// The frequency's upper bound, Hz, or `none` (40 Hz, far above any solution: the
         /// paper's unbounded hover).
         frequency_ceiling: Option<Ceiling>, flag "frequency-ceiling", value "HZ|none";
@@ -362,15 +377,20 @@ impl ProblemOptions {
     pub fn of(spec: &crate::optimise::ProblemSpec) -> Self {
         use crate::optimise::Variable;
         let sobol = spec.sobol.as_ref();
+        let continuation = spec.continuation.as_ref();
         Self {
             levels: Some(spec.levels),
-            start_design: Some(if sobol.is_some() {
-                StartDesign::Sobol
-            } else {
-                StartDesign::Grid
+            start_design: Some(match (continuation, sobol) {
+                (Some(_), _) => StartDesign::Continuation,
+                (None, Some(_)) => StartDesign::Sobol,
+                (None, None) => StartDesign::Grid,
             }),
             sobol_starts: sobol.map(|d| d.count),
             sobol_seed: sobol.map(|d| d.seed),
+            continuation_stride: continuation.map(|c| c.stride),
+            continuation_seeds: continuation.map(|c| c.seeds),
+            continuation_space_filling: continuation.map(|c| c.space_filling),
+            continuation_switch_space_filling: continuation.map(|c| c.switch_space_filling),
             frequency_ceiling: Some(Ceiling::Hz(spec.upper[Variable::ALL[0].index()])),
             intersection: Some(spec.intersection),
             bounds: Variable::EVERY
@@ -392,6 +412,18 @@ impl ProblemOptions {
         }
     }
 
+    /// [`ProblemOptions::spec`] for one condition's solve: the continuation design, which
+    /// solves a sweep's grid from coarse to fine, is refused.
+    pub fn condition_spec(&self) -> Result<crate::optimise::ProblemSpec, Invalid> {
+        if self.start_design == Some(StartDesign::Continuation) {
+            return Err(Invalid::new(
+                "start_design",
+                "\"continuation\" solves a sweep's grid from coarse to fine; one condition takes \"grid\" or \"sobol\"".to_string(),
+            ));
+        }
+        self.spec()
+    }
+
     /// The problem: the paper's with every value given, checked (a refusal names
     /// `bounds.<variable>`, `fix.<variable>` or `levels`).
     pub fn spec(&self) -> Result<crate::optimise::ProblemSpec, Invalid> {
@@ -400,28 +432,58 @@ impl ProblemOptions {
         if let Some(levels) = self.levels {
             spec.levels = levels;
         }
-        match self.start_design.unwrap_or_default() {
-            StartDesign::Sobol => {
-                spec.sobol = Some(crate::optimise::variables::SobolStarts {
-                    count: self
-                        .sobol_starts
-                        .unwrap_or(crate::optimise::variables::SobolStarts::DEFAULT_COUNT),
-                    seed: self.sobol_seed.unwrap_or(0),
-                });
-            }
-            StartDesign::Grid => {
-                for (key, given) in [
+        let design = self.start_design.unwrap_or_default();
+        let sobol_given = self.sobol_starts.is_some() || self.sobol_seed.is_some();
+        if design == StartDesign::Sobol || (design == StartDesign::Continuation && sobol_given) {
+            spec.sobol = Some(crate::optimise::variables::SobolStarts {
+                count: self
+                    .sobol_starts
+                    .unwrap_or(crate::optimise::variables::SobolStarts::DEFAULT_COUNT),
+                seed: self.sobol_seed.unwrap_or(0),
+            });
+        }
+        let refuse = |given: &[(&str, bool)], why: &str| match given.iter().find(|(_, g)| *g) {
+            Some((key, _)) => Err(Invalid::new(key, why.to_string())),
+            None => Ok(()),
+        };
+        if design == StartDesign::Grid {
+            refuse(
+                &[
                     ("sobol_starts", self.sobol_starts.is_some()),
                     ("sobol_seed", self.sobol_seed.is_some()),
-                ] {
-                    if given {
-                        return Err(Invalid::new(
-                            key,
-                            "only a Sobol design takes it; set start_design = \"sobol\" (the grid's count is levels to the power of the free variables)".to_string(),
-                        ));
-                    }
-                }
-            }
+                ],
+                "only a Sobol design takes it; set start_design = \"sobol\" (the grid's count is levels to the power of the free variables)",
+            )?;
+        }
+        let continuation_given = [
+            ("continuation_stride", self.continuation_stride.is_some()),
+            ("continuation_seeds", self.continuation_seeds.is_some()),
+            (
+                "continuation_space_filling",
+                self.continuation_space_filling.is_some(),
+            ),
+            (
+                "continuation_switch_space_filling",
+                self.continuation_switch_space_filling.is_some(),
+            ),
+        ];
+        if design == StartDesign::Continuation {
+            let default = crate::optimise::variables::ContinuationDesign::default();
+            spec.continuation = Some(crate::optimise::variables::ContinuationDesign {
+                stride: self.continuation_stride.unwrap_or(default.stride),
+                seeds: self.continuation_seeds.unwrap_or(default.seeds),
+                space_filling: self
+                    .continuation_space_filling
+                    .unwrap_or(default.space_filling),
+                switch_space_filling: self
+                    .continuation_switch_space_filling
+                    .unwrap_or(default.switch_space_filling),
+            });
+        } else {
+            refuse(
+                &continuation_given,
+                "only the continuation design takes it; set start_design = \"continuation\" (in a sweep)",
+            )?;
         }
         if let Some(intersection) = self.intersection {
             spec.intersection = intersection;
@@ -456,12 +518,19 @@ pub enum StartDesign {
     Grid,
     /// A seeded Owen-scrambled Sobol design of `sobol_starts` points.
     Sobol,
+    /// A sweep's coarse lattice by the grid (or Sobol), every finer condition from its solved
+    /// neighbours' optima.
+    Continuation,
 }
 
 impl StartDesign {
-    const NAMES: [(&'static str, StartDesign); 2] = [("grid", Self::Grid), ("sobol", Self::Sobol)];
-    /// The names a flag or key takes, as its value's name (`grid|sobol`).
-    pub const CHOICES: &'static str = "grid|sobol";
+    const NAMES: [(&'static str, StartDesign); 3] = [
+        ("grid", Self::Grid),
+        ("sobol", Self::Sobol),
+        ("continuation", Self::Continuation),
+    ];
+    /// The names a flag or key takes, as its value's name (`grid|sobol|continuation`).
+    pub const CHOICES: &'static str = "grid|sobol|continuation";
 }
 
 impl std::str::FromStr for StartDesign {
@@ -471,7 +540,7 @@ impl std::str::FromStr for StartDesign {
             .iter()
             .find(|(name, _)| *name == text)
             .map(|(_, design)| *design)
-            .ok_or_else(|| format!("`{text}`: allowed \"grid\" or \"sobol\""))
+            .ok_or_else(|| format!("`{text}`: allowed \"grid\", \"sobol\" or \"continuation\""))
     }
 }
 
@@ -725,58 +794,4 @@ pub fn deprecated_names() -> Vec<(&'static str, &'static str)> {
             .map(|v| (v.name(), v.key())),
     );
     names
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_options_of_settings_make_the_same_settings() {
-        let given: ModelOptions = serde_json::from_str(
-            r#"{"power": "distributed", "wake": "lifting-line", "time_steps": 60, "strips": 8,
-                "sigma_max_deg": 20, "wing_mass_kg": 0.02, "lift_scale": 1.1,
-                "high_angle_drag_45": 1.2}"#,
-        )
-        .unwrap();
-        let settings = given.settings().unwrap();
-        let again = ModelOptions::of(&settings);
-        assert_eq!(again.settings().unwrap(), settings);
-        // Every option with a value in the settings is given; the files are not.
-        assert_eq!(again.time_steps, Some(60));
-        assert_eq!(again.high_angle_lift_peak, None);
-        assert_eq!((again.bird.as_ref(), again.polar.as_ref()), (None, None));
-        let defaults = ModelOptions::of(&ModelSettings::default());
-        assert_eq!(defaults.settings().unwrap(), ModelSettings::default());
-
-        let solver = SolverOptions {
-            accuracy: Some(1e-8),
-            ..Default::default()
-        }
-        .settings()
-        .unwrap();
-        assert_eq!(SolverOptions::of(&solver).settings().unwrap(), solver);
-    }
-
-    #[test]
-    fn the_options_of_a_problem_make_the_same_problem() {
-        for text in [
-            "{}",
-            r#"{"levels": 2, "intersection": true, "frequency_ceiling": "none"}"#,
-            r#"{"start_design": "sobol", "sobol_starts": 9, "sobol_seed": 3,
-                "fix": {"extension_amplitude": 0.25}, "bounds": {"downstroke_share": [0.4, 0.6]}}"#,
-            r#"{"fix": {"downstroke_share": 0.45}, "bounds": {"frequency_hz": [4, 8]}}"#,
-        ] {
-            let spec = serde_json::from_str::<ProblemOptions>(text)
-                .unwrap()
-                .spec()
-                .unwrap();
-            let again = ProblemOptions::of(&spec);
-            assert_eq!(again.spec().unwrap(), spec, "{text}");
-            // Through the keywords' JSON, as the Python package passes them back.
-            let json = serde_json::to_value(&again).unwrap();
-            let read: ProblemOptions = serde_json::from_value(json).unwrap();
-            assert_eq!(read.spec().unwrap(), spec, "{text}");
-        }
-    }
 }

@@ -98,15 +98,34 @@ class ProblemOptions(TypedDict, total=False):
     #: Start levels per free variable, 1 to 9 (3: the paper's 3⁵ = 243 starts).
     levels: int
 
-    #: How the starts fill the box: `grid` (the `levels` grid, the paper's) or `sobol` (a
-    #: seeded space-filling design of `sobol_starts` points).
-    start_design: Literal["grid", "sobol"]
+    #: How the starts fill the box: `grid` (the `levels` grid, the paper's), `sobol` (a
+    #: seeded space-filling design of `sobol_starts` points) or, in a sweep,
+    #: `continuation` (the coarse lattice by the grid, or by the Sobol design where
+    #: `sobol_starts` is given; every finer condition from its solved neighbours' optima;
+    #: docs/optimiser.md, "Continuation").
+    start_design: Literal["grid", "sobol", "continuation"]
 
     #: The Sobol design's number of starts, 1 to 65536 (243 when not given).
     sobol_starts: int
 
     #: The Sobol design's scramble seed, 0 to 4294967295 (0 when not given).
     sobol_seed: int
+
+    #: The continuation's coarse lattice: every k-th point along each axis and the last,
+    #: a power of two, 1 to 1024 (8 when not given).
+    continuation_stride: int
+
+    #: The continuation's seeds: at most this many distinct optima of a condition's solved
+    #: neighbours, 1 to 64 (4 when not given).
+    continuation_seeds: int
+
+    #: The continuation's space-filling starts beside the seeds, 0 to 1024 (4 when not
+    #: given).
+    continuation_space_filling: int
+
+    #: The continuation's space-filling starts at a mode switch, where the neighbours
+    #: disagree, 0 to 1024 (32 when not given).
+    continuation_switch_space_filling: int
 
     #: The frequency's upper bound, Hz, or `none` (40 Hz, far above any solution: the
     #: paper's unbounded hover).

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
-use wingbeat::runner::{Progress, RunOptions, run_sweep, runner_identity};
+use wingbeat::runner::{Progress, RunOptions, advance_continuation, run_sweep, runner_identity};
 use wingbeat::store::{Location, Store};
 use wingbeat::sweep::SweepDefinition;
 
@@ -211,11 +211,18 @@ pub fn worker(args: WorkerArgs) -> anyhow::Result<()> {
                 // A sweep with nothing pending is not opened (no runner registered, no models
                 // built): the idle poll stays one query per sweep. Stale jobs are taken back
                 // below and are pending by the next round.
-                if store.work_left(&[sweep.id], args.stale_after).await?.pending == 0 {
+                let work = store.work_left(&[sweep.id], args.stale_after).await?;
+                if work.pending == 0 && work.awaiting == 0 {
                     continue;
                 }
                 // Each definition comes from the database: a node needs only the binary.
                 let definition = SweepDefinition::from_canonical_json(&sweep.definition_json)?;
+                // A continuation sweep's next jobs, once those before them are finished.
+                if work.pending == 0
+                    && !advance_continuation(store, &definition, sweep.id).await?.any()
+                {
+                    continue;
+                }
                 let summary =
                     run_sweep(store, &definition, sweep.id, &options, Arc::clone(&stop)).await?;
                 if summary.done + summary.failed > 0 {

@@ -88,7 +88,7 @@ pub fn problem(
     solver: &SolverOptions,
     starts: Option<&[usize]>,
 ) -> Result<(ProblemSpec, SolverSettings)> {
-    let spec = problem.spec().map_err(InputError::from)?;
+    let spec = problem.condition_spec().map_err(InputError::from)?;
     let settings = solver.settings().map_err(InputError::from)?;
     let count = spec.start_count();
     if let Some(&bad) = starts.unwrap_or_default().iter().find(|&&i| i >= count) {

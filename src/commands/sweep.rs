@@ -25,7 +25,7 @@ impl SweepReport {
     /// Whether the sweep is finished: nothing pending, nothing running, its expansion done.
     pub fn is_finished(&self) -> bool {
         let s = &self.status;
-        s.expanded && s.pending == 0 && s.running == 0
+        s.expanded && s.pending == 0 && s.running == 0 && s.awaiting == 0
     }
 }
 
@@ -48,6 +48,7 @@ impl SweepReport {
             "conditions": s.conditions,
             "conditions_finished": s.conditions_finished,
             "conditions_infeasible": s.conditions_infeasible,
+            "conditions_awaiting": s.awaiting,
             "retried": self.retried,
             "finished": self.is_finished(),
             "held_by": self.held.iter().map(|h| json!({

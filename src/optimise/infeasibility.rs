@@ -82,6 +82,11 @@ pub fn infeasible_after(starts: usize) -> usize {
     starts.div_ceil(16).max(3)
 }
 
+/// The detail of a start made from where its condition's probe meets the force balance, when
+/// the probe meets it nowhere (the continuation design's probe start).
+pub const PROBE_UNBALANCED: &str =
+    "its condition's probe met the force balance from none of its start points";
+
 /// What a condition's probe found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Probe {

@@ -8,7 +8,9 @@ pub mod slsqp;
 pub mod variables;
 pub mod wingbeat_problem;
 
-pub use infeasibility::{BoundCrossing, Infeasibility, Probe, infeasible_after, probe};
+pub use infeasibility::{
+    BoundCrossing, Infeasibility, PROBE_UNBALANCED, Probe, infeasible_after, probe,
+};
 pub use multistart::{
     ConditionResult, OptimumClass, RunReason, RunResult, StartCounts, UnknownClass, same_point,
     solve_condition, solve_condition_at, solve_condition_until, solve_start, solve_start_at,

@@ -228,6 +228,58 @@ impl SobolStarts {
     pub const DEFAULT_COUNT: usize = 243;
 }
 
+/// The coarsest stride's allowed range (a power of two).
+pub const STRIDE_LIMIT: Limit = Limit::whole(1.0, 1024.0);
+/// The seeds' allowed range.
+pub const SEEDS_LIMIT: Limit = Limit::whole(1.0, 64.0);
+/// The space-filling starts' allowed range.
+pub const SPACE_FILLING_LIMIT: Limit = Limit::whole(0.0, 1024.0);
+
+/// The continuation design's settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContinuationDesign {
+    /// The coarse lattice's stride `k` along every axis (a power of two).
+    pub stride: usize,
+    /// At most this many distinct optima of the parents as starts.
+    pub seeds: usize,
+    /// This many space-filling (Sobol) starts besides.
+    pub space_filling: usize,
+    /// At a mode switch, this many space-filling starts in place of `space_filling`.
+    pub switch_space_filling: usize,
+}
+
+impl Default for ContinuationDesign {
+    fn default() -> Self {
+        Self {
+            stride: 8,
+            seeds: 4,
+            space_filling: 4,
+            switch_space_filling: 32,
+        }
+    }
+}
+
+impl ContinuationDesign {
+    /// Checks each setting; the message names the key and the allowed range.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        STRIDE_LIMIT.check("continuation_stride", self.stride as f64)?;
+        if !self.stride.is_power_of_two() {
+            return Err(Invalid::new(
+                "continuation_stride",
+                format!("{} is not a power of two (1, 2, 4, 8, ...)", self.stride),
+            ));
+        }
+        SEEDS_LIMIT.check("continuation_seeds", self.seeds as f64)?;
+        SPACE_FILLING_LIMIT.check("continuation_space_filling", self.space_filling as f64)?;
+        SPACE_FILLING_LIMIT.check(
+            "continuation_switch_space_filling",
+            self.switch_space_filling as f64,
+        )?;
+        Ok(())
+    }
+}
+
 /// Bounds, fixed values and constraints of one optimisation, in user units (Hz, degrees).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -253,6 +305,11 @@ pub struct ProblemSpec {
     /// hashes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sobol: Option<SobolStarts>,
+    /// A sweep's continuation design, where given: the coarse lattice takes the starts above,
+    /// every finer condition its solved neighbours' optima (absent where none, so that the
+    /// other definitions keep their hashes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<ContinuationDesign>,
 }
 
 impl Default for ProblemSpec {
@@ -265,6 +322,7 @@ impl Default for ProblemSpec {
             intersection: false,
             levels: 3,
             sobol: None,
+            continuation: None,
         }
     }
 }
@@ -320,6 +378,9 @@ impl ProblemSpec {
         }
         if let Some(sobol) = self.sobol {
             SOBOL_START_LIMIT.check("sobol_starts", sobol.count as f64)?;
+        }
+        if let Some(continuation) = self.continuation {
+            continuation.validate()?;
         }
         if self.free_variables().is_empty() {
             return Err(Invalid::new(

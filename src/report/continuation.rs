@@ -155,10 +155,10 @@ struct Continued {
 }
 
 impl Solving {
-    fn new(threads: usize) -> Self {
+    fn new(model: Model, threads: usize) -> Self {
         let settings = SolverSettings::default();
         Self {
-            model: Model::pigeon(),
+            model,
             spec: ProblemSpec::default(),
             settings,
             // A seeded start that fails is restarted at most once.
@@ -264,7 +264,18 @@ pub fn study(
     threads: usize,
     progress: &mut dyn FnMut(&Row),
 ) -> Vec<Row> {
-    let solving = Solving::new(threads);
+    study_with(Model::pigeon(), grid, design, threads, progress)
+}
+
+/// [`study`] of `model` (the default problem and solver).
+pub fn study_with(
+    model: Model,
+    grid: &StudyGrid,
+    design: &ContinuationDesign,
+    threads: usize,
+    progress: &mut dyn FnMut(&Row),
+) -> Vec<Row> {
+    let solving = Solving::new(model, threads);
     let lattice = Lattice::new(
         vec![grid.speeds_mps.len(), grid.climbs_deg.len()],
         design.stride,
@@ -283,7 +294,12 @@ pub fn study(
             let parents: Vec<ParentOptima> = lattice
                 .parents(&point)
                 .iter()
-                .map(|&p| parent_optima(&continued[&grid.condition(&lattice.point(p))]))
+                .map(|&p| {
+                    parent_optima(
+                        &continued[&grid.condition(&lattice.point(p))],
+                        &solving.spec,
+                    )
+                })
                 .collect();
             let starts = starts(design, &solving.spec, index, &parents);
             let done = solving.continued(condition, starts, &reference);
@@ -310,17 +326,14 @@ pub fn study(
 }
 
 /// A solved condition's distinct optima, lowest power first, as a parent's.
-fn parent_optima(result: &ConditionResult) -> ParentOptima {
-    ParentOptima {
-        optima: result
-            .optima
-            .iter()
-            .map(|o| {
-                let run = &result.runs[o.representative];
-                (run.variables, run.power_w)
-            })
-            .collect(),
-    }
+fn parent_optima(result: &ConditionResult, spec: &ProblemSpec) -> ParentOptima {
+    let converged: Vec<_> = result
+        .runs
+        .iter()
+        .filter(|r| r.converged)
+        .map(|r| (r.variables, r.power_w))
+        .collect();
+    ParentOptima::of_converged(&converged, spec)
 }
 
 /// The study as Markdown: the summary, every miss, and the starts by kind.

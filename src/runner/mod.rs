@@ -9,12 +9,14 @@
 //! computes beside the schema).
 
 mod conditions;
+mod continuation;
 mod coordinator;
 mod identity;
 mod progress;
 mod upgrade;
 mod worker;
 
+pub use continuation::{Advanced, advance_continuation};
 pub use identity::{host_name, runner_identity};
 pub use progress::{Progress, ProgressRecord};
 pub use upgrade::fill_energy_budgets;
@@ -129,12 +131,28 @@ pub async fn run_sweep(
             }
             let reclaimed = store.reclaim_stale(&host, options.stale_after).await?;
             summary.reclaimed += reclaimed as usize;
-            if reclaimed == 0
-                && !(options.wait_for_others
-                    && wait_for_others(store, sweep_id, &host, options, &stop, &mut summary)
-                        .await?)
+            if reclaimed > 0 {
+                continue;
+            }
+            // A continuation sweep's next jobs, once those before them are finished.
+            if advance_continuation(store, definition, sweep_id)
+                .await?
+                .any()
             {
-                return Ok(());
+                continue;
+            }
+            if !(options.wait_for_others
+                && wait_for_others(store, sweep_id, &host, options, &stop, &mut summary).await?)
+            {
+                // Other runners may have finished the jobs the next ones wait for.
+                if summary.interrupted
+                    || !(options.wait_for_others
+                        && advance_continuation(store, definition, sweep_id)
+                            .await?
+                            .any())
+                {
+                    return Ok(());
+                }
             }
         }
     }

@@ -2,13 +2,17 @@
 //! sends the result to the coordinator.
 
 use super::conditions::Solvable;
-use crate::optimise::{Probe, RunResult, SolverSettings, probe};
+use crate::optimise::multistart::solve_start_at;
+use crate::optimise::{
+    PROBE_UNBALANCED, Probe, ProblemSpec, RunReason, RunResult, SolverSettings, probe,
+};
 use crate::runner::SolveStart;
-use crate::store::{ClaimedJob, JobOutcome};
+use crate::store::{ClaimedJob, JobOutcome, JobStart};
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
 use std::time::Instant;
+use wingbeat_physics::{FlightCondition, Model};
 
 /// Conditions found infeasible while a run goes on: a worker skips their jobs rather than
 /// solving them.
@@ -122,14 +126,27 @@ fn solve(job: ClaimedJob, shared: &Shared) -> WorkerMessage {
     // A panic in one solve must not stop the worker: the coordinator would wait for its result
     // forever while the heartbeat kept the job from being reclaimed. It becomes a failed job
     // with reason `panic`, committed like any other.
-    let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        (shared.solve)(
+    let settings = job.solver.as_ref().unwrap_or(shared.settings);
+    let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match job.start {
+        JobStart::Design => {
+            (shared.solve)(model, solvable.condition, spec, settings, job.start_index)
+        }
+        JobStart::At(point) => solve_start_at(
             model,
             solvable.condition,
             spec,
-            job.solver.as_ref().unwrap_or(shared.settings),
+            settings,
             job.start_index,
-        )
+            point,
+        ),
+        JobStart::Probe => probe_start(
+            model,
+            solvable.condition,
+            spec,
+            shared.settings,
+            settings,
+            job.start_index,
+        ),
     }));
     let run = solved.unwrap_or_else(|payload| {
         let message = payload
@@ -146,4 +163,30 @@ fn solve(job: ClaimedJob, shared: &Shared) -> WorkerMessage {
         wall_time_s: begin.elapsed().as_secs_f64(),
         skipped: false,
     }))
+}
+
+/// A continuation condition's probe start: its probe (by the sweep's `probe_settings`), then one
+/// start by `settings` from where the probe met the force balance; where it met it nowhere, a
+/// failed run with [`PROBE_UNBALANCED`] and the probe's nearest certificate. The probe's
+/// evaluations are the run's.
+fn probe_start(
+    model: &Model,
+    condition: FlightCondition,
+    spec: &ProblemSpec,
+    probe_settings: &SolverSettings,
+    settings: &SolverSettings,
+    start_index: usize,
+) -> RunResult {
+    let found = probe(model, condition, spec, probe_settings);
+    let mut run = match found.balanced_at {
+        Some(at) => solve_start_at(model, condition, spec, settings, start_index, at),
+        None => RunResult {
+            reason: RunReason::Infeasible,
+            detail: PROBE_UNBALANCED.to_string(),
+            infeasibility: found.nearest.clone(),
+            ..RunResult::panicked(spec, start_index, String::new())
+        },
+    };
+    run.evaluations += found.evaluations;
+    run
 }

@@ -160,22 +160,31 @@ impl Store {
             // Consecutive conditions of one start set, up to the chunk's size (at least one).
             let first = plan.condition(next);
             let set = first.start_set;
+            // A continuation level above 0 is written without jobs (its starts come later).
+            let awaiting = first.awaits_starts();
             if starts.as_ref().is_none_or(|(id, _)| *id != set) {
                 starts = Some((set, plan.start_set(set)));
             }
             let start_set = &starts.as_ref().expect("set above").1;
-            let per_condition = start_set.points.len().max(1);
+            let per_condition = if awaiting {
+                1
+            } else {
+                start_set.points.len().max(1)
+            };
             let mut chunk = vec![first];
             while next + chunk.len() < count
                 && (chunk.len() + 1) * per_condition <= EXPANSION_CHUNK_JOBS
             {
                 let condition = plan.condition(next + chunk.len());
-                if condition.start_set != set {
+                if condition.start_set != set || condition.awaits_starts() != awaiting {
                     break;
                 }
                 chunk.push(condition);
             }
-            self.expand_chunk(sweep_id, next, &chunk, start_set).await?;
+            let no_starts = StartSet::new(Vec::new());
+            let chunk_starts = if awaiting { &no_starts } else { start_set };
+            self.expand_chunk(sweep_id, next, &chunk, chunk_starts)
+                .await?;
             next += chunk.len();
         }
         Ok(true)
@@ -202,6 +211,9 @@ impl Store {
                         * FlightCondition::new(condition.speed_mps, condition.climb_deg)
                             .climb_rad
                             .sin();
+                    let stage = condition.continuation_level.map(|level| {
+                        if level == 0 { "full" } else { "awaiting" }
+                    });
                     query = query
                         .bind(sweep_id)
                         .bind((base + k) as i64)
@@ -209,7 +221,9 @@ impl Store {
                         .bind(condition.climb_deg)
                         .bind(vertical)
                         .bind(condition.parameters.to_json())
-                        .bind(starts.points.len() as i64);
+                        .bind(starts.points.len() as i64)
+                        .bind(condition.continuation_level.map(|l| l as i64))
+                        .bind(stage);
                 }
                 query.execute(&mut *tx).await?;
             }
@@ -259,25 +273,18 @@ fn start_rank(starts: &StartSet, index: usize) -> i64 {
     starts.claim_ranks[index]
 }
 
-/// `INSERT INTO conditions` of `count` rows, each with its job count.
+/// `INSERT INTO conditions` of `count` rows, each with its job count and continuation level
+/// and stage.
 fn insert_conditions_sql(count: usize) -> String {
     let rows: Vec<String> = (0..count)
         .map(|k| {
-            let p = 7 * k;
-            format!(
-                "(${}, ${}, ${}, ${}, ${}, ${}, ${})",
-                p + 1,
-                p + 2,
-                p + 3,
-                p + 4,
-                p + 5,
-                p + 6,
-                p + 7
-            )
+            let values: Vec<String> = (1..=9).map(|i| format!("${}", 9 * k + i)).collect();
+            format!("({})", values.join(", "))
         })
         .collect();
     format!(
-        "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps, parameters_json, jobs_total) \
+        "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps, parameters_json, jobs_total, \
+         continuation_level, continuation_stage) \
          VALUES {} ON CONFLICT (sweep_id, condition_index) DO NOTHING",
         rows.join(", ")
     )

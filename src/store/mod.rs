@@ -24,6 +24,7 @@ macro_rules! on_pool {
 }
 
 mod check;
+mod continuation;
 mod error;
 mod expand;
 mod fault;
@@ -38,6 +39,7 @@ mod rows;
 mod sqlite;
 
 pub use check::{CheckReport, SweepFindings};
+pub use continuation::{ContinuationCondition, ContinuationJob, JobStart, Stage, StoredOptimum};
 pub use error::{Conflict, Locate, NotFound, StoreError, StoreResult};
 pub use fault::{QueryRefusal, ReadOnlyPart, StorageError, StorageFault};
 pub use location::{Location, redact};

@@ -18,6 +18,8 @@ pub(super) struct ConditionRecord {
     pub(super) solve_time_s: f64,
     pub(super) first_start_ms: Option<i64>,
     pub(super) last_finish_ms: Option<i64>,
+    pub(super) continuation_level: Option<i64>,
+    pub(super) continuation_stage: Option<String>,
 }
 
 #[derive(Debug, Clone, sqlx::FromRow)]
@@ -45,6 +47,7 @@ pub(super) struct JobRecord {
     pub(super) evaluations: Option<i64>,
     pub(super) claim_rank: i64,
     pub(super) infeasibility: Option<String>,
+    pub(super) start_json: Option<String>,
 }
 
 #[derive(Debug, Clone, sqlx::FromRow)]
@@ -91,13 +94,13 @@ pub struct PullSummary {
 
 pub(super) const SWEEP_SQL: &str = "SELECT name, definition_json, definition_hash, program_version, created_ms, expanded_ms FROM sweeps WHERE name = $1";
 const CONDITIONS_SQL: &str = "SELECT c.condition_index, c.speed_mps, c.climb_deg, c.vertical_speed_mps, c.parameters_json, c.infeasible_reason, \
-     c.solve_time_s, c.first_start_ms, c.last_finish_ms \
+     c.solve_time_s, c.first_start_ms, c.last_finish_ms, c.continuation_level, c.continuation_stage \
      FROM conditions c JOIN sweeps sw ON sw.id = c.sweep_id WHERE sw.name = $1 ORDER BY c.condition_index";
 const ALIASES_SQL: &str = "SELECT c.condition_index, a.climb_deg FROM condition_aliases a JOIN conditions c ON c.id = a.condition_id \
      JOIN sweeps sw ON sw.id = c.sweep_id WHERE sw.name = $1 ORDER BY c.condition_index, a.climb_deg";
 const JOBS_SQL: &str = "SELECT c.condition_index, j.start_index, j.start_frequency_hz, j.start_elevation_amplitude_deg, \
      j.start_pronation_amplitude_deg, j.start_stroke_plane_deg, j.start_extension_amplitude, j.state, j.attempts, j.last_error, \
-     j.solver_json, j.started_ms, j.finished_ms, j.wall_time_s, j.evaluations, j.claim_rank, j.infeasibility FROM jobs j \
+     j.solver_json, j.started_ms, j.finished_ms, j.wall_time_s, j.evaluations, j.claim_rank, j.infeasibility, j.start_json FROM jobs j \
      JOIN conditions c ON c.id = j.condition_id JOIN sweeps sw ON sw.id = j.sweep_id WHERE sw.name = $1 \
      ORDER BY c.condition_index, j.start_index";
 /// Every solution of sweep `$1` with its condition's and start's indices.
@@ -126,8 +129,8 @@ macro_rules! pull_jobs {
             changed += sqlx::query(
                 "INSERT INTO jobs (sweep_id, condition_id, start_index, start_frequency_hz, start_elevation_amplitude_deg, \
                  start_pronation_amplitude_deg, start_stroke_plane_deg, start_extension_amplitude, state, attempts, last_error, \
-                 solver_json, started_ms, finished_ms, wall_time_s, evaluations, claim_rank, infeasibility) \
-                 SELECT $1, c.id, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18 FROM conditions c \
+                 solver_json, started_ms, finished_ms, wall_time_s, evaluations, claim_rank, infeasibility, start_json) \
+                 SELECT $1, c.id, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19 FROM conditions c \
                  WHERE c.sweep_id = $1 AND c.condition_index = $2 \
                  ON CONFLICT (condition_id, start_index) DO UPDATE SET state = excluded.state, attempts = excluded.attempts, \
                  last_error = excluded.last_error, solver_json = excluded.solver_json, started_ms = excluded.started_ms, \
@@ -153,6 +156,7 @@ macro_rules! pull_jobs {
             .bind(j.evaluations)
             .bind(j.claim_rank)
             .bind(&j.infeasibility)
+            .bind(&j.start_json)
             .execute(&mut *$tx)
             .await?
             .rows_affected();
@@ -280,10 +284,11 @@ impl Store {
             for c in conditions {
                 sqlx::query(
                     "INSERT INTO conditions (sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps, parameters_json, \
-                     infeasible_reason, solve_time_s, first_start_ms, last_finish_ms) \
-                     VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) ON CONFLICT (sweep_id, condition_index) \
+                     infeasible_reason, solve_time_s, first_start_ms, last_finish_ms, continuation_level, continuation_stage) \
+                     VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12) ON CONFLICT (sweep_id, condition_index) \
                      DO UPDATE SET infeasible_reason = excluded.infeasible_reason, solve_time_s = excluded.solve_time_s, \
-                     first_start_ms = excluded.first_start_ms, last_finish_ms = excluded.last_finish_ms",
+                     first_start_ms = excluded.first_start_ms, last_finish_ms = excluded.last_finish_ms, \
+                     continuation_stage = excluded.continuation_stage",
                 )
                 .bind(sweep_id)
                 .bind(c.condition_index)
@@ -295,6 +300,8 @@ impl Store {
                 .bind(c.solve_time_s)
                 .bind(c.first_start_ms)
                 .bind(c.last_finish_ms)
+                .bind(c.continuation_level)
+                .bind(&c.continuation_stage)
                 .execute(&mut *tx)
                 .await?;
             }

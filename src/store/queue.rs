@@ -326,7 +326,7 @@ impl Store {
             "UPDATE jobs SET state = 'running', runner_id = $1, started_ms = $2, attempts = attempts + 1 \
              WHERE id IN (SELECT id FROM jobs WHERE sweep_id = $3 AND state = 'pending'{excluded} \
              ORDER BY condition_id, claim_rank LIMIT $4{lock}) \
-             RETURNING id, condition_id, start_index, solver_json"
+             RETURNING id, condition_id, start_index, solver_json, start_json"
         );
         let rows: Vec<ClaimRow> = on_pool!(self, pool => {
             let mut query = sqlx::query_as(sqlx::AssertSqlSafe(sql))

@@ -8,13 +8,15 @@ impl Store {
     /// Status of every sweep (or the one named), from the conditions' tallies: a sum over
     /// conditions and a count of the running jobs, never a count over all jobs.
     pub async fn status(&self, name: Option<&str>) -> StoreResult<Vec<SweepStatus>> {
-        let sql = "SELECT sw.name, sw.expanded_ms, \
+        let sql = format!(
+            "SELECT sw.name, sw.expanded_ms, \
                CAST(COALESCE(SUM(c.jobs_total), 0) AS BIGINT) AS total, \
                CAST(COALESCE(SUM(c.jobs_done), 0) AS BIGINT) AS done, \
                CAST(COALESCE(SUM(c.jobs_failed), 0) AS BIGINT) AS failed, \
                CAST(COALESCE(SUM(c.jobs_skipped), 0) AS BIGINT) AS skipped, \
                COUNT(c.id) AS conditions, \
-               CAST(COALESCE(SUM(CASE WHEN c.jobs_done + c.jobs_failed + c.jobs_skipped = c.jobs_total THEN 1 ELSE 0 END), 0) AS BIGINT) AS conditions_finished, \
+               CAST(COALESCE(SUM(CASE WHEN c.jobs_done + c.jobs_failed + c.jobs_skipped = c.jobs_total AND NOT ({awaiting}) THEN 1 ELSE 0 END), 0) AS BIGINT) AS conditions_finished, \
+               CAST(COALESCE(SUM(CASE WHEN {awaiting} THEN 1 ELSE 0 END), 0) AS BIGINT) AS awaiting, \
                CAST(COALESCE(SUM(CASE WHEN c.infeasible_reason IS NOT NULL THEN 1 ELSE 0 END), 0) AS BIGINT) AS conditions_infeasible, \
                CAST(COALESCE(SUM(CASE WHEN c.infeasible_reason IS NOT NULL THEN c.jobs_failed ELSE 0 END), 0) AS BIGINT) AS failed_in_infeasible, \
                MIN(c.first_start_ms) AS first_start_ms, MAX(c.last_finish_ms) AS last_finish_ms, \
@@ -22,9 +24,10 @@ impl Store {
                (SELECT COUNT(*) FROM jobs j WHERE j.sweep_id = sw.id AND j.state = 'running') AS running, \
                (SELECT COUNT(*) FROM condition_aliases a JOIN conditions ac ON ac.id = a.condition_id WHERE ac.sweep_id = sw.id) AS merged_points \
              FROM sweeps sw LEFT JOIN conditions c ON c.sweep_id = sw.id \
-             WHERE (CAST($1 AS TEXT) IS NULL OR sw.name = $1) GROUP BY sw.id, sw.name, sw.expanded_ms ORDER BY sw.name";
-        let rows: Vec<StatusRow> =
-            on_pool!(self, pool => sqlx::query_as(sql).bind(name).fetch_all(pool).await?);
+             WHERE (CAST($1 AS TEXT) IS NULL OR sw.name = $1) GROUP BY sw.id, sw.name, sw.expanded_ms ORDER BY sw.name",
+            awaiting = super::continuation::AWAITING_SQL
+        );
+        let rows: Vec<StatusRow> = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(name).fetch_all(pool).await?);
         Ok(rows.into_iter().map(SweepStatus::from).collect())
     }
 
@@ -35,13 +38,15 @@ impl Store {
             "SELECT \
                CAST(COALESCE((SELECT SUM(c.jobs_total - c.jobs_done - c.jobs_failed - c.jobs_skipped) FROM conditions c WHERE c.sweep_id = $1), 0) AS BIGINT), \
                CAST(COALESCE(SUM(CASE WHEN r.id IS NOT NULL AND {now} - r.heartbeat_ms <= $2 THEN 1 ELSE 0 END), 0) AS BIGINT), \
-               CAST(COALESCE(SUM(CASE WHEN r.id IS NULL OR {now} - r.heartbeat_ms > $2 THEN 1 ELSE 0 END), 0) AS BIGINT) \
+               CAST(COALESCE(SUM(CASE WHEN r.id IS NULL OR {now} - r.heartbeat_ms > $2 THEN 1 ELSE 0 END), 0) AS BIGINT), \
+               CAST((SELECT COUNT(*) FROM conditions c WHERE c.sweep_id = $1 AND {awaiting}) AS BIGINT) \
              FROM jobs j LEFT JOIN runners r ON r.id = j.runner_id WHERE j.sweep_id = $1 AND j.state = 'running'",
-            now = self.now_sql()
+            now = self.now_sql(),
+            awaiting = super::continuation::AWAITING_SQL
         );
         let mut work = Work::default();
         for &id in sweep_ids {
-            let row: (i64, i64, i64) = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql.clone()))
+            let row: (i64, i64, i64, i64) = on_pool!(self, pool => sqlx::query_as(sqlx::AssertSqlSafe(sql.clone()))
                 .bind(id)
                 .bind(live_within.as_millis() as i64)
                 .fetch_one(pool)
@@ -50,6 +55,7 @@ impl Store {
             work.running_live += row.1;
             work.running_stale += row.2;
             work.pending += row.0 - row.1 - row.2;
+            work.awaiting += row.3;
         }
         Ok(work)
     }

@@ -61,6 +61,7 @@ struct JobFields {
     evaluations: Option<i64>,
     claim_rank: i64,
     infeasibility: Option<String>,
+    start_json: Option<String>,
 }
 
 /// A solution row with its keys.
@@ -226,7 +227,7 @@ async fn rescue_conditions(
         pool,
         "conditions",
         "id, sweep_id, condition_index, speed_mps, climb_deg, vertical_speed_mps, parameters_json, \
-         infeasible_reason, solve_time_s, first_start_ms, last_finish_ms",
+         infeasible_reason, solve_time_s, first_start_ms, last_finish_ms, continuation_level, continuation_stage",
     )
     .await?;
     let mut index_of: HashMap<i64, i64> = HashMap::new();
@@ -259,6 +260,10 @@ async fn rescue_conditions(
                 solve_time_s: 0.0,
                 first_start_ms: None,
                 last_finish_ms: None,
+                continuation_level: planned.continuation_level.map(|l| l as i64),
+                continuation_stage: planned
+                    .continuation_level
+                    .map(|l| if l == 0 { "full" } else { "awaiting" }.to_string()),
             }
         });
     }
@@ -282,7 +287,7 @@ async fn read_jobs(
 )> {
     let columns = "id, sweep_id, condition_id, start_index, start_frequency_hz, start_elevation_amplitude_deg, \
          start_pronation_amplitude_deg, start_stroke_plane_deg, start_extension_amplitude, state, attempts, \
-         last_error, solver_json, started_ms, finished_ms, wall_time_s, evaluations, claim_rank, infeasibility";
+         last_error, solver_json, started_ms, finished_ms, wall_time_s, evaluations, claim_rank, infeasibility, start_json";
     let read: Salvage<JobRow> = salvage(pool, "jobs", columns).await?;
     let lost_jobs = read.lost_text();
     let mut place: HashMap<i64, (i64, i64)> = HashMap::new();
@@ -313,6 +318,7 @@ async fn read_jobs(
                 evaluations: j.evaluations,
                 claim_rank: j.claim_rank,
                 infeasibility: j.infeasibility,
+                start_json: j.start_json,
             },
         );
     }
@@ -404,6 +410,26 @@ fn every_job(
             starts = Some((planned.start_set, plan.start_set(planned.start_set)));
         }
         let set = &starts.as_ref().expect("set above").1;
+        // A continuation condition's jobs beyond the plan's (its seeded, probe and escalated
+        // starts) are kept as read: their starts came from results, not from the grid.
+        let beyond: Vec<(i64, i64)> = jobs
+            .range((index as i64, 0)..(index as i64 + 1, 0))
+            .map(|(k, _)| *k)
+            .filter(|&(_, start)| planned.awaits_starts() || start as usize >= set.points.len())
+            .filter(|_| planned.continuation_level.is_some())
+            .collect();
+        for key in beyond {
+            let mut job = jobs.remove(&key).expect("listed above");
+            if done.contains(&key) {
+                job.state = "done".to_string();
+            } else if job.state == "done" {
+                job.state = "pending".to_string();
+            }
+            all_jobs.push(job);
+        }
+        if planned.awaits_starts() {
+            continue;
+        }
         for (start, point) in set.points.iter().enumerate() {
             let key = (index as i64, start as i64);
             let mut job = jobs.remove(&key).unwrap_or_else(|| JobRecord {
@@ -424,6 +450,7 @@ fn every_job(
                 evaluations: None,
                 claim_rank: set.claim_ranks[start],
                 infeasibility: None,
+                start_json: None,
             });
             if done.contains(&key) {
                 job.state = "done".to_string();

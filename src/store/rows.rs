@@ -1,5 +1,6 @@
 //! Rows as the store reads them (`FromRow`, by column name), and what it hands out.
 
+use super::continuation::JobStart;
 use crate::optimise::{RunResult, SolverSettings, Variable};
 
 /// A sweep as stored.
@@ -64,6 +65,8 @@ pub struct ClaimedJob {
     pub start_index: usize,
     /// Solver settings recorded by a retry, if any.
     pub solver: Option<SolverSettings>,
+    /// Where it starts.
+    pub start: JobStart,
 }
 
 #[derive(sqlx::FromRow)]
@@ -72,6 +75,7 @@ pub(super) struct ClaimRow {
     condition_id: i64,
     start_index: i64,
     solver_json: Option<String>,
+    start_json: Option<String>,
 }
 
 impl From<ClaimRow> for ClaimedJob {
@@ -81,6 +85,7 @@ impl From<ClaimRow> for ClaimedJob {
             condition_id: r.condition_id,
             start_index: r.start_index as usize,
             solver: r.solver_json.and_then(|s| serde_json::from_str(&s).ok()),
+            start: JobStart::from_json(r.start_json.as_deref()),
         }
     }
 }
@@ -160,6 +165,9 @@ pub struct SweepStatus {
     pub conditions_finished: i64,
     /// Conditions found infeasible (their remaining jobs skipped).
     pub conditions_infeasible: i64,
+    /// Conditions of a continuation sweep whose next starts are still to be made (from their
+    /// neighbours' results, or after their seeded starts all failed).
+    pub awaiting: i64,
     /// Of the failed jobs, those of conditions found infeasible (`sweep retry` leaves them).
     pub failed_in_infeasible: i64,
     /// Grid points merged into another condition (the climb angles at 0 m/s beyond the one).
@@ -187,6 +195,7 @@ pub(super) struct StatusRow {
     conditions: i64,
     conditions_finished: i64,
     conditions_infeasible: i64,
+    awaiting: i64,
     failed_in_infeasible: i64,
     merged_points: i64,
 }
@@ -203,6 +212,7 @@ impl From<StatusRow> for SweepStatus {
             conditions: r.conditions,
             conditions_finished: r.conditions_finished,
             conditions_infeasible: r.conditions_infeasible,
+            awaiting: r.awaiting,
             failed_in_infeasible: r.failed_in_infeasible,
             merged_points: r.merged_points,
             expanded: r.expanded_ms.is_some(),
@@ -224,12 +234,15 @@ pub struct Work {
     pub running_live: i64,
     /// Jobs held by runners whose heartbeat is stale (they will be reclaimed).
     pub running_stale: i64,
+    /// Continuation conditions whose next starts are still to be made.
+    pub awaiting: i64,
 }
 
 impl Work {
-    /// Whether nothing is pending and nothing runs under a live runner or waits to be reclaimed.
+    /// Whether nothing is pending, nothing runs under a live runner or waits to be reclaimed,
+    /// and no continuation condition awaits its starts.
     pub fn is_finished(&self) -> bool {
-        self.pending == 0 && self.running_live == 0 && self.running_stale == 0
+        self.pending == 0 && self.running_live == 0 && self.running_stale == 0 && self.awaiting == 0
     }
 }
 

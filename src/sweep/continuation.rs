@@ -19,66 +19,14 @@
 //!   converged, the condition is presumed infeasible and takes only the space-filling points.
 
 use crate::optimise::ProblemSpec;
+pub use crate::optimise::variables::ContinuationDesign;
 use crate::optimise::{multistart::NEAR_GLOBAL_FRACTION, variables::SobolStarts};
 use wingbeat_physics::VARIABLE_COUNT;
-use wingbeat_physics::limits::{Invalid, Limit};
 
 /// Two optima of neighbouring conditions are of one branch when every free variable is within
 /// this fraction of its bounds' width (a neighbour's optimum moves with the condition, so the
 /// test is far looser than `same_point`'s 1e-3 within one condition).
 pub const BRANCH_TOLERANCE: f64 = 0.05;
-
-/// The coarsest stride's allowed range (a power of two).
-pub const STRIDE_LIMIT: Limit = Limit::whole(1.0, 1024.0);
-/// The seeds' allowed range.
-pub const SEEDS_LIMIT: Limit = Limit::whole(1.0, 64.0);
-/// The space-filling starts' allowed range.
-pub const SPACE_FILLING_LIMIT: Limit = Limit::whole(0.0, 1024.0);
-
-/// The continuation design's settings.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ContinuationDesign {
-    /// The coarse lattice's stride `k` along every axis (a power of two).
-    pub stride: usize,
-    /// At most this many distinct optima of the parents as starts.
-    pub seeds: usize,
-    /// This many space-filling (Sobol) starts besides.
-    pub space_filling: usize,
-    /// At a mode switch, this many space-filling starts in place of `space_filling`.
-    pub switch_space_filling: usize,
-}
-
-impl Default for ContinuationDesign {
-    fn default() -> Self {
-        Self {
-            stride: 8,
-            seeds: 4,
-            space_filling: 4,
-            switch_space_filling: 32,
-        }
-    }
-}
-
-impl ContinuationDesign {
-    /// Checks each setting; the message names the key and the allowed range.
-    pub fn validate(&self) -> Result<(), Invalid> {
-        STRIDE_LIMIT.check("continuation_stride", self.stride as f64)?;
-        if !self.stride.is_power_of_two() {
-            return Err(Invalid::new(
-                "continuation_stride",
-                format!("{} is not a power of two (1, 2, 4, 8, ...)", self.stride),
-            ));
-        }
-        SEEDS_LIMIT.check("continuation_seeds", self.seeds as f64)?;
-        SPACE_FILLING_LIMIT.check("continuation_space_filling", self.space_filling as f64)?;
-        SPACE_FILLING_LIMIT.check(
-            "continuation_switch_space_filling",
-            self.switch_space_filling as f64,
-        )?;
-        Ok(())
-    }
-}
 
 /// A grid's points in levels, coarse to fine.
 #[derive(Debug, Clone)]
@@ -195,6 +143,96 @@ impl Lattice {
     }
 }
 
+/// Where each condition of one parameter set of a sweep's grid (speeds outer, climbs inner,
+/// one hover at 0 m/s) stands in the continuation: its level, its place in the speed by climb
+/// lattice and its parents, as condition indices within the set.
+#[derive(Debug, Clone)]
+pub struct ConditionLattice {
+    entries: Vec<LatticeEntry>,
+}
+
+/// One condition's place in a [`ConditionLattice`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LatticeEntry {
+    /// Its level (0 the coarsest, solved with the full design).
+    pub level: usize,
+    /// Its point's flat index in the speed by climb lattice (which scrambles its
+    /// space-filling starts).
+    pub flat_index: usize,
+    /// Its parents' condition indices within the parameter set (empty at level 0; the hover
+    /// may appear more than once, as each of its grid points).
+    pub parents: Vec<usize>,
+}
+
+impl ConditionLattice {
+    /// The lattice of a grid of `speeds_mps` by `climb_count` climbs, coarsest stride
+    /// `stride`. The hover, every climb of 0 m/s, is one condition: it takes the first of its
+    /// grid points in level order (so its lowest level).
+    pub fn new(speeds_mps: &[f64], climb_count: usize, stride: usize) -> Self {
+        let lattice = Lattice::new(vec![speeds_mps.len(), climb_count], stride);
+        let mut offsets = Vec::with_capacity(speeds_mps.len());
+        let mut count = 0;
+        for &v in speeds_mps {
+            offsets.push(count);
+            count += if v == 0.0 { 1 } else { climb_count };
+        }
+        let condition_of = |flat: usize| {
+            let point = lattice.point(flat);
+            offsets[point[0]]
+                + if speeds_mps[point[0]] == 0.0 {
+                    0
+                } else {
+                    point[1]
+                }
+        };
+        let mut entries: Vec<Option<LatticeEntry>> = vec![None; count];
+        for (level, indices) in lattice.levels().into_iter().enumerate() {
+            for flat_index in indices {
+                let condition = condition_of(flat_index);
+                if entries[condition].is_some() {
+                    continue; // another climb angle of the hover
+                }
+                let parents = lattice
+                    .parents(&lattice.point(flat_index))
+                    .into_iter()
+                    .map(condition_of)
+                    .collect();
+                entries[condition] = Some(LatticeEntry {
+                    level,
+                    flat_index,
+                    parents,
+                });
+            }
+        }
+        Self {
+            entries: entries
+                .into_iter()
+                .map(|e| e.expect("every condition has a grid point"))
+                .collect(),
+        }
+    }
+
+    /// Condition `index`'s place (an index within the parameter set).
+    pub fn entry(&self, index: usize) -> &LatticeEntry {
+        &self.entries[index]
+    }
+
+    /// Conditions per parameter set.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether the grid has no conditions.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Conditions of level 0 per parameter set.
+    pub fn coarse_count(&self) -> usize {
+        self.entries.iter().filter(|e| e.level == 0).count()
+    }
+}
+
 /// A solved parent's converged optima, lowest power first (the first is its global); empty
 /// where no start converged.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -202,6 +240,28 @@ pub struct ParentOptima {
     /// Each distinct optimum: its variables (user units, in the order of [`crate::optimise::Variable::EVERY`])
     /// and its power, W.
     pub optima: Vec<([f64; VARIABLE_COUNT], f64)>,
+}
+
+impl ParentOptima {
+    /// A solved condition's distinct optima from its converged runs, each `(variables,
+    /// power)` in start order: lowest power first (the earlier start first on a tie), one per
+    /// optimum by the rule that groups a condition's runs ([`crate::optimise::same_point`]),
+    /// each represented by its lowest-power run.
+    pub fn of_converged(converged: &[([f64; VARIABLE_COUNT], f64)], spec: &ProblemSpec) -> Self {
+        let mut order: Vec<usize> = (0..converged.len()).collect();
+        order.sort_by(|&a, &b| converged[a].1.total_cmp(&converged[b].1).then(a.cmp(&b)));
+        let mut optima: Vec<([f64; VARIABLE_COUNT], f64)> = Vec::new();
+        for i in order {
+            let (variables, power_w) = converged[i];
+            if !optima
+                .iter()
+                .any(|(v, p)| crate::optimise::same_point((v, *p), (&variables, power_w), spec))
+            {
+                optima.push((variables, power_w));
+            }
+        }
+        Self { optima }
+    }
 }
 
 /// What a condition of a continuation sweep starts from.
@@ -475,17 +535,15 @@ mod tests {
     }
 
     #[test]
-    fn settings_out_of_range_are_refused_by_key() {
-        let bad = ContinuationDesign {
-            stride: 6,
-            ..Default::default()
-        };
-        assert_eq!(bad.validate().unwrap_err().key, "continuation_stride");
-        let bad = ContinuationDesign {
-            seeds: 0,
-            ..Default::default()
-        };
-        assert_eq!(bad.validate().unwrap_err().key, "continuation_seeds");
-        assert!(ContinuationDesign::default().validate().is_ok());
+    fn the_hover_is_one_condition_at_its_lowest_level_and_a_parent_of_its_neighbours() {
+        // Speeds 0, 5, 10 by climbs -30, 0, 30: the hover is condition 0, then 3 per speed.
+        let lattice = ConditionLattice::new(&[0.0, 5.0, 10.0], 3, 2);
+        assert_eq!(lattice.len(), 7);
+        assert_eq!(lattice.entry(0).level, 0);
+        assert_eq!(lattice.coarse_count(), 3); // the hover and 10 m/s at -30 and 30
+        // 5 m/s at 0 deg: the corners (0, -30), (0, 30), (10, -30), (10, 30); the hover twice.
+        let middle = lattice.entry(2);
+        assert_eq!((middle.level, middle.flat_index), (1, 4));
+        assert_eq!(middle.parents, vec![0, 0, 4, 6]);
     }
 }

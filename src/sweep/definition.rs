@@ -4,6 +4,7 @@
 
 use crate::optimise::variables::paper_five;
 use crate::optimise::{ProblemSpec, SolverSettings};
+use crate::sweep::continuation::ConditionLattice;
 use crate::sweep::parameters::{ParameterSet, Variant};
 use crate::sweep::plan::{ConditionSource, ExpansionPlan, PlannedCondition, StartSet};
 use std::sync::Arc;
@@ -140,10 +141,27 @@ impl SweepDefinition {
             .saturating_mul(self.conditions_per_set())
     }
 
-    /// Number of jobs: conditions times starts, counted without building them; saturating.
+    /// Number of jobs the expansion writes: conditions times starts (in a continuation sweep,
+    /// the coarse lattice's conditions: the finer levels' jobs are made as they are reached);
+    /// saturating.
     pub fn job_count(&self) -> u64 {
-        self.condition_count()
-            .saturating_mul(self.problem.start_count() as u64)
+        let conditions = match self.condition_lattice() {
+            Some(lattice) => self
+                .parameter_set_count()
+                .saturating_mul(lattice.coarse_count() as u64),
+            None => self.condition_count(),
+        };
+        conditions.saturating_mul(self.problem.start_count() as u64)
+    }
+
+    /// The continuation's lattice of one parameter set's conditions, in a continuation sweep.
+    pub fn condition_lattice(&self) -> Option<ConditionLattice> {
+        let design = self.problem.continuation?;
+        Some(ConditionLattice::new(
+            &self.speeds_mps,
+            self.climbs_deg.len(),
+            design.stride,
+        ))
     }
 
     /// Every condition, parameter sets outer, then speed, then climb. At 0 m/s the grid's
@@ -182,6 +200,7 @@ impl SweepDefinition {
             self.canonical_json(),
             Arc::new(PlanSource {
                 definition: self.clone(),
+                lattice: self.condition_lattice(),
                 grid,
             }),
         )
@@ -294,6 +313,8 @@ impl Grid {
 struct PlanSource {
     definition: SweepDefinition,
     grid: Grid,
+    /// A continuation sweep's lattice of one parameter set.
+    lattice: Option<ConditionLattice>,
 }
 
 impl ConditionSource for PlanSource {
@@ -309,6 +330,10 @@ impl ConditionSource for PlanSource {
             parameters: point.parameters,
             start_set: self.grid.start_set_of(index),
             alias_climbs_deg: point.alias_climbs_deg,
+            continuation_level: self
+                .lattice
+                .as_ref()
+                .map(|l| l.entry(index % self.grid.per_set).level),
         }
     }
 

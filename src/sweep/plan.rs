@@ -54,6 +54,17 @@ pub struct PlannedCondition {
     /// Other climb angles of the grid that name this same condition (at 0 m/s, where the climb
     /// angle means nothing, every climb angle names the one hover).
     pub alias_climbs_deg: Vec<f64>,
+    /// Its level in a continuation sweep (none in the others): level 0 takes its start set,
+    /// a finer level's starts are made from its neighbours' results once they are solved.
+    pub continuation_level: Option<usize>,
+}
+
+impl PlannedCondition {
+    /// Whether the condition is expanded without jobs, its starts to come from its solved
+    /// neighbours (a continuation level above 0).
+    pub fn awaits_starts(&self) -> bool {
+        self.continuation_level.is_some_and(|level| level > 0)
+    }
 }
 
 /// The start points of a condition, user units `(f Hz, Phi deg, Theta deg, gamma deg, E)`, by
@@ -154,6 +165,7 @@ impl ConditionSource for Listed {
     fn job_count(&self) -> usize {
         self.conditions
             .iter()
+            .filter(|c| !c.awaits_starts())
             .map(|c| self.start_sets[c.start_set].points.len())
             .sum()
     }

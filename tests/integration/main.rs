@@ -21,7 +21,7 @@ mod quantities;
 mod report;
 mod serve;
 mod store;
-mod sweep;
+pub mod sweep;
 mod sweep_definitions;
 mod util;
 mod wake;

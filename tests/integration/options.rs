@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use wingbeat::options::{ModelOptions, OptionKey, ProblemOptions, SolverOptions, markdown_table};
+use wingbeat::physics::ModelSettings;
 
 /// Every source file of the program outside the physics and the solver's own settings (where
 /// an option's physics lives), the tests and the docs.
@@ -238,7 +239,7 @@ fn the_start_designs_choices_are_its_names() {
     for name in StartDesign::CHOICES.split('|') {
         assert!(name.parse::<StartDesign>().is_ok(), "{name}");
     }
-    assert_eq!(StartDesign::CHOICES.split('|').count(), 2);
+    assert_eq!(StartDesign::CHOICES.split('|').count(), 3);
 }
 
 /// The Python type of an option's keyword, from its Rust type (and, for a choice, its value
@@ -313,4 +314,86 @@ fn the_python_packages_typed_keywords_are_the_options_own() {
         text, expected,
         "python/wingbeat/_options.py is not the options' own; run the tests with WINGBEAT_WRITE_DOCS=1 to write it"
     );
+}
+
+// The options of settings, and of a problem, make them again; refusals name their keys.
+
+#[test]
+fn the_options_of_settings_make_the_same_settings() {
+    let given: ModelOptions = serde_json::from_str(
+        r#"{"power": "distributed", "wake": "lifting-line", "time_steps": 60, "strips": 8,
+            "sigma_max_deg": 20, "wing_mass_kg": 0.02, "lift_scale": 1.1,
+            "high_angle_drag_45": 1.2}"#,
+    )
+    .unwrap();
+    let settings = given.settings().unwrap();
+    let again = ModelOptions::of(&settings);
+    assert_eq!(again.settings().unwrap(), settings);
+    // Every option with a value in the settings is given; the files are not.
+    assert_eq!(again.time_steps, Some(60));
+    assert_eq!(again.high_angle_lift_peak, None);
+    assert_eq!((again.bird.as_ref(), again.polar.as_ref()), (None, None));
+    let defaults = ModelOptions::of(&ModelSettings::default());
+    assert_eq!(defaults.settings().unwrap(), ModelSettings::default());
+
+    let solver = SolverOptions {
+        accuracy: Some(1e-8),
+        ..Default::default()
+    }
+    .settings()
+    .unwrap();
+    assert_eq!(SolverOptions::of(&solver).settings().unwrap(), solver);
+}
+
+#[test]
+fn the_options_of_a_problem_make_the_same_problem() {
+    for text in [
+        "{}",
+        r#"{"levels": 2, "intersection": true, "frequency_ceiling": "none"}"#,
+        r#"{"start_design": "sobol", "sobol_starts": 9, "sobol_seed": 3,
+            "fix": {"extension_amplitude": 0.25}, "bounds": {"downstroke_share": [0.4, 0.6]}}"#,
+        r#"{"fix": {"downstroke_share": 0.45}, "bounds": {"frequency_hz": [4, 8]}}"#,
+        r#"{"start_design": "continuation", "continuation_stride": 4, "continuation_seeds": 2}"#,
+        r#"{"start_design": "continuation", "sobol_starts": 64, "continuation_space_filling": 0}"#,
+    ] {
+        let spec = serde_json::from_str::<ProblemOptions>(text)
+            .unwrap()
+            .spec()
+            .unwrap();
+        let again = ProblemOptions::of(&spec);
+        assert_eq!(again.spec().unwrap(), spec, "{text}");
+        // Through the keywords' JSON, as the Python package passes them back.
+        let json = serde_json::to_value(&again).unwrap();
+        let read: ProblemOptions = serde_json::from_value(json).unwrap();
+        assert_eq!(read.spec().unwrap(), spec, "{text}");
+    }
+}
+
+#[test]
+fn the_continuation_settings_are_refused_by_key_outside_their_range_or_design() {
+    let refusal = |text: &str| {
+        serde_json::from_str::<ProblemOptions>(text)
+            .unwrap()
+            .spec()
+            .unwrap_err()
+    };
+    let bad = refusal(r#"{"start_design": "continuation", "continuation_stride": 6}"#);
+    assert_eq!(bad.key, "continuation_stride");
+    assert!(
+        bad.message.contains("not a power of two"),
+        "{}",
+        bad.message
+    );
+    let bad = refusal(r#"{"start_design": "continuation", "continuation_seeds": 0}"#);
+    assert_eq!(bad.key, "continuation_seeds");
+    let bad = refusal(r#"{"continuation_stride": 4}"#);
+    assert_eq!(bad.key, "continuation_stride");
+    assert!(
+        bad.message.contains("only the continuation design"),
+        "{}",
+        bad.message
+    );
+    let one =
+        serde_json::from_str::<ProblemOptions>(r#"{"start_design": "continuation"}"#).unwrap();
+    assert_eq!(one.condition_spec().unwrap_err().key, "start_design");
 }

@@ -230,6 +230,7 @@ fn concurrent_claims_never_hand_out_a_job_twice() {
                     parameters: Default::default(),
                     start_set: 0,
                     alias_climbs_deg: Vec::new(),
+                    continuation_level: None,
                 })
                 .collect(),
             vec![StartSet::new(vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400])],
@@ -697,4 +698,27 @@ fn serve_on_postgresql_shows_the_sweep_and_refuses_writes() {
     assert!(reply.body.contains("its limit of 5 s"), "{}", reply.body);
     assert_eq!(server.get("/sweep/fast", &[]).status, 200);
     assert_eq!(server.get("/", &[]).status, 200);
+}
+
+#[test]
+fn two_workers_run_a_continuation_sweep_to_the_sqlite_results() {
+    use crate::sweep::continuation::{CONTINUATION_SWEEP, continuation_reference, job_ends};
+    let Some(url) = fresh_database() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write_sweep(dir.path(), CONTINUATION_SWEEP);
+    wingbeat_ok(&["sweep", "expand", sweep.to_str().unwrap(), "--db", &url]);
+    // Each finer level's jobs are made by whichever worker finds its parents settled first.
+    let workers = [spawn_worker(&url, &[]), spawn_worker(&url, &[])];
+    for worker in workers {
+        wait_ok(worker);
+    }
+    assert_finished_once(&url);
+    assert_eq!(
+        scalar(
+            &url,
+            "SELECT COUNT(*) FROM conditions WHERE continuation_stage = 'awaiting'"
+        ),
+        0
+    );
+    assert_eq!(&job_ends(&url.parse().unwrap()), continuation_reference());
 }

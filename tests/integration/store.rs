@@ -710,6 +710,7 @@ fn a_condition_marked_infeasible_is_revived_by_a_start_that_converges() {
             parameters: Default::default(),
             start_set: 0,
             alias_climbs_deg: Vec::new(),
+            continuation_level: None,
         }],
         vec![StartSet::new(
             (0..32)

@@ -32,6 +32,16 @@ fn shipped_sweeps_expand_to_their_grids() {
         assert_eq!(sweep.problem.start_count(), starts, "{file}");
         assert_eq!(sweep.job_count(), (conditions * starts) as u64, "{file}");
     }
+    // The continuation variant of the coarse envelope writes the coarse lattice's jobs alone:
+    // the hover and 4 speeds by 3 climbs (stride 2 and each axis's last point).
+    let continued = load("envelope-coarse-continuation.toml");
+    assert_eq!(continued.conditions().len(), 36);
+    assert_eq!(continued.job_count(), 13 * 243);
+    assert_eq!(
+        continued.condition_lattice().unwrap().coarse_count(),
+        13,
+        "envelope-coarse-continuation.toml"
+    );
     let cruise = load("cruise.toml");
     assert_eq!(cruise.speeds_mps[1], 0.5);
     assert_eq!(*cruise.speeds_mps.last().unwrap(), 30.0);
@@ -347,6 +357,10 @@ fn a_sobol_design_expands_to_its_count_and_is_refused_out_of_range() {
     );
     refused(
         &format!("{GOOD}[problem]\nstart_design = \"latin\"\n"),
-        &["bad.toml", "start_design", "\"grid\" or \"sobol\""],
+        &[
+            "bad.toml",
+            "start_design",
+            "\"grid\", \"sobol\" or \"continuation\"",
+        ],
     );
 }

@@ -224,20 +224,28 @@ pub fn results(db: &Path) -> Vec<String> {
 
 /// [`results`] of any database.
 pub fn results_at(db: &wingbeat::store::Location) -> Vec<String> {
+    rows_as_text(
+        db,
+        "SELECT c.speed_mps, j.start_index, j.state, COALESCE(j.last_error, ''), \
+         s.power_w, s.frequency_hz, s.elevation_amplitude_deg, s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude, \
+         s.flight_power_w, s.induced_power_w, s.profile_power_w, s.aerodynamic_work_w, s.energy_deficit_w \
+         FROM jobs j JOIN conditions c ON c.id = j.condition_id LEFT JOIN solutions s ON s.job_id = j.id \
+         ORDER BY c.speed_mps, j.start_index",
+    )
+}
+
+/// Each row of a read-only query of any database as one line of its values, in order.
+pub fn rows_as_text(db: &wingbeat::store::Location, sql: &str) -> Vec<String> {
     runtime().block_on(async {
         let store = Store::open_read_only(db).await.unwrap();
-        let (_, rows) = store
-            .query_rows(
-                "SELECT c.speed_mps, j.start_index, j.state, COALESCE(j.last_error, ''), \
-                 s.power_w, s.frequency_hz, s.elevation_amplitude_deg, s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude, \
-                 s.flight_power_w, s.induced_power_w, s.profile_power_w, s.aerodynamic_work_w, s.energy_deficit_w \
-                 FROM jobs j JOIN conditions c ON c.id = j.condition_id LEFT JOIN solutions s ON s.job_id = j.id \
-                 ORDER BY c.speed_mps, j.start_index",
-            )
-            .await
-            .unwrap();
+        let (_, rows) = store.query_rows(sql).await.unwrap();
         rows.iter()
-            .map(|r| r.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","))
+            .map(|r| {
+                r.iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
             .collect()
     })
 }

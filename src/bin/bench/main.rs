@@ -127,6 +127,7 @@ fn claims_per_second(url: &str, clients: usize) -> (f64, bool) {
                     parameters: Default::default(),
                     start_set: 0,
                     alias_climbs_deg: Vec::new(),
+                    continuation_level: None,
                 })
                 .collect(),
             vec![StartSet::new(vec![[5.0, 40.0, 20.0, -10.0, 0.5]; 400])],

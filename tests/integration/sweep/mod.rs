@@ -1,5 +1,6 @@
 //! The sweep runner end to end, on SQLite.
 
+pub mod continuation;
 mod envelope;
 mod refusals;
 mod resume;
