@@ -6,7 +6,7 @@ use crate::optimise::multistart::{condition_result, solve_start_at};
 use crate::optimise::{ConditionResult, ProblemSpec, SolverSettings, solve_condition};
 use crate::optimise::{probe, solve_condition_at};
 use crate::sweep::continuation::{
-    ContinuationDesign, ContinuationStarts, Lattice, ParentOptima, Switch, starts,
+    ContinuationDesign, ContinuationStarts, Lattice, ParentOptima, Switch, seeded_settings, starts,
 };
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -161,11 +161,7 @@ impl Solving {
             model,
             spec: ProblemSpec::default(),
             settings,
-            // A seeded start that fails is restarted at most once.
-            seeded_settings: SolverSettings {
-                restarts: settings.restarts.min(1),
-                ..settings
-            },
+            seeded_settings: seeded_settings(&settings),
             threads,
         }
     }

@@ -4,11 +4,11 @@
 //! the probe start failed too. Every stage's jobs are a function of stored results alone and are
 //! written with the stage's move, once, so any runner (or several at a time) makes the same.
 
-use crate::optimise::{PROBE_UNBALANCED, ProblemSpec, SolverSettings};
+use crate::optimise::{PROBE_UNBALANCED, ProblemSpec};
 use crate::store::{ContinuationCondition, ContinuationJob, JobStart, Stage, Store};
 use crate::sweep::SweepDefinition;
 use crate::sweep::continuation::{
-    ConditionLattice, ContinuationDesign, ContinuationStarts, ParentOptima, starts,
+    ConditionLattice, ContinuationDesign, ContinuationStarts, ParentOptima, seeded_settings, starts,
 };
 use crate::sweep::plan::spread_order;
 use std::collections::HashMap;
@@ -27,14 +27,6 @@ impl Advanced {
     /// Whether it changed anything.
     pub fn any(&self) -> bool {
         self.jobs + self.infeasible > 0
-    }
-}
-
-/// A seeded or probe start's solver settings: the sweep's, restarted at most once.
-fn seeded_settings(definition: &SweepDefinition) -> SolverSettings {
-    SolverSettings {
-        restarts: definition.solver.restarts.min(1),
-        ..definition.solver
     }
 }
 
@@ -91,13 +83,7 @@ impl Sweep<'_> {
         let definition = self.definition;
         self.problems
             .entry(set)
-            .or_insert_with(|| {
-                // Validated when the sweep was read; a stored definition is trusted.
-                definition
-                    .variant(&definition.parameter_set(set))
-                    .map(|v| v.problem)
-                    .unwrap_or_else(|_| definition.problem.clone())
-            })
+            .or_insert_with(|| definition.set_problem(set))
             .clone()
     }
 }
@@ -121,7 +107,7 @@ async fn escalate(
                     start_index: c.jobs_total as usize,
                     start: JobStart::Probe,
                     claim_rank: 0,
-                    solver: Some(seeded_settings(sweep.definition)),
+                    solver: Some(seeded_settings(&sweep.definition.solver)),
                 };
                 if store
                     .advance_condition(c.id, Stage::Seeded, Stage::Probing, &[job])
@@ -239,7 +225,7 @@ async fn release(
                 start_index: i,
                 start: JobStart::At(point),
                 claim_rank: i as i64,
-                solver: Some(seeded_settings(sweep.definition)),
+                solver: Some(seeded_settings(&sweep.definition.solver)),
             })
             .collect();
         if store

@@ -111,12 +111,10 @@ impl ContinuationCondition {
     }
 }
 
-/// A converged solution of a condition: its start index, its variables (user units, in the
-/// order of [`Variable::EVERY`]) and its power, W.
+/// A converged solution of a condition: its variables (user units, in the order of
+/// [`Variable::EVERY`]) and its power, W.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StoredOptimum {
-    /// Its job's start index.
-    pub start_index: usize,
     /// Its variables.
     pub variables: [f64; VARIABLE_COUNT],
     /// Its mean power, W.
@@ -170,14 +168,14 @@ impl Store {
         for ids in condition_ids.chunks(IDS_PER_STATEMENT) {
             let list: Vec<String> = (1..=ids.len()).map(|k| format!("${k}")).collect();
             let sql = format!(
-                "SELECT s.condition_id, j.start_index, s.frequency_hz, s.elevation_amplitude_deg, \
+                "SELECT s.condition_id, s.frequency_hz, s.elevation_amplitude_deg, \
                  s.pronation_amplitude_deg, s.stroke_plane_deg, s.extension_amplitude, \
                  s.elevation_offset_deg, s.pronation_offset_deg, s.downstroke_share, s.power_w \
                  FROM solutions s JOIN jobs j ON j.id = s.job_id WHERE s.condition_id IN ({}) \
                  ORDER BY s.condition_id, j.start_index",
                 list.join(", ")
             );
-            type Row = (i64, i64, f64, f64, f64, f64, f64, f64, f64, f64, f64);
+            type Row = (i64, f64, f64, f64, f64, f64, f64, f64, f64, f64);
             let rows: Vec<Row> = on_pool!(self, pool => {
                 let mut query = sqlx::query_as(sqlx::AssertSqlSafe(sql));
                 for id in ids {
@@ -185,9 +183,7 @@ impl Store {
                 }
                 query.fetch_all(pool).await?
             });
-            for (condition_id, start_index, f, phi, theta, gamma, e, phi0, theta0, tau, power_w) in
-                rows
-            {
+            for (condition_id, f, phi, theta, gamma, e, phi0, theta0, tau, power_w) in rows {
                 let mut variables = [0.0; VARIABLE_COUNT];
                 for (v, value) in Variable::EVERY
                     .iter()
@@ -195,11 +191,10 @@ impl Store {
                 {
                     variables[v.index()] = value;
                 }
-                found.entry(condition_id).or_default().push(StoredOptimum {
-                    start_index: start_index as usize,
-                    variables,
-                    power_w,
-                });
+                found
+                    .entry(condition_id)
+                    .or_default()
+                    .push(StoredOptimum { variables, power_w });
             }
         }
         Ok(found)

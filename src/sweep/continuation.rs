@@ -302,6 +302,17 @@ impl Switch {
     }
 }
 
+/// A seeded (or probe) start's solver settings: `settings`, restarted at most once (a seeded
+/// start that fails costs little; the full design's starts keep their restarts).
+pub fn seeded_settings(
+    settings: &crate::optimise::SolverSettings,
+) -> crate::optimise::SolverSettings {
+    crate::optimise::SolverSettings {
+        restarts: settings.restarts.min(1),
+        ..*settings
+    }
+}
+
 /// Whether two optima are of one branch ([`BRANCH_TOLERANCE`]).
 pub fn same_branch(
     a: &[f64; VARIABLE_COUNT],

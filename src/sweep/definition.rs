@@ -206,6 +206,14 @@ impl SweepDefinition {
         )
     }
 
+    /// The problem of parameter set `set` (the sweep's own, with the set's values applied).
+    pub fn set_problem(&self, set: usize) -> ProblemSpec {
+        // Validated when the file was read; a stored definition is trusted.
+        self.variant(&self.parameter_set(set))
+            .map(|v| v.problem)
+            .unwrap_or_else(|_| self.problem.clone())
+    }
+
     /// The model of the sweep's own bird and settings (without parameter values).
     pub fn build_model(&self) -> wingbeat_physics::Model {
         wingbeat_physics::Model::new(self.bird.clone(), self.polar.clone(), self.model.clone())
@@ -339,11 +347,7 @@ impl ConditionSource for PlanSource {
 
     fn start_set(&self, id: usize) -> StartSet {
         let problem = if self.grid.problem_varies {
-            // Validated when the file was read; a stored definition is trusted.
-            self.definition
-                .variant(&self.definition.parameter_set(id))
-                .map(|v| v.problem)
-                .unwrap_or_else(|_| self.definition.problem.clone())
+            self.definition.set_problem(id)
         } else {
             self.definition.problem.clone()
         };
